@@ -1,0 +1,95 @@
+"""Damped least-squares closed-loop IK, as in Pinocchio's classic inverse-kinematics example.
+
+Each iteration takes the error ``err = log6(T_tool^-1 T_target)`` in the tool frame, the
+Jacobian of that error ``J_err = -Jlog6(T_err^-1) J_local`` and the step
+``v = -J_err^T (J_err J_err^T + damping I)^-1 err``, integrated as ``q <- q + step_size v``.
+Unlike the example, joints are clipped to their limits after every iteration.
+
+Tracking (``step``) runs at most ``step_iterations`` iterations from the previous
+configuration; ``solve`` runs at most ``max_iterations`` from the seed. Both stop when
+``|err| < tolerance``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.methods.method import IKMethod, StepResult, register
+
+
+@dataclass(frozen=True)
+class DlsOptions:
+    """Options of ``dls``.
+
+    Attributes:
+        damping: Damping added to J J^T [-] (Pinocchio's example uses 1e-12).
+        step_size: Fraction of the Gauss-Newton step taken per iteration [-].
+        tolerance: Stop when the 6-D error norm is below this [m, rad].
+        step_iterations: Iteration budget of one tracking step.
+        max_iterations: Iteration budget of ``solve``.
+    """
+
+    damping: float = 1e-10
+    step_size: float = 1.0
+    tolerance: float = 1e-10
+    step_iterations: int = 10
+    max_iterations: int = 200
+
+    def __post_init__(self) -> None:
+        if self.damping < 0:
+            raise ValueError(f"damping must be >= 0, got {self.damping}")
+        if not 0 < self.step_size <= 1:
+            raise ValueError(f"step_size must be in (0, 1], got {self.step_size}")
+        if self.step_iterations < 1 or self.max_iterations < 1:
+            raise ValueError("iteration budgets must be >= 1")
+
+
+@register
+class DampedLeastSquares(IKMethod):
+    """Damped least-squares closed-loop IK (Pinocchio's classic example)."""
+
+    name = "dls"
+    description = (
+        "damped least-squares closed-loop IK (Pinocchio's classic example), limits clipped"
+    )
+    Options = DlsOptions
+
+    def __init__(self, robot, obstacles=(), **options) -> None:
+        super().__init__(robot, obstacles, **options)
+        self._data = robot.new_data()
+        self._eye6 = np.eye(6)
+
+    def _iterate(self, target: pin.SE3, q: np.ndarray, budget: int) -> StepResult:
+        model, data, opts = self.robot.model, self._data, self.options
+        fid = self.robot.tool_frame_id
+        lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+        err_norm = np.inf
+        for iteration in range(budget + 1):
+            pin.framesForwardKinematics(model, data, q)
+            error_transform = data.oMf[fid].actInv(target)
+            err = pin.log6(error_transform).vector
+            err_norm = float(np.linalg.norm(err))
+            if err_norm < opts.tolerance or iteration == budget:
+                break
+            J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL)
+            J = -pin.Jlog6(error_transform.inverse()) @ J
+            v = -J.T @ np.linalg.solve(J @ J.T + opts.damping * self._eye6, err)
+            q = np.clip(pin.integrate(model, q, opts.step_size * v), lower, upper)
+        return StepResult(
+            q=q,
+            found=err_norm < opts.tolerance,
+            iterations=iteration,
+            extras={"error_norm": err_norm},
+        )
+
+    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
+        del dt  # Unused: the step is position-level.
+        result = self._iterate(target, q_prev, self.options.step_iterations)
+        # A tracking step always returns its best configuration; found tells if it converged.
+        return result
+
+    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        return self._iterate(target, q_seed, self.options.max_iterations)
