@@ -21,7 +21,7 @@ import pkgutil
 import time
 import typing
 from abc import ABC, abstractmethod
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -203,6 +203,20 @@ class IKMethod(ABC):
         if self._q is None:
             raise InvalidInputError(f"{self.name}: call reset(q0) before step()")
         return self._q.copy()
+
+    def prepare(self, waypoints: Sequence[pin.SE3], q0: np.ndarray) -> dict[str, Any]:
+        """Offline preparation on the waypoints of an experiment, before :meth:`reset`.
+
+        The runner calls it once per method and run, outside every clock, and records what it
+        returns (training size and time of a learned method...) in the run manifest. Most
+        methods need nothing and return ``{}``.
+
+        Args:
+            waypoints: The desired tool poses the method will be given, in order.
+            q0: The start configuration [rad].
+        """
+        del waypoints, q0  # Unused: only learned methods prepare.
+        return {}
 
     def reset(self, q0: np.ndarray) -> None:
         """Start tracking from configuration ``q0`` [rad]."""
