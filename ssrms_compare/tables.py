@@ -1,0 +1,459 @@
+"""Tables of the report: one :class:`Table` written as Markdown, CSV and a LaTeX ``tabular``.
+
+Every number is formatted by a fixed rule of its column (:func:`number_cell`), so two reports
+of two runs diff cleanly. The builders of this module take the rows of a run's
+``summary.csv`` (strings, as read) and never hard-code a measured value: the only literal
+numbers are the paper's printed values of Table 2 (:data:`PAPER_TABLE2`).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = [
+    "PAPER_TABLE2",
+    "TABLE2_HEADER",
+    "Cell",
+    "MeasuredMethod",
+    "PaperRow",
+    "Table",
+    "case_table",
+    "method_label",
+    "number_cell",
+    "parse_float",
+    "table2",
+]
+
+#: What an empty (missing) cell prints as in Markdown and LaTeX; CSV leaves it empty.
+MISSING_MARKDOWN = "–"
+MISSING_LATEX = "--"
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One table cell.
+
+    Attributes:
+        text: The text of Markdown and CSV (``""`` for a missing value).
+        latex: The LaTeX text, when it differs from the escaped ``text``.
+    """
+
+    text: str
+    latex: str | None = None
+
+    @property
+    def markdown(self) -> str:
+        """Markdown text (a dash for a missing value; ``|`` escaped)."""
+        return self.text.replace("|", "\\|") if self.text else MISSING_MARKDOWN
+
+    @property
+    def tex(self) -> str:
+        """LaTeX text (``--`` for a missing value)."""
+        if self.latex is not None:
+            return self.latex
+        return latex_escape(self.text) if self.text else MISSING_LATEX
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table with a name (its file stem), a title and notes printed under it.
+
+    Attributes:
+        name: File stem of the CSV/LaTeX/Markdown files (``table2``, ``free_motion_summary``).
+        title: One line saying what the table is.
+        header: Column titles (with units in brackets).
+        rows: The cells, row by row.
+        notes: Sentences printed under the table in the report (how it was built).
+        header_latex: LaTeX column titles, when they differ from the escaped ``header``.
+    """
+
+    name: str
+    title: str
+    header: tuple[str, ...]
+    rows: tuple[tuple[Cell, ...], ...]
+    notes: tuple[str, ...] = ()
+    header_latex: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        for row in self.rows:
+            if len(row) != len(self.header):
+                raise ValueError(
+                    f"table {self.name!r}: a row has {len(row)} cells for {len(self.header)} "
+                    "columns"
+                )
+
+    def column(self, title: str) -> list[str]:
+        """The texts of the column ``title``."""
+        index = self.header.index(title)
+        return [row[index].text for row in self.rows]
+
+    def to_markdown(self) -> str:
+        """A GitHub-flavoured Markdown table (no title, no notes)."""
+        lines = [
+            "| " + " | ".join(h.replace("|", "\\|") for h in self.header) + " |",
+            "|" + "|".join("---" for _ in self.header) + "|",
+        ]
+        lines += ["| " + " | ".join(c.markdown for c in row) + " |" for row in self.rows]
+        return "\n".join(lines) + "\n"
+
+    def to_csv(self) -> str:
+        """CSV with a header row; the cells are the formatted texts, missing values empty."""
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow(self.header)
+        for row in self.rows:
+            writer.writerow([c.text for c in row])
+        return buffer.getvalue()
+
+    def to_latex(self) -> str:
+        """A LaTeX ``tabular`` (booktabs rules), to paste into a paper."""
+        header = self.header_latex or tuple(latex_escape(h) for h in self.header)
+        spec = "l" + "r" * (len(self.header) - 1)
+        lines = [
+            f"% {latex_escape(self.title)}",
+            f"\\begin{{tabular}}{{{spec}}}",
+            "\\toprule",
+            " & ".join(header) + " \\\\",
+            "\\midrule",
+        ]
+        lines += [" & ".join(c.tex for c in row) + " \\\\" for row in self.rows]
+        lines += ["\\bottomrule", "\\end{tabular}"]
+        return "\n".join(lines) + "\n"
+
+    def write(self, out_dir: str | Path) -> dict[str, Path]:
+        """Write ``<name>.csv``, ``<name>.tex`` and ``<name>.md`` in ``out_dir``."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        paths = {}
+        for ext, text in (
+            ("csv", self.to_csv()),
+            ("tex", self.to_latex()),
+            ("md", self.to_markdown()),
+        ):
+            path = out / f"{self.name}.{ext}"
+            path.write_text(text, encoding="utf-8")
+            paths[ext] = path
+        return paths
+
+
+_LATEX_SPECIAL = {
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+    "<": r"\textless{}",
+    ">": r"\textgreater{}",
+    "–": "--",
+}
+
+
+def latex_escape(text: str) -> str:
+    """Escape the characters LaTeX treats specially."""
+    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in text)
+
+
+# ---------------------------------------------------------------------- numbers
+def parse_float(text: str | float | int | None) -> float:
+    """A CSV cell as a float; ``nan`` for an empty or missing cell."""
+    if text is None:
+        return math.nan
+    if isinstance(text, int | float):
+        return float(text)
+    text = text.strip()
+    return float(text) if text else math.nan
+
+
+_SCIENTIFIC = re.compile(r"^(-?[0-9.]+)e([+-])0*([0-9]+)$")
+
+
+def number_cell(value: float | str | None, style: str) -> Cell:
+    """Format a number by a fixed rule.
+
+    Args:
+        value: The number (a CSV string is parsed; empty or ``nan`` gives a missing cell).
+        style: ``"sig3"``/``"sig4"`` (significant digits, scientific below 1e-3),
+            ``"f0"``..``"f3"`` (fixed decimals), ``"int"``, ``"pct"`` (a rate in [0, 1] as a
+            percentage with one decimal).
+
+    Returns:
+        The cell; its LaTeX form writes powers of ten as ``\\times 10^{k}``.
+    """
+    x = parse_float(value)
+    if math.isnan(x):
+        return Cell("")
+    if math.isinf(x):
+        return Cell("inf" if x > 0 else "-inf", r"$\infty$" if x > 0 else r"$-\infty$")
+    if style.startswith("sig"):
+        digits = int(style[3:])
+        text = f"{x:.{digits}g}" if x == 0 or abs(x) >= 1e-3 else f"{x:.{digits - 1}e}"
+    elif style.startswith("f"):
+        text = f"{x:.{int(style[1:])}f}"
+    elif style == "int":
+        text = str(round(x))
+    elif style == "pct":
+        text = f"{100.0 * x:.1f}%"
+        return Cell(text, latex_escape(text))
+    else:
+        raise ValueError(f"unknown number style {style!r}")
+    match = _SCIENTIFIC.match(text)
+    if match:
+        mantissa, sign, exponent = match.groups()
+        exponent = ("-" if sign == "-" else "") + exponent
+        return Cell(text, f"${mantissa}\\times 10^{{{exponent}}}$")
+    return Cell(text, f"${text}$" if text.startswith("-") else text)
+
+
+# ---------------------------------------------------------------------- labels
+def method_label(method: str, options: Mapping[str, object] | None = None) -> str:
+    """The name a table prints for a method: ``qp (daqp)`` when a solver option is set."""
+    solver = (options or {}).get("solver")
+    if solver and str(solver) not in method:
+        return f"{method} ({solver})"
+    return method
+
+
+# ---------------------------------------------------------------------- per-case tables
+@dataclass(frozen=True)
+class _Column:
+    key: str
+    title: str
+    style: str
+    scale: float = 1.0
+
+
+_TRACK_COLUMNS = (
+    _Column("found_rate", "found", "pct"),
+    _Column("pos_err_max_mm", "pos. max [mm]", "sig4"),
+    _Column("pos_err_mean_mm", "pos. mean [mm]", "sig4"),
+    _Column("pos_err_rms_mm", "pos. RMS [mm]", "sig4"),
+    _Column("rot_err_max_deg", "rot. max [deg]", "sig4"),
+    _Column("rot_err_mean_deg", "rot. mean [deg]", "sig4"),
+    _Column("step_time_median_us", "time median [us]", "f1"),
+    _Column("step_time_p95_us", "time p95 [us]", "f1"),
+    _Column("step_time_max_us", "time max [us]", "f1"),
+    _Column("collisions", "collisions", "int"),
+    _Column("min_clearance_m", "min. clearance [mm]", "f1", 1e3),
+    _Column("max_joint_jump_rad", "max joint jump [rad]", "sig3"),
+    _Column("manipulability_min", "min. manipulability", "sig3"),
+    _Column("limit_margin_min_rad", "min. limit margin [rad]", "f3"),
+    _Column("branch_switches", "branch switches", "int"),
+)
+_SOLVE_COLUMNS = (
+    _Column("success_rate", "success", "pct"),
+    _Column("iterations_median", "iterations median", "f1"),
+)
+
+
+def case_table(
+    name: str,
+    title: str,
+    summary_rows: Sequence[Mapping[str, str]],
+    mode: str = "track",
+    method_options: Mapping[str, Mapping[str, object]] | None = None,
+    notes: Sequence[str] = (),
+) -> Table:
+    """The per-case table of one run, one row per method of its ``summary.csv``.
+
+    Args:
+        name: File stem.
+        title: Title line.
+        summary_rows: The rows of ``summary.csv`` (column -> text), in run order.
+        mode: ``"track"`` or ``"solve"`` (solve adds success rate and iterations).
+        method_options: Resolved options per method (from the manifest), for the labels.
+        notes: Sentences printed under the table.
+    """
+    columns = _TRACK_COLUMNS + (_SOLVE_COLUMNS if mode == "solve" else ())
+    present = [c for c in columns if any(c.key in row for row in summary_rows)]
+    rows = []
+    for row in summary_rows:
+        label = method_label(row["method"], (method_options or {}).get(row["method"]))
+        cells = [Cell(label)]
+        for col in present:
+            value = parse_float(row.get(col.key))
+            cells.append(number_cell(value * col.scale, col.style))
+        rows.append(tuple(cells))
+    return Table(
+        name=name,
+        title=title,
+        header=("method", *(c.title for c in present)),
+        rows=tuple(rows),
+        notes=tuple(notes),
+    )
+
+
+# ---------------------------------------------------------------------- Table 2
+@dataclass(frozen=True)
+class PaperRow:
+    """One row of the paper's Table 2 as printed.
+
+    Attributes:
+        label: The paper's name of the method.
+        method: The toolkit's method name that implements it.
+        position_mm: Printed position accuracy [mm].
+        orientation_deg: Printed orientation accuracy [deg] ("" when not printed).
+        efficiency_ms: Printed time per step [ms] (may be a bound such as ``>30``).
+        complexity: Printed complexity, plain text.
+        complexity_latex: The same in LaTeX.
+        source: Where the paper took the value from.
+    """
+
+    label: str
+    method: str
+    position_mm: str
+    orientation_deg: str
+    efficiency_ms: str
+    complexity: str
+    complexity_latex: str
+    source: str
+
+
+#: Table 2 of the paper, "Computational performance", as printed.
+PAPER_TABLE2: tuple[PaperRow, ...] = (
+    PaperRow(
+        "IK-HAN",
+        "ik-han",
+        "0.731",
+        "0.059",
+        "2.917",
+        "o(n_H)",
+        "$o(n_H)$",
+        "the paper's own dynamic-obstacles case (Section V-B, Fig. 19)",
+    ),
+    PaperRow("IK-JPI", "jpi", "29", "", "3.6", "o(n^3)", "$o(n^3)$", "ref. [11]"),
+    PaperRow("IK-CLO", "ik-clo", "1", "", ">30", "o(n^2)", "$o(n^2)$", "ref. [3]"),
+    PaperRow(
+        "RBF-NN",
+        "rbf-nn",
+        "3.41",
+        "",
+        ">100",
+        "~ (not compared)",
+        r"\textasciitilde{} (not compared)",
+        "ref. [10]",
+    ),
+)
+
+
+@dataclass(frozen=True)
+class MeasuredMethod:
+    """What Table 2 shows of one method of the chosen run.
+
+    Attributes:
+        method: Method name.
+        label: Printed name (with the solver of ``qp``).
+        position_max_mm: Maximum position error [mm] (from ``summary.csv``).
+        orientation_max_deg: Maximum orientation error [deg] (from ``summary.csv``).
+        time_mean_ms: Mean time per step [ms] (from ``steps/<method>.csv``; nan if absent).
+        time_median_ms: Median time per step [ms] (from ``summary.csv``).
+        complexity: Measured scaling from the complexity study, plain text ("" if none).
+        complexity_latex: The same in LaTeX.
+    """
+
+    method: str
+    label: str
+    position_max_mm: float
+    orientation_max_deg: float
+    time_mean_ms: float
+    time_median_ms: float
+    complexity: str = ""
+    complexity_latex: str | None = None
+
+
+#: Column titles of the reproduced Table 2.
+TABLE2_HEADER: tuple[str, ...] = (
+    "method",
+    "position [mm] paper",
+    "position [mm] measured",
+    "orientation [deg] paper",
+    "orientation [deg] measured",
+    "time/step [ms] paper",
+    "time/step mean [ms] measured",
+    "time/step median [ms] measured",
+    "complexity paper",
+    "complexity measured",
+)
+
+
+def table2(
+    measured: Sequence[MeasuredMethod],
+    run_label: str | None,
+    notes: Sequence[str] = (),
+) -> Table:
+    """Table 2 of the paper with the measured values beside the printed ones.
+
+    The paper's four rows come first (``not run`` when the method is not in the run), then
+    one row for every other method of the run, in run order.
+
+    Args:
+        measured: The methods of the run the table is measured on, in run order.
+        run_label: Name of that run (for the title), ``None`` when no run qualified.
+        notes: Sentences printed under the table.
+    """
+    by_method = {m.method: m for m in measured}
+    rows = []
+
+    def measured_cells(m: MeasuredMethod | None) -> list[Cell]:
+        if m is None:
+            return [Cell("not run"), Cell("not run"), Cell("not run"), Cell("not run")]
+        return [
+            number_cell(m.position_max_mm, "sig4"),
+            number_cell(m.orientation_max_deg, "sig4"),
+            number_cell(m.time_mean_ms, "sig4"),
+            number_cell(m.time_median_ms, "sig4"),
+        ]
+
+    for paper in PAPER_TABLE2:
+        m = by_method.get(paper.method)
+        pos, rot, mean, median = measured_cells(m)
+        label = f"{paper.label} ({m.label if m else paper.method})"
+        rows.append(
+            (
+                Cell(label),
+                Cell(paper.position_mm),
+                pos,
+                Cell(paper.orientation_deg),
+                rot,
+                Cell(paper.efficiency_ms),
+                mean,
+                median,
+                Cell(paper.complexity, paper.complexity_latex),
+                Cell(m.complexity, m.complexity_latex) if m else Cell(""),
+            )
+        )
+    paper_methods = {p.method for p in PAPER_TABLE2}
+    for m in measured:
+        if m.method in paper_methods:
+            continue
+        pos, rot, mean, median = measured_cells(m)
+        rows.append(
+            (
+                Cell(m.label),
+                Cell(""),
+                pos,
+                Cell(""),
+                rot,
+                Cell(""),
+                mean,
+                median,
+                Cell(""),
+                Cell(m.complexity, m.complexity_latex),
+            )
+        )
+    title = "Table 2 of the paper (computational performance), printed and measured"
+    if run_label:
+        title += f" on run {run_label}"
+    return Table(
+        name="table2", title=title, header=TABLE2_HEADER, rows=tuple(rows), notes=tuple(notes)
+    )
