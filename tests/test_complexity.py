@@ -1,0 +1,172 @@
+"""The complexity study: formulas, fits, synthetic chains, the study itself and its verdicts."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from ssrms_compare import InvalidInputError, method_names
+from ssrms_compare.complexity import (
+    ComplexityResults,
+    ComplexitySettings,
+    agreement_sentences,
+    fit_loglog,
+    flops_eq59,
+    flops_eq60,
+    flops_eq61,
+    load_complexity,
+    run_complexity_study,
+    synthetic_chain,
+)
+
+
+def test_flop_counts_are_the_papers_formulas():
+    # eq. (61) at n = 7, m = 6: 3*6*49 + 343 + 1.5*36*7 - 0.5*6*7 = 882 + 343 + 378 - 21.
+    assert flops_eq61(7) == pytest.approx(1582.0)
+    assert flops_eq61(50, n_j=2.0) == pytest.approx(2 * (18 * 2500 + 125000 + 54 * 50 - 150))
+    assert flops_eq60(7) == pytest.approx(7 + 2 * 49)
+    assert flops_eq59(15, 15) == pytest.approx(3 + 3 * math.log(3) + 225)
+    np.testing.assert_allclose(flops_eq60(np.array([7, 10])), [105.0, 210.0])
+
+
+def test_loglog_fit_recovers_a_power_law():
+    x = np.array([7, 10, 14, 20, 28, 40, 50], dtype=float)
+    fit = fit_loglog(x, 3.0 * x**1.7)
+    assert fit.slope == pytest.approx(1.7, abs=1e-12)
+    assert fit.slope_upper == pytest.approx(1.7, abs=1e-12)
+    assert math.exp(fit.intercept) == pytest.approx(3.0, rel=1e-12)
+    # eq. (61) is not a pure power over 7..50: its local slope rises toward 3.
+    local = fit_loglog(x, flops_eq61(x))
+    assert 2.0 < local.slope < local.slope_upper < 3.0
+    with pytest.raises(InvalidInputError, match="two distinct x > 0"):
+        fit_loglog([5.0, 5.0], [1.0, 2.0])
+
+
+def _fk_by_hand(n, q, reach_m=3.5):
+    """Product of the chain's transforms, written from the chain's definition."""
+
+    def rot(axis, angle):
+        c, s = math.cos(angle), math.sin(angle)
+        if axis == 2:
+            return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+        if axis == 1:
+            return np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
+        return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+
+    link = reach_m / n
+    T = np.eye(4)
+    for i in range(n):
+        step = np.eye(4)
+        step[:3, 3] = [0.1 * link * (i % 2), 0.0, link if i else 0.1]
+        joint = np.eye(4)
+        joint[:3, :3] = rot((2, 1, 0)[i % 3], q[i])
+        T = T @ step @ joint
+    tool = np.eye(4)
+    tool[2, 3] = link
+    return T @ tool
+
+
+@pytest.mark.parametrize("n", [7, 20, 50])
+def test_synthetic_chain_kinematics_match_a_hand_written_product(n):
+    robot = synthetic_chain(n)
+    assert robot.nq == n and robot.tool_frame == "tool"
+    rng = np.random.default_rng(n)
+    for _ in range(5):
+        q = rng.uniform(-2, 2, n)
+        np.testing.assert_allclose(robot.fk(q).homogeneous, _fk_by_hand(n, q), atol=1e-12)
+    q = rng.uniform(-1, 1, n)
+    J = robot.jacobian(q)
+    assert np.linalg.matrix_rank(J) == 6
+    np.testing.assert_allclose(robot.upper_rad, math.radians(270.0))
+    # Jacobian against finite differences of FK (linear part).
+    eps = 1e-7
+    for j in (0, n // 2, n - 1):
+        dq = np.zeros(n)
+        dq[j] = eps
+        fd = (robot.fk(q + dq).translation - robot.fk(q - dq).translation) / (2 * eps)
+        np.testing.assert_allclose(J[:3, j], fd, atol=1e-6)
+    with pytest.raises(InvalidInputError, match=">= 2 joints"):
+        synthetic_chain(1)
+
+
+def test_the_study_measures_what_is_registered_and_notes_the_rest(tmp_path):
+    settings = ComplexitySettings(
+        particles=(5, 10),
+        iterations=(5, 10),
+        dof_methods=("dls", "no-such-method"),
+        dofs=(7, 14),
+        timed_steps=6,
+        warmup_steps=1,
+        min_timed_steps=3,
+    )
+    out = run_complexity_study(tmp_path / "cx", settings)
+    results = load_complexity(out)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["mode"] == "complexity" and manifest["machine"]["cores"] >= 1
+    assert "no-such-method: not registered in this installation, skipped" in results.notes
+    rows = list(csv.DictReader((out / "dof.csv").open()))
+    assert [(r["method"], r["dof"]) for r in rows] == [("dls", "7"), ("dls", "14")]
+    for row in rows:
+        assert 3 <= int(row["n_steps"]) <= 6
+        assert float(row["step_time_p25_s"]) <= float(row["step_time_median_s"])
+        assert float(row["step_time_median_s"]) <= float(row["step_time_p75_s"])
+        assert float(row["found_rate"]) == 1.0  # dls tracks the 2 cm circle
+        assert float(row["pos_err_median_m"]) < 1e-9
+        assert float(row["flops_eq61"]) == pytest.approx(float(flops_eq61(int(row["dof"]))))
+    if "ik-han" in method_names():
+        assert {(int(r["particles"]), int(r["iterations"])) for r in results.swarm} == {
+            (5, 5),
+            (5, 10),
+            (10, 5),
+            (10, 10),
+        }
+    else:
+        assert results.swarm == ()
+        assert "ik-han: not registered in this installation, skipped" in results.notes
+    sentence = agreement_sentences(results)["dls"]
+    assert sentence.startswith("dls: the paper makes no O() claim for it")
+
+
+def _results(method, n, times, swarm=()):
+    dof = tuple(
+        {"method": method, "dof": float(k), "step_time_median_s": t}
+        for k, t in zip(n, times, strict=True)
+    )
+    return ComplexityResults(path=None, manifest={"notes": []}, swarm=swarm, dof=dof)
+
+
+def test_verdicts_follow_the_slopes():
+    n = np.array([7, 10, 14, 20, 28, 40, 50], dtype=float)
+    agrees = agreement_sentences(_results("jpi", n, 1e-9 * flops_eq61(n)))["jpi"]
+    assert "claims o(n^3)" in agrees and "the measurement agrees with the claim" in agrees
+    flat = agreement_sentences(_results("jpi", n, 1e-4 + 0 * n))["jpi"]
+    assert "grows more slowly than the claim" in flat
+    steep = agreement_sentences(_results("jpi", n, 1e-9 * n**5))["jpi"]
+    assert "grows faster than the claim" in steep
+    swarm = tuple(
+        {
+            "method": "ik-han",
+            "particles": float(p),
+            "iterations": float(i),
+            "flops_eq59": float(flops_eq59(p, i)),
+            "step_time_median_s": 1e-6 * p * i,
+        }
+        for p in (5, 20, 60)
+        for i in (5, 20, 60)
+    )
+    sentence = agreement_sentences(ComplexityResults(None, {}, swarm, ()))["ik-han"]
+    assert "the measurement agrees with the paper's claim" in sentence
+
+
+def test_settings_are_validated():
+    with pytest.raises(InvalidInputError, match="particles must be positive integers"):
+        ComplexitySettings(particles=(0, 5))
+    with pytest.raises(InvalidInputError, match="step counts"):
+        ComplexitySettings(timed_steps=0)
+    quick = ComplexitySettings.quick()
+    assert min(quick.particles) == 5 and max(quick.particles) == 60
+    assert min(quick.dofs) == 7 and max(quick.dofs) == 50
