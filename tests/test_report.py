@@ -1,0 +1,264 @@
+"""The report: generated from tiny run directories written in the results format.
+
+The run directories come from ``tests/rundir_fixture.py`` (the real ``dls`` on FK of a real joint
+path, plus a synthetic ``ik-han`` with the IK-HAN columns and a PSO trace).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+import shutil
+
+import numpy as np
+import pytest
+from rundir_fixture import write_tiny_run, write_tiny_solve_run
+
+from ssrms_compare import InvalidInputError
+from ssrms_compare.complexity import ComplexitySettings, run_complexity_study
+from ssrms_compare.report import convergence_index, load_run, write_report
+from ssrms_compare.tables import number_cell
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+#: Every figure and table the report promises for the fixture's runs.
+EXPECTED_FIGURES = {
+    "dynamic_obstacles_configurations",
+    "dynamic_obstacles_eo_joints",
+    "dynamic_obstacles_errors_time",
+    "dynamic_obstacles_error_histograms",
+    "dynamic_obstacles_convergence",
+    "dynamic_obstacles_x2_active",
+    "dynamic_obstacles_manipulability_tasks",
+    "dynamic_obstacles_distributions",
+    "dynamic_obstacles_errors_time_all",
+    "dynamic_obstacles_clearance",
+    "random_poses_distributions",
+    "complexity_dof",
+}
+EXPECTED_TABLES = {"table2", "dynamic_obstacles_summary", "random_poses_summary", "complexity_dof"}
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    track = write_tiny_run(root / "dyn")
+    solve = write_tiny_solve_run(root / "solve")
+    settings = ComplexitySettings(
+        particles=(5, 10),
+        iterations=(5, 10),
+        dof_methods=("dls",),
+        dofs=(7, 12, 20),
+        timed_steps=8,
+        warmup_steps=2,
+        min_timed_steps=4,
+    )
+    complexity = run_complexity_study(root / "complexity", settings)
+    return {"track": track, "solve": solve, "complexity": complexity}
+
+
+@pytest.fixture(scope="module")
+def report(runs, tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    return write_report([runs["track"], runs["solve"], runs["complexity"]], out)
+
+
+def _read_csv(path):
+    with path.open(newline="", encoding="utf-8") as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_report_on_a_tiny_run_has_header_tables_and_figures(report, runs):
+    text = report.read_text(encoding="utf-8")
+    manifest = json.loads((runs["track"] / "manifest.json").read_text())
+    # The header names the machine, the commit, the seed and the versions of every run.
+    assert manifest["machine"]["cpu"] in text
+    assert manifest["git_commit"] in text
+    assert "| dynamic_obstacles | dyn | track | ssrms | ik-han, dls | 7 |" in text
+    assert f"| pinocchio | {manifest['versions']['pinocchio']} |" in text
+    # No timestamp of the manifest leaks into the report (two reports must diff cleanly).
+    assert manifest["started_utc"] not in text
+    # Table 2 says which run it is measured on, and why.
+    assert "Measured on run `dynamic_obstacles`" in text
+    for section in ("## Case `dynamic_obstacles`", "## Case `random_poses`", "## Complexity"):
+        assert section in text
+    # Every image the report links exists beside it.
+    for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
+        assert (report.parent / link).is_file(), link
+
+
+def test_every_promised_figure_and_table_file_exists_and_is_non_empty(report):
+    out = report.parent
+    for name in EXPECTED_FIGURES:
+        data = (out / f"{name}.png").read_bytes()
+        assert data.startswith(PNG_SIGNATURE), name
+        assert len(data) > 10_000, f"{name}.png is suspiciously small ({len(data)} bytes)"
+    for name in EXPECTED_TABLES:
+        for ext in ("csv", "tex", "md"):
+            path = out / f"{name}.{ext}"
+            assert path.stat().st_size > 0, path
+        latex = (out / f"{name}.tex").read_text()
+        assert "\\begin{tabular}" in latex and latex.rstrip().endswith("\\end{tabular}")
+    index = json.loads((out / "index.json").read_text())
+    listed = {item["name"] for item in index["items"]}
+    assert listed >= EXPECTED_FIGURES | EXPECTED_TABLES
+    figures = {i["name"]: i for i in index["items"] if i["kind"] == "figure"}
+    assert figures["dynamic_obstacles_convergence"]["paper_figure"] == "18b"
+    assert figures["dynamic_obstacles_manipulability_tasks"]["paper_figure"] == "21"
+
+
+def test_tables_are_the_summary_numbers_in_a_fixed_format(report, runs):
+    """Every number of the per-case table is the summary's, to the printed precision."""
+    summary = _read_csv(runs["track"] / "summary.csv")
+    table = _read_csv(report.parent / "dynamic_obstacles_summary.csv")
+    assert [row["method"] for row in table] == [row["method"] for row in summary]
+    pairs = {
+        "pos. max [mm]": ("pos_err_max_mm", 1.0),
+        "rot. mean [deg]": ("rot_err_mean_deg", 1.0),
+        "time median [us]": ("step_time_median_us", 1.0),
+        "min. clearance [mm]": ("min_clearance_m", 1e3),
+        "min. manipulability": ("manipulability_min", 1.0),
+    }
+    for printed, source in zip(table, summary, strict=True):
+        for title, (key, scale) in pairs.items():
+            expected = float(source[key]) * scale
+            assert float(printed[title]) == pytest.approx(expected, rel=1e-3, abs=0.051), title
+        assert printed["found"] == f"{100 * float(source['found_rate']):.1f}%"
+    table2 = {row["method"]: row for row in _read_csv(report.parent / "table2.csv")}
+    ik_han = table2["IK-HAN (ik-han)"]
+    assert ik_han["position [mm] paper"] == "0.731"
+    assert ik_han["time/step [ms] paper"] == "2.917"
+    assert float(ik_han["position [mm] measured"]) == pytest.approx(
+        float(summary[0]["pos_err_max_mm"]), rel=1e-3
+    )
+    # The mean time per step comes from the steps file, checked against numpy here.
+    steps = load_run(runs["track"]).steps["ik-han"]
+    assert float(ik_han["time/step mean [ms] measured"]) == pytest.approx(
+        1e3 * float(np.mean(steps["step_time_s"])), rel=1e-3
+    )
+    assert table2["IK-JPI (jpi)"]["position [mm] measured"] == "not run"
+    assert table2["dls"]["complexity measured"].startswith("n^")
+
+
+def test_a_number_changed_in_summary_csv_changes_the_tables(runs, tmp_path):
+    run = shutil.copytree(runs["track"], tmp_path / "run")
+    rows = _read_csv(run / "summary.csv")
+    rows[1]["pos_err_max_mm"] = "123.456789"  # dls
+    rows[0]["step_time_median_us"] = "98765.4321"  # ik-han
+    with (run / "summary.csv").open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+    report = write_report([run], tmp_path / "report")
+    table2 = {row["method"]: row for row in _read_csv(report.parent / "table2.csv")}
+    assert table2["dls"]["position [mm] measured"] == "123.5"
+    assert table2["IK-HAN (ik-han)"]["time/step median [ms] measured"] == "98.77"
+    summary = {
+        row["method"]: row for row in _read_csv(report.parent / "dynamic_obstacles_summary.csv")
+    }
+    assert summary["dls"]["pos. max [mm]"] == "123.5"
+    assert summary["ik-han"]["time median [us]"] == "98765.4"
+    text = report.read_text()
+    assert "| dls | – | 123.5 |" in text
+    assert "123.5" in (report.parent / "table2.tex").read_text()
+
+
+def test_a_run_without_ik_han_skips_its_figures_with_a_line(tmp_path):
+    run = write_tiny_run(
+        tmp_path / "run",
+        experiment="free_motion",
+        with_ik_han=False,
+        with_obstacles=False,
+        n_steps=12,
+    )
+    report = write_report([run], tmp_path / "report")
+    text = report.read_text()
+    for line in (
+        "convergence index (52) (paper Fig. 15): skipped",
+        "X2 activity: skipped",
+        "manipulability with X3 and X4: skipped",
+        "minimum clearance over time: skipped, the run has no obstacles",
+    ):
+        assert line in text
+    assert not (report.parent / "free_motion_convergence.png").exists()
+    assert (report.parent / "free_motion_configurations.png").stat().st_size > 10_000
+    table2 = {row["method"]: row for row in _read_csv(report.parent / "table2.csv")}
+    assert table2["IK-HAN (ik-han)"]["position [mm] measured"] == "not run"
+    assert "no dynamic-obstacles run was given" in text
+
+
+def test_two_reports_of_the_same_runs_are_identical(runs, report, tmp_path):
+    again = write_report([runs["track"], runs["solve"], runs["complexity"]], tmp_path / "again")
+    assert again.read_text() == report.read_text()
+    for name in EXPECTED_TABLES:
+        for ext in ("csv", "tex"):
+            assert (again.parent / f"{name}.{ext}").read_text() == (
+                report.parent / f"{name}.{ext}"
+            ).read_text()
+
+
+def test_incomplete_run_directories_are_refused_by_name(runs, tmp_path):
+    run = shutil.copytree(runs["track"], tmp_path / "interrupted")
+    (run / "summary.csv").unlink()
+    with pytest.raises(InvalidInputError, match="summary.csv is missing"):
+        write_report([run], tmp_path / "report")
+    with pytest.raises(InvalidInputError, match="does not exist"):
+        write_report([tmp_path / "nope"], tmp_path / "report")
+    with pytest.raises(InvalidInputError, match="at least one run directory"):
+        write_report([], tmp_path / "report")
+    bad = shutil.copytree(runs["track"], tmp_path / "bad")
+    (bad / "steps" / "dls.csv").write_text("step,t,q1\n0,0.1,abc\n")
+    with pytest.raises(InvalidInputError, match=r"dls\.csv: column 'q1' is not numeric"):
+        load_run(bad)
+
+
+def test_convergence_index_matches_a_direct_computation():
+    rng = np.random.default_rng(1)
+    rows = []
+    best = {}
+    for step in range(6):
+        values = np.sort(rng.uniform(0.0, 1.0, 5))[::-1]
+        if step == 2:
+            values[:] = 0.3  # already optimal in generation 0: c undefined
+        best[step] = values
+        rows += [(step, 0.1 * step, g, v) for g, v in enumerate(values)]
+    trace = {
+        "step": np.array([r[0] for r in rows], dtype=float),
+        "t": np.array([r[1] for r in rows]),
+        "generation": np.array([r[2] for r in rows], dtype=float),
+        "best_fitness": np.array([r[3] for r in rows]),
+    }
+    result = convergence_index(trace)
+    assert result.undefined == 1
+    for row, step in enumerate(result.steps):
+        values = best[int(step)]
+        if step == 2:
+            assert np.all(np.isnan(result.index[row]))
+            continue
+        for g in range(5):
+            expected = (values[g] - values[-1]) / (values[0] - values[-1])
+            assert result.index[row, g] == pytest.approx(expected, abs=1e-15)
+        assert result.index[row, 0] == 1.0 and result.index[row, -1] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("value", "style", "text", "latex"),
+    [
+        ("0.000123456", "sig4", "1.235e-04", r"$1.235\times 10^{-4}$"),
+        ("731.2", "sig4", "731.2", "731.2"),
+        ("123456.789", "f1", "123456.8", "123456.8"),
+        ("0.5", "pct", "50.0%", r"50.0\%"),
+        ("", "sig4", "", "--"),
+        ("-0.25", "f3", "-0.250", "$-0.250$"),
+        ("inf", "sig4", "inf", r"$\infty$"),
+        ("3.0", "int", "3", "3"),
+    ],
+)
+def test_number_formats_are_fixed(value, style, text, latex):
+    cell = number_cell(value, style)
+    assert cell.text == text
+    assert cell.tex == latex
+    if text and text not in ("inf",) and not text.endswith("%"):
+        assert math.isclose(float(cell.text), float(value), rel_tol=5e-4, abs_tol=5e-2)
