@@ -1,0 +1,142 @@
+"""``reproduce``: every experiment, the complexity study and the report, end to end.
+
+The end-to-end test needs the runner and the methods (another issue); until they are merged
+it skips with that reason. ``export_paper_figures`` is tested now on a report of tiny runs.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import re
+
+import pytest
+from rundir_fixture import write_tiny_run
+
+from ssrms_compare import ConfigError
+from ssrms_compare.report import write_report
+from ssrms_compare.reproduce import (
+    CASES,
+    PAPER_FIGS_FILES,
+    REGENERATE_COMMAND,
+    export_paper_figures,
+    reproduce,
+)
+
+HAS_RUNNER = importlib.util.find_spec("ssrms_compare.runner") is not None
+
+
+@pytest.mark.skipif(not HAS_RUNNER, reason="runner not merged yet")
+def test_reproduce_quick_end_to_end(tmp_path):
+    report = reproduce(tmp_path / "out", quick=True)
+    assert report == tmp_path / "out" / "report" / "report.md"
+    text = report.read_text(encoding="utf-8")
+    for case in CASES:
+        assert f"## Case `{case.name}`" in text, case.name
+    assert "## Complexity study" in text
+    assert "Measured on run `dynamic_obstacles`" in text
+    index = json.loads((report.parent / "index.json").read_text())
+    for item in index["items"]:
+        files = [item["file"]] if item["kind"] == "figure" else item["files"]
+        for name in files:
+            assert (report.parent / name).stat().st_size > 0, name
+    for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
+        assert (report.parent / link).stat().st_size > 10_000, link
+    # Table 2 has measured numbers for every method that ran in the dynamic-obstacles case.
+    with (report.parent / "table2.csv").open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    summary = (tmp_path / "out" / "runs" / "dynamic_obstacles").glob("**/summary.csv")
+    with next(iter(summary)).open(newline="") as handle:
+        methods = [row["method"] for row in csv.DictReader(handle)]
+    measured = [r for r in rows if r["position [mm] measured"] not in ("", "not run")]
+    assert len(measured) == len(methods)
+    timing = json.loads((tmp_path / "out" / "reproduce.json").read_text())
+    assert timing["quick"] is True and set(timing["wall_time_s"]) >= {"complexity", "report"}
+
+
+def test_export_paper_figures_copies_and_indexes_what_the_report_made(tmp_path):
+    run = write_tiny_run(tmp_path / "run", n_steps=20)
+    report = write_report([run], tmp_path / "report")
+    readme = export_paper_figures(report.parent, tmp_path / "paper_figs")
+    text = readme.read_text()
+    assert REGENERATE_COMMAND in text
+    made = {p.name for p in (tmp_path / "paper_figs").iterdir()} - {"README.md"}
+    for name in made:
+        source = PAPER_FIGS_FILES[name][0]
+        assert (tmp_path / "paper_figs" / name).read_bytes() == (
+            report.parent / source
+        ).read_bytes()
+        assert f"| `{name}` |" in text
+    assert "fig18b_dynamic_obstacles_convergence.png" in made
+    assert "fig21_dynamic_obstacles_manipulability.png" in made
+    assert "table2.tex" in made
+    # Free-motion figures were not produced by this report: listed as such, not copied.
+    assert "fig14ab_free_motion_configurations.png" not in made
+    assert "- `fig14ab_free_motion_configurations.png`" in text
+
+
+def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
+    """With a stand-in runner (tiny runs from the fixture): configs, layout, report, timing."""
+    import sys
+    import types
+
+    from ssrms_compare import reproduce as module
+    from ssrms_compare.complexity import ComplexitySettings
+
+    calls = []
+
+    def run_experiment(config, out_dir, methods=None, seed=None, jobs=1, progress=False):
+        calls.append(config)
+        return write_tiny_run(out_dir / "run-0", experiment=config.stem, n_steps=10)
+
+    monkeypatch.setitem(
+        sys.modules, "ssrms_compare.runner", types.SimpleNamespace(run_experiment=run_experiment)
+    )
+    cases = (module.ReproduceCase("free_motion", ""), module.ReproduceCase("dynamic_obstacles", ""))
+    monkeypatch.setattr(module, "CASES", cases)
+    tiny = ComplexitySettings(
+        particles=(5,),
+        iterations=(5, 10),
+        dofs=(7, 10),
+        dof_methods=("dls",),
+        timed_steps=3,
+        warmup_steps=1,
+        min_timed_steps=2,
+    )
+    study = module.run_complexity_study
+    monkeypatch.setattr(module, "run_complexity_study", lambda out, quick=False: study(out, tiny))
+    experiments = tmp_path / "experiments"
+    (experiments / "quick").mkdir(parents=True)
+    for case in cases:
+        (experiments / f"{case.name}.toml").write_text("")
+    (experiments / "quick" / "free_motion.toml").write_text("")
+    report = module.reproduce(
+        tmp_path / "out",
+        quick=True,
+        experiments_dir=experiments,
+        paper_figs_dir=tmp_path / "paper_figs",
+    )
+    assert calls == [
+        experiments / "quick" / "free_motion.toml",
+        experiments / "dynamic_obstacles.toml",
+    ]
+    text = report.read_text()
+    assert "## Case `free_motion`" in text and "## Case `dynamic_obstacles`" in text
+    assert "## Complexity study" in text
+    timing = json.loads((tmp_path / "out" / "reproduce.json").read_text())
+    assert set(timing["wall_time_s"]) == {
+        "free_motion",
+        "dynamic_obstacles",
+        "complexity",
+        "report",
+        "total",
+    }
+    assert (tmp_path / "paper_figs" / "fig14ab_free_motion_configurations.png").is_file()
+    assert (
+        "These files come from `--quick` runs"
+        in (tmp_path / "paper_figs" / "README.md").read_text()
+    )
+    (experiments / "dynamic_obstacles.toml").unlink()
+    with pytest.raises(ConfigError, match=r"dynamic_obstacles\.toml' does not exist"):
+        module.reproduce(tmp_path / "again", quick=True, experiments_dir=experiments)
