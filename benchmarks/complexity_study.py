@@ -1,0 +1,59 @@
+"""Benchmark: the complexity study (paper Section V-C-2), printed as medians with the machine.
+
+Usage (from the repository root)::
+
+    PYTHONPATH=$PWD python benchmarks/complexity_study.py [--quick] [--out DIR]
+
+Writes the study to DIR (default ``runs/complexity``) and prints the median time per step of
+every measured point, the fitted log-log slopes and one verdict per method.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+
+from ssrms_compare.complexity import (
+    agreement_sentences,
+    load_complexity,
+    machine_info,
+    run_complexity_study,
+)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="the small grid of reproduce --quick")
+    parser.add_argument("--out", default=None, help="results directory (default: a temp dir)")
+    args = parser.parse_args()
+    out = args.out or tempfile.mkdtemp(prefix="complexity-")
+    machine = machine_info()
+    print(f"machine: {machine['cpu']}, {machine['cores']} cores, Python {machine['python']}")
+    results = load_complexity(run_complexity_study(out, quick=args.quick))
+    for note in results.notes:
+        print(f"note: {note}")
+    if results.swarm:
+        print("\nIK-HAN, median time per step [us] (particles x iterations):")
+        for row in results.swarm:
+            print(
+                f"  {int(row['particles']):3d} x {int(row['iterations']):3d}: "
+                f"{1e6 * row['step_time_median_s']:10.1f}  ({int(row['n_steps'])} steps)"
+            )
+    for method in results.dof_methods():
+        print(f"\n{method}, median time per step [us] against DOF:")
+        for row in results.dof:
+            if row["method"] == method:
+                print(
+                    f"  n = {int(row['dof']):3d}: {1e6 * row['step_time_median_s']:8.1f}  "
+                    f"(p25 {1e6 * row['step_time_p25_s']:.1f}, p75 "
+                    f"{1e6 * row['step_time_p75_s']:.1f}, iterations "
+                    f"{row['iterations_median']:g})"
+                )
+    print()
+    for sentence in agreement_sentences(results).values():
+        print(sentence)
+    print(f"\nresults in {out}")
+
+
+if __name__ == "__main__":
+    main()
