@@ -72,7 +72,7 @@ class ObstacleSphere:
 # ---------------------------------------------------------------------- plumbing
 def new_figure(width_in: float = 7.0, height_in: float = 4.5) -> Figure:
     """A figure with constrained layout and an Agg canvas (no pyplot)."""
-    fig = Figure(figsize=(width_in, height_in), layout="constrained")
+    fig = Figure(figsize=(width_in, height_in), dpi=_DPI, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
@@ -81,7 +81,7 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
     """Save ``fig`` as PNG at a fixed resolution; returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=_DPI, format="png", metadata={"Software": None})
+    fig.savefig(path, dpi="figure", format="png", metadata={"Software": None})
     return path
 
 
@@ -226,7 +226,10 @@ def _draw_configurations(
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     if title:
-        ax.set_title(title)
+        # Inside the axes area: a 3-D axes' own title sits at the very edge of its cell and
+        # constrained layout does not always leave room for it.
+        ax.text2D(0.5, 0.99, title, transform=ax.transAxes, ha="center", va="top",
+                  fontsize="large")
     return handles
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
+from matplotlib.image import imread
 
 from ssrms_compare import figures
 
@@ -23,14 +24,15 @@ def _arm_points(robot, q):
 
 def _builders(ssrms):
     q = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
-    arms = [_arm_points(ssrms, q + s * 0.2) for s in (0.0, 0.5, 1.0)]
+    times = np.linspace(0.0, 10.0, 7)  # 7 snapshots: a two-row legend, as in the report
+    arms = [_arm_points(ssrms, q + 0.02 * t) for t in times]
     obstacles = [figures.ObstacleSphere((-1.0, 0.5, 1.0), 0.2, "b1")]
     c = np.exp(-0.4 * np.arange(16))[None, :] * RNG.uniform(0.5, 1.0, (30, 1))
     c[:, -1] = 0.0
     methods = ("ik-han", "dls", "qp (daqp)")
     return {
         "configurations": lambda: figures.configurations_figure(
-            arms, [0.0, 5.0, 10.0], obstacles, target_path_m=arms[0][-1:] + 0.0, method="ik-han"
+            arms, times, obstacles, target_path_m=np.array([a[-1] for a in arms]), method="ik-han"
         ),
         "eo_joints": lambda: figures.eo_joints_figure(
             T, np.tile([0.0, 0.6, 0.8], (101, 1)), RNG.normal(size=(101, 7))
@@ -116,6 +118,19 @@ def test_labels_have_units_and_nothing_is_clipped(built, name, tmp_path):
     fig = built[name]
     path = figures.save_figure(fig, tmp_path / f"{name}.png")
     assert path.read_bytes().startswith(b"\x89PNG") and path.stat().st_size > 5_000
+    # What is drawn fits: nothing but white background touches the border of the saved PNG
+    # (a clipped label leaves ink on the edge), and every axes with its ticks and labels, the
+    # legends and the title lie inside the canvas.
+    image = imread(path)[:, :, :3]
+    border = np.concatenate(
+        [
+            image[:2].reshape(-1, 3),
+            image[-2:].reshape(-1, 3),
+            image[:, :2].reshape(-1, 3),
+            image[:, -2:].reshape(-1, 3),
+        ]
+    )
+    assert border.min() > 0.97, f"{name}: something is drawn on the edge of the image"
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     bounds = fig.bbox
