@@ -228,8 +228,7 @@ def _draw_configurations(
     if title:
         # Inside the axes area: a 3-D axes' own title sits at the very edge of its cell and
         # constrained layout does not always leave room for it.
-        ax.text2D(0.5, 0.99, title, transform=ax.transAxes, ha="center", va="top",
-                  fontsize="large")
+        ax.text2D(0.5, 0.99, title, transform=ax.transAxes, ha="center", va="top", fontsize="large")
     return handles
 
 
