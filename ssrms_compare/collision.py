@@ -165,8 +165,18 @@ class ClearanceQuery:
         return Clearance(min(p.distance_m for p in pairs), tuple(pairs))
 
     def min_distance(self, q: np.ndarray) -> float:
-        """Only the minimum distance [m] (``inf`` without obstacles)."""
-        return self(q).min_distance_m
+        """Only the minimum distance [m] (``inf`` without obstacles).
+
+        The same ``pinocchio.computeDistances`` call as :meth:`__call__`, without building the
+        per-pair results (about 10 times faster; the runner calls it once per step).
+        """
+        q = self.robot.check_q(q)
+        if not self.obstacles:
+            return math.inf
+        pin.computeDistances(
+            self.robot.model, self._data, self.geometry_model, self.geometry_data, q
+        )
+        return float(min(result.min_distance for result in self.geometry_data.distanceResults))
 
 
 def segment_point_distance(

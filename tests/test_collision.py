@@ -79,3 +79,15 @@ def test_no_obstacles_gives_infinite_clearance(ssrms):
 def test_bad_obstacle_is_a_clear_error(kwargs, message):
     with pytest.raises(InvalidInputError, match=message):
         SphereObstacle(**kwargs)
+
+
+def test_min_distance_equals_the_full_query(ssrms, rng):
+    obstacles = [
+        SphereObstacle((-1.2297, 0.1267, -1.205), 0.0, "b1"),
+        SphereObstacle((0.8, 0.5, 1.0), 0.3, "b3"),
+    ]
+    query = ClearanceQuery(ssrms, obstacles)
+    for _ in range(50):
+        q = rng.uniform(-3, 3, 7)
+        assert query.min_distance(q) == query(q).min_distance_m
+    assert ClearanceQuery(ssrms, ()).min_distance(np.zeros(7)) == np.inf
