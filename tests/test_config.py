@@ -1,0 +1,346 @@
+"""Experiment configs: the shipped files, and one clear line for every kind of bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+import pytest
+
+from ssrms_compare import ConfigError, pose_from_paper
+from ssrms_compare.config import (
+    PAPER_THETA_INI,
+    CircleConfig,
+    HoldConfig,
+    LineConfig,
+    config_to_dict,
+    load_config,
+)
+from ssrms_compare.methods import method as method_module
+
+REPO = Path(__file__).resolve().parents[1]
+EXPERIMENTS = REPO / "experiments"
+PAPER_CASES = ("free_motion", "dynamic_obstacles", "static_obstacles")
+
+
+# ---------------------------------------------------------------------- IK-HAN stand-in
+@dataclasses.dataclass(frozen=True)
+class _IkHanOptions:
+    """The options of IK-HAN as docs/results_format.md fixes them (for loading configs only)."""
+
+    particles: int = 15
+    iterations: int = 15
+    inertia: float = 0.79
+    cognitive: float = 1.532
+    social: float = 1.49
+    weights: tuple[float, ...] = (0.09, 0.89, 0.01, 0.009)
+    tasks: tuple[str, ...] = ("X1", "X3", "X4")
+    obstacle_model: str = "exact"
+    collision_distance_m: float = 0.11325
+    safety_margin_m: float = 0.05
+    seed: int = 0
+
+
+def _stand_in(method_name: str) -> type:
+    class IkHanStandIn(method_module.IKMethod):
+        name: ClassVar[str] = method_name
+        description: ClassVar[str] = "stand-in so that configs naming IK-HAN load; cannot run"
+        Options: ClassVar[type] = _IkHanOptions
+
+        def _step(self, target, dt, q_prev):
+            raise AssertionError("the IK-HAN stand-in cannot run")
+
+        _solve = _step
+
+    return IkHanStandIn
+
+
+@pytest.fixture()
+def paper_methods(monkeypatch):
+    """Configs of the paper cases name ``ik-han``: until it lands, register a stand-in.
+
+    The stand-in only lets ``load_config`` validate the ``[options.ik-han]`` tables against
+    the options of the contract; once IK-HAN is registered this fixture changes nothing.
+    """
+    registered = method_module.method_names()
+    for name in ("ik-han", "ik-han-grid"):
+        if name not in registered:
+            monkeypatch.setitem(method_module._REGISTRY, name, _stand_in(name))
+
+
+# ---------------------------------------------------------------------- shipped configs
+def test_free_motion_config(paper_methods):
+    config = load_config(EXPERIMENTS / "free_motion.toml")
+    assert (config.name, config.robot, config.mode, config.methods) == (
+        "free_motion",
+        "ssrms",
+        "track",
+        "all",
+    )
+    assert config.check_reachability
+    assert config.trajectory.dt_s == 0.1 and config.trajectory.n_steps == 1000
+    line, hold = config.trajectory.segments
+    assert isinstance(line, LineConfig) and line.end_s == 35.0
+    assert isinstance(hold, HoldConfig) and hold.end_s == 100.0
+    assert config.start.q_ref == PAPER_THETA_INI and config.start.q0 is None
+    # The printed quaternions are normalised: the same rotation, norm 1 to rounding.
+    for printed, stored in (
+        ([0.5969, 0.4214, -1.7, 0.0, 0.53, -0.848, 0.0], config.start.pose),
+        ([0.625, 0.255, -3.422, 0.0, 0.5299, -0.848, 0.0], line.to),
+    ):
+        assert np.linalg.norm(stored[3:]) == pytest.approx(1.0, abs=1e-15)
+        np.testing.assert_allclose(stored[:3], printed[:3], rtol=0, atol=0)
+        np.testing.assert_allclose(
+            pose_from_paper(stored).rotation,
+            pose_from_paper(printed, normalize=True).rotation,
+            atol=1e-15,
+        )
+    assert config.obstacles == ()
+    assert config.options_for("ik-han") == {"tasks": ["X1", "X3", "X4"]}
+
+
+def test_dynamic_obstacles_config(paper_methods):
+    config = load_config(EXPERIMENTS / "dynamic_obstacles.toml")
+    assert config.trajectory.n_steps == 2000
+    line, circle = config.trajectory.segments
+    assert isinstance(line, LineConfig) and line.to is None and line.end_s == 24.9
+    assert isinstance(circle, CircleConfig)
+    assert (circle.center_m, circle.cos_axis_m, circle.sin_axis_m) == (
+        (0.826, 0.0, -2.7398),
+        (-0.176, 0.0, -0.0176),
+        (0.0, -0.1769, 0.0),
+    )
+    assert circle.angular_rate_rad_s == 0.0088
+    np.testing.assert_allclose(
+        circle.normal, np.array([-0.0995, 0, -0.995]) / np.hypot(0.0995, 0.995), atol=1e-15
+    )
+    assert [(ob.name, ob.center_m, ob.radius_m) for ob in config.obstacles] == [
+        ("b1", (-1.2297, 0.1267, -1.205), 0.0),
+        ("b2", (-1.5297, 0.1067, -1.505), 0.0),
+    ]
+    assert config.safety.collision_distance_m == pytest.approx(0.2265 / 2, abs=1e-15)
+    assert config.safety.safety_margin_m == 0.05
+    assert config.options_for("ik-han")["tasks"] == ["X1", "X2", "X3", "X4"]
+
+
+def test_solve_and_panda_configs():
+    full = load_config(EXPERIMENTS / "random_poses.toml")
+    quick = load_config(EXPERIMENTS / "random_poses_quick.toml")
+    for config in (full, quick):
+        assert config.mode == "solve" and config.start is None and config.trajectory is None
+        assert config.poses.q_seed == PAPER_THETA_INI
+        assert config.poses.position_tolerance_m == 1e-6
+        assert config.poses.rotation_tolerance_rad == 1e-6
+    assert (full.poses.count, quick.poses.count) == (10000, 200)
+    panda = load_config(EXPERIMENTS / "panda_generality.toml")
+    assert panda.robot == "panda" and panda.methods == "all"
+    assert panda.trajectory.n_steps == 200
+
+
+def test_every_shipped_config_loads(paper_methods):
+    paths = sorted(EXPERIMENTS.glob("*.toml"))
+    assert {p.stem for p in paths} >= {*PAPER_CASES, "random_poses", "panda_generality"}
+    for path in paths:
+        config = load_config(path)
+        assert config.description, path
+        json.dumps(config_to_dict(config))  # the manifest's "config" is plain JSON
+
+
+# ---------------------------------------------------------------------- bad input
+MINIMAL = """
+[experiment]
+methods = ["dls"]
+
+[start]
+q0 = [0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2]
+
+[trajectory]
+dt_s = 0.1
+
+[[trajectory.segments]]
+kind = "hold"
+end_s = 1.0
+"""
+
+
+def write(tmp_path, text, name="case.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def error_of(tmp_path, text) -> str:
+    path = write(tmp_path, text)
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path}: "), message
+    return message
+
+
+def test_minimal_config_and_its_defaults(tmp_path):
+    config = load_config(write(tmp_path, MINIMAL, "my_case.toml"))
+    assert config.name == "my_case"
+    assert config.methods == ("dls",)
+    assert config.seed == 0 and not config.check_reachability
+    assert config.safety.collision_distance_m == pytest.approx(0.11325)
+    assert config.start.wrap_to_pi
+
+
+@pytest.mark.parametrize(
+    ("edit", "expected"),
+    [
+        (("dt_s = 0.1", "dt_s = 0.1\ndtt = 3"), r"unknown key 'trajectory\.dtt' \(valid keys"),
+        (("[experiment]", "[experiment]\nrobt = 1"), r"unknown key 'experiment\.robt'"),
+        (("[experiment]", "[extra]\n[experiment]"), r"unknown key 'extra'"),
+        (
+            ('kind = "hold"', 'kind = "hold"\nto = 3'),
+            r"unknown key 'trajectory\.segments\[0\]\.to'",
+        ),
+        (
+            ("dt_s = 0.1", 'dt_s = "fast"'),
+            r"key 'trajectory\.dt_s' must be a number > 0 \[s\], got \"fast\"",
+        ),
+        (
+            ("dt_s = 0.1", "dt_s = -0.1"),
+            r"key 'trajectory\.dt_s' must be a number > 0 \[s\], got -0\.1",
+        ),
+        (("dt_s = 0.1", "dt_s = true"), r"key 'trajectory\.dt_s' must be a number .* got true"),
+        (
+            ('methods = ["dls"]', 'methods = ["dls", "foo"]'),
+            r"key 'experiment\.methods': unknown method 'foo'; known methods: .*dls",
+        ),
+        (
+            ('methods = ["dls"]', 'methods = "some"'),
+            r"key 'experiment\.methods' must be \"all\" or a non-empty list",
+        ),
+        (
+            ('methods = ["dls"]', 'methods = ["dls"]\nseed = -1'),
+            r"key 'experiment\.seed' must be an integer >= 0, got -1",
+        ),
+        (
+            ('methods = ["dls"]', 'methods = ["dls"]\nmode = "walk"'),
+            r"key 'experiment\.mode' must be one of track, solve, got \"walk\"",
+        ),
+        (
+            ('methods = ["dls"]', 'methods = ["dls"]\nrobot = "ur5"'),
+            r"key 'experiment\.robot' must be one of ssrms, panda, got \"ur5\"",
+        ),
+        (
+            ("end_s = 1.0", "end_s = 1.05"),
+            r"key 'trajectory\.segments\[0\]\.end_s' must be a multiple of dt_s",
+        ),
+        (
+            ('kind = "hold"', 'kind = "spiral"'),
+            r"key 'trajectory\.segments\[0\]\.kind' must be one of line, hold, circle, "
+            r"got \"spiral\"",
+        ),
+        (
+            ("q0 = [0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2]", "q0 = [0.3, 1.0]"),
+            r"key 'start\.q0' must be a list of 7 numbers \[rad\], got \[0\.3, 1\.0\]",
+        ),
+        (
+            (
+                "q0 = [0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2]",
+                "pose = [0, 0, 0, 1.1, 0, 0, 0]\nq0 = [0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2]",
+            ),
+            r"key 'start\.pose' must be a pose .* got \[0, 0, 0, 1\.1, 0, 0, 0\] \(.*norm 1\.1",
+        ),
+        (
+            ("q0 = [0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2]", "pose = [0, 0, 0, 1, 0, 0, 0]"),
+            r"key 'start\.q_ref' has 'pose' but neither 'q0' nor 'q_ref'",
+        ),
+        (
+            ("q0 = [0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2]", "wrap_to_pi = false"),
+            r"key 'start' needs 'q0', or 'pose' and 'q_ref'",
+        ),
+        (
+            ("[trajectory]", "[poses]\ncount = 3\n[trajectory]"),
+            r"key 'poses' is not used in track mode",
+        ),
+        (
+            ("[start]", "[options.dls]\ndampng = 1e-3\n[start]"),
+            r"key 'options\.dls': dls: unknown option\(s\) \['dampng'\]; valid options",
+        ),
+        (
+            ("[start]", "[options.dls]\nmax_iterations = 'ten'\n[start]"),
+            r"key 'options\.dls': dls: option 'max_iterations' must be an integer, got 'ten'",
+        ),
+        (
+            ("[start]", "[options.dls]\nstep_size = 3.0\n[start]"),
+            r"key 'options\.dls': dls: step_size must be in \(0, 1\], got 3\.0",
+        ),
+        (
+            ("[start]", "[options.nope]\nx = 1\n[start]"),
+            r"key 'options\.nope': unknown method 'nope'",
+        ),
+        (
+            ("[start]", "[[obstacles]]\ncenter_m = [0, 0, 0]\nradius_m = -1.0\n[start]"),
+            r"key 'obstacles\[0\]\.radius_m' must be a number >= 0 \[m\], got -1\.0",
+        ),
+        (
+            ("[start]", "[[obstacles]]\ncenter_m = [0, 0]\nradius_m = 1.0\n[start]"),
+            r"key 'obstacles\[0\]\.center_m' must be a list of 3 numbers \[m\], got \[0, 0\]",
+        ),
+        (
+            (
+                "[start]",
+                '[[obstacles]]\nname = "a"\ncenter_m = [0, 0, 0]\nradius_m = 1.0\n'
+                '[[obstacles]]\nname = "a"\ncenter_m = [1, 0, 0]\nradius_m = 1.0\n[start]',
+            ),
+            r"key 'obstacles\[1\]\.name' must be unique, got \"a\"",
+        ),
+        (
+            ("[start]", "[safety]\nsafety_margin_m = 'x'\n[start]"),
+            r"key 'safety\.safety_margin_m' must be a number >= 0 \[m\], got \"x\"",
+        ),
+        (
+            ('[[trajectory.segments]]\nkind = "hold"\nend_s = 1.0\n', "segments = []\n"),
+            r"key 'trajectory\.segments' must be a non-empty array of tables",
+        ),
+    ],
+)
+def test_bad_input_is_one_line_naming_file_key_and_value(tmp_path, edit, expected):
+    old, new = edit
+    assert old in MINIMAL
+    message = error_of(tmp_path, MINIMAL.replace(old, new, 1))
+    assert re.search(expected, message), message
+
+
+def test_malformed_toml_names_the_line(tmp_path):
+    message = error_of(tmp_path, MINIMAL.replace("dt_s = 0.1", "dt_s = = 0.1"))
+    assert "malformed TOML" in message and "line 9" in message
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ConfigError, match=r"nothere\.toml: config file not found"):
+        load_config(tmp_path / "nothere.toml")
+
+
+def test_segment_checks(tmp_path):
+    two_segments = MINIMAL + '\n[[trajectory.segments]]\nkind = "hold"\nend_s = 0.5\n'
+    message = error_of(tmp_path, two_segments)
+    assert "key 'trajectory.segments[1].end_s' must be later than the previous" in message
+    line_without_to = MINIMAL.replace('kind = "hold"', 'kind = "line"')
+    message = error_of(tmp_path, line_without_to)
+    assert "key 'trajectory.segments[0].to' is missing" in message
+    circle = MINIMAL.replace(
+        'kind = "hold"',
+        'kind = "circle"\ncenter_m = [0, 0, 0]\ncos_axis_m = [1, 0, 0]\nsin_axis_m = [0, 1, 0]\n'
+        "angular_rate_rad_s = 0.1\nnormal = [0, 0, 1]\norientation = [1, 0, 0, 0]",
+    )
+    assert "has both 'normal' and 'orientation'" in error_of(tmp_path, circle)
+
+
+def test_panda_cannot_check_reachability(tmp_path):
+    text = MINIMAL.replace(
+        'methods = ["dls"]', 'methods = ["dls"]\nrobot = "panda"\ncheck_reachability = true'
+    )
+    assert "key 'experiment.check_reachability' must be false for robot 'panda'" in error_of(
+        tmp_path, text
+    )
