@@ -1,61 +1,365 @@
 """The ``ssrms-compare`` command line (argparse subcommands).
 
-Every error the toolkit raises on purpose is printed as one line on stderr with exit code 2.
+``run``, ``table``, ``list``, ``fk``, ``ik``, ``report`` and ``reproduce``; ``--help`` on each.
+Every bad input - a malformed or invalid config, an unknown method, a bad number - is one line
+on stderr (``ssrms-compare: error: ...``) with exit code 2 and no traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
+import math
 import sys
+import tomllib
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 
-from ssrms_compare.errors import SsrmsCompareError
+from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "experiment_dirs", "find_experiment", "main"]
+
+PROG = "ssrms-compare"
+#: The paper's theta_ini [rad]: the default seed of ``ik`` on the SSRMS arm.
+THETA_INI = (0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45)
+#: example-robot-data's q0 of the Panda [rad]: the default seed of ``ik --robot panda``.
+PANDA_Q0 = (0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398)
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (and exit code 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{PROG}: error: {self.prog}: {message} (see '{self.prog} --help')\n")
+
+
+# ---------------------------------------------------------------------- experiments
+def experiment_dirs() -> list[Path]:
+    """Where experiment configs are looked up: ``./experiments``, then the checkout's."""
+    candidates = [Path.cwd() / "experiments", Path(__file__).resolve().parents[1] / "experiments"]
+    found: list[Path] = []
+    for candidate in candidates:
+        if candidate.is_dir() and all(candidate.resolve() != f.resolve() for f in found):
+            found.append(candidate)
+    return found
+
+
+def find_experiment(name_or_path: str) -> Path:
+    """A config path: the path itself if it exists, else ``<experiments dir>/<name>.toml``."""
+    path = Path(name_or_path)
+    if path.is_file() or path.suffix == ".toml" or "/" in name_or_path:
+        return path
+    for directory in experiment_dirs():
+        candidate = directory / f"{name_or_path}.toml"
+        if candidate.is_file():
+            return candidate
+    known = sorted({p.stem for d in experiment_dirs() for p in d.glob("*.toml")})
+    raise InvalidInputError(
+        f"no config file or experiment named {name_or_path!r}; experiments: "
+        f"{', '.join(known) or 'none found'}"
+    )
+
+
+def _describe(path: Path) -> str:
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError):
+        return "(malformed TOML)"
+    experiment = data.get("experiment", {})
+    return str(experiment.get("description", "")) if isinstance(experiment, dict) else ""
+
+
+# ---------------------------------------------------------------------- commands
 def _cmd_list(args: argparse.Namespace) -> int:
     from ssrms_compare.methods import method_descriptions
 
+    del args  # Unused: no options.
     print("methods:")
     for name, description in method_descriptions().items():
         print(f"  {name:<14} {description}")
+    for directory in experiment_dirs():
+        print(f"experiments ({directory}):")
+        for path in sorted(directory.glob("*.toml")):
+            print(f"  {path.stem:<20} {_describe(path)}")
     return 0
+
+
+def _robot(name: str):
+    from ssrms_compare.runner import load_robot
+
+    return load_robot(name)
 
 
 def _cmd_fk(args: argparse.Namespace) -> int:
     from ssrms_compare.poses import pose_to_paper
-    from ssrms_compare.robot import load_ssrms
 
-    robot = load_ssrms()
+    robot = _robot(args.robot)
     q = robot.check_q(np.array(args.q, dtype=float), "q")
     pose = pose_to_paper(robot.fk(q))
     if args.json:
-        print(json.dumps({"q": q.tolist(), "pose": pose.tolist()}))
+        print(json.dumps({"robot": robot.name, "q": q.tolist(), "pose": pose.tolist()}))
     else:
         print("position [m]:         " + " ".join(f"{v:.9f}" for v in pose[:3]))
         print("quaternion (w x y z): " + " ".join(f"{v:.9f}" for v in pose[3:]))
     return 0
 
 
+def _cmd_ik(args: argparse.Namespace) -> int:
+    from ssrms_compare.methods import make_method, method_names
+    from ssrms_compare.poses import orientation_error, pose_from_paper, position_error
+
+    robot = _robot(args.robot)
+    method_name = args.method
+    if method_name is None:
+        method_name = "ik-han" if "ik-han" in method_names() and robot.is_ssrms else "dls"
+    target = pose_from_paper(args.pose, "--pose", normalize=True)
+    default_seed = THETA_INI if robot.is_ssrms else PANDA_Q0
+    seed = robot.check_q(np.array(args.seed_q or default_seed, dtype=float), "--seed-q")
+    method = make_method(method_name, robot)
+    result = method.solve(target, seed)
+    reached = robot.fk(result.q)
+    pos_err = position_error(target, reached)
+    rot_err = orientation_error(target, reached)
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "method": method_name,
+                    "robot": robot.name,
+                    "found": bool(result.found),
+                    "q": np.asarray(result.q).tolist(),
+                    "iterations": int(result.iterations),
+                    "solve_time_s": float(result.solve_time_s),
+                    "pos_err_xyz_m": pos_err.tolist(),
+                    "pos_err_m": float(np.linalg.norm(pos_err)),
+                    "rot_err_rad": float(rot_err),
+                }
+            )
+        )
+    else:
+        print(f"method:            {method_name} ({robot.name})")
+        print(
+            f"found:             {'yes' if result.found else 'no'} "
+            f"({result.iterations} iterations, {result.solve_time_s * 1e6:.0f} us)"
+        )
+        print("q [rad]:           " + " ".join(f"{v:.9f}" for v in result.q))
+        print(
+            f"position error:    {np.linalg.norm(pos_err):.3e} m  "
+            f"(x y z: {' '.join(f'{v:.3e}' for v in pos_err)})"
+        )
+        print(f"orientation error: {rot_err:.3e} rad ({math.degrees(rot_err):.3e} deg)")
+    return 0 if result.found else 1
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from ssrms_compare.results import format_table, read_summary
+    from ssrms_compare.runner import execute_plan, plan_experiment
+
+    path = find_experiment(args.config)
+    methods = None
+    if args.methods is not None:
+        methods = [name.strip() for name in args.methods.split(",") if name.strip()]
+    plan = plan_experiment(path, methods=methods, seed=args.seed)
+    for warning in plan.warnings:
+        print(f"{PROG}: warning: {warning}", file=sys.stderr)
+    out = Path(args.out) if args.out is not None else Path("runs") / plan.config.name
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress)
+    print(format_table(read_summary(run_dir), "md"))
+    print(f"run directory: {run_dir}")
+    return 0
+
+
+def _cmd_table(args: argparse.Namespace) -> int:
+    from ssrms_compare.results import format_table, read_summary
+
+    print(format_table(read_summary(Path(args.run)), args.format))
+    return 0
+
+
+def _optional(module: str, function: str) -> Any:
+    """``module.function``, or a clear error when the module is not in this installation."""
+    try:
+        loaded = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name != module:
+            raise
+        loaded = None
+    found = getattr(loaded, function, None)
+    if found is None:
+        raise InvalidInputError(
+            f"{module}.{function} is not available in this installation (the module is missing)"
+        )
+    return found
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    write_report = _optional("ssrms_compare.report", "write_report")
+    for run in args.runs:
+        if not Path(run).is_dir():
+            raise InvalidInputError(f"run directory not found: {run!r}")
+    print(write_report([Path(run) for run in args.runs], Path(args.out)))
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    reproduce = _optional("ssrms_compare.reproduce", "reproduce")
+    print(reproduce(Path(args.out), args.quick))
+    return 0
+
+
+# ---------------------------------------------------------------------- the parser
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
+    return value
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
-    parser = argparse.ArgumentParser(
-        prog="ssrms-compare",
+    parser = _Parser(
+        prog=PROG,
         description="IK-HAN and baseline IK methods for SSRMS-type 7-DOF arms, compared.",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = parser.add_subparsers(
+        dest="command", required=True, metavar="COMMAND", parser_class=_Parser
+    )
 
-    p_list = sub.add_parser("list", help="list the IK methods (and experiments)")
+    p_run = sub.add_parser(
+        "run",
+        help="run an experiment config and write a run directory",
+        description="Run every method of an experiment on the same waypoints and write "
+        "manifest.json, summary.csv, waypoints.csv and steps/<method>.csv.",
+    )
+    p_run.add_argument("config", help="a TOML config, or the name of one in experiments/")
+    p_run.add_argument("--methods", metavar="A,B", help="run these methods (comma separated)")
+    p_run.add_argument("--out", metavar="DIR", help="run directory (default: runs/<experiment>)")
+    p_run.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="methods run at once in a process pool (default 1: one after the other, "
+        "which keeps the timings clean)",
+    )
+    p_run.add_argument("--seed", type=_non_negative_int, metavar="S", help="override the seed")
+    progress = p_run.add_mutually_exclusive_group()
+    progress.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=None,
+        help="draw a progress bar on stderr (default: when stderr is a terminal)",
+    )
+    progress.add_argument(
+        "--no-progress", dest="progress", action="store_false", help="no progress bar"
+    )
+    p_run.set_defaults(func=_cmd_run)
+
+    p_table = sub.add_parser(
+        "table",
+        help="print the summary of a run as a table",
+        description="The key columns of RUN/summary.csv as Markdown, CSV (full precision) "
+        "or LaTeX.",
+    )
+    p_table.add_argument("run", metavar="RUN", help="a run directory")
+    p_table.add_argument("--format", choices=("md", "csv", "latex"), default="md")
+    p_table.set_defaults(func=_cmd_table)
+
+    p_list = sub.add_parser(
+        "list",
+        help="list the IK methods and the experiments",
+        description="Every registered IK method with its description, and the experiment "
+        "configs found in ./experiments and in the checkout.",
+    )
     p_list.set_defaults(func=_cmd_list)
 
-    p_fk = sub.add_parser("fk", help="forward kinematics of the SSRMS arm")
-    p_fk.add_argument("q", nargs=7, type=float, metavar="q", help="joint angles q1..q7 [rad]")
+    robots = ("ssrms", "panda")
+    p_fk = sub.add_parser(
+        "fk",
+        help="forward kinematics of the tool",
+        description="Tool pose [x y z | qw qx qy qz] of a configuration.",
+    )
+    p_fk.add_argument("q", nargs=7, type=_finite, metavar="q", help="joint angles q1..q7 [rad]")
+    p_fk.add_argument("--robot", choices=robots, default="ssrms")
     p_fk.add_argument("--json", action="store_true", help="print JSON")
     p_fk.set_defaults(func=_cmd_fk)
+
+    p_ik = sub.add_parser(
+        "ik",
+        help="inverse kinematics of one pose",
+        description="Solve one tool pose from a seed configuration and print q, found and the "
+        "pose errors. Exit code 1 when the method finds no solution.",
+    )
+    p_ik.add_argument(
+        "--pose",
+        nargs=7,
+        type=_finite,
+        required=True,
+        metavar=("X", "Y", "Z", "QW", "QX", "QY", "QZ"),
+        help="target position [m] and quaternion (scalar first; normalised when within 1e-3)",
+    )
+    p_ik.add_argument(
+        "--method", metavar="NAME", help="method (default: ik-han when installed, else dls)"
+    )
+    p_ik.add_argument(
+        "--seed-q",
+        nargs=7,
+        type=_finite,
+        metavar="Q",
+        help="seed configuration [rad] (default: the paper's theta_ini; the Panda's q0)",
+    )
+    p_ik.add_argument("--robot", choices=robots, default="ssrms")
+    p_ik.add_argument("--json", action="store_true", help="print JSON")
+    p_ik.set_defaults(func=_cmd_ik)
+
+    p_report = sub.add_parser(
+        "report",
+        help="write a report (tables, figures) from run directories",
+        description="Write report.md with its tables and figures from one or more runs.",
+    )
+    p_report.add_argument("runs", nargs="+", metavar="RUN", help="run directories")
+    p_report.add_argument("--out", metavar="DIR", default="report", help="default: report")
+    p_report.set_defaults(func=_cmd_report)
+
+    p_reproduce = sub.add_parser(
+        "reproduce",
+        help="run the paper's experiments and write the report",
+        description="Run every experiment of the paper and write the report.",
+    )
+    p_reproduce.add_argument(
+        "--out", metavar="DIR", default="reproduction", help="default: reproduction"
+    )
+    p_reproduce.add_argument("--quick", action="store_true", help="short versions of the runs")
+    p_reproduce.set_defaults(func=_cmd_reproduce)
     return parser
 
 
@@ -66,8 +370,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except SsrmsCompareError as exc:
-        print(f"ssrms-compare: error: {exc}", file=sys.stderr)
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # an unwritable --out, a full disk...
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\n{PROG}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

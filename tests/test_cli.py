@@ -1,0 +1,185 @@
+"""The ``ssrms-compare`` command line: every subcommand, and one line with exit 2 for bad input."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ssrms_compare import pose_from_paper
+from ssrms_compare.cli import build_parser, main
+
+REPO = Path(__file__).resolve().parents[1]
+QUICK = REPO / "experiments" / "free_motion_quick.toml"
+X_INI = ["0.5969", "0.4214", "-1.7", "0", "0.53", "-0.848", "0"]
+
+
+def run_cli(capsys, *argv):
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse: --help, bad arguments
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line_error(code, err, *fragments):
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("ssrms-compare: error: ")
+    assert "Traceback" not in err
+    for fragment in fragments:
+        assert fragment in lines[0], lines[0]
+
+
+def test_run_then_table(capsys, tmp_path):
+    out_dir = tmp_path / "run"
+    code, out, err = run_cli(
+        capsys, "run", str(QUICK), "--methods", "dls", "--out", str(out_dir), "--seed", "3"
+    )
+    assert code == 0, err
+    assert f"run directory: {out_dir}" in out
+    assert out.splitlines()[0].startswith("| method | found | pos err max [mm]")
+    assert json.loads((out_dir / "manifest.json").read_text())["seed"] == 3
+    with open(out_dir / "summary.csv", newline="") as stream:
+        (summary,) = list(csv.DictReader(stream))
+
+    code, out, _ = run_cli(capsys, "table", str(out_dir), "--format", "csv")
+    assert code == 0
+    (row,) = list(csv.DictReader(out.splitlines()))
+    assert row["method"] == "dls"
+    for key in ("pos_err_max_mm", "min_clearance_m", "collisions", "step_time_median_us"):
+        assert row[key] == summary[key]
+
+    code, out, _ = run_cli(capsys, "table", str(out_dir))
+    lines = out.strip().splitlines()
+    assert lines[1].startswith("|---|---:|") and lines[2].startswith("| dls | 1.000 |")
+    assert f"| {int(summary['collisions'])} |" in lines[2]
+
+    code, out, _ = run_cli(capsys, "table", str(out_dir), "--format", "latex")
+    assert out.startswith(r"\begin{tabular}{l") and r"pos err max [mm]" in out
+    assert out.strip().endswith(r"\end{tabular}") and "dls &" in out
+
+
+def test_run_accepts_an_experiment_name(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run_cli(capsys, "run", "free_motion_quick", "--methods", "dls")
+    assert code == 0, err
+    assert (tmp_path / "runs" / "free_motion_quick" / "summary.csv").is_file()
+
+
+def test_list(capsys):
+    code, out, _ = run_cli(capsys, "list")
+    assert code == 0
+    assert "methods:" in out and "  dls " in out
+    assert "free_motion " in out and "Paper V-A" in out
+    assert "random_poses " in out and "static_obstacles " in out
+
+
+def test_fk_matches_the_model(capsys, ssrms):
+    q = [0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45]
+    code, out, _ = run_cli(capsys, "fk", *map(str, q), "--json")
+    assert code == 0
+    pose = json.loads(out)["pose"]
+    np.testing.assert_allclose(pose[:3], [-0.699, -0.095, 0.740], atol=1e-3)
+    np.testing.assert_allclose(pose_from_paper(pose).homogeneous, ssrms.fk(np.array(q)).homogeneous)
+
+
+def test_ik_reaches_the_pose(capsys, ssrms):
+    code, out, err = run_cli(capsys, "ik", "--pose", *X_INI, "--method", "dls", "--json")
+    assert code == 0, err
+    result = json.loads(out)
+    assert result["found"] and result["method"] == "dls"
+    target = pose_from_paper([float(v) for v in X_INI], normalize=True)
+    reached = ssrms.fk(np.array(result["q"]))
+    assert np.linalg.norm(reached.translation - target.translation) < 1e-9
+    assert result["pos_err_m"] == pytest.approx(
+        np.linalg.norm(target.translation - reached.translation), abs=1e-12
+    )
+    assert result["rot_err_rad"] < 1e-9
+    code, out, _ = run_cli(capsys, "ik", "--pose", *X_INI, "--method", "dls")
+    assert "found:             yes" in out and "position error:" in out
+    # Out of reach: found is no, exit code 1.
+    code, out, _ = run_cli(
+        capsys, "ik", "--pose", "9", "9", "9", "1", "0", "0", "0", "--method", "dls"
+    )
+    assert code == 1 and "found:             no" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragments"),
+    [
+        (("run", "no_such_experiment"), ("no config file or experiment named",)),
+        (("run", "missing.toml"), ("missing.toml: config file not found",)),
+        (("run", str(QUICK), "--methods", "dls,foo"), ("--methods: unknown method 'foo'",)),
+        (("run", str(QUICK), "--jobs", "0"), ("--jobs", "must be an integer >= 1, got '0'")),
+        (("run", str(QUICK), "--seed", "x"), ("--seed", "must be an integer >= 0, got 'x'")),
+        (("fk", "1", "2", "3"), ("fk",)),
+        (("fk", "1", "2", "3", "4", "5", "6", "nan"), ("not a finite number: 'nan'",)),
+        (("ik", "--pose", "0", "0", "0", "1", "1", "0", "0"), ("--pose: quaternion", "norm 1.41")),
+        (("ik", "--pose", *X_INI, "--method", "nope"), ("unknown method 'nope'",)),
+        (("ik", "--pose", *X_INI, "--seed-q", "1", "2"), ("--seed-q",)),
+        (("table", "/no/such/run"), ("run directory not found",)),
+        (("table", str(REPO)), ("has no summary.csv",)),
+        (("table", str(REPO), "--format", "xml"), ("invalid choice: 'xml'",)),
+        (("frobnicate",), ("invalid choice: 'frobnicate'",)),
+        ((), ("the following arguments are required: COMMAND",)),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(capsys, argv, fragments):
+    code, _, err = run_cli(capsys, *argv)
+    assert_one_line_error(code, err, *fragments)
+
+
+def test_bad_config_is_one_line_and_writes_nothing(capsys, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(QUICK.read_text().replace("dt_s = 0.1", "dt_s = = 0.1"))
+    out_dir = tmp_path / "out"
+    code, _, err = run_cli(capsys, "run", str(bad), "--out", str(out_dir))
+    assert_one_line_error(code, err, f"{bad}: malformed TOML")
+    bad.write_text(QUICK.read_text().replace("dt_s = 0.1", "dt_s = 0.1\nstep = 1"))
+    code, _, err = run_cli(capsys, "run", str(bad), "--out", str(out_dir))
+    assert_one_line_error(code, err, f"{bad}: unknown key 'trajectory.step'")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+@pytest.mark.parametrize(("command", "module"), [("report", "report"), ("reproduce", "reproduce")])
+def test_report_and_reproduce_without_their_module(capsys, tmp_path, command, module):
+    if importlib.util.find_spec(f"ssrms_compare.{module}") is not None:
+        pytest.skip(f"ssrms_compare.{module} is installed")
+    argv = ["report", str(tmp_path)] if command == "report" else ["reproduce", "--quick"]
+    code, _, err = run_cli(capsys, *argv)
+    assert_one_line_error(code, err, f"ssrms_compare.{module}", "not available")
+
+
+def test_every_subcommand_has_help(capsys):
+    parser = build_parser()
+    commands = parser._subparsers._group_actions[0].choices  # the subcommands argparse knows
+    assert set(commands) == {"run", "table", "list", "fk", "ik", "report", "reproduce"}
+    for name in commands:
+        code, out, _ = run_cli(capsys, name, "--help")
+        assert code == 0 and out.startswith(f"usage: ssrms-compare {name}")
+
+
+def test_the_installed_entry_point_prints_no_traceback(tmp_path):
+    """The real process: exit code 2 and one line on stderr."""
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[experiment\n")
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.run(
+        [sys.executable, "-m", "ssrms_compare.cli", "run", str(bad)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "malformed TOML" in proc.stderr
