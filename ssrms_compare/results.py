@@ -95,6 +95,11 @@ def steps_columns(n_joints: int, extras: Sequence[str] = (), solve: bool = False
 # ---------------------------------------------------------------------- writing
 def format_cell(value: Any) -> str:
     """One CSV cell: ``repr`` of a float, ``1``/``0`` for a boolean, empty for None/NaN."""
+    kind = type(value)
+    if kind is float:  # the common case first: this runs for every cell
+        return repr(value) if value == value else ""
+    if kind is int:
+        return str(value)
     if value is None:
         return ""
     if isinstance(value, bool | np.bool_):

@@ -1,0 +1,89 @@
+"""The runner's own cost per step: the one measurement (StepMeter) and writing steps/<method>.csv.
+
+Run from the repository root::
+
+    python benchmarks/runner_overhead.py
+
+It measures, on the waypoints of the dynamic-obstacles case (2,000 waypoints, two obstacles)
+and of the free motion (1,000, none), the time of StepMeter.measure and of the CSV writing
+per step, over 5 repeats, and prints medians and the machine. The configurations measured are
+those of dls from the start configuration of the paper cases (any method's would cost the same).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.config import StartConfig, load_config
+from ssrms_compare.metrics import StepMeter
+from ssrms_compare.runner import _write_steps, load_robot, plan_experiment, run_method
+
+REPO = Path(__file__).resolve().parents[1]
+REPEATS = 5
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def case(name: str):
+    """The config with the explicit start of the quick case (no IK-HAN needed)."""
+    from ssrms_compare.methods import method as method_module
+
+    text = (REPO / "experiments" / f"{name}.toml").read_text()
+    cut = text.find("[options.")  # the IK-HAN options need IK-HAN registered
+    if cut >= 0 and "ik-han" not in method_module.method_names():
+        text = text[:cut]
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as handle:
+        handle.write(text)
+    config = load_config(handle.name)
+    os.unlink(handle.name)
+    q0 = load_config(REPO / "experiments" / "free_motion_quick.toml").start.q0
+    start = StartConfig(pose=config.start.pose, q0=q0)
+    return config.replace(start=start, check_reachability=False, name=name)
+
+
+def main() -> None:
+    print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    for name in ("free_motion", "dynamic_obstacles"):
+        plan = plan_experiment(case(name), methods=["dls"])
+        task = plan.tasks[0]
+        outcome = run_method(task)
+        robot = load_robot(task.robot)
+        targets = [pin.SE3(T) for T in task.targets]
+        n = len(targets)
+        measure_s, write_s = [], []
+        with tempfile.TemporaryDirectory() as tmp:
+            for _ in range(REPEATS):
+                meter = StepMeter(robot, task.obstacles)
+                start = time.perf_counter()
+                meter.measure(targets, outcome.qs, task.q_start)
+                measure_s.append(time.perf_counter() - start)
+                start = time.perf_counter()
+                _write_steps(Path(tmp) / "dls.csv", outcome, task, None)
+                write_s.append(time.perf_counter() - start)
+        dls_us = np.median(outcome.step_time_s) * 1e6
+        print(
+            f"{name:<18} {n:5d} steps, {len(task.obstacles)} obstacles: "
+            f"measure {statistics.median(measure_s) / n * 1e6:6.1f} us/step, "
+            f"steps CSV {statistics.median(write_s) / n * 1e6:6.1f} us/step "
+            f"(dls's own step: median {dls_us:6.1f} us)"
+        )
+
+
+if __name__ == "__main__":
+    main()
