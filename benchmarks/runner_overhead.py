@@ -52,7 +52,7 @@ def case(name: str):
         handle.write(text)
     config = load_config(handle.name)
     os.unlink(handle.name)
-    q0 = load_config(REPO / "experiments" / "free_motion_quick.toml").start.q0
+    q0 = load_config(REPO / "experiments" / "smoke.toml").start.q0
     start = StartConfig(pose=config.start.pose, q0=q0)
     return config.replace(start=start, check_reachability=False, name=name)
 

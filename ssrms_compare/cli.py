@@ -21,7 +21,7 @@ import numpy as np
 
 from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
 
-__all__ = ["build_parser", "experiment_dirs", "find_experiment", "main"]
+__all__ = ["build_parser", "default_run_dir", "experiment_dirs", "find_experiment", "main"]
 
 PROG = "ssrms-compare"
 #: The paper's theta_ini [rad]: the default seed of ``ik`` on the SSRMS arm.
@@ -48,20 +48,44 @@ def experiment_dirs() -> list[Path]:
     return found
 
 
+def _configs(directory: Path) -> list[Path]:
+    """The configs of an experiments directory: ``*.toml``, then ``quick/*.toml``."""
+    return sorted(directory.glob("*.toml")) + sorted(directory.glob("quick/*.toml"))
+
+
+def _experiment_name(path: Path, directory: Path) -> str:
+    return path.relative_to(directory).with_suffix("").as_posix()
+
+
 def find_experiment(name_or_path: str) -> Path:
-    """A config path: the path itself if it exists, else ``<experiments dir>/<name>.toml``."""
+    """A config path: the path itself if it exists, else ``<experiments dir>/<name>.toml``.
+
+    ``free_motion`` and ``quick/free_motion`` name configs of ``experiments/``.
+    """
     path = Path(name_or_path)
-    if path.is_file() or path.suffix == ".toml" or "/" in name_or_path:
+    if path.is_file():
         return path
-    for directory in experiment_dirs():
-        candidate = directory / f"{name_or_path}.toml"
-        if candidate.is_file():
-            return candidate
-    known = sorted({p.stem for d in experiment_dirs() for p in d.glob("*.toml")})
+    relative = path if path.suffix == ".toml" else path.with_name(f"{path.name}.toml")
+    if not path.is_absolute():
+        for directory in experiment_dirs():
+            if (directory / relative).is_file():
+                return directory / relative
+    if path.suffix == ".toml":
+        return path  # load_config names the missing file
+    known = sorted(
+        {_experiment_name(p, d) for d in experiment_dirs() for p in _configs(d)},
+    )
     raise InvalidInputError(
         f"no config file or experiment named {name_or_path!r}; experiments: "
         f"{', '.join(known) or 'none found'}"
     )
+
+
+def default_run_dir(config_path: Path, experiment: str) -> Path:
+    """``runs/<experiment>``; ``runs/quick/<experiment>`` for a config of ``experiments/quick``."""
+    if config_path.resolve().parent.name == "quick":
+        return Path("runs") / "quick" / experiment
+    return Path("runs") / experiment
 
 
 def _describe(path: Path) -> str:
@@ -83,8 +107,8 @@ def _cmd_list(args: argparse.Namespace) -> int:
         print(f"  {name:<14} {description}")
     for directory in experiment_dirs():
         print(f"experiments ({directory}):")
-        for path in sorted(directory.glob("*.toml")):
-            print(f"  {path.stem:<20} {_describe(path)}")
+        for path in _configs(directory):
+            print(f"  {_experiment_name(path, directory):<24} {_describe(path)}")
     return 0
 
 
@@ -166,7 +190,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     plan = plan_experiment(path, methods=methods, seed=args.seed)
     for warning in plan.warnings:
         print(f"{PROG}: warning: {warning}", file=sys.stderr)
-    out = Path(args.out) if args.out is not None else Path("runs") / plan.config.name
+    out = Path(args.out) if args.out is not None else default_run_dir(path, plan.config.name)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress)
     print(format_table(read_summary(run_dir), "md"))
@@ -259,9 +283,15 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run every method of an experiment on the same waypoints and write "
         "manifest.json, summary.csv, waypoints.csv and steps/<method>.csv.",
     )
-    p_run.add_argument("config", help="a TOML config, or the name of one in experiments/")
+    p_run.add_argument(
+        "config", help="a TOML config, or the name of one in experiments/ (quick/NAME too)"
+    )
     p_run.add_argument("--methods", metavar="A,B", help="run these methods (comma separated)")
-    p_run.add_argument("--out", metavar="DIR", help="run directory (default: runs/<experiment>)")
+    p_run.add_argument(
+        "--out",
+        metavar="DIR",
+        help="run directory (default: runs/<experiment>, runs/quick/<experiment> for quick/)",
+    )
     p_run.add_argument(
         "--jobs",
         type=_positive_int,

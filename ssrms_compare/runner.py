@@ -103,19 +103,21 @@ SHARED_OPTIONS = ("collision_distance_m", "safety_margin_m", "seed")
 
 
 # ---------------------------------------------------------------------- robots
-_ROBOTS: dict[str, Robot] = {}
+_ROBOTS = threading.local()  # a Robot owns one pinocchio.Data: one per thread
 
 
 def load_robot(name: str) -> Robot:
-    """The robot of a config (``ssrms`` or ``panda``), built once per process."""
-    if name not in _ROBOTS:
+    """The robot of a config (``ssrms`` or ``panda``), built once per process and thread."""
+    cache: dict[str, Robot] = getattr(_ROBOTS, "cache", None) or {}
+    _ROBOTS.cache = cache
+    if name not in cache:
         from ssrms_compare.robot import load_panda, load_ssrms
 
         loaders = {"ssrms": load_ssrms, "panda": load_panda}
         if name not in loaders:
             raise InvalidInputError(f"unknown robot {name!r}; known robots: ssrms, panda")
-        _ROBOTS[name] = loaders[name]()
-    return _ROBOTS[name]
+        cache[name] = loaders[name]()
+    return cache[name]
 
 
 def _ik_han(function: str, where: str, key: str) -> Callable[..., Any]:

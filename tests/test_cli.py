@@ -3,21 +3,22 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
+import importlib
 import json
 import os
 import subprocess
 import sys
+import types
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from ssrms_compare import pose_from_paper
+from ssrms_compare import cli, pose_from_paper
 from ssrms_compare.cli import build_parser, main
 
 REPO = Path(__file__).resolve().parents[1]
-QUICK = REPO / "experiments" / "free_motion_quick.toml"
+SMOKE = REPO / "experiments" / "smoke.toml"
 X_INI = ["0.5969", "0.4214", "-1.7", "0", "0.53", "-0.848", "0"]
 
 
@@ -43,7 +44,7 @@ def assert_one_line_error(code, err, *fragments):
 def test_run_then_table(capsys, tmp_path):
     out_dir = tmp_path / "run"
     code, out, err = run_cli(
-        capsys, "run", str(QUICK), "--methods", "dls", "--out", str(out_dir), "--seed", "3"
+        capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(out_dir), "--seed", "3"
     )
     assert code == 0, err
     assert f"run directory: {out_dir}" in out
@@ -71,9 +72,15 @@ def test_run_then_table(capsys, tmp_path):
 
 def test_run_accepts_an_experiment_name(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code, _, err = run_cli(capsys, "run", "free_motion_quick", "--methods", "dls")
+    code, _, err = run_cli(capsys, "run", "smoke", "--methods", "dls")
     assert code == 0, err
-    assert (tmp_path / "runs" / "free_motion_quick" / "summary.csv").is_file()
+    assert (tmp_path / "runs" / "smoke" / "summary.csv").is_file()
+    code, _, err = run_cli(capsys, "run", "quick/random_poses", "--methods", "dls")
+    assert code == 0, err
+    assert (
+        json.loads((tmp_path / "runs/quick/random_poses/manifest.json").read_text())["n_steps"]
+        == 200
+    )
 
 
 def test_list(capsys):
@@ -82,6 +89,7 @@ def test_list(capsys):
     assert "methods:" in out and "  dls " in out
     assert "free_motion " in out and "Paper V-A" in out
     assert "random_poses " in out and "static_obstacles " in out
+    assert "quick/free_motion " in out
 
 
 def test_fk_matches_the_model(capsys, ssrms):
@@ -119,9 +127,9 @@ def test_ik_reaches_the_pose(capsys, ssrms):
     [
         (("run", "no_such_experiment"), ("no config file or experiment named",)),
         (("run", "missing.toml"), ("missing.toml: config file not found",)),
-        (("run", str(QUICK), "--methods", "dls,foo"), ("--methods: unknown method 'foo'",)),
-        (("run", str(QUICK), "--jobs", "0"), ("--jobs", "must be an integer >= 1, got '0'")),
-        (("run", str(QUICK), "--seed", "x"), ("--seed", "must be an integer >= 0, got 'x'")),
+        (("run", str(SMOKE), "--methods", "dls,foo"), ("--methods: unknown method 'foo'",)),
+        (("run", str(SMOKE), "--jobs", "0"), ("--jobs", "must be an integer >= 1, got '0'")),
+        (("run", str(SMOKE), "--seed", "x"), ("--seed", "must be an integer >= 0, got 'x'")),
         (("fk", "1", "2", "3"), ("fk",)),
         (("fk", "1", "2", "3", "4", "5", "6", "nan"), ("not a finite number: 'nan'",)),
         (("ik", "--pose", "0", "0", "0", "1", "1", "0", "0"), ("--pose: quaternion", "norm 1.41")),
@@ -141,21 +149,44 @@ def test_bad_input_is_one_line_exit_2(capsys, argv, fragments):
 
 def test_bad_config_is_one_line_and_writes_nothing(capsys, tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text(QUICK.read_text().replace("dt_s = 0.1", "dt_s = = 0.1"))
+    bad.write_text(SMOKE.read_text().replace("dt_s = 0.1", "dt_s = = 0.1"))
     out_dir = tmp_path / "out"
     code, _, err = run_cli(capsys, "run", str(bad), "--out", str(out_dir))
     assert_one_line_error(code, err, f"{bad}: malformed TOML")
-    bad.write_text(QUICK.read_text().replace("dt_s = 0.1", "dt_s = 0.1\nstep = 1"))
+    bad.write_text(SMOKE.read_text().replace("dt_s = 0.1", "dt_s = 0.1\nstep = 1"))
     code, _, err = run_cli(capsys, "run", str(bad), "--out", str(out_dir))
     assert_one_line_error(code, err, f"{bad}: unknown key 'trajectory.step'")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
 
 
-@pytest.mark.parametrize(("command", "module"), [("report", "report"), ("reproduce", "reproduce")])
-def test_report_and_reproduce_without_their_module(capsys, tmp_path, command, module):
-    if importlib.util.find_spec(f"ssrms_compare.{module}") is not None:
-        pytest.skip(f"ssrms_compare.{module} is installed")
-    argv = ["report", str(tmp_path)] if command == "report" else ["reproduce", "--quick"]
+def test_report_and_reproduce_call_their_modules(capsys, tmp_path, monkeypatch):
+    calls = []
+    report = types.ModuleType("ssrms_compare.report")
+    report.write_report = lambda runs, out: calls.append(("report", runs, out)) or out / "r.md"
+    reproduce = types.ModuleType("ssrms_compare.reproduce")
+    reproduce.reproduce = lambda out, quick: calls.append(("reproduce", out, quick)) or out
+    monkeypatch.setitem(sys.modules, "ssrms_compare.report", report)
+    monkeypatch.setitem(sys.modules, "ssrms_compare.reproduce", reproduce)
+    code, out, _ = run_cli(capsys, "report", str(tmp_path), str(tmp_path), "--out", "rep")
+    assert code == 0 and out.strip() == str(Path("rep") / "r.md")
+    assert calls[-1] == ("report", [tmp_path, tmp_path], Path("rep"))
+    code, out, _ = run_cli(capsys, "reproduce", "--quick")
+    assert code == 0 and calls[-1] == ("reproduce", Path("reproduction"), True)
+    code, _, err = run_cli(capsys, "report", str(tmp_path / "nothing"))
+    assert_one_line_error(code, err, "run directory not found")
+
+
+@pytest.mark.parametrize("module", ["report", "reproduce"])
+def test_report_and_reproduce_without_their_module(capsys, tmp_path, monkeypatch, module):
+    real_import = importlib.import_module
+
+    def missing(name, *args):
+        if name == f"ssrms_compare.{module}":
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return real_import(name, *args)
+
+    monkeypatch.setattr(cli.importlib, "import_module", missing)
+    argv = ["report", str(tmp_path)] if module == "report" else ["reproduce", "--quick"]
     code, _, err = run_cli(capsys, *argv)
     assert_one_line_error(code, err, f"ssrms_compare.{module}", "not available")
 

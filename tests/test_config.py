@@ -129,7 +129,7 @@ def test_dynamic_obstacles_config(paper_methods):
 
 def test_solve_and_panda_configs():
     full = load_config(EXPERIMENTS / "random_poses.toml")
-    quick = load_config(EXPERIMENTS / "random_poses_quick.toml")
+    quick = load_config(EXPERIMENTS / "quick/random_poses.toml")
     for config in (full, quick):
         assert config.mode == "solve" and config.start is None and config.trajectory is None
         assert config.poses.q_seed == PAPER_THETA_INI
@@ -141,9 +141,45 @@ def test_solve_and_panda_configs():
     assert panda.trajectory.n_steps == 200
 
 
+@pytest.mark.parametrize(
+    "name", ["free_motion", "static_obstacles", "dynamic_obstacles", "panda_generality"]
+)
+def test_quick_configs_differ_from_the_full_ones_only_in_dt(paper_methods, name):
+    full = load_config(EXPERIMENTS / f"{name}.toml")
+    quick = load_config(EXPERIMENTS / "quick" / f"{name}.toml")
+    assert quick.name == full.name  # reproduce --quick reports them under the case's name
+    assert quick.trajectory.dt_s > full.trajectory.dt_s
+    assert quick.trajectory.duration_s == full.trajectory.duration_s
+    assert quick.description.startswith(full.description)
+    same = dataclasses.replace(
+        quick,
+        trajectory=dataclasses.replace(quick.trajectory, dt_s=full.trajectory.dt_s),
+        description=full.description,
+        path=full.path,
+    )
+    assert same == full
+
+
+def test_quick_random_poses_are_the_first_of_the_full_run(ssrms):
+    from ssrms_compare.trajectories import random_configurations
+
+    full = load_config(EXPERIMENTS / "random_poses.toml")
+    quick = load_config(EXPERIMENTS / "quick" / "random_poses.toml")
+    assert (
+        dataclasses.replace(quick, poses=full.poses, description=full.description, path=full.path)
+        == full
+    )
+    assert quick.poses == dataclasses.replace(full.poses, count=200)
+    first = random_configurations(ssrms, 200, np.random.default_rng(quick.seed))
+    every = random_configurations(ssrms, 10000, np.random.default_rng(full.seed))
+    np.testing.assert_array_equal(first, every[:200])
+
+
 def test_every_shipped_config_loads(paper_methods):
-    paths = sorted(EXPERIMENTS.glob("*.toml"))
-    assert {p.stem for p in paths} >= {*PAPER_CASES, "random_poses", "panda_generality"}
+    paths = sorted(EXPERIMENTS.glob("*.toml")) + sorted(EXPERIMENTS.glob("quick/*.toml"))
+    cases = {*PAPER_CASES, "random_poses", "panda_generality"}
+    assert {p.stem for p in paths if p.parent == EXPERIMENTS} >= cases
+    assert {p.stem for p in paths if p.parent.name == "quick"} == cases
     for path in paths:
         config = load_config(path)
         assert config.description, path

@@ -42,7 +42,7 @@ from ssrms_compare.runner import plan_experiment, run_experiment
 
 REPO = Path(__file__).resolve().parents[1]
 EXPERIMENTS = REPO / "experiments"
-QUICK = EXPERIMENTS / "free_motion_quick.toml"
+SMOKE = EXPERIMENTS / "smoke.toml"
 X_INI = [0.5969, 0.4214, -1.7, 0.0, 0.53, -0.848, 0.0]
 LIMIT = math.radians(270.0)
 
@@ -77,7 +77,7 @@ def floats(rows, key):
 
 
 def quick_config(tmp_path, text_edits=(), name="quick.toml"):
-    text = QUICK.read_text()
+    text = SMOKE.read_text()
     for old, new in text_edits:
         assert old in text
         text = text.replace(old, new)
@@ -141,7 +141,7 @@ def recorder(monkeypatch):
 
 # ---------------------------------------------------------------------- the run directory
 def test_run_directory_follows_the_contract(tmp_path):
-    run = run_experiment(QUICK, tmp_path / "run", methods=["dls"])
+    run = run_experiment(SMOKE, tmp_path / "run", methods=["dls"])
     assert sorted(p.name for p in run.iterdir()) == [
         "manifest.json",
         "steps",
@@ -154,7 +154,7 @@ def test_run_directory_follows_the_contract(tmp_path):
     keys += " obstacles safety machine versions git_commit started_utc wall_time_s"
     for key in keys.split(" "):
         assert key in manifest, key
-    assert manifest["format"] == 1 and manifest["experiment"] == "free_motion_quick"
+    assert manifest["format"] == 1 and manifest["experiment"] == "smoke"
     assert manifest["methods"] == ["dls"] and manifest["mode"] == "track"
     assert manifest["method_options"]["dls"]["step_iterations"] == 10
     assert manifest["obstacles"] == [
@@ -185,10 +185,10 @@ def test_run_directory_follows_the_contract(tmp_path):
 
 def test_step_columns_are_the_one_measurement(tmp_path, ssrms):
     """Every per-step number against an independent computation."""
-    run = run_experiment(QUICK, tmp_path / "run", methods=["dls"])
+    run = run_experiment(SMOKE, tmp_path / "run", methods=["dls"])
     _, steps = read_rows(run / "steps" / "dls.csv")
     _, waypoints = read_rows(run / "waypoints.csv")
-    config = load_config(QUICK)
+    config = load_config(SMOKE)
     obstacle = config.obstacles[0]
     q_prev = np.array(config.start.q0)
     for k in range(0, 50, 7):
@@ -241,7 +241,7 @@ def test_step_columns_are_the_one_measurement(tmp_path, ssrms):
 
 
 def test_summary_is_computed_from_the_steps(tmp_path):
-    run = run_experiment(QUICK, tmp_path / "run", methods=["dls"])
+    run = run_experiment(SMOKE, tmp_path / "run", methods=["dls"])
     _, (summary,) = read_rows(run / "summary.csv")
     _, steps = read_rows(run / "steps" / "dls.csv")
     pos_mm = floats(steps, "pos_err_m") * 1e3
@@ -271,9 +271,9 @@ def test_summary_is_computed_from_the_steps(tmp_path):
 
 
 def test_extras_traces_prepare_and_call_order(tmp_path, recorder):
-    run = run_experiment(QUICK, tmp_path / "run", methods=["recorder"])
+    run = run_experiment(SMOKE, tmp_path / "run", methods=["recorder"])
     assert [c[0] for c in CALLS] == ["prepare", "reset"]
-    q0 = np.array(load_config(QUICK).start.q0)
+    q0 = np.array(load_config(SMOKE).start.q0)
     assert CALLS[0][1] == 50
     np.testing.assert_array_equal(CALLS[0][2], q0)
     np.testing.assert_array_equal(CALLS[1][1], q0)
@@ -326,18 +326,18 @@ def test_all_skips_what_cannot_run_and_a_named_method_must_run(tmp_path, monkeyp
 
     monkeypatch.setitem(method_module._REGISTRY, NotForSsrms.name, NotForSsrms)
     monkeypatch.setitem(method_module._REGISTRY, Uninstalled.name, Uninstalled)
-    plan = plan_experiment(QUICK)  # methods = "all"
+    plan = plan_experiment(SMOKE)  # methods = "all"
     assert "not-for-ssrms" not in plan.methods and "uninstalled" not in plan.methods
     assert "dls" in plan.methods
     assert dict(plan.skipped)["not-for-ssrms"].endswith("a test method for other arms")
     assert any("uninstalled" in w and "pip install y" in w for w in plan.warnings)
-    run = run_experiment(QUICK, tmp_path / "run", methods=None)
+    run = run_experiment(SMOKE, tmp_path / "run", methods=None)
     manifest = json.loads((run / "manifest.json").read_text())
     assert {s["method"] for s in manifest["skipped_methods"]} >= {"not-for-ssrms", "uninstalled"}
     with pytest.raises(MethodNotApplicableError, match="--methods: method 'not-for-ssrms'"):
-        plan_experiment(QUICK, methods=["not-for-ssrms"])
+        plan_experiment(SMOKE, methods=["not-for-ssrms"])
     with pytest.raises(SolverNotInstalledError, match="pip install y"):
-        plan_experiment(QUICK, methods=["uninstalled"])
+        plan_experiment(SMOKE, methods=["uninstalled"])
     named = quick_config(tmp_path, [('methods = "all"', 'methods = ["dls", "uninstalled"]')])
     with pytest.raises(SolverNotInstalledError, match=r"quick\.toml: key 'experiment\.methods'"):
         plan_experiment(named)
@@ -367,12 +367,12 @@ def assert_same_run(a: Path, b: Path):
 
 
 def test_same_config_and_seed_reproduce_every_number_but_the_times(tmp_path):
-    first = run_experiment(QUICK, tmp_path / "a", methods=["dls"])
-    second = run_experiment(QUICK, tmp_path / "b", methods=["dls"])
+    first = run_experiment(SMOKE, tmp_path / "a", methods=["dls"])
+    second = run_experiment(SMOKE, tmp_path / "b", methods=["dls"])
     assert_same_run(first, second)
     solve = tmp_path / "solve.toml"
     solve.write_text(
-        (EXPERIMENTS / "random_poses_quick.toml").read_text().replace("count = 200", "count = 30")
+        (EXPERIMENTS / "quick/random_poses.toml").read_text().replace("count = 200", "count = 30")
     )
     first = run_experiment(solve, tmp_path / "c", methods=["dls"], seed=4)
     second = run_experiment(solve, tmp_path / "d", methods=["dls"], seed=4)
@@ -384,10 +384,10 @@ def test_same_config_and_seed_reproduce_every_number_but_the_times(tmp_path):
 
 
 def test_process_pool_and_other_executors_give_the_same_numbers(tmp_path):
-    serial = run_experiment(QUICK, tmp_path / "serial", methods=["dls"])
-    pooled = run_experiment(QUICK, tmp_path / "pool", methods=["dls"], jobs=2)
+    serial = run_experiment(SMOKE, tmp_path / "serial", methods=["dls"])
+    pooled = run_experiment(SMOKE, tmp_path / "pool", methods=["dls"], jobs=2)
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as executor:
-        threaded = run_experiment(QUICK, tmp_path / "thread", methods=["dls"], executor=executor)
+        threaded = run_experiment(SMOKE, tmp_path / "thread", methods=["dls"], executor=executor)
     assert_same_run(serial, pooled)
     assert_same_run(serial, threaded)
     assert json.loads((pooled / "manifest.json").read_text())["executor"] == "ProcessPoolExecutor"
@@ -397,7 +397,7 @@ def test_process_pool_and_other_executors_give_the_same_numbers(tmp_path):
 def test_solve_mode(tmp_path, ssrms):
     solve = tmp_path / "solve.toml"
     solve.write_text(
-        (EXPERIMENTS / "random_poses_quick.toml").read_text().replace("count = 200", "count = 40")
+        (EXPERIMENTS / "quick/random_poses.toml").read_text().replace("count = 200", "count = 40")
     )
     run = run_experiment(solve, tmp_path / "run", methods=["dls"])
     manifest = json.loads((run / "manifest.json").read_text())
@@ -433,20 +433,20 @@ def test_nothing_is_written_when_validation_fails(tmp_path):
     with pytest.raises(ConfigError, match=r"key 'start\.q0' is outside the joint limits"):
         run_experiment(outside, tmp_path / "run")
     with pytest.raises(UnknownMethodError, match="--methods: unknown method 'nope'"):
-        run_experiment(QUICK, tmp_path / "run", methods=["nope"])
+        run_experiment(SMOKE, tmp_path / "run", methods=["nope"])
     with pytest.raises(InvalidInputError, match="--jobs must be an integer >= 1"):
-        run_experiment(QUICK, tmp_path / "run", jobs=0)
+        run_experiment(SMOKE, tmp_path / "run", jobs=0)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["quick.toml"]
     (tmp_path / "notes").mkdir()
     (tmp_path / "notes" / "todo.txt").write_text("keep me")
     with pytest.raises(InvalidInputError, match="exists and is not a run directory"):
-        run_experiment(QUICK, tmp_path / "notes", methods=["dls"])
+        run_experiment(SMOKE, tmp_path / "notes", methods=["dls"])
     assert (tmp_path / "notes" / "todo.txt").read_text() == "keep me"
 
 
 def test_an_interrupted_run_leaves_nothing_and_keeps_the_previous_run(tmp_path, recorder):
     out = tmp_path / "run"
-    previous = run_experiment(QUICK, out, methods=["dls"])
+    previous = run_experiment(SMOKE, out, methods=["dls"])
     before = (previous / "summary.csv").read_text()
     failing = quick_config(
         tmp_path, [("[[obstacles]]", "[options.recorder]\nfail_at_step = 20\n\n[[obstacles]]")]
@@ -460,7 +460,7 @@ def test_an_interrupted_run_leaves_nothing_and_keeps_the_previous_run(tmp_path, 
         run_experiment(failing, tmp_path / "new", methods=["recorder"])
     assert not (tmp_path / "new").exists()
     # A complete run replaces the previous one.
-    replaced = run_experiment(QUICK, out, methods=["recorder"])
+    replaced = run_experiment(SMOKE, out, methods=["recorder"])
     assert sorted(p.name for p in (replaced / "steps").iterdir()) == ["recorder.csv"]
 
 
@@ -470,7 +470,7 @@ def test_a_method_error_names_the_method_and_step(tmp_path, monkeypatch, recorde
 
     monkeypatch.setattr(Recorder, "_step", broken)
     with pytest.raises(InvalidInputError, match=r"method 'recorder' failed at step 0 .*no good"):
-        run_experiment(QUICK, tmp_path / "run", methods=["recorder"])
+        run_experiment(SMOKE, tmp_path / "run", methods=["recorder"])
     assert not (tmp_path / "run").exists()
 
 
@@ -482,7 +482,7 @@ def test_the_start_of_the_paper_cases(ssrms):
     manifold of x_ini (the gradient q - theta_ini has no component along the null space of the
     Jacobian): the first-order condition of the nearest solution.
     """
-    q0 = np.array(load_config(QUICK).start.q0)
+    q0 = np.array(load_config(SMOKE).start.q0)
     x_ini = pose_from_paper(X_INI, normalize=True)
     reached = ssrms.fk(q0)
     assert np.linalg.norm(reached.translation - x_ini.translation) < 1e-9
@@ -502,7 +502,7 @@ def test_the_unwrapped_nearest_start_cannot_reach_x_t(tmp_path):
     past the -270 deg limit to reach x_t; from the same configuration with q4 = +2.17 rad a
     method without any limit handling (dls) tracks the whole free motion."""
     config = load_config(EXPERIMENTS / "free_motion.toml")
-    q0 = load_config(QUICK).start.q0
+    q0 = load_config(SMOKE).start.q0
     unwrapped = (*q0[:3], q0[3] - 2 * math.pi, *q0[4:])
     for q, expect_tracked in ((q0, True), (unwrapped, False)):
         start = StartConfig(pose=config.start.pose, q0=q)
@@ -518,7 +518,7 @@ def test_the_unwrapped_nearest_start_cannot_reach_x_t(tmp_path):
 
 def static_case():
     config = load_config(EXPERIMENTS / "static_obstacles.toml")
-    start = StartConfig(pose=config.start.pose, q0=load_config(QUICK).start.q0)
+    start = StartConfig(pose=config.start.pose, q0=load_config(SMOKE).start.q0)
     return config.replace(start=start, check_reachability=False)
 
 
@@ -578,7 +578,7 @@ def test_static_case_is_avoidable(ssrms):
 @pytest.mark.usefixtures("paper_methods")
 def test_paper_start_resolves_to_the_wrapped_nearest_solution():
     plan = plan_experiment(EXPERIMENTS / "free_motion.toml", methods=["dls"])
-    np.testing.assert_allclose(plan.tasks[0].q_start, load_config(QUICK).start.q0, atol=1e-9)
+    np.testing.assert_allclose(plan.tasks[0].q_start, load_config(SMOKE).start.q0, atol=1e-9)
     assert plan.start["source"].startswith("nearest_configuration")
 
 
