@@ -1,0 +1,209 @@
+"""IK-JPI: Jacobian pseudo-inverse with joint-limit avoidance in the null space, eq. (56).
+
+The paper's eq. (56)::
+
+    dtheta = J^+ (xdot_d + Kp (x_d - x)) + (I - J^+ J) dtheta_0
+
+with ``dtheta_0`` from the gradient of the joint-limit distance printed after (56)::
+
+    vartheta(theta) = || (theta - theta_mid) / (theta_max - theta_min) ||_p
+
+How it is read here (also in ``docs/baselines.md``):
+
+* **Sign of dtheta_0.** ``vartheta`` grows as joints move away from the middle of their range,
+  so the printed ``dtheta_0 = +d vartheta / d theta`` would push the joints *toward* their
+  limits. We use ``dtheta_0 = -k0 d vartheta / d theta`` (gradient descent), which moves them
+  toward the middle in the null space of the task and so avoids the limits.
+* **x_d - x** is the full 6-D pose error ``log6(T_tool^-1 T_desired)`` (eq. (56) prints a
+  position difference), and ``xdot_d = log6(T_prev^-1 T_k) / dt`` from the previous waypoint,
+  both in the tool frame with the tool-frame Jacobian (see
+  :class:`~ssrms_compare.methods._differential.TwistReference`).
+* **J^+** is the Moore-Penrose pseudo-inverse from the SVD of J (singular values below
+  ``rcond * sigma_max`` are dropped), the computation eq. (61) counts.
+
+Tracking integrates one velocity-level update per waypoint: ``q_k = q_{k-1} + dt dtheta``.
+The method has no collision term (obstacles are ignored) and no hard joint limit: the null-space
+gradient is its only protection, and nothing clips the result.
+
+``solve`` iterates the same update toward a fixed pose with ``xdot_d = 0`` and ``Kp dt = 1``
+(a Gauss-Newton step on the 6-D error); the null-space motion is scaled by
+``min(1, |e| / null_space_fade_error)`` so that it fades out as the error vanishes and the
+iteration converges to the tolerance instead of stalling on the second-order task error that a
+null-space motion of constant size causes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg.lapack import dgesdd as _gesdd
+
+from ssrms_compare.methods._differential import ToolKinematics, TwistReference, pose_error_norms
+from ssrms_compare.methods.method import IKMethod, StepResult, register
+
+__all__ = ["JacobianPseudoInverse", "JpiOptions", "joint_limit_gradient"]
+
+
+@dataclass(frozen=True)
+class JpiOptions:
+    """Options of ``jpi``.
+
+    Attributes:
+        kp_per_s: Pose-error gain Kp of eq. (56) [1/s]; ``Kp dt = 1`` corrects the whole error
+            of the previous step (10 at the paper's dt = 0.1 s). ``Kp dt`` must stay below 2.
+        null_space_gain: k0 in ``dtheta_0 = -k0 d vartheta / d theta`` [rad^2/s] (vartheta is
+            dimensionless, its gradient is in [1/rad]); 0 turns the null-space term off.
+        limit_norm_order: The p of the p-norm in vartheta [-] (>= 1; 2 is the Euclidean norm).
+        rcond: Relative cut-off of small singular values in the pseudo-inverse [-].
+        position_tolerance_m: ``solve`` stops when the position error is below this [m] ...
+        orientation_tolerance_rad: ... and the rotation angle below this [rad].
+        max_iterations: Iteration budget of ``solve``.
+        solve_time_step_s: The time step that scales the null-space motion in ``solve`` [s].
+        null_space_fade_error: 6-D error norm below which ``solve`` scales the null-space motion
+            down in proportion [m, rad].
+    """
+
+    kp_per_s: float = 10.0
+    null_space_gain: float = 0.1
+    limit_norm_order: float = 2.0
+    rcond: float = 1e-10
+    position_tolerance_m: float = 1e-6
+    orientation_tolerance_rad: float = 1e-6
+    max_iterations: int = 100
+    solve_time_step_s: float = 0.1
+    null_space_fade_error: float = 1e-2
+
+    def __post_init__(self) -> None:
+        if not self.kp_per_s > 0:
+            raise ValueError(f"kp_per_s must be > 0 [1/s], got {self.kp_per_s}")
+        if self.null_space_gain < 0:
+            raise ValueError(f"null_space_gain must be >= 0, got {self.null_space_gain}")
+        if not self.limit_norm_order >= 1:
+            raise ValueError(f"limit_norm_order must be >= 1, got {self.limit_norm_order}")
+        if not 0 < self.rcond < 1:
+            raise ValueError(f"rcond must be in (0, 1), got {self.rcond}")
+        if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
+            raise ValueError("tolerances must be > 0")
+        if self.max_iterations < 1:
+            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        if not (self.solve_time_step_s > 0 and self.null_space_fade_error > 0):
+            raise ValueError("solve_time_step_s and null_space_fade_error must be > 0")
+
+
+def joint_limit_gradient(
+    q: np.ndarray, lower: np.ndarray, upper: np.ndarray, order: float = 2.0
+) -> np.ndarray:
+    """Gradient of ``vartheta = ||(q - q_mid) / (q_max - q_min)||_p`` [1/rad].
+
+    ``d vartheta / d q_i = sign(u_i) |u_i|^(p-1) / vartheta^(p-1) / (q_max - q_min)_i`` with
+    ``u = (q - q_mid) / (q_max - q_min)``; zero at the middle of every range (where the p-norm
+    has no gradient).
+
+    Args:
+        q: Joint angles [rad].
+        lower: Lower limits [rad].
+        upper: Upper limits [rad].
+        order: The p of the norm (>= 1).
+    """
+    span = upper - lower
+    normalized = (q - 0.5 * (upper + lower)) / span
+    if order == 2.0:
+        norm = float(np.sqrt(normalized @ normalized))
+        if norm == 0.0:
+            return np.zeros_like(q)
+        return normalized / (norm * span)
+    magnitude = np.abs(normalized)
+    norm = float(np.sum(magnitude**order) ** (1.0 / order))
+    if norm == 0.0:
+        return np.zeros_like(q)
+    return np.sign(normalized) * (magnitude / norm) ** (order - 1.0) / span
+
+
+@register
+class JacobianPseudoInverse(IKMethod):
+    """IK-JPI, eq. (56): pseudo-inverse tracking plus joint-limit avoidance in the null space."""
+
+    name = "jpi"
+    description = (
+        "IK-JPI, eq. (56): Jacobian pseudo-inverse with joint-limit gradient in the null space"
+    )
+    Options = JpiOptions
+
+    def __init__(self, robot, obstacles=(), **options) -> None:
+        super().__init__(robot, obstacles, **options)
+        self._kinematics = ToolKinematics(robot)
+        self._reference = TwistReference()
+        self._lower = robot.model.lowerPositionLimit.copy()
+        self._upper = robot.model.upperPositionLimit.copy()
+
+    def _reset(self, q0: np.ndarray) -> None:
+        del q0  # Unused: only the previous waypoint is state.
+        self._reference.reset()
+
+    def _velocity(
+        self, jacobian: np.ndarray, task_twist: np.ndarray, q: np.ndarray, null_scale: float
+    ) -> np.ndarray:
+        """Eq. (56): ``J^+ task_twist + (I - J^+ J) dtheta_0`` with ``dtheta_0`` scaled."""
+        # LAPACK's divide-and-conquer SVD directly: numpy's wrapper costs 6 us more per call.
+        u, singular, vt, info = _gesdd(jacobian, full_matrices=0)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"{self.name}: the SVD of the Jacobian did not converge")
+        rank = int(np.count_nonzero(singular > self.options.rcond * singular[0]))
+        if rank < singular.shape[0]:
+            u, singular, vt = u[:, :rank], singular[:rank], vt[:rank]
+        velocity = vt.T @ ((task_twist @ u) / singular)
+        gain = self.options.null_space_gain * null_scale
+        if gain > 0.0:
+            dtheta_0 = -gain * joint_limit_gradient(
+                q, self._lower, self._upper, self.options.limit_norm_order
+            )
+            velocity += dtheta_0 - (vt @ dtheta_0) @ vt
+        return velocity
+
+    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
+        tool_pose, jacobian = self._kinematics.update(q_prev)
+        feedforward, error = self._reference(tool_pose, target, dt)
+        velocity = self._velocity(
+            jacobian, feedforward + self.options.kp_per_s * error, q_prev, 1.0
+        )
+        q = q_prev + dt * velocity
+        return StepResult(
+            q=q,
+            found=math.isfinite(float(q.sum())),
+            iterations=1,
+            extras={"error_norm": math.sqrt(float(error @ error))},
+        )
+
+    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        opts = self.options
+        q = q_seed
+        position_error = orientation_error = np.inf
+        for iteration in range(opts.max_iterations + 1):
+            tool_pose, jacobian = self._kinematics.update(q)
+            position_error, orientation_error = pose_error_norms(tool_pose, target)
+            if (
+                position_error < opts.position_tolerance_m
+                and orientation_error < opts.orientation_tolerance_rad
+            ) or iteration == opts.max_iterations:
+                break
+            error = pin.log6(tool_pose.actInv(target)).vector
+            fade = min(1.0, float(np.linalg.norm(error)) / opts.null_space_fade_error)
+            # Kp dt = 1: the task term is the full error; dtheta_0 acts over solve_time_step_s.
+            velocity = self._velocity(jacobian, error, q, fade * opts.solve_time_step_s)
+            q = q + velocity
+        found = (
+            position_error < opts.position_tolerance_m
+            and orientation_error < opts.orientation_tolerance_rad
+        )
+        return StepResult(
+            q=q,
+            found=bool(found),
+            iterations=iteration,
+            extras={
+                "position_error_m": position_error,
+                "orientation_error_rad": orientation_error,
+            },
+        )
