@@ -1,0 +1,346 @@
+"""QP differential IK: twist tracking under joint, velocity and collision constraints.
+
+Each step solves, through :func:`qpsolvers.solve_problem` only, the QP in the joint velocity
+``v`` [rad/s]::
+
+    minimise    1/2 |J v - V|_W^2 + 1/2 lambda |v|^2
+    subject to  (q_min - q) / dt <= v <= (q_max - q) / dt          joint position limits
+                -v_max <= v <= v_max                               joint velocity limits
+                n_j^T J_j v <= xi' (d_j - d_s) / (d_i - d_s)        every pair j with d_j < d_i
+
+* ``V = xdot_d + Kp (x_d - x)`` is the desired tool twist, the bracket of eq. (56), in the tool
+  frame with the tool-frame Jacobian ``J`` (see
+  :class:`~ssrms_compare.methods._differential.TwistReference`); ``W`` weighs its linear and
+  angular rows; ``lambda`` is a small Tikhonov regularisation.
+* The collision rows are the velocity damper of Faverjon and Tournassoud,
+  ``d_dot >= -xi (d - d_s) / (d_i - d_s)``, for every link-obstacle pair closer than the
+  influence distance ``d_i``. ``d``, the witness point ``p`` on the link and the unit normal ``n``
+  from the link to the obstacle come from coal through the geometry model of
+  :class:`~ssrms_compare.collision.ClearanceQuery` (the toolkit's one clearance measurement);
+  for a static obstacle ``d_dot = -n^T J_p(p) v`` with ``J_p`` the Jacobian of the point ``p``
+  moving with the link. The gain is capped, ``xi' = min(xi, (d_i - d_s) / dt)``, so that one
+  step cannot carry a pair past ``d_s`` to first order: ``d_{k+1} - d_s >= (1 - xi' dt /
+  (d_i - d_s)) (d_k - d_s) >= 0``.
+
+The new configuration is ``q + dt v``, clipped to the joint limits to absorb the solver's
+feasibility tolerance (the position rows already keep it inside). When the QP has no solution
+(e.g. a pair already inside ``d_s`` that no joint can move away) the step returns
+``found=False`` with the solver's status and keeps the previous configuration.
+
+``solve`` iterates the same QP toward a fixed pose with ``V = (x_d - x) / dt_solve`` (a
+constrained Gauss-Newton step) until the position and orientation tolerances are met.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import qpsolvers
+import scipy.sparse as sparse
+
+from ssrms_compare.collision import ClearanceQuery
+from ssrms_compare.methods._differential import ToolKinematics, TwistReference, pose_error_norms
+from ssrms_compare.methods._qp_backends import (
+    QpSolverName,
+    require_qp_solver,
+    solution_status,
+    solve_problem,
+)
+from ssrms_compare.methods.method import IKMethod, StepResult, register
+
+__all__ = ["QpOptions", "QuadraticProgramIK"]
+
+
+@dataclass(frozen=True)
+class QpOptions:
+    """Options of ``qp``.
+
+    Attributes:
+        solver: QP back end through qpsolvers: ``osqp`` (core dependency), ``daqp`` or
+            ``proxqp`` (extras ``ssrms_compare[daqp]``, ``ssrms_compare[proxqp]``).
+        kp_per_s: Pose-error gain Kp of the desired twist [1/s] (``Kp dt = 1`` corrects the
+            whole error of the previous step).
+        position_weight: Weight of the linear rows of the twist error [(s/m)^2].
+        orientation_weight: Weight of the angular rows of the twist error [(s/rad)^2].
+        regularization: Tikhonov weight lambda on |v|^2 [(s/rad)^2].
+        safety_distance_m: d_s, the clearance the damper keeps [m] (coal distance between the
+            link surface and the obstacle surface).
+        influence_distance_m: d_i, pairs closer than this get a constraint row [m].
+        damper_gain_m_s: xi, the largest approach speed allowed at d_i [m/s].
+        position_tolerance_m: ``solve`` stops when the position error is below this [m] ...
+        orientation_tolerance_rad: ... and the rotation angle below this [rad].
+        max_iterations: Iteration budget of ``solve``.
+        solve_time_step_s: The dt of one ``solve`` iteration [s] (it scales the velocity and
+            collision rows; the position limits hold at every iterate).
+    """
+
+    solver: QpSolverName = "osqp"
+    kp_per_s: float = 10.0
+    position_weight: float = 1.0
+    orientation_weight: float = 1.0
+    regularization: float = 1e-6
+    safety_distance_m: float = 0.05
+    influence_distance_m: float = 0.3
+    damper_gain_m_s: float = 0.5
+    position_tolerance_m: float = 1e-6
+    orientation_tolerance_rad: float = 1e-6
+    max_iterations: int = 100
+    solve_time_step_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not self.kp_per_s > 0:
+            raise ValueError(f"kp_per_s must be > 0 [1/s], got {self.kp_per_s}")
+        if not (self.position_weight > 0 and self.orientation_weight > 0):
+            raise ValueError("position_weight and orientation_weight must be > 0")
+        if not self.regularization > 0:
+            raise ValueError(f"regularization must be > 0, got {self.regularization}")
+        if not 0 <= self.safety_distance_m < self.influence_distance_m:
+            raise ValueError(
+                "need 0 <= safety_distance_m < influence_distance_m, got "
+                f"{self.safety_distance_m} and {self.influence_distance_m} [m]"
+            )
+        if not self.damper_gain_m_s > 0:
+            raise ValueError(f"damper_gain_m_s must be > 0 [m/s], got {self.damper_gain_m_s}")
+        if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
+            raise ValueError("tolerances must be > 0")
+        if self.max_iterations < 1:
+            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        if not self.solve_time_step_s > 0:
+            raise ValueError(f"solve_time_step_s must be > 0 [s], got {self.solve_time_step_s}")
+
+
+@dataclass(frozen=True)
+class _VelocitySolution:
+    """One QP: the velocity (``None`` if not found) and what the step reports."""
+
+    velocity: np.ndarray | None
+    status: str
+    build_time_s: float
+    solve_time_s: float
+    collision_rows: int
+
+
+@register
+class QuadraticProgramIK(IKMethod):
+    """Differential IK as a QP with joint, velocity and velocity-damper collision constraints."""
+
+    name = "qp"
+    description = (
+        "QP differential IK (qpsolvers): twist tracking, joint/velocity limits, "
+        "velocity-damper collision constraints"
+    )
+    Options = QpOptions
+
+    def __init__(self, robot, obstacles=(), **options) -> None:
+        super().__init__(robot, obstacles, **options)
+        opts = self.options
+        require_qp_solver(opts.solver, self.name)
+        self._kinematics = ToolKinematics(robot)
+        self._reference = TwistReference()
+        model = robot.model
+        self._n = model.nv
+        self._lower = model.lowerPositionLimit.copy()
+        self._upper = model.upperPositionLimit.copy()
+        self._velocity_limit = model.velocityLimit.copy()
+        weights = np.array([opts.position_weight] * 3 + [opts.orientation_weight] * 3)
+        self._task_weights = weights
+        self._eye_regularization = opts.regularization * np.eye(self._n)
+        self._no_rows = np.empty((0, self._n))
+        self._no_bounds = np.empty(0)
+        # Collision pairs: the geometry model of the clearance query (links + obstacle spheres).
+        self._clearance = ClearanceQuery(robot, self.obstacles) if self.obstacles else None
+        if self._clearance is not None:
+            geometry = self._clearance.geometry_model
+            self._pair_joint = [
+                int(geometry.geometryObjects[pair.first].parentJoint)
+                for pair in geometry.collisionPairs
+            ]
+        # Sparsity pattern of the upper triangle of P for OSQP (column-major).
+        columns = [np.arange(j + 1) for j in range(self._n)]
+        self._triu_rows = np.concatenate(columns).astype(np.int32)
+        self._triu_cols = np.concatenate([np.full(j + 1, j) for j in range(self._n)]).astype(
+            np.int32
+        )
+        triu_indptr = np.concatenate([[0], np.cumsum([j + 1 for j in range(self._n)])])
+        self._hessian_csc = sparse.csc_matrix(
+            (np.zeros(self._triu_rows.shape[0]), self._triu_rows, triu_indptr.astype(np.int32)),
+            shape=(self._n, self._n),
+        )
+        self._inequality_by_rows: dict[int, sparse.csc_matrix] = {}
+
+    # ------------------------------------------------------------------ the QP
+    def _collision_rows(self, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity-damper rows ``G v <= h`` of the pairs within the influence distance.
+
+        Must run before :meth:`ToolKinematics.update` at the same ``q`` (both share one data).
+        """
+        opts = self.options
+        clearance = self._clearance
+        if clearance is None:
+            return self._no_rows, self._no_bounds
+        kinematics = self._kinematics
+        pin.computeDistances(
+            kinematics.model, kinematics.data, clearance.geometry_model, clearance.geometry_data, q
+        )
+        results = clearance.geometry_data.distanceResults
+        distances = [result.min_distance for result in results]
+        near = [k for k, d in enumerate(distances) if d < opts.influence_distance_m]
+        if not near:
+            return self._no_rows, self._no_bounds
+        pin.computeJointJacobians(kinematics.model, kinematics.data, q)
+        span = opts.influence_distance_m - opts.safety_distance_m
+        gain = min(opts.damper_gain_m_s, span / dt)
+        rows = np.empty((len(near), self._n))
+        bounds = np.empty(len(near))
+        for row, k in enumerate(near):
+            result = results[k]
+            normal = np.asarray(result.normal)
+            point_jacobian = kinematics.point_jacobian(
+                self._pair_joint[k], np.asarray(result.getNearestPoint1())
+            )
+            rows[row] = normal @ point_jacobian
+            bounds[row] = gain * (distances[k] - opts.safety_distance_m) / span
+        return rows, bounds
+
+    def _problem(
+        self,
+        jacobian: np.ndarray,
+        twist: np.ndarray,
+        q: np.ndarray,
+        dt: float,
+        rows: np.ndarray,
+        bounds: np.ndarray,
+    ) -> qpsolvers.Problem:
+        weighted = jacobian.T * self._task_weights
+        hessian = weighted @ jacobian + self._eye_regularization
+        linear = -(weighted @ twist)
+        lower = np.maximum(-self._velocity_limit, (self._lower - q) / dt)
+        upper = np.minimum(self._velocity_limit, (self._upper - q) / dt)
+        if self.options.solver != "osqp":
+            if rows.shape[0] == 0:
+                return qpsolvers.Problem(hessian, linear, lb=lower, ub=upper)
+            return qpsolvers.Problem(hessian, linear, rows, bounds, lb=lower, ub=upper)
+        # OSQP takes sparse matrices. They are built once per shape and their values
+        # overwritten (no conversion warning, no scipy.sparse constructor per step, which
+        # costs ~25 us each); P as its upper triangle (OSQP's own format), and the bounds as rows
+        # of G, which saves qpsolvers the stacking of an identity block (~0.1 ms per QP). Each
+        # solve copies the matrices into a new OSQP instance, so reusing them is safe.
+        self._hessian_csc.data[:] = hessian[self._triu_rows, self._triu_cols]
+        inequality = self._inequality_csc(rows.shape[0])
+        inequality.data.reshape(self._n, -1)[:, 2:] = rows.T
+        return qpsolvers.Problem(
+            self._hessian_csc, linear, inequality, np.concatenate([upper, -lower, bounds])
+        )
+
+    def _inequality_csc(self, collision_rows: int) -> sparse.csc_matrix:
+        """The sparse ``[I; -I; C]`` of OSQP for ``collision_rows`` rows in C (values of C
+        to be filled in)."""
+        matrix = self._inequality_by_rows.get(collision_rows)
+        if matrix is None:
+            n, m = self._n, collision_rows
+            per_column = 2 + m
+            indices = np.empty((n, per_column), dtype=np.int32)
+            indices[:, 0] = np.arange(n)
+            indices[:, 1] = np.arange(n, 2 * n)
+            indices[:, 2:] = np.arange(2 * n, 2 * n + m)
+            values = np.zeros((n, per_column))
+            values[:, 0] = 1.0
+            values[:, 1] = -1.0
+            indptr = np.arange(0, n * per_column + 1, per_column, dtype=np.int32)
+            matrix = sparse.csc_matrix(
+                (values.ravel(), indices.ravel(), indptr), shape=(2 * n + m, n)
+            )
+            self._inequality_by_rows[collision_rows] = matrix
+        return matrix
+
+    def _solve_qp(
+        self,
+        jacobian: np.ndarray,
+        twist: np.ndarray,
+        q: np.ndarray,
+        dt: float,
+        rows: np.ndarray,
+        bounds: np.ndarray,
+        start_s: float,
+    ) -> _VelocitySolution:
+        """Build and solve the QP; ``start_s`` is when the step's own work began."""
+        problem = self._problem(jacobian, twist, q, dt, rows, bounds)
+        assembled = time.perf_counter()
+        solution = solve_problem(problem, self.options.solver)
+        velocity = solution.x if solution.found else None
+        if velocity is not None and not np.all(np.isfinite(velocity)):
+            velocity = None
+        return _VelocitySolution(
+            velocity=velocity,
+            status="solved"
+            if velocity is not None
+            else solution_status(solution, self.options.solver),
+            build_time_s=(assembled - start_s) + float(solution.build_time or 0.0),
+            solve_time_s=float(solution.solve_time or 0.0),
+            collision_rows=int(rows.shape[0]),
+        )
+
+    def _integrate(self, q: np.ndarray, velocity: np.ndarray, dt: float) -> np.ndarray:
+        return np.clip(q + dt * velocity, self._lower, self._upper)
+
+    # ------------------------------------------------------------------ interface
+    def _reset(self, q0: np.ndarray) -> None:
+        del q0  # Unused: only the previous waypoint is state.
+        self._reference.reset()
+
+    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
+        start = time.perf_counter()
+        rows, bounds = self._collision_rows(q_prev, dt)
+        tool_pose, jacobian = self._kinematics.update(q_prev)
+        feedforward, error = self._reference(tool_pose, target, dt)
+        twist = feedforward + self.options.kp_per_s * error
+        qp = self._solve_qp(jacobian, twist, q_prev, dt, rows, bounds, start)
+        extras = {
+            "qp_build_time_s": qp.build_time_s,
+            "qp_solve_time_s": qp.solve_time_s,
+            "collision_rows": qp.collision_rows,
+        }
+        if qp.velocity is None:
+            extras.update(status=qp.status, reason=f"QP not solved: {qp.status}")
+            return StepResult(q=q_prev, found=False, iterations=1, extras=extras)
+        return StepResult(
+            q=self._integrate(q_prev, qp.velocity, dt), found=True, iterations=1, extras=extras
+        )
+
+    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        opts = self.options
+        dt = opts.solve_time_step_s
+        q = q_seed
+        build_time = solve_time = 0.0
+        status = "iteration budget spent"
+        for iteration in range(opts.max_iterations + 1):
+            start = time.perf_counter()
+            rows, bounds = self._collision_rows(q, dt)
+            tool_pose, jacobian = self._kinematics.update(q)
+            position_error, orientation_error = pose_error_norms(tool_pose, target)
+            converged = (
+                position_error < opts.position_tolerance_m
+                and orientation_error < opts.orientation_tolerance_rad
+            )
+            if converged or iteration == opts.max_iterations:
+                break
+            twist = pin.log6(tool_pose.actInv(target)).vector / dt
+            qp = self._solve_qp(jacobian, twist, q, dt, rows, bounds, start)
+            build_time += qp.build_time_s
+            solve_time += qp.solve_time_s
+            if qp.velocity is None:
+                status = f"QP not solved: {qp.status}"
+                break
+            q = self._integrate(q, qp.velocity, dt)
+        extras = {
+            "qp_build_time_s": build_time,
+            "qp_solve_time_s": solve_time,
+            "position_error_m": position_error,
+            "orientation_error_rad": orientation_error,
+        }
+        if not converged:
+            extras.update(status=status, reason=f"not converged: {status}")
+        return StepResult(q=q, found=bool(converged), iterations=iteration, extras=extras)
