@@ -124,6 +124,9 @@ class ClearanceQuery:
         if len(set(names)) != len(names):
             raise InvalidInputError(f"obstacle names must be unique, got {names}")
         self.geometry_model = robot.collision_model.copy()
+        # Only link-obstacle pairs: a loaded model may carry self-collision pairs (the Panda of
+        # example-robot-data has 44), which are not clearances to obstacles.
+        self.geometry_model.removeAllCollisionPairs()
         self.link_geometry_ids = list(range(self.geometry_model.ngeoms))
         self.obstacle_geometry_ids: list[int] = []
         for ob in self.obstacles:
