@@ -1,0 +1,247 @@
+"""Pink (PyPI ``pin-pink``) as an outside peer: the library used as its users use it.
+
+Each step sets the targets and calls :func:`pink.solve_ik` once:
+
+* ``FrameTask`` on the tool frame, target = the waypoint (gain 1: the task velocity corrects the
+  whole pose error in one ``dt``, Pink's usual set-up; no feed-forward twist);
+* ``PostureTask`` toward the start configuration (``reset``'s q0, ``solve``'s seed), a small
+  cost that resolves the redundancy;
+* ``ConfigurationLimit`` (Pink's joint position limits, with its gain) and ``VelocityLimit``;
+* with obstacles, Pink's ``SelfCollisionBarrier`` on a collision model whose pairs are the
+  link-obstacle pairs of :class:`~ssrms_compare.collision.ClearanceQuery`: a control-barrier
+  constraint ``dh/dq v + gain h >= 0`` with ``h = d - d_min`` per pair.
+
+``safe_displacement_gain`` of Pink's barrier defaults to 0 here: Pink's term adds a cost
+``gain / |J_h|^2 |dq|^2`` that damps every motion as much as the frame task weighs, which
+would make the tracking error Pink's barrier weight rather than Pink's IK.
+
+The integration is Pink's ``Configuration.integrate``. A ``NoSolutionFound`` or a configuration
+outside the limits gives ``found=False`` with Pink's message and keeps the configuration.
+``solve`` repeats the step toward a fixed pose (dt = ``solve_time_step_s``) until the
+tolerances are met.
+
+Pink is optional: without it, building the method raises
+:class:`~ssrms_compare.errors.SolverNotInstalledError` naming the extra
+``ssrms_compare[pink]``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.collision import ClearanceQuery
+from ssrms_compare.errors import SolverNotInstalledError
+from ssrms_compare.methods._differential import pose_error_norms
+from ssrms_compare.methods._qp_backends import QpSolverName, require_qp_solver, solver_settings
+from ssrms_compare.methods.method import IKMethod, StepResult, register
+
+__all__ = ["PinkOptions", "PinkPeer", "import_pink"]
+
+
+def import_pink() -> Any:
+    """Import Pink, or raise :class:`SolverNotInstalledError` naming the pip extra."""
+    try:
+        return importlib.import_module("pink")
+    except ImportError as exc:
+        raise SolverNotInstalledError(
+            "pink: the Pink library is not installed (cannot import 'pink'); install it with: "
+            "pip install 'ssrms_compare[pink]'"
+        ) from exc
+
+
+@dataclass(frozen=True)
+class PinkOptions:
+    """Options of ``pink``.
+
+    Attributes:
+        solver: QP back end through qpsolvers (``osqp``, ``daqp``, ``proxqp``).
+        position_cost: FrameTask position cost [cost/m].
+        orientation_cost: FrameTask orientation cost [cost/rad].
+        frame_gain: FrameTask gain in (0, 1] [-].
+        lm_damping: FrameTask Levenberg-Marquardt damping [-].
+        posture_cost: PostureTask cost [cost/rad].
+        damping: Tikhonov damping of ``solve_ik`` [cost^2 s^2/rad^2].
+        configuration_limit_gain: ConfigurationLimit gain in (0, 1] [-].
+        safety_distance_m: d_min of the obstacle barrier [m].
+        barrier_gain: Barrier gain [1/s].
+        safe_displacement_gain: Pink's safe-displacement cost of the barrier [-] (0: off).
+        barrier_pairs: How many of the closest link-obstacle pairs the barrier constrains
+            (Pink's ``n_collision_pairs``); ``None``: every pair.
+        position_tolerance_m: ``solve`` stops when the position error is below this [m] ...
+        orientation_tolerance_rad: ... and the rotation angle below this [rad].
+        max_iterations: Iteration budget of ``solve``.
+        solve_time_step_s: The dt of one ``solve`` iteration [s].
+    """
+
+    solver: QpSolverName = "osqp"
+    position_cost: float = 1.0
+    orientation_cost: float = 1.0
+    frame_gain: float = 1.0
+    lm_damping: float = 0.0
+    posture_cost: float = 1e-4
+    damping: float = 1e-12
+    configuration_limit_gain: float = 0.5
+    safety_distance_m: float = 0.05
+    barrier_gain: float = 1.0
+    safe_displacement_gain: float = 0.0
+    barrier_pairs: int | None = None
+    position_tolerance_m: float = 1e-6
+    orientation_tolerance_rad: float = 1e-6
+    max_iterations: int = 100
+    solve_time_step_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not (self.position_cost > 0 and self.orientation_cost > 0):
+            raise ValueError("position_cost and orientation_cost must be > 0")
+        if not 0 < self.frame_gain <= 1:
+            raise ValueError(f"frame_gain must be in (0, 1], got {self.frame_gain}")
+        if min(self.lm_damping, self.posture_cost, self.damping, self.safe_displacement_gain) < 0:
+            raise ValueError("lm_damping, posture_cost, damping, safe_displacement_gain >= 0")
+        if not 0 < self.configuration_limit_gain <= 1:
+            raise ValueError(
+                f"configuration_limit_gain must be in (0, 1], got {self.configuration_limit_gain}"
+            )
+        if not (self.safety_distance_m >= 0 and self.barrier_gain > 0):
+            raise ValueError("safety_distance_m must be >= 0 and barrier_gain > 0")
+        if self.barrier_pairs is not None and self.barrier_pairs < 1:
+            raise ValueError(f"barrier_pairs must be >= 1 or None, got {self.barrier_pairs}")
+        if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
+            raise ValueError("tolerances must be > 0")
+        if self.max_iterations < 1:
+            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        if not self.solve_time_step_s > 0:
+            raise ValueError(f"solve_time_step_s must be > 0 [s], got {self.solve_time_step_s}")
+
+
+@register
+class PinkPeer(IKMethod):
+    """Pink's differential IK (FrameTask, PostureTask, limits, collision barrier) as a peer."""
+
+    name = "pink"
+    description = (
+        "Pink (pin-pink) as an outside peer: FrameTask + PostureTask, configuration and "
+        "velocity limits, collision barrier"
+    )
+    Options = PinkOptions
+
+    def __init__(self, robot, obstacles=(), **options) -> None:
+        super().__init__(robot, obstacles, **options)
+        pink = import_pink()
+        opts = self.options
+        require_qp_solver(opts.solver, self.name)
+        self._pink = pink
+        # Pink stores helpers on the model object: give it a copy, not the robot's model.
+        self._model = pin.Model(robot.model)
+        self._collision_model = None
+        self._barriers: list[Any] = []
+        if self.obstacles:
+            self._collision_model = ClearanceQuery(robot, self.obstacles).geometry_model
+            n_pairs = len(self._collision_model.collisionPairs)
+            self._barriers.append(
+                pink.barriers.SelfCollisionBarrier(
+                    n_collision_pairs=min(n_pairs, opts.barrier_pairs or n_pairs),
+                    gain=opts.barrier_gain,
+                    safe_displacement_gain=opts.safe_displacement_gain,
+                    d_min=opts.safety_distance_m,
+                )
+            )
+        self._frame_task = pink.tasks.FrameTask(
+            robot.tool_frame,
+            position_cost=opts.position_cost,
+            orientation_cost=opts.orientation_cost,
+            lm_damping=opts.lm_damping,
+            gain=opts.frame_gain,
+        )
+        self._posture_task = pink.tasks.PostureTask(cost=opts.posture_cost)
+        self._tasks = [self._frame_task, self._posture_task]
+        self._limits = [
+            pink.limits.ConfigurationLimit(self._model, opts.configuration_limit_gain),
+            pink.limits.VelocityLimit(self._model),
+        ]
+        self._settings = solver_settings(opts.solver)
+        self._configuration = self._new_configuration(pin.neutral(self._model))
+
+    def _new_configuration(self, q: np.ndarray) -> Any:
+        return self._pink.Configuration(
+            self._model,
+            self._model.createData(),
+            q,
+            copy_data=False,
+            collision_model=self._collision_model,
+        )
+
+    def _reset(self, q0: np.ndarray) -> None:
+        self._posture_task.set_target(q0)
+
+    def _pink_step(self, q: np.ndarray, target: pin.SE3, dt: float) -> tuple[np.ndarray, str]:
+        """One ``solve_ik`` from ``q``; the new q and ``""``, or q and Pink's message."""
+        configuration = self._configuration
+        configuration.update(q)
+        self._frame_task.set_target(target)
+        try:
+            with warnings.catch_warnings():
+                # Pink builds dense matrices (qpsolvers warns for OSQP) and a failed solve is
+                # reported through NoSolutionFound below.
+                warnings.simplefilter("ignore")
+                velocity = self._pink.solve_ik(
+                    configuration,
+                    self._tasks,
+                    dt,
+                    solver=self.options.solver,
+                    damping=self.options.damping,
+                    limits=self._limits,
+                    barriers=self._barriers,
+                    **self._settings,
+                )
+        except self._pink.exceptions.PinkError as exc:
+            return q, f"{type(exc).__name__}: {exc}"
+        if not np.all(np.isfinite(velocity)):
+            return q, "Pink returned a non-finite velocity"
+        return configuration.integrate(velocity, dt), ""
+
+    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
+        q, reason = self._pink_step(q_prev, target, dt)
+        if reason:
+            return StepResult(q=q_prev, found=False, iterations=1, extras={"reason": reason})
+        return StepResult(q=q, found=True, iterations=1)
+
+    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        opts = self.options
+        previous_posture = self._posture_task.target_q
+        self._posture_task.set_target(q_seed)
+        data = self._configuration.data
+        frame_id = self.robot.tool_frame_id
+        q = q_seed
+        reason = "iteration budget spent"
+        position_error = orientation_error = math.inf
+        try:
+            for iteration in range(opts.max_iterations + 1):
+                pin.framesForwardKinematics(self._model, data, q)
+                position_error, orientation_error = pose_error_norms(data.oMf[frame_id], target)
+                converged = (
+                    position_error < opts.position_tolerance_m
+                    and orientation_error < opts.orientation_tolerance_rad
+                )
+                if converged or iteration == opts.max_iterations:
+                    break
+                q, failure = self._pink_step(q, target, opts.solve_time_step_s)
+                if failure:
+                    reason = failure
+                    break
+        finally:
+            if previous_posture is not None:
+                self._posture_task.set_target(previous_posture)
+        extras: dict[str, Any] = {
+            "position_error_m": position_error,
+            "orientation_error_rad": orientation_error,
+        }
+        if not converged:
+            extras["reason"] = f"not converged: {reason}"
+        return StepResult(q=q, found=bool(converged), iterations=iteration, extras=extras)
