@@ -1,0 +1,141 @@
+"""What every baseline shares: solve mode to 1e-6, the Panda, and clear errors on bad input."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from baselines_helpers import straight_segment, track
+
+from ssrms_compare import (
+    ClearanceQuery,
+    InvalidInputError,
+    MethodNotApplicableError,
+    SphereObstacle,
+    UnknownOptionError,
+    make_method,
+    method_names,
+)
+from ssrms_compare.methods._differential import pose_error_norms
+
+HAVE_PINK = importlib.util.find_spec("pink") is not None
+
+#: (method, options) run in solve mode; the issue asks dls, jpi and qp to reach 1e-6.
+SOLVERS = [
+    ("dls", {}),
+    ("jpi", {}),
+    ("qp", {"solver": "osqp"}),
+    ("qp", {"solver": "daqp"}),
+    ("qp", {"solver": "proxqp"}),
+    ("ik-clo", {}),
+    pytest.param(
+        "pink", {}, marks=pytest.mark.skipif(not HAVE_PINK, reason="pin-pink is not installed")
+    ),
+]
+BASELINES = ["jpi", "qp", "ik-clo", "rbf-nn", "pink"]
+
+
+def test_every_baseline_is_registered():
+    assert set(BASELINES) <= set(method_names())
+
+
+@pytest.mark.parametrize(("name", "options"), SOLVERS)
+def test_solve_reaches_random_targets_from_a_nearby_seed(ssrms, rng, name, options):
+    method = make_method(name, ssrms, **options)
+    for _ in range(30):
+        q = rng.uniform(ssrms.lower_rad + 0.3, ssrms.upper_rad - 0.3)
+        target = ssrms.fk(q)
+        result = method.solve(target, q + rng.normal(0, 0.05, 7))
+        position, rotation = pose_error_norms(ssrms.fk(result.q), target)
+        assert result.found, result.extras
+        assert position <= 1e-6 and rotation <= 1e-6
+        assert 1 <= result.iterations <= 100
+
+
+@pytest.fixture(scope="module")
+def panda_trajectory(panda):
+    """A short motion of the Panda: 12 cm and 0.2 rad about the tool axis in 20 steps."""
+    q0 = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    start = panda.fk(q0)
+    end = pin.SE3(
+        start.rotation @ pin.exp3(np.array([0.0, 0.0, 0.2])),
+        start.translation + np.array([0.1, 0.05, -0.05]),
+    )
+    return q0, straight_segment(start, end, 1.0, 20)
+
+
+@pytest.mark.parametrize(
+    ("name", "options"),
+    [
+        ("dls", {}),
+        ("jpi", {}),
+        ("qp", {}),
+        ("qp", {"solver": "daqp"}),
+        ("ik-clo", {}),
+        pytest.param(
+            "pink", {}, marks=pytest.mark.skipif(not HAVE_PINK, reason="pin-pink not installed")
+        ),
+    ],
+)
+def test_numerical_methods_run_on_the_panda(panda, panda_trajectory, name, options):
+    q0, waypoints = panda_trajectory
+    qs, position_errors, rotation_errors, results = track(
+        make_method(name, panda, **options), q0, waypoints
+    )
+    assert all(result.found for result in results)
+    assert position_errors.max() < 1e-4  # 6 mm per step, one update each
+    assert rotation_errors.max() < 1e-4
+    assert all(panda.within_limits(q, 1e-9) for q in qs)
+
+
+def test_qp_with_an_obstacle_runs_on_the_panda_meshes(panda, panda_trajectory):
+    """The Panda's collision geometry is triangle meshes: the damper still keeps the sphere
+    out, but its linearisation holds only to about a centimetre there (the witness point jumps
+    between triangles; see docs/baselines.md), against 1e-5 m on the SSRMS capsules."""
+    q0, waypoints = panda_trajectory
+    sphere = SphereObstacle((0.45, 0.12, 0.62), 0.05, "beside")
+    query = ClearanceQuery(panda, [sphere])
+    pairs = query(q0).pairs
+    # one pair per link geometry, none of the model's self-collision pairs
+    assert len(pairs) == panda.collision_model.ngeoms
+    assert {pair.obstacle for pair in pairs} == {"beside"}
+    method = make_method("qp", panda, obstacles=[sphere], solver="daqp")
+    qs, _, _, results = track(method, q0, waypoints)
+    assert all(result.found for result in results)
+    assert max(result.extras["collision_rows"] for result in results) >= 1
+    qp_clearance = min(query.min_distance(q) for q in qs)
+    jpi_qs, _, _, _ = track(make_method("jpi", panda), q0, waypoints)
+    assert min(query.min_distance(q) for q in jpi_qs) < 0.0  # jpi touches the sphere
+    assert 0.03 < qp_clearance < 0.05  # the 5 cm safety distance, minus the mesh effect
+
+
+def test_rbf_nn_declares_itself_not_applicable_to_the_panda(panda):
+    with pytest.raises(MethodNotApplicableError, match="SSRMS"):
+        make_method("rbf-nn", panda)
+
+
+@pytest.mark.parametrize("name", BASELINES)
+def test_unknown_options_are_named(ssrms, name):
+    if name == "pink" and not HAVE_PINK:
+        pytest.skip("pin-pink is not installed")
+    with pytest.raises(UnknownOptionError, match=r"unknown option\(s\) \['gian'\]; valid options"):
+        make_method(name, ssrms, gian=1.0)
+
+
+@pytest.mark.parametrize("name", ["jpi", "qp", "ik-clo", "rbf-nn", "pink"])
+def test_non_finite_targets_and_dt_are_clear_errors(ssrms, name):
+    if name == "pink" and not HAVE_PINK:
+        pytest.skip("pin-pink is not installed")
+    method = make_method(name, ssrms)
+    q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
+    method.reset(q0)
+    rotation = np.eye(3)
+    rotation[0, 0] = np.nan
+    with pytest.raises(InvalidInputError, match="non-finite"):
+        method.step(pin.SE3(rotation, np.zeros(3)), 0.1)
+    with pytest.raises(InvalidInputError, match="dt must be finite and > 0"):
+        method.step(ssrms.fk(q0), float("nan"))
+    with pytest.raises(InvalidInputError, match="q_seed has a non-finite entry"):
+        method.solve(ssrms.fk(q0), np.full(7, np.inf))
