@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from baselines_helpers import paper_segment, start_configuration, track
+from baselines_helpers import (
+    free_motion_poses,
+    paper_segment,
+    start_configuration,
+    straight_segment,
+    track,
+)
 
 from ssrms_compare import InvalidInputError, MethodNotApplicableError, make_method
 
@@ -23,7 +29,8 @@ def trained(ssrms):
 
 def test_prepare_reports_training_size_and_time(trained):
     method, report = trained
-    assert report["training_samples"] == 3840  # 20 waypoints x 12 batches of 16 (<= 4000)
+    # 20 waypoints and the last once more, 11 batches of 16 each (<= 4000)
+    assert report["training_samples"] == 21 * 11 * 16
     assert report["centres"] == 300
     assert 0 < report["training_time_s"] < 30
     assert report["coverage_max_m"] < 0.05
@@ -65,6 +72,19 @@ def test_rbf_tracks_the_paper_segment_within_its_tolerance(trained, ssrms):
     assert rotation_errors.max() < RBF_TRACKING_TOLERANCE
     # a network, not an exact solver: its error is its own and well above rounding
     assert position_errors.mean() > 1e-5
+
+
+def test_rbf_tracks_the_full_free_motion_line_within_5_mm(ssrms):
+    """All 1.73 m of x_ini -> x_t in 350 waypoints, one network (docs/baselines.md: 5 mm)."""
+    x_ini, x_t = free_motion_poses()
+    waypoints = straight_segment(x_ini, x_t, 1.0, 350)
+    method = make_method("rbf-nn", ssrms)
+    q0 = start_configuration(ssrms)
+    method.prepare(waypoints, q0)
+    _, position_errors, rotation_errors, _ = track(method, q0, waypoints)
+    assert position_errors.max() < 5e-3
+    assert rotation_errors.max() < 5e-3
+    assert position_errors.mean() < 1.5e-3
 
 
 def test_grid_centres_also_track(ssrms):

@@ -18,7 +18,8 @@ Newton polishing, no Jacobian, so the error is the network's own.
   configurations in batches of 16 from a Gaussian of standard deviation ``joint_spread_rad``
   around its current centre (clipped to the joint limits) and computes their FK; whenever a
   drawn configuration's pose is closer to the waypoint than the centre's, it becomes the
-  centre (a (1+16) random search on FK distances only). Every drawn configuration is a
+  centre (a (1+16) random search on FK distances only). The last waypoint gets a second share,
+  so that the end of the trajectory lies inside a cloud too. Every drawn configuration is a
   training pair ``(x(FK(q)), q)``. The clouds overlap from one waypoint to the next, so the
   redundancy of the labels varies smoothly along the path (a network cannot learn a
   one-to-many map; a Gaussian cloud in joint space averages the self-motion locally).
@@ -85,7 +86,7 @@ class RbfNnOptions:
     joint_spread_rad: float = 0.02
     centres: int = 300
     centre_placement: Literal["kmeans", "grid"] = "kmeans"
-    width_factor: float = 3.0
+    width_factor: float = 5.0
     regularization: float = 1e-9
     orientation_scale_m: float = 1.0
     seed: int = 0
@@ -204,6 +205,9 @@ class RbfNeuralNetworkIK(IKMethod):
         )
         n_guides = max(1, min(len(waypoints), opts.training_samples // opts.samples_per_waypoint))
         guides = np.unique(np.round(np.linspace(0, len(waypoints) - 1, n_guides)).astype(int))
+        # The walk approaches each waypoint from behind; it visits the last one twice so that
+        # the end of the trajectory, too, lies inside a cloud rather than at its edge.
+        guides = np.append(guides, guides[-1])
         # Fewer waypoints than the budget allows: draw more around each of them.
         batches = max(1, opts.training_samples // (len(guides) * _BATCH))
         inputs, labels = [], []
