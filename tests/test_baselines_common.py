@@ -7,7 +7,7 @@ import importlib.util
 import numpy as np
 import pinocchio as pin
 import pytest
-from baselines_helpers import straight_segment, track
+from baselines_helpers import paper_segment, start_configuration, straight_segment, track
 
 from ssrms_compare import (
     ClearanceQuery,
@@ -52,6 +52,15 @@ def test_solve_reaches_random_targets_from_a_nearby_seed(ssrms, rng, name, optio
         assert result.found, result.extras
         assert position <= 1e-6 and rotation <= 1e-6
         assert 1 <= result.iterations <= 100
+
+
+def test_dls_tracks_the_paper_segment_to_its_iteration_tolerance(ssrms):
+    """dls (the foundation's method) on the same segment: it iterates each step to 1e-10."""
+    _, position_errors, rotation_errors, results = track(
+        make_method("dls", ssrms), start_configuration(ssrms), paper_segment()
+    )
+    assert all(result.found for result in results)
+    assert position_errors.max() < 1e-9 and rotation_errors.max() < 1e-9
 
 
 @pytest.fixture(scope="module")
