@@ -95,15 +95,16 @@ def ssrms_scenario() -> tuple[object, np.ndarray, list[pin.SE3], pin.SE3, pin.SE
 
 def run(method, q0: np.ndarray, waypoints: list[pin.SE3], repeats: int) -> dict[str, np.ndarray]:
     """Track ``waypoints`` ``repeats`` times; per-step times and qp timings."""
-    times, build, solve, rows, position_errors = [], [], [], [], []
+    times, build, solve, rows, position_errors, rotation_errors = [], [], [], [], [], []
     robot = method.robot
     for _ in range(repeats):
         method.reset(q0)
         for target in waypoints:
             result = method.step(target, DT_S)
             times.append(result.solve_time_s)
-            reached = robot.fk(result.q).translation  # outside the method's clock
-            position_errors.append(np.linalg.norm(target.translation - reached))
+            reached = robot.fk(result.q)  # outside the method's clock
+            position_errors.append(np.linalg.norm(target.translation - reached.translation))
+            rotation_errors.append(np.linalg.norm(pin.log3(target.rotation @ reached.rotation.T)))
             build.append(result.extras.get("qp_build_time_s", np.nan))
             solve.append(result.extras.get("qp_solve_time_s", np.nan))
             rows.append(result.extras.get("collision_rows", 0))
@@ -113,6 +114,7 @@ def run(method, q0: np.ndarray, waypoints: list[pin.SE3], repeats: int) -> dict[
         "solve": np.array(solve),
         "rows": np.array(rows),
         "position_error": np.array(position_errors),
+        "rotation_error": np.array(rotation_errors),
     }
 
 
@@ -142,7 +144,10 @@ def report(
         )
     error = ""
     if "position_error" in stats:
-        error = f"max pos err {1e3 * stats['position_error'].max():8.4f} mm"
+        error = (
+            f"max err {1e3 * stats['position_error'].max():8.4f} mm "
+            f"{np.degrees(stats['rotation_error'].max()):7.4f} deg"
+        )
     print(
         f"  {label:<34} median {median:7.1f} us  p95 {p95:7.1f} us  {error}  {qp} {verdict} {note}"
     )
@@ -244,6 +249,32 @@ def bench_bare_pseudo_inverse(repeats: int) -> None:
     )
 
 
+def bench_solve(names: list[str], count: int) -> None:
+    """Solve mode: random reachable targets from a seed 0.05 rad (per joint, s.d.) away."""
+    robot = load_ssrms()
+    rng = np.random.default_rng(0)
+    cases = []
+    for _ in range(count):
+        q = rng.uniform(robot.lower_rad + 0.3, robot.upper_rad - 0.3)
+        cases.append((robot.fk(q), q + rng.normal(0.0, 0.05, robot.nq)))
+    print(f"SSRMS, solve mode, {count} random targets from nearby seeds (1e-6 m, 1e-6 rad):")
+    for label in names:
+        name, options, _ = SSRMS_METHODS[label]
+        if name == "rbf-nn":
+            continue  # one network evaluation, no iteration: see docs/baselines.md
+        method = build(name, robot, **options)
+        if method is None:
+            continue
+        results = [method.solve(target, seed) for target, seed in cases]
+        found = sum(result.found for result in results)
+        iterations = np.median([result.iterations for result in results])
+        median = 1e6 * np.median([result.solve_time_s for result in results])
+        print(
+            f"  {label:<34} found {found}/{count}  median {iterations:4.1f} iterations, "
+            f"{median:8.1f} us per solve"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="runs of each trajectory")
@@ -251,11 +282,13 @@ def main() -> None:
         "--methods", nargs="+", default=list(SSRMS_METHODS), choices=list(SSRMS_METHODS)
     )
     parser.add_argument("--no-panda", action="store_true", help="skip the Panda rows")
+    parser.add_argument("--solve-targets", type=int, default=100, help="targets of solve mode")
     args = parser.parse_args()
     print(f"machine: {machine()}")
     bench_ssrms(args.methods, args.repeats)
     bench_osqp_algebra_lookup(args.repeats)
     bench_bare_pseudo_inverse(args.repeats)
+    bench_solve(args.methods, args.solve_targets)
     if not args.no_panda:
         bench_panda(args.repeats)
 

@@ -65,7 +65,10 @@ class QpOptions:
             whole error of the previous step).
         position_weight: Weight of the linear rows of the twist error [(s/m)^2].
         orientation_weight: Weight of the angular rows of the twist error [(s/rad)^2].
-        regularization: Tikhonov weight lambda on |v|^2 [(s/rad)^2].
+        regularization: Tikhonov weight lambda on |v|^2 [(s/rad)^2]. With 1e-6 the Hessian's
+            condition number (~1e7: J'J is singular along the self-motion) made OSQP stop
+            "solved inaccurate" after 20000 iterations on 2 of 100 solve-mode targets; 1e-4
+            costs nothing measurable in tracking.
         safety_distance_m: d_s, the clearance the damper keeps [m] (coal distance between the
             link surface and the obstacle surface).
         influence_distance_m: d_i, pairs closer than this get a constraint row [m].
@@ -81,7 +84,7 @@ class QpOptions:
     kp_per_s: float = 10.0
     position_weight: float = 1.0
     orientation_weight: float = 1.0
-    regularization: float = 1e-6
+    regularization: float = 1e-4
     safety_distance_m: float = 0.05
     influence_distance_m: float = 0.3
     damper_gain_m_s: float = 0.5
