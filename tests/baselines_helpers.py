@@ -6,9 +6,11 @@ Not a test module: ``tests/test_jpi.py``, ``test_qp.py``... import it.
 from __future__ import annotations
 
 import functools
+import importlib.util
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from ssrms_compare import make_method, pose_from_paper
 from ssrms_compare.methods._differential import pose_error_norms
@@ -21,6 +23,24 @@ THETA_INI = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
 OBSTACLE_CENTRES = ((-1.2297, 0.1267, -1.205), (-1.5297, 0.1067, -1.505))
 
 DT_S = 0.1
+
+_SOLVER_MODULES = {"osqp": "osqp", "daqp": "daqp", "proxqp": "proxsuite"}
+
+
+def solver_installed(solver: str) -> bool:
+    return importlib.util.find_spec(_SOLVER_MODULES[solver]) is not None
+
+
+def requires_solver(solver: str):
+    """Skip mark for a test that needs the optional QP back end ``solver``."""
+    return pytest.mark.skipif(
+        not solver_installed(solver),
+        reason=f"QP solver {solver!r} is not installed: pip install 'ssrms_compare[{solver}]'",
+    )
+
+
+#: The three QP back ends as test parameters, each skipped when it is not installed.
+QP_SOLVERS = [pytest.param(name, marks=requires_solver(name)) for name in _SOLVER_MODULES]
 
 
 def interpolate(start: pin.SE3, end: pin.SE3, fraction: float) -> pin.SE3:

@@ -7,7 +7,13 @@ import importlib.util
 import numpy as np
 import pinocchio as pin
 import pytest
-from baselines_helpers import paper_segment, start_configuration, straight_segment, track
+from baselines_helpers import (
+    paper_segment,
+    requires_solver,
+    start_configuration,
+    straight_segment,
+    track,
+)
 
 from ssrms_compare import (
     ClearanceQuery,
@@ -21,18 +27,17 @@ from ssrms_compare import (
 from ssrms_compare.methods._differential import pose_error_norms
 
 HAVE_PINK = importlib.util.find_spec("pink") is not None
+NO_PINK = "Pink (PyPI pin-pink) is not installed: pip install 'ssrms_compare[pink]'"
 
 #: (method, options) run in solve mode; the issue asks dls, jpi and qp to reach 1e-6.
 SOLVERS = [
     ("dls", {}),
     ("jpi", {}),
     ("qp", {"solver": "osqp"}),
-    ("qp", {"solver": "daqp"}),
-    ("qp", {"solver": "proxqp"}),
+    pytest.param("qp", {"solver": "daqp"}, marks=requires_solver("daqp")),
+    pytest.param("qp", {"solver": "proxqp"}, marks=requires_solver("proxqp")),
     ("ik-clo", {}),
-    pytest.param(
-        "pink", {}, marks=pytest.mark.skipif(not HAVE_PINK, reason="pin-pink is not installed")
-    ),
+    pytest.param("pink", {}, marks=pytest.mark.skipif(not HAVE_PINK, reason=NO_PINK)),
 ]
 BASELINES = ["jpi", "qp", "ik-clo", "rbf-nn", "pink"]
 
@@ -81,11 +86,9 @@ def panda_trajectory(panda):
         ("dls", {}),
         ("jpi", {}),
         ("qp", {}),
-        ("qp", {"solver": "daqp"}),
+        pytest.param("qp", {"solver": "daqp"}, marks=requires_solver("daqp")),
         ("ik-clo", {}),
-        pytest.param(
-            "pink", {}, marks=pytest.mark.skipif(not HAVE_PINK, reason="pin-pink not installed")
-        ),
+        pytest.param("pink", {}, marks=pytest.mark.skipif(not HAVE_PINK, reason=NO_PINK)),
     ],
 )
 def test_numerical_methods_run_on_the_panda(panda, panda_trajectory, name, options):
@@ -99,6 +102,7 @@ def test_numerical_methods_run_on_the_panda(panda, panda_trajectory, name, optio
     assert all(panda.within_limits(q, 1e-9) for q in qs)
 
 
+@requires_solver("daqp")
 def test_qp_with_an_obstacle_runs_on_the_panda_meshes(panda, panda_trajectory):
     """The Panda's collision geometry is triangle meshes: the damper still keeps the sphere
     out, but its linearisation holds only to about a centimetre there (the witness point jumps
@@ -128,7 +132,7 @@ def test_rbf_nn_declares_itself_not_applicable_to_the_panda(panda):
 @pytest.mark.parametrize("name", BASELINES)
 def test_unknown_options_are_named(ssrms, name):
     if name == "pink" and not HAVE_PINK:
-        pytest.skip("pin-pink is not installed")
+        pytest.skip(NO_PINK)
     with pytest.raises(UnknownOptionError, match=r"unknown option\(s\) \['gian'\]; valid options"):
         make_method(name, ssrms, gian=1.0)
 
@@ -136,7 +140,7 @@ def test_unknown_options_are_named(ssrms, name):
 @pytest.mark.parametrize("name", ["jpi", "qp", "ik-clo", "rbf-nn", "pink"])
 def test_non_finite_targets_and_dt_are_clear_errors(ssrms, name):
     if name == "pink" and not HAVE_PINK:
-        pytest.skip("pin-pink is not installed")
+        pytest.skip(NO_PINK)
     method = make_method(name, ssrms)
     q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
     method.reset(q0)

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 from baselines_helpers import (
+    QP_SOLVERS,
     free_motion_poses,
     interpolate,
     paper_segment,
@@ -27,7 +28,7 @@ requires_pink = pytest.mark.skipif(
 
 
 @requires_pink
-@pytest.mark.parametrize("solver", ["osqp", "daqp", "proxqp"])
+@pytest.mark.parametrize("solver", QP_SOLVERS)
 def test_pink_tracks_the_paper_segment(ssrms, solver):
     _, position_errors, rotation_errors, results = track(
         make_method("pink", ssrms, solver=solver), start_configuration(ssrms), paper_segment()

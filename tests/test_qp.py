@@ -8,9 +8,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from baselines_helpers import (
+    QP_SOLVERS,
     free_motion_poses,
     interpolate,
     paper_segment,
+    requires_solver,
     start_configuration,
     track,
 )
@@ -24,7 +26,7 @@ from ssrms_compare import (
     make_method,
 )
 
-SOLVERS = ["osqp", "daqp", "proxqp"]
+SOLVERS = QP_SOLVERS
 #: Documented tracking tolerance of qp on the paper's segment (docs/baselines.md) [m, rad].
 QP_TRACKING_TOLERANCE = 5e-5
 
@@ -48,6 +50,7 @@ def test_qp_tracks_the_paper_segment(ssrms, solver):
         assert build + solve <= result.solve_time_s
 
 
+@requires_solver("daqp")
 def test_unconstrained_qp_equals_the_regularised_least_squares(ssrms, rng):
     """Far from limits and obstacles the QP is  min |J v - V|^2 + lambda |v|^2  in closed form."""
     regularization = 1e-3
