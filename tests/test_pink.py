@@ -44,7 +44,7 @@ def test_pink_barrier_keeps_the_obstacle_away(ssrms):
     sphere = SphereObstacle(tuple(interpolate(x_ini, x_t, 0.15).translation), 0.05, "on_path")
     query = ClearanceQuery(ssrms, [sphere])
     safety = 0.05
-    method = make_method("pink", ssrms, obstacles=[sphere], safety_distance_m=safety)
+    method = make_method("pink", ssrms, obstacles=[sphere], safety_margin_m=safety)
     qs, _, _, results = track(method, start_configuration(ssrms), paper_segment(40, 0.2))
     assert all(result.found for result in results)
     assert min(query.min_distance(q) for q in qs) >= safety - 1e-3

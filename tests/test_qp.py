@@ -112,7 +112,7 @@ def test_qp_keeps_the_safety_distance_where_jpi_goes_through(ssrms, sphere_on_th
     assert query.min_distance(q0) > 0.09  # the start is clear of the sphere
     safety = 0.05
     qp = make_method(
-        "qp", ssrms, obstacles=[sphere_on_the_path], solver=solver, safety_distance_m=safety
+        "qp", ssrms, obstacles=[sphere_on_the_path], solver=solver, safety_margin_m=safety
     )
     qs, position_errors, _, results = track(qp, q0, waypoints)
     clearances = [query.min_distance(q) for q in qs]
@@ -182,7 +182,7 @@ def test_missing_solver_names_the_pip_extra(ssrms, monkeypatch, solver, module, 
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"safety_distance_m": 0.3, "influence_distance_m": 0.2}, "safety_distance_m < influence"),
+        ({"safety_margin_m": 0.3, "influence_distance_m": 0.2}, "safety_margin_m < influence"),
         ({"regularization": 0.0}, "regularization must be > 0"),
         ({"damper_gain_m_s": -1.0}, "damper_gain_m_s must be > 0"),
     ],
@@ -193,5 +193,5 @@ def test_bad_options_are_clear_errors(ssrms, options, message):
 
 
 def test_unknown_option_is_named(ssrms):
-    with pytest.raises(UnknownOptionError, match=r"unknown option\(s\) \['safety_margin'\]"):
-        make_method("qp", ssrms, safety_margin=0.1)
+    with pytest.raises(UnknownOptionError, match=r"unknown option\(s\) \['safety_distance_m'\]"):
+        make_method("qp", ssrms, safety_distance_m=0.1)

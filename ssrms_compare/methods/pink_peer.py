@@ -69,7 +69,8 @@ class PinkOptions:
         posture_cost: PostureTask cost [cost/rad].
         damping: Tikhonov damping of ``solve_ik`` [cost^2 s^2/rad^2].
         configuration_limit_gain: ConfigurationLimit gain in (0, 1] [-].
-        safety_distance_m: d_min of the obstacle barrier [m].
+        safety_margin_m: d_min of the obstacle barrier [m] (coal distance between surfaces;
+            the runner fills it from ``[safety] safety_margin_m``).
         barrier_gain: Barrier gain [1/s].
         safe_displacement_gain: Pink's safe-displacement cost of the barrier [-] (0: off).
         barrier_pairs: How many of the closest link-obstacle pairs the barrier constrains
@@ -88,7 +89,7 @@ class PinkOptions:
     posture_cost: float = 1e-4
     damping: float = 1e-12
     configuration_limit_gain: float = 0.5
-    safety_distance_m: float = 0.05
+    safety_margin_m: float = 0.05
     barrier_gain: float = 1.0
     safe_displacement_gain: float = 0.0
     barrier_pairs: int | None = None
@@ -108,8 +109,8 @@ class PinkOptions:
             raise ValueError(
                 f"configuration_limit_gain must be in (0, 1], got {self.configuration_limit_gain}"
             )
-        if not (self.safety_distance_m >= 0 and self.barrier_gain > 0):
-            raise ValueError("safety_distance_m must be >= 0 and barrier_gain > 0")
+        if not (self.safety_margin_m >= 0 and self.barrier_gain > 0):
+            raise ValueError("safety_margin_m must be >= 0 and barrier_gain > 0")
         if self.barrier_pairs is not None and self.barrier_pairs < 1:
             raise ValueError(f"barrier_pairs must be >= 1 or None, got {self.barrier_pairs}")
         if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
@@ -149,7 +150,7 @@ class PinkPeer(IKMethod):
                     n_collision_pairs=min(n_pairs, opts.barrier_pairs or n_pairs),
                     gain=opts.barrier_gain,
                     safe_displacement_gain=opts.safe_displacement_gain,
-                    d_min=opts.safety_distance_m,
+                    d_min=opts.safety_margin_m,
                 )
             )
         self._frame_task = pink.tasks.FrameTask(

@@ -69,8 +69,10 @@ class QpOptions:
             condition number (~1e7: J'J is singular along the self-motion) made OSQP stop
             "solved inaccurate" after 20000 iterations on 2 of 100 solve-mode targets; 1e-4
             costs nothing measurable in tracking.
-        safety_distance_m: d_s, the clearance the damper keeps [m] (coal distance between the
-            link surface and the obstacle surface).
+        safety_margin_m: d_s, the clearance the damper keeps [m]: coal distance between the
+            link surface and the obstacle surface (the SSRMS capsules already carry the paper's
+            xi_0 = a4/2, so this is the paper's margin xi). The runner fills it from the
+            experiment's ``[safety] safety_margin_m``, as for IK-HAN.
         influence_distance_m: d_i, pairs closer than this get a constraint row [m].
         damper_gain_m_s: xi, the largest approach speed allowed at d_i [m/s].
         position_tolerance_m: ``solve`` stops when the position error is below this [m] ...
@@ -85,7 +87,7 @@ class QpOptions:
     position_weight: float = 1.0
     orientation_weight: float = 1.0
     regularization: float = 1e-4
-    safety_distance_m: float = 0.05
+    safety_margin_m: float = 0.05
     influence_distance_m: float = 0.3
     damper_gain_m_s: float = 0.5
     position_tolerance_m: float = 1e-6
@@ -100,10 +102,10 @@ class QpOptions:
             raise ValueError("position_weight and orientation_weight must be > 0")
         if not self.regularization > 0:
             raise ValueError(f"regularization must be > 0, got {self.regularization}")
-        if not 0 <= self.safety_distance_m < self.influence_distance_m:
+        if not 0 <= self.safety_margin_m < self.influence_distance_m:
             raise ValueError(
-                "need 0 <= safety_distance_m < influence_distance_m, got "
-                f"{self.safety_distance_m} and {self.influence_distance_m} [m]"
+                "need 0 <= safety_margin_m < influence_distance_m, got "
+                f"{self.safety_margin_m} and {self.influence_distance_m} [m]"
             )
         if not self.damper_gain_m_s > 0:
             raise ValueError(f"damper_gain_m_s must be > 0 [m/s], got {self.damper_gain_m_s}")
@@ -194,7 +196,7 @@ class QuadraticProgramIK(IKMethod):
         if not near:
             return self._no_rows, self._no_bounds
         pin.computeJointJacobians(kinematics.model, kinematics.data, q)
-        span = opts.influence_distance_m - opts.safety_distance_m
+        span = opts.influence_distance_m - opts.safety_margin_m
         gain = min(opts.damper_gain_m_s, span / dt)
         rows = np.empty((len(near), self._n))
         bounds = np.empty(len(near))
@@ -205,7 +207,7 @@ class QuadraticProgramIK(IKMethod):
                 self._pair_joint[k], np.asarray(result.getNearestPoint1())
             )
             rows[row] = normal @ point_jacobian
-            bounds[row] = gain * (distances[k] - opts.safety_distance_m) / span
+            bounds[row] = gain * (distances[k] - opts.safety_margin_m) / span
         return rows, bounds
 
     def _problem(
