@@ -19,9 +19,7 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import time
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -34,6 +32,7 @@ from ssrms_compare import (
     make_method,
     pose_from_paper,
 )
+from ssrms_compare.machine import machine_info, package_versions
 
 X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]
 X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
@@ -60,20 +59,12 @@ SSRMS_METHODS: dict[str, tuple[str, dict, float | None]] = {
 
 
 def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    import numpy
-    import qpsolvers
-
+    """The machine and the versions that shape the timings, in one line."""
+    info, versions = machine_info(), package_versions()
     return (
-        f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-        f"numpy {numpy.__version__}, pinocchio {pin.__version__}, qpsolvers {qpsolvers.__version__}"
+        f"{info['cpu']}, {info['cores']} cores, Python {info['python']}, "
+        f"numpy {versions['numpy']}, pinocchio {versions['pinocchio']}, "
+        f"qpsolvers {versions.get('qpsolvers', 'not installed')}"
     )
 
 

@@ -16,9 +16,9 @@ import tempfile
 from ssrms_compare.complexity import (
     agreement_sentences,
     load_complexity,
-    machine_info,
     run_complexity_study,
 )
+from ssrms_compare.machine import machine_info
 
 
 def main() -> None:

@@ -13,7 +13,6 @@ those of dls from the start configuration of the paper cases (any method's would
 from __future__ import annotations
 
 import os
-import platform
 import statistics
 import tempfile
 import time
@@ -23,21 +22,12 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.config import StartConfig, load_config
+from ssrms_compare.machine import machine_info
 from ssrms_compare.metrics import StepMeter
 from ssrms_compare.runner import _write_steps, load_robot, plan_experiment, run_method
 
 REPO = Path(__file__).resolve().parents[1]
 REPEATS = 5
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def case(name: str):
@@ -58,7 +48,8 @@ def case(name: str):
 
 
 def main() -> None:
-    print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    machine = machine_info()
+    print(f"machine: {machine['cpu']}, {machine['cores']} cores, Python {machine['python']}")
     for name in ("free_motion", "dynamic_obstacles"):
         plan = plan_experiment(case(name), methods=["dls"])
         task = plan.tasks[0]

@@ -37,17 +37,15 @@ import csv
 import json
 import math
 import os
-import platform
-import subprocess
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
+from ssrms_compare.machine import git_commit, machine_info, package_versions
 from ssrms_compare.robot import Robot
 
 __all__ = [
@@ -190,67 +188,6 @@ def synthetic_chain(n_joints: int, reach_m: float = 3.5) -> Robot:
         )
     )
     return Robot(model, pin.GeometryModel(), "tool", model.name)
-
-
-# ---------------------------------------------------------------------- machine
-def machine_info() -> dict[str, object]:
-    """CPU model, number of cores, Python version and platform of this machine."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "platform": platform.platform(),
-    }
-
-
-_DISTRIBUTIONS = {
-    "ssrms_compare": "ssrms_compare",
-    "pinocchio": "pin",
-    "coal": "coal",
-    "numpy": "numpy",
-    "scipy": "scipy",
-    "numba": "numba",
-    "qpsolvers": "qpsolvers",
-    "osqp": "osqp",
-    "daqp": "daqp",
-    "proxsuite": "proxsuite",
-    "pin-pink": "pin-pink",
-    "matplotlib": "matplotlib",
-}
-
-
-def package_versions() -> dict[str, str]:
-    """Versions of the packages that shape the numbers (absent ones are left out)."""
-    versions = {"pinocchio": pin.__version__}
-    for name, dist in _DISTRIBUTIONS.items():
-        try:
-            versions.setdefault(name, metadata.version(dist))
-        except metadata.PackageNotFoundError:
-            continue
-    return dict(sorted(versions.items()))
-
-
-def _git_commit() -> str | None:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=Path(__file__).resolve().parent,
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=True,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip() or None
 
 
 # ---------------------------------------------------------------------- the study
@@ -508,7 +445,7 @@ def run_complexity_study(
         "notes": _unique(notes),
         "machine": machine_info(),
         "versions": package_versions(),
-        "git_commit": _git_commit(),
+        "git_commit": git_commit(),
     }
     _write_atomic(out / "manifest.json", json.dumps(manifest, indent=2) + "\n")
     return out

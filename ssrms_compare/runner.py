@@ -41,9 +41,7 @@ import importlib
 import math
 import multiprocessing
 import os
-import platform
 import shutil
-import subprocess
 import sys
 import threading
 import time
@@ -66,6 +64,7 @@ from ssrms_compare.errors import (
     SsrmsCompareError,
     UnreachableTargetError,
 )
+from ssrms_compare.machine import git_commit, machine_info, package_versions
 from ssrms_compare.metrics import StepMeter, summarize
 from ssrms_compare.poses import orientation_error, pose_from_paper, pose_to_paper
 from ssrms_compare.results import (
@@ -638,78 +637,6 @@ class ProgressBar:
 
 
 # ---------------------------------------------------------------------- writing
-def _machine() -> dict[str, Any]:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "platform": platform.platform(),
-    }
-
-
-_DISTRIBUTIONS = {
-    "ssrms_compare": "ssrms_compare",
-    "pinocchio": "pin",
-    "coal": "coal",
-    "numpy": "numpy",
-    "scipy": "scipy",
-    "numba": "numba",
-    "qpsolvers": "qpsolvers",
-    "osqp": "osqp",
-    "daqp": "daqp",
-    "proxsuite": "proxsuite",
-    "pink": "pin-pink",
-    "example_robot_data": "example-robot-data",
-}
-
-
-def _versions() -> dict[str, str]:
-    from importlib import metadata
-
-    import ssrms_compare
-
-    versions = {"ssrms_compare": ssrms_compare.__version__, "pinocchio": pin.__version__}
-    for key, distribution in _DISTRIBUTIONS.items():
-        if key in versions:
-            continue
-        try:
-            versions[key] = metadata.version(distribution)
-        except metadata.PackageNotFoundError:
-            continue
-    return versions
-
-
-def _git_commit() -> str | None:
-    package_dir = Path(__file__).resolve().parent
-    try:
-        out = subprocess.run(
-            ["git", "-C", str(package_dir), "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        )
-        commit = out.stdout.strip()
-        dirty = subprocess.run(
-            ["git", "-C", str(package_dir), "status", "--porcelain", "--untracked-files=no"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return f"{commit}+dirty" if dirty else commit
-
-
 def _write_steps(path: Path, outcome: MethodOutcome, task: MethodTask, solve_tol) -> None:
     measured = outcome.measured
     extra_keys = list(outcome.extras)
@@ -918,9 +845,9 @@ def _manifest(
         },
         "jobs": jobs,
         "executor": type(executor).__name__,
-        "machine": _machine(),
-        "versions": _versions(),
-        "git_commit": _git_commit(),
+        "machine": machine_info(),
+        "versions": package_versions(),
+        "git_commit": git_commit(),
         "started_utc": started_utc,
     }
     if config.mode == "track":
