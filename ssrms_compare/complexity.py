@@ -33,10 +33,8 @@ Interpretations of the paper (also in ``docs/report.md``):
 
 from __future__ import annotations
 
-import csv
 import json
 import math
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -46,6 +44,7 @@ import pinocchio as pin
 
 from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
 from ssrms_compare.machine import git_commit, machine_info, package_versions
+from ssrms_compare.results import read_csv, write_csv, write_json
 from ssrms_compare.robot import Robot
 
 __all__ = [
@@ -447,7 +446,7 @@ def run_complexity_study(
         "versions": package_versions(),
         "git_commit": git_commit(),
     }
-    _write_atomic(out / "manifest.json", json.dumps(manifest, indent=2) + "\n")
+    write_json(out / "manifest.json", manifest)
     return out
 
 
@@ -468,24 +467,8 @@ def _unique(items: Sequence[str]) -> list[str]:
     return list(dict.fromkeys(items))
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 def _write_rows(path: Path, columns: Sequence[str], rows: Sequence[dict]) -> None:
-    def cell(value) -> str:
-        if isinstance(value, str):
-            return value
-        if isinstance(value, bool):
-            return "1" if value else "0"
-        if isinstance(value, int):
-            return str(value)
-        return "" if value is None or math.isnan(value) else repr(float(value))
-
-    lines = [",".join(columns)] + [",".join(cell(r[c]) for c in columns) for r in rows]
-    _write_atomic(path, "\n".join(lines) + "\n")
+    write_csv(path, columns, ([row[column] for column in columns] for row in rows))
 
 
 # ---------------------------------------------------------------------- reading back
@@ -562,16 +545,10 @@ def load_complexity(path: str | Path) -> ComplexityResults:
         file = path / name
         if not file.is_file():
             return ()
-        with file.open(newline="", encoding="utf-8") as handle:
-            rows = []
-            for row in csv.DictReader(handle):
-                rows.append(
-                    {
-                        k: (v if k == "method" else (float(v) if v else math.nan))
-                        for k, v in row.items()
-                    }
-                )
-            return tuple(rows)
+        return tuple(
+            {k: (v if k == "method" else (float(v) if v else math.nan)) for k, v in row.items()}
+            for row in read_csv(file)
+        )
 
     return ComplexityResults(path, manifest, read("swarm.csv"), read("dof.csv"))
 

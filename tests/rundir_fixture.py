@@ -16,8 +16,6 @@ Only the tests use this module; it is not part of the package.
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -28,87 +26,38 @@ import pinocchio as pin
 from ssrms_compare import SphereObstacle, load_ssrms, make_method
 from ssrms_compare.collision import ClearanceQuery
 from ssrms_compare.poses import orientation_error, pose_from_paper, pose_to_paper, position_error
+from ssrms_compare.results import (
+    SOLVE_SUMMARY_COLUMNS,
+    SUMMARY_COLUMNS,
+    TRACE_COLUMNS,
+    WAYPOINT_COLUMNS,
+    steps_columns,
+    write_csv,
+    write_json,
+)
 
 THETA_INI = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
 JOINT_PATH_DELTA = np.array([0.35, -0.25, 0.3, 0.45, -0.25, 0.35, 0.15])
 SAFETY_MARGIN_M = 0.05
 COLLISION_DISTANCE_M = 0.11325
 
-SUMMARY_COLUMNS = (
-    "method",
-    "n_steps",
-    "found_rate",
-    "pos_err_max_mm",
-    "pos_err_mean_mm",
-    "pos_err_rms_mm",
-    "rot_err_max_deg",
-    "rot_err_mean_deg",
-    "step_time_median_us",
-    "step_time_p95_us",
-    "step_time_max_us",
-    "collisions",
-    "min_clearance_m",
-    "max_joint_jump_rad",
-    "manipulability_min",
-    "limit_margin_min_rad",
-    "branch_switches",
+STEP_COLUMNS = tuple(steps_columns(7))
+IK_HAN_EXTRA_KEYS = (
+    "azimuth_rad",
+    "branch",
+    "branch_switch",
+    "x2_active",
+    "X1",
+    "X2",
+    "X3",
+    "X4",
+    "fitness",
 )
-STEP_COLUMNS = (
-    "step",
-    "t",
-    *(f"q{i}" for i in range(1, 8)),
-    "pos_err_x_m",
-    "pos_err_y_m",
-    "pos_err_z_m",
-    "pos_err_m",
-    "rot_err_rad",
-    "step_time_s",
-    "iterations",
-    "found",
-    "min_clearance_m",
-    "manipulability",
-    "limit_margin_rad",
-    "joint_jump_rad",
-    "eo_x",
-    "eo_y",
-    "eo_z",
-)
-IK_HAN_EXTRAS = (
-    "extra_azimuth_rad",
-    "extra_branch",
-    "extra_branch_switch",
-    "extra_x2_active",
-    "extra_X1",
-    "extra_X2",
-    "extra_X3",
-    "extra_X4",
-    "extra_fitness",
-)
-
-
-def _cell(value) -> str:
-    """A value in the CSV convention of the format: repr floats, 1/0 booleans, empty = missing."""
-    if value is None:
-        return ""
-    if isinstance(value, str):
-        return value
-    if isinstance(value, bool | np.bool_):
-        return "1" if value else "0"
-    if isinstance(value, int | np.integer):
-        return str(int(value))
-    value = float(value)
-    if math.isnan(value):
-        return ""
-    return repr(value)
 
 
 def _write_csv(path: Path, columns: Sequence[str], rows: Sequence[dict]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="", encoding="utf-8") as handle:
-        writer = csv.writer(handle, lineterminator="\n")
-        writer.writerow(columns)
-        for row in rows:
-            writer.writerow([_cell(row.get(col)) for col in columns])
+    """The rows (dicts; a missing key is an empty cell) through the package's CSV writer."""
+    write_csv(path, columns, ([row.get(column) for column in columns] for row in rows))
 
 
 def _joint_path(n_steps: int) -> np.ndarray:
@@ -242,7 +191,7 @@ def write_tiny_run(
         )
     _write_csv(
         run_dir / "waypoints.csv",
-        ("step", "t", "x", "y", "z", "qw", "qx", "qy", "qz"),
+        WAYPOINT_COLUMNS,
         waypoint_rows,
     )
 
@@ -295,10 +244,10 @@ def write_tiny_run(
                 value = fitness + spread * math.exp(-rate * g) * (g < 15)
                 trace_rows.append({"step": k, "t": t, "generation": g, "best_fitness": value})
             q_prev = q
-        _write_csv(run_dir / "steps" / "ik-han.csv", (*STEP_COLUMNS, *IK_HAN_EXTRAS), rows)
+        _write_csv(run_dir / "steps" / "ik-han.csv", steps_columns(7, IK_HAN_EXTRA_KEYS), rows)
         _write_csv(
             run_dir / "traces" / "ik-han.csv",
-            ("step", "t", "generation", "best_fitness"),
+            TRACE_COLUMNS,
             trace_rows,
         )
         summaries.append(_summary("ik-han", rows, has_branches=True))
@@ -328,7 +277,7 @@ def write_tiny_run(
 
     _write_csv(run_dir / "summary.csv", SUMMARY_COLUMNS, summaries)
     manifest = _manifest(experiment, "track", methods, obstacles, q0, dt_s, seed)
-    (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2), encoding="utf-8")
+    write_json(run_dir / "manifest.json", manifest)
     return run_dir
 
 
@@ -367,7 +316,7 @@ def write_tiny_solve_run(run_dir: Path, *, n_poses: int = 12, seed: int = 3) -> 
         )
     _write_csv(
         run_dir / "waypoints.csv",
-        ("step", "t", "x", "y", "z", "qw", "qx", "qy", "qz"),
+        WAYPOINT_COLUMNS,
         waypoint_rows,
     )
     _write_csv(run_dir / "steps" / "dls.csv", STEP_COLUMNS, rows)
@@ -376,9 +325,7 @@ def write_tiny_solve_run(run_dir: Path, *, n_poses: int = 12, seed: int = 3) -> 
         np.mean([r["pos_err_m"] <= 1e-6 and r["rot_err_rad"] <= 1e-6 for r in rows])
     )
     summary["iterations_median"] = float(np.median([r["iterations"] for r in rows]))
-    _write_csv(
-        run_dir / "summary.csv", (*SUMMARY_COLUMNS, "success_rate", "iterations_median"), [summary]
-    )
+    _write_csv(run_dir / "summary.csv", (*SUMMARY_COLUMNS, *SOLVE_SUMMARY_COLUMNS), [summary])
     manifest = _manifest("random_poses", "solve", ["dls"], (), None, 0.0, seed)
-    (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2), encoding="utf-8")
+    write_json(run_dir / "manifest.json", manifest)
     return run_dir
