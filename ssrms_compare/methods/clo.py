@@ -44,7 +44,12 @@ import pinocchio as pin
 import scipy.linalg
 
 from ssrms_compare.errors import InvalidInputError
-from ssrms_compare.methods._differential import ToolKinematics, pose_error_norms
+from ssrms_compare.methods._differential import (
+    ToolKinematics,
+    check_solve_options,
+    pose_error_norms,
+    within_tolerance,
+)
 from ssrms_compare.methods.method import IKMethod, StepResult, register
 
 __all__ = ["CloOptions", "ClosedLoopOptimalIK", "riccati_gain", "riccati_solution"]
@@ -80,10 +85,7 @@ class CloOptions:
             raise ValueError(f"input_weight must be > 0, got {self.input_weight}")
         if not 0 < self.singular_floor < 1:
             raise ValueError(f"singular_floor must be in (0, 1), got {self.singular_floor}")
-        if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
-            raise ValueError("tolerances must be > 0")
-        if self.max_iterations < 1:
-            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        check_solve_options(self)
 
 
 def _dare_eigen(scaled: np.ndarray, singular_floor: float) -> tuple[np.ndarray, np.ndarray]:
@@ -215,10 +217,7 @@ class ClosedLoopOptimalIK(IKMethod):
         for iteration in range(opts.max_iterations + 1):
             tool_pose, jacobian = self._kinematics.update(q)
             position_error, orientation_error = pose_error_norms(tool_pose, target)
-            converged = (
-                position_error < opts.position_tolerance_m
-                and orientation_error < opts.orientation_tolerance_rad
-            )
+            converged = within_tolerance(position_error, orientation_error, opts)
             if converged or iteration == opts.max_iterations:
                 break
             q = q + self._control(jacobian, pin.log6(tool_pose.actInv(target)).vector)

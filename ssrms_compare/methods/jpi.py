@@ -41,7 +41,13 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dgesdd as _gesdd
 
-from ssrms_compare.methods._differential import ToolKinematics, TwistReference, pose_error_norms
+from ssrms_compare.methods._differential import (
+    ToolKinematics,
+    TwistReference,
+    check_solve_options,
+    pose_error_norms,
+    within_tolerance,
+)
 from ssrms_compare.methods.method import IKMethod, StepResult, register
 
 __all__ = ["JacobianPseudoInverse", "JpiOptions", "joint_limit_gradient"]
@@ -85,10 +91,7 @@ class JpiOptions:
             raise ValueError(f"limit_norm_order must be >= 1, got {self.limit_norm_order}")
         if not 0 < self.rcond < 1:
             raise ValueError(f"rcond must be in (0, 1), got {self.rcond}")
-        if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
-            raise ValueError("tolerances must be > 0")
-        if self.max_iterations < 1:
-            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        check_solve_options(self)
         if not (self.solve_time_step_s > 0 and self.null_space_fade_error > 0):
             raise ValueError("solve_time_step_s and null_space_fade_error must be > 0")
 
@@ -180,27 +183,20 @@ class JacobianPseudoInverse(IKMethod):
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
         opts = self.options
         q = q_seed
-        position_error = orientation_error = np.inf
         for iteration in range(opts.max_iterations + 1):
             tool_pose, jacobian = self._kinematics.update(q)
             position_error, orientation_error = pose_error_norms(tool_pose, target)
-            if (
-                position_error < opts.position_tolerance_m
-                and orientation_error < opts.orientation_tolerance_rad
-            ) or iteration == opts.max_iterations:
+            converged = within_tolerance(position_error, orientation_error, opts)
+            if converged or iteration == opts.max_iterations:
                 break
             error = pin.log6(tool_pose.actInv(target)).vector
             fade = min(1.0, float(np.linalg.norm(error)) / opts.null_space_fade_error)
             # Kp dt = 1: the task term is the full error; dtheta_0 acts over solve_time_step_s.
             velocity = self._velocity(jacobian, error, q, fade * opts.solve_time_step_s)
             q = q + velocity
-        found = (
-            position_error < opts.position_tolerance_m
-            and orientation_error < opts.orientation_tolerance_rad
-        )
         return StepResult(
             q=q,
-            found=bool(found),
+            found=bool(converged),
             iterations=iteration,
             extras={
                 "position_error_m": position_error,

@@ -38,7 +38,11 @@ import pinocchio as pin
 
 from ssrms_compare.collision import ClearanceQuery
 from ssrms_compare.errors import SolverNotInstalledError
-from ssrms_compare.methods._differential import pose_error_norms
+from ssrms_compare.methods._differential import (
+    check_solve_options,
+    pose_error_norms,
+    within_tolerance,
+)
 from ssrms_compare.methods._qp_backends import QpSolverName, require_qp_solver, solver_settings
 from ssrms_compare.methods.method import IKMethod, StepResult, register
 
@@ -113,12 +117,7 @@ class PinkOptions:
             raise ValueError("safety_margin_m must be >= 0 and barrier_gain > 0")
         if self.barrier_pairs is not None and self.barrier_pairs < 1:
             raise ValueError(f"barrier_pairs must be >= 1 or None, got {self.barrier_pairs}")
-        if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
-            raise ValueError("tolerances must be > 0")
-        if self.max_iterations < 1:
-            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
-        if not self.solve_time_step_s > 0:
-            raise ValueError(f"solve_time_step_s must be > 0 [s], got {self.solve_time_step_s}")
+        check_solve_options(self)
 
 
 @register
@@ -226,10 +225,7 @@ class PinkPeer(IKMethod):
             for iteration in range(opts.max_iterations + 1):
                 pin.framesForwardKinematics(self._model, data, q)
                 position_error, orientation_error = pose_error_norms(data.oMf[frame_id], target)
-                converged = (
-                    position_error < opts.position_tolerance_m
-                    and orientation_error < opts.orientation_tolerance_rad
-                )
+                converged = within_tolerance(position_error, orientation_error, opts)
                 if converged or iteration == opts.max_iterations:
                     break
                 q, failure = self._pink_step(q, target, opts.solve_time_step_s)

@@ -42,7 +42,13 @@ import qpsolvers
 import scipy.sparse as sparse
 
 from ssrms_compare.collision import ClearanceQuery
-from ssrms_compare.methods._differential import ToolKinematics, TwistReference, pose_error_norms
+from ssrms_compare.methods._differential import (
+    ToolKinematics,
+    TwistReference,
+    check_solve_options,
+    pose_error_norms,
+    within_tolerance,
+)
 from ssrms_compare.methods._qp_backends import (
     QpSolverName,
     require_qp_solver,
@@ -109,12 +115,7 @@ class QpOptions:
             )
         if not self.damper_gain_m_s > 0:
             raise ValueError(f"damper_gain_m_s must be > 0 [m/s], got {self.damper_gain_m_s}")
-        if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
-            raise ValueError("tolerances must be > 0")
-        if self.max_iterations < 1:
-            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
-        if not self.solve_time_step_s > 0:
-            raise ValueError(f"solve_time_step_s must be > 0 [s], got {self.solve_time_step_s}")
+        check_solve_options(self)
 
 
 @dataclass(frozen=True)
@@ -326,10 +327,7 @@ class QuadraticProgramIK(IKMethod):
             rows, bounds = self._collision_rows(q, dt)
             tool_pose, jacobian = self._kinematics.update(q)
             position_error, orientation_error = pose_error_norms(tool_pose, target)
-            converged = (
-                position_error < opts.position_tolerance_m
-                and orientation_error < opts.orientation_tolerance_rad
-            )
+            converged = within_tolerance(position_error, orientation_error, opts)
             if converged or iteration == opts.max_iterations:
                 break
             twist = pin.log6(tool_pose.actInv(target)).vector / dt
