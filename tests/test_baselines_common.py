@@ -152,3 +152,19 @@ def test_non_finite_targets_and_dt_are_clear_errors(ssrms, name):
         method.step(ssrms.fk(q0), float("nan"))
     with pytest.raises(InvalidInputError, match="q_seed has a non-finite entry"):
         method.solve(ssrms.fk(q0), np.full(7, np.inf))
+
+
+@pytest.mark.parametrize("name", ["jpi", "qp", "ik-clo"])
+def test_velocity_level_methods_stay_stable_with_coarse_waypoints(ssrms, name):
+    """dt = 0.5 s (the quick configs): Kp dt = 5 would diverge; the gain is capped at 1/dt."""
+    from baselines_helpers import free_motion_poses, start_configuration, straight_segment
+
+    x_ini, x_t = free_motion_poses()
+    method = make_method(name, ssrms)
+    method.reset(start_configuration(ssrms))
+    worst = 0.0
+    for target in straight_segment(x_ini, x_t, 0.2, 14):  # 0.34 m in 14 steps of 0.5 s
+        result = method.step(target, 0.5)
+        worst = max(worst, np.linalg.norm(target.translation - ssrms.fk(result.q).translation))
+        assert ssrms.within_limits(result.q)
+    assert worst < 5e-3

@@ -165,3 +165,14 @@ def within_tolerance(
         position_error_m < options.position_tolerance_m
         and orientation_error_rad < options.orientation_tolerance_rad
     )
+
+
+def error_gain_per_s(kp_per_s: float, dt: float) -> float:
+    """The pose-error gain actually applied over a step of ``dt`` [s]: ``min(Kp, 1 / dt)`` [1/s].
+
+    The discrete loop ``e_{k+1} = (1 - Kp dt) e_k`` diverges for ``Kp dt > 2`` and overshoots
+    for ``Kp dt > 1``; capping ``Kp dt`` at 1 (dead-beat: the whole error of the last step is
+    corrected) keeps a method stable at any waypoint spacing (the paper's dt = 0.1 s gives
+    exactly ``Kp dt = 1`` with the default Kp = 10/s; the quick configs use dt = 0.5 s).
+    """
+    return min(kp_per_s, 1.0 / dt)

@@ -45,6 +45,7 @@ from ssrms_compare.methods._differential import (
     ToolKinematics,
     TwistReference,
     check_solve_options,
+    error_gain_per_s,
     pose_error_norms,
     within_tolerance,
 )
@@ -59,7 +60,8 @@ class JpiOptions:
 
     Attributes:
         kp_per_s: Pose-error gain Kp of eq. (56) [1/s]; ``Kp dt = 1`` corrects the whole error
-            of the previous step (10 at the paper's dt = 0.1 s). ``Kp dt`` must stay below 2.
+            of the previous step (10 at the paper's dt = 0.1 s). The applied gain is capped at
+            ``1 / dt`` (see ``_differential.error_gain_per_s``) so the loop is stable at any dt.
         null_space_gain: k0 in ``dtheta_0 = -k0 d vartheta / d theta`` [rad^2/s] (vartheta is
             dimensionless, its gradient is in [1/rad]); 0 turns the null-space term off.
         limit_norm_order: The p of the p-norm in vartheta [-] (>= 1; 2 is the Euclidean norm).
@@ -169,10 +171,11 @@ class JacobianPseudoInverse(IKMethod):
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
         tool_pose, jacobian = self._kinematics.update(q_prev)
         feedforward, error = self._reference(tool_pose, target, dt)
-        velocity = self._velocity(
-            jacobian, feedforward + self.options.kp_per_s * error, q_prev, 1.0
-        )
-        q = q_prev + dt * velocity
+        gain = error_gain_per_s(self.options.kp_per_s, dt)
+        velocity = self._velocity(jacobian, feedforward + gain * error, q_prev, 1.0)
+        # The null-space term keeps joints away from their limits but does not guarantee it;
+        # like dls and qp, jpi clips the integrated joints to the limits.
+        q = np.clip(q_prev + dt * velocity, self._lower, self._upper)
         return StepResult(
             q=q,
             found=math.isfinite(float(q.sum())),

@@ -46,6 +46,7 @@ from ssrms_compare.methods._differential import (
     ToolKinematics,
     TwistReference,
     check_solve_options,
+    error_gain_per_s,
     pose_error_norms,
     within_tolerance,
 )
@@ -68,7 +69,7 @@ class QpOptions:
         solver: QP back end through qpsolvers: ``osqp`` (core dependency), ``daqp`` or
             ``proxqp`` (extras ``ssrms_compare[daqp]``, ``ssrms_compare[proxqp]``).
         kp_per_s: Pose-error gain Kp of the desired twist [1/s] (``Kp dt = 1`` corrects the
-            whole error of the previous step).
+            whole error of the previous step; the applied gain is capped at ``1 / dt``).
         position_weight: Weight of the linear rows of the twist error [(s/m)^2].
         orientation_weight: Weight of the angular rows of the twist error [(s/rad)^2].
         regularization: Tikhonov weight lambda on |v|^2 [(s/rad)^2]. With 1e-6 the Hessian's
@@ -302,7 +303,7 @@ class QuadraticProgramIK(IKMethod):
         rows, bounds = self._collision_rows(q_prev, dt)
         tool_pose, jacobian = self._kinematics.update(q_prev)
         feedforward, error = self._reference(tool_pose, target, dt)
-        twist = feedforward + self.options.kp_per_s * error
+        twist = feedforward + error_gain_per_s(self.options.kp_per_s, dt) * error
         qp = self._solve_qp(jacobian, twist, q_prev, dt, rows, bounds, start)
         extras = {
             "qp_build_time_s": qp.build_time_s,
