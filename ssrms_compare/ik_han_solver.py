@@ -1,0 +1,534 @@
+"""The compiled IK-HAN solver: one call per step runs the whole search.
+
+One call of :func:`solve_pose` (or :func:`solve_poses` for many independent poses) does the
+complete step of IK-HAN for one target: the elbow-orientation circle, the azimuth search on the
+current branch (PSO of eq. 39 or a dense grid with local refinement), the closed form and the
+fitness at every candidate, the branch fallback and the final joint angles. Everything runs in
+numba-compiled code, so a step costs tens of microseconds and the Python overhead is a few
+function calls (see ``benchmarks/bench_ik_han.py`` and ``docs/ik_han.md``).
+
+The search variable is ``delta``, the azimuth measured from the previous solution's e_o
+projected on the new circle (the continuous azimuth reference), in the window [-pi, pi)
+centred on it: X1 = delta^2.
+
+Search rules, the same for both optimisers:
+
+1. The current branch is the branch of the previous configuration. It is searched first and
+   kept whenever it has a feasible azimuth (branch continuity).
+2. PSO only: if no particle is feasible, the grid searches the current branch (the feasible
+   arc may be too short for 15 random particles).
+3. If the current branch has no feasible azimuth on the grid, every branch is searched on the
+   grid and the best fitness wins (a *branch switch*, reported).
+4. If no branch is feasible the step fails with per-status counts of the grid samples.
+
+Infeasible candidates (singular e_o, open or folded elbow triangle, a joint without a
+representation within its limits, a collision when X2 is on) have fitness ``+inf``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ssrms_compare._jit import jit
+from ssrms_compare.eo_geometry import (
+    BRANCH_COUNT,
+    azimuth_on_circle,
+    branch_frames,
+    branch_of_frames,
+    branch_reach,
+    circle_basis,
+    forward_frames,
+    joint_angles,
+    nearest_representation,
+    orientation_on_circle,
+    paper_basis,
+    prepare_frames,
+    target_circle,
+)
+from ssrms_compare.ik_han_tasks import (
+    exact_distances,
+    paper_distances,
+    x2_obstacles,
+    x3_singularity,
+    x4_manipulability,
+)
+from ssrms_compare.pso import swarm_velocity, wrap_to_window
+
+__all__ = [
+    "CONSTANT_COUNT",
+    "INFO_COUNT",
+    "MODE_GRID",
+    "MODE_PSO",
+    "RESULT_FOUND",
+    "RESULT_NO_CIRCLE",
+    "RESULT_NO_FEASIBLE",
+    "STATUS_COLLISION",
+    "STATUS_JOINT_LIMITS",
+    "configuration_azimuth",
+    "feasibility_scan",
+    "nearest_solution",
+    "solve_pose",
+    "solve_poses",
+]
+
+# ---------------------------------------------------------------- layout of ``constants``
+K_C = 0  # c0..c8 [m]
+K_WEIGHT = 9  # lambda1..4, zero for a task switched off
+K_TASK_ON = 13  # 1.0 when X1..X4 is a task
+K_EXACT = 17  # 1.0: X2 "exact", 0.0: X2 "paper"
+K_XI0 = 18  # collision distance xi_0 [m]
+K_XI = 19  # safety margin xi [m]
+K_INERTIA = 20
+K_COGNITIVE = 21
+K_SOCIAL = 22
+K_PARTICLES = 23
+K_ITERATIONS = 24
+K_GRID = 25  # grid points over the window
+K_REFINE_TOL = 26  # golden-section bracket width to stop at [rad]
+K_LIMITS_FREE = 27  # 1.0 when the limits contain [-pi, pi] (they never bind)
+CONSTANT_COUNT = 28
+
+# ---------------------------------------------------------------- layout of ``info``
+I_RESULT = 0
+I_DELTA = 1
+I_BRANCH = 2
+I_BRANCH_PREV = 3
+I_FALLBACK = 4
+I_X = 5  # X1..X4 at 5..8
+I_FITNESS = 9
+I_X2_ACTIVE = 10
+I_EVALUATIONS = 11
+I_WRIST_DISTANCE = 12
+I_MIN_DISTANCE = 13  # smallest obstacle distance d_i of the X2 model [m] (inf: no obstacle)
+I_COUNTS = 14  # 8 status counts of the grid samples of the step
+I_PREV_AZIMUTH = 22  # paper azimuth of the previous e_o on its own circle [rad]
+INFO_COUNT = 23
+
+MODE_PSO = 0
+MODE_GRID = 1
+
+RESULT_FOUND = 0
+RESULT_NO_CIRCLE = 1
+RESULT_NO_FEASIBLE = 2
+
+#: Candidate statuses beyond the geometric ones of :mod:`ssrms_compare.eo_geometry`.
+STATUS_JOINT_LIMITS = 5
+STATUS_COLLISION = 6
+
+# What a candidate is scored by.
+_KIND_FITNESS = 0  # the fitness (41)
+_KIND_NEAREST = 1  # the joint distance to the reference configuration
+
+_GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
+_TWO_PI = 2.0 * math.pi
+#: Most evaluations one golden-section refinement may use.
+_REFINE_BUDGET = 200
+
+# The compiled functions pass three tuples of arrays:
+#   problem = (constants, fixed, offsets, lower, upper, capsules, obstacles)   per robot/scene
+#   target  = (H, circle, basis, q_prev)                                       per step
+#   work    = (e_o, frames, origins, plane, q_raw, q_out, distances, segments, tasks_out)
+
+
+@jit(allocates=True)
+def _workspace(n_obstacles, n_capsules):
+    """The scratch arrays of one search (``work``)."""
+    return (
+        np.empty(3),  # e_o
+        np.empty((8, 3, 3)),  # frames
+        np.empty((8, 3)),  # origins
+        np.empty(17),  # plane (+ the arm scratch of branch_reach)
+        np.empty(7),  # q_raw: angles in (-pi, pi]
+        np.empty(7),  # q_out: their representation within limits nearest q_prev
+        np.empty(n_obstacles),  # distances d_i
+        np.empty((n_capsules, 6)),  # capsule segments in the world
+        np.empty(4),  # X1..X4
+    )
+
+
+@jit(inline=True)
+def _candidate(kind, delta, branch, report, target, problem, work):
+    """Score of one candidate (delta, branch); ``+inf`` when infeasible.
+
+    ``kind`` 0: the fitness. With ``report`` every X1..X4, the joint angles (``q_out``) and
+    the obstacle distances are computed and written to ``work``, whatever the tasks; otherwise
+    only what the fitness needs (the first half of the closed form when neither limits nor
+    obstacles need the frames). ``kind`` 1: the Euclidean joint distance to ``q_prev``.
+
+    Returns:
+        (score, status).
+    """
+    H, circle, basis, q_prev = target
+    constants, fixed, _, lower, upper, capsules, obstacles = problem
+    e_o, frames, origins, plane, q_raw, q_out, distances, segments, tasks_out = work
+    c = constants[K_C : K_C + 9]
+    delta = wrap_to_window(delta, -math.pi, _TWO_PI)
+    orientation_on_circle(circle, basis, delta, e_o)
+    x2_on = constants[K_TASK_ON + 1] != 0.0
+    limits_bind = constants[K_LIMITS_FREE] == 0.0
+    angles = report or limits_bind or kind == _KIND_NEAREST
+    if angles or (x2_on and obstacles.shape[0] > 0):
+        status = branch_frames(e_o, branch, H, c, frames, origins, plane)
+    else:  # only feasibility is needed: the first half of the closed form
+        status = branch_reach(e_o, branch, H, c, origins[6], plane[8:17])
+    if status != 0:
+        return math.inf, status
+    if angles:
+        joint_angles(frames, fixed, q_raw)
+        if not nearest_representation(q_raw, q_prev, lower, upper, q_out):
+            return math.inf, STATUS_JOINT_LIMITS
+    if kind == _KIND_NEAREST:
+        total = 0.0
+        for k in range(7):
+            total += (q_out[k] - q_prev[k]) ** 2
+        return math.sqrt(total), status
+    e_e = H[:3, 2]
+    x1 = delta * delta
+    fitness = constants[K_WEIGHT] * x1
+    x3 = 0.0
+    if report or constants[K_TASK_ON + 2] != 0.0:
+        x3 = x3_singularity(e_o, e_e)
+        fitness += constants[K_WEIGHT + 2] * x3
+    x4 = 0.0
+    if report or constants[K_TASK_ON + 3] != 0.0:
+        x4 = x4_manipulability(e_o, e_e)
+        fitness += constants[K_WEIGHT + 3] * x4
+    x2 = 0.0
+    if obstacles.shape[0] > 0 and (report or x2_on):
+        if constants[K_EXACT] != 0.0:
+            exact_distances(frames, origins, capsules, obstacles, segments, distances)
+        else:
+            paper_distances(origins[3], e_o, plane, c[4], obstacles, distances)
+        x2 = x2_obstacles(distances, constants[K_XI0], constants[K_XI])
+        if x2_on:
+            if x2 == math.inf:
+                status = STATUS_COLLISION
+                fitness = math.inf
+            else:
+                fitness += constants[K_WEIGHT + 1] * x2
+    if report:
+        tasks_out[0] = x1
+        tasks_out[1] = x2
+        tasks_out[2] = x3
+        tasks_out[3] = x4
+    return fitness, status
+
+
+@jit
+def _pso(branch, target, problem, work, rand, history, swarm):
+    """PSO (eq. 39) over delta in [-pi, pi) on one branch.
+
+    Args:
+        rand: The uniform numbers (layout in :mod:`ssrms_compare.pso`).
+        history: Output: the swarm best after every generation (0: the initial swarm).
+        swarm: (4, particles) scratch: positions, velocities, own bests, their fitness.
+
+    Returns:
+        (best delta, best fitness).
+    """
+    constants = problem[0]
+    n = int(constants[K_PARTICLES])
+    generations = int(constants[K_ITERATIONS])
+    low = -math.pi
+    width = _TWO_PI
+    x = swarm[0]
+    v = swarm[1]
+    own = swarm[2]
+    own_f = swarm[3]
+    best = 0.0
+    best_f = math.inf
+    for p in range(n):
+        v[p] = 0.0
+        x[p] = low + width * rand[p]
+        f, _ = _candidate(_KIND_FITNESS, x[p], branch, False, target, problem, work)
+        own[p] = x[p]
+        own_f[p] = f
+        if f < best_f:
+            best_f = f
+            best = x[p]
+    history[0] = best_f
+    k = n
+    inertia = constants[K_INERTIA]
+    cognitive = constants[K_COGNITIVE]
+    social = constants[K_SOCIAL]
+    for g in range(generations):
+        swarm_best = best  # synchronous: the swarm best after the previous generation
+        for p in range(n):
+            v[p] = swarm_velocity(
+                v[p], x[p], own[p], swarm_best, rand[k], rand[k + 1], inertia, cognitive, social,
+                width,
+            )  # fmt: skip
+            k += 2
+            x[p] = wrap_to_window(x[p] + v[p], low, width)
+            f, _ = _candidate(_KIND_FITNESS, x[p], branch, False, target, problem, work)
+            if f < own_f[p]:
+                own_f[p] = f
+                own[p] = x[p]
+            if f < best_f:
+                best_f = f
+                best = x[p]
+        history[g + 1] = best_f
+    return best, best_f
+
+
+@jit
+def _scan(kind, branch, target, problem, work, counts):
+    """Dense grid over [-pi, pi) on one branch, then golden section around the best sample.
+
+    The grid has ``constants[K_GRID]`` points; the refinement brackets the best sample by its
+    two neighbours and stops at ``constants[K_REFINE_TOL]``. The fitness is unimodal in that
+    bracket unless the grid is too coarse to separate two minima; the better of the grid
+    sample and the refinement is returned. ``counts[status]`` is incremented per sample.
+
+    Returns:
+        (best delta, best score, best grid score, evaluations).
+    """
+    constants = problem[0]
+    points = int(constants[K_GRID])
+    step = _TWO_PI / points
+    best = 0.0
+    best_f = math.inf
+    for j in range(points):
+        delta = -math.pi + j * step
+        f, status = _candidate(kind, delta, branch, False, target, problem, work)
+        counts[status] += 1
+        if f < best_f:
+            best_f = f
+            best = delta
+    grid_f = best_f
+    if best_f == math.inf:
+        return best, best_f, grid_f, points
+    a = best - step
+    b = best + step
+    c1 = b - _GOLDEN * (b - a)
+    c2 = a + _GOLDEN * (b - a)
+    f1, _ = _candidate(kind, c1, branch, False, target, problem, work)
+    f2, _ = _candidate(kind, c2, branch, False, target, problem, work)
+    evaluations = points + 2
+    tolerance = constants[K_REFINE_TOL]
+    while b - a > tolerance and evaluations < points + _REFINE_BUDGET:
+        if f1 <= f2:
+            b = c2
+            c2 = c1
+            f2 = f1
+            c1 = b - _GOLDEN * (b - a)
+            f1, _ = _candidate(kind, c1, branch, False, target, problem, work)
+        else:
+            a = c1
+            c1 = c2
+            f1 = f2
+            c2 = a + _GOLDEN * (b - a)
+            f2, _ = _candidate(kind, c2, branch, False, target, problem, work)
+        evaluations += 1
+    if f1 < best_f:
+        best_f = f1
+        best = c1
+    if f2 < best_f:
+        best_f = f2
+        best = c2
+    return wrap_to_window(best, -math.pi, _TWO_PI), best_f, grid_f, evaluations
+
+
+@jit(allocates=True)
+def _frames_azimuth(frames, origins, constants):
+    """The paper-reference azimuth of a configuration's e_o on its own circle, in [0, 2 pi)."""
+    H = np.eye(4)
+    for r in range(3):
+        for k in range(3):
+            H[r, k] = frames[7, r, k]
+        H[r, 3] = origins[7, r]
+    circle = np.empty(6)
+    basis = np.empty(6)
+    if not target_circle(H, constants[K_C : K_C + 9], circle):
+        return math.nan
+    paper_basis(circle, basis)
+    return wrap_to_window(azimuth_on_circle(basis, frames[4, :, 2]), 0.0, _TWO_PI)
+
+
+@jit(allocates=True)
+def configuration_azimuth(q, constants, fixed, offsets):
+    """The paper-reference azimuth [rad] of configuration q's e_o, in [0, 2 pi) (nan: none)."""
+    frames = np.empty((8, 3, 3))
+    origins = np.empty((8, 3))
+    forward_frames(q, fixed, offsets, frames, origins)
+    return _frames_azimuth(frames, origins, constants)
+
+
+@jit(allocates=True)
+def _target(H, q_prev, problem, work, info):
+    """The ``target`` tuple of a step: circle, basis from the previous e_o, branch of q_prev.
+
+    Returns:
+        (target, previous branch, whether the target has a circle).
+    """
+    constants, fixed, offsets = problem[0], problem[1], problem[2]
+    frames, origins = work[1], work[2]
+    c = constants[K_C : K_C + 9]
+    circle = np.empty(6)
+    basis = np.empty(6)
+    has_circle = target_circle(H, c, circle)
+    info[I_WRIST_DISTANCE] = circle[5]
+    forward_frames(q_prev, fixed, offsets, frames, origins)
+    info[I_PREV_AZIMUTH] = _frames_azimuth(frames, origins, constants)
+    branch_prev = branch_of_frames(frames, origins, c)
+    if has_circle and not circle_basis(circle, frames[4, :, 2], basis):
+        paper_basis(circle, basis)
+    prepare_frames(H, c, frames, origins)
+    return (H, circle, basis, q_prev), branch_prev, has_circle
+
+
+@jit(allocates=True)
+def _solve_one(H, q_prev, mode, problem, rand, out_q, info, history):
+    """One IK-HAN step (see the module docstring for the rules)."""
+    constants, capsules, obstacles = problem[0], problem[5], problem[6]
+    info[:] = math.nan
+    history[:] = math.nan
+    out_q[:] = q_prev
+    work = _workspace(obstacles.shape[0], capsules.shape[0])
+    counts = np.zeros(8)
+    target, branch_prev, has_circle = _target(H, q_prev, problem, work, info)
+    if not has_circle:
+        info[I_RESULT] = RESULT_NO_CIRCLE
+        return
+    info[I_BRANCH_PREV] = branch_prev
+    fallback = 0.0
+    evaluations = 0
+    best = 0.0
+    best_f = math.inf
+    branch = branch_prev
+    if mode == MODE_PSO:
+        swarm = np.empty((4, int(constants[K_PARTICLES])))
+        best, best_f = _pso(branch, target, problem, work, rand, history, swarm)
+        evaluations += int(constants[K_PARTICLES]) * (1 + int(constants[K_ITERATIONS]))
+    if best_f == math.inf:  # the grid: ik-han-grid's search, or the PSO found nothing
+        fallback = 1.0 if mode == MODE_PSO else 0.0
+        best, best_f, grid_f, used = _scan(_KIND_FITNESS, branch, target, problem, work, counts)
+        evaluations += used
+        if mode == MODE_GRID:
+            history[0] = grid_f
+            history[1] = best_f
+    if best_f == math.inf:  # the current branch is infeasible: search every other one
+        fallback = 1.0
+        for other in range(BRANCH_COUNT):
+            if other == branch_prev:
+                continue
+            d_other, f_other, _, used = _scan(_KIND_FITNESS, other, target, problem, work, counts)
+            evaluations += used
+            if f_other < best_f:
+                best_f = f_other
+                best = d_other
+                branch = other
+    info[I_FALLBACK] = fallback
+    info[I_EVALUATIONS] = evaluations
+    info[I_COUNTS : I_COUNTS + 8] = counts
+    if best_f == math.inf:
+        info[I_RESULT] = RESULT_NO_FEASIBLE
+        return
+    fitness, status = _candidate(_KIND_FITNESS, best, branch, True, target, problem, work)
+    if status != 0:  # cannot happen: the same candidate was feasible in the search
+        info[I_RESULT] = RESULT_NO_FEASIBLE
+        return
+    distances, tasks_out = work[6], work[8]
+    out_q[:] = work[5]
+    info[I_RESULT] = RESULT_FOUND
+    info[I_DELTA] = wrap_to_window(best, -math.pi, _TWO_PI)
+    info[I_BRANCH] = branch
+    info[I_X : I_X + 4] = tasks_out
+    info[I_FITNESS] = fitness
+    min_distance = math.inf
+    for k in range(distances.shape[0]):
+        min_distance = min(min_distance, distances[k])
+    info[I_MIN_DISTANCE] = min_distance
+    active = constants[K_TASK_ON + 1] != 0.0 and min_distance < constants[K_XI0] + constants[K_XI]
+    info[I_X2_ACTIVE] = 1.0 if active else 0.0
+
+
+@jit(allocates=True)
+def solve_pose(
+    H, q_prev, mode, constants, fixed, offsets, lower, upper, capsules, obstacles, rand, out_q,
+    info, history,
+):  # fmt: skip
+    """One IK-HAN step for target ``H`` (4x4) from ``q_prev`` [rad].
+
+    Args:
+        H: Target pose, 4x4 homogeneous.
+        q_prev: Previous configuration [rad] (gives the branch, the azimuth reference and the
+            representation of every angle).
+        mode: :data:`MODE_PSO` or :data:`MODE_GRID`.
+        constants: :data:`CONSTANT_COUNT` floats (see the ``K_*`` layout).
+        fixed, offsets, lower, upper: From :func:`~ssrms_compare.eo_geometry.kinematic_constants`.
+        capsules: (n, 7) link capsules; obstacles: (m, 4) spheres.
+        rand: :func:`~ssrms_compare.pso.random_count` uniform numbers (unused by the grid).
+        out_q: Output configuration [rad] (``q_prev`` when nothing is found).
+        info: Output, :data:`INFO_COUNT` floats (see the ``I_*`` layout).
+        history: Output, at least iterations + 1 floats: the swarm best after every generation
+            (the grid: its best sample, then the refined best).
+    """
+    problem = (constants, fixed, offsets, lower, upper, capsules, obstacles)
+    _solve_one(H, q_prev, mode, problem, rand, out_q, info, history)
+
+
+@jit(allocates=True)
+def solve_poses(
+    Hs, q_prevs, mode, constants, fixed, offsets, lower, upper, capsules, obstacles, rands,
+    out_q, info, history,
+):  # fmt: skip
+    """:func:`solve_pose` for N independent poses (the first axis of every per-pose array)."""
+    problem = (constants, fixed, offsets, lower, upper, capsules, obstacles)
+    for i in range(Hs.shape[0]):
+        _solve_one(Hs[i], q_prevs[i], mode, problem, rands[i], out_q[i], info[i], history[i])
+
+
+@jit(allocates=True)
+def nearest_solution(H, q_ref, constants, fixed, offsets, lower, upper, out_q, counts):
+    """The exact solution within limits nearest ``q_ref`` over all azimuths and branches.
+
+    On each of the 8 branches a grid of ``constants[K_GRID]`` azimuths and a golden-section
+    refinement of its best sample; the best branch wins.
+
+    Args:
+        counts: Output, 8 status counts of the grid samples.
+
+    Returns:
+        The Euclidean joint distance [rad] (``inf``: no solution; ``-1``: no circle).
+    """
+    problem = (constants, fixed, offsets, lower, upper, np.empty((0, 7)), np.empty((0, 4)))
+    work = _workspace(0, 0)
+    counts[:] = 0.0
+    info = np.empty(INFO_COUNT)
+    target, _, has_circle = _target(H, q_ref, problem, work, info)
+    if not has_circle:
+        return -1.0
+    best_cost = math.inf
+    for branch in range(BRANCH_COUNT):
+        delta, cost, _, _ = _scan(_KIND_NEAREST, branch, target, problem, work, counts)
+        if cost < best_cost:
+            _candidate(_KIND_NEAREST, delta, branch, True, target, problem, work)
+            best_cost = cost
+            out_q[:] = work[5]
+    return best_cost
+
+
+@jit(allocates=True)
+def feasibility_scan(H, constants, fixed, offsets, lower, upper, counts):
+    """Status counts of ``constants[K_GRID]`` azimuths x 8 branches (joint limits included).
+
+    Returns:
+        False when the target has no circle.
+    """
+    problem = (constants, fixed, offsets, lower, upper, np.empty((0, 7)), np.empty((0, 4)))
+    work = _workspace(0, 0)
+    counts[:] = 0.0
+    info = np.empty(INFO_COUNT)
+    q_ref = np.zeros(7)
+    target, _, has_circle = _target(H, q_ref, problem, work, info)
+    if not has_circle:
+        return False
+    constants_grid_only = constants.copy()
+    constants_grid_only[K_REFINE_TOL] = _TWO_PI  # no refinement: only the samples count
+    problem = (constants_grid_only, fixed, offsets, lower, upper, problem[5], problem[6])
+    for branch in range(BRANCH_COUNT):
+        _scan(_KIND_NEAREST, branch, target, problem, work, counts)
+    return True

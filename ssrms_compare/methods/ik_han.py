@@ -1,0 +1,566 @@
+"""IK-HAN (the paper's method) and its deterministic grid reference, as registered methods.
+
+* ``ik-han``: the elbow-orientation IK of the paper: the azimuth of e_o on the target's
+  circle is chosen by the PSO of eq. (39) with the fitness (41) of the tasks X1-X4, then the
+  joint angles follow in closed form. Paper settings by default: 15 particles, 15 iterations,
+  w = 0.79, h1 = 1.532, h2 = 1.49, lambda = (0.09, 0.89, 0.01, 0.009), tasks X1, X3, X4.
+* ``ik-han-grid``: the same fitness evaluated on a dense azimuth grid and refined by golden
+  section: the global optimum the PSO is measured against.
+
+Both are exact to rounding (the closed form of :mod:`ssrms_compare.eo_geometry`), respect the
+joint limits as a hard rule, keep the branch of the previous configuration unless it becomes
+infeasible (and report every switch) and measure the azimuth from the previous solution (a
+continuous reference). The search itself is one compiled call
+(:mod:`ssrms_compare.ik_han_solver`).
+
+Module functions: :func:`nearest_configuration`, :func:`unreachable_reason` and the batch entry
+point :func:`solve_batch`. See ``docs/ik_han.md`` for the derivation and every reading of the
+paper.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare import ik_han_solver as solver
+from ssrms_compare.collision import SphereObstacle
+from ssrms_compare.dh import BOOM_RADIUS_M
+from ssrms_compare.eo_geometry import STATUS_TEXT, KinematicConstants, kinematic_constants
+from ssrms_compare.errors import InvalidInputError, UnreachableTargetError
+from ssrms_compare.ik_han_tasks import (
+    OBSTACLE_MODELS,
+    PAPER_WEIGHTS,
+    TASK_NAMES,
+    capsule_array,
+    obstacle_array,
+)
+from ssrms_compare.methods.method import IKMethod, StepResult, build_options, register
+from ssrms_compare.poses import check_pose
+from ssrms_compare.pso import RandomStream, random_count
+from ssrms_compare.robot import Robot
+
+__all__ = [
+    "BatchResult",
+    "IkHan",
+    "IkHanGrid",
+    "IkHanGridOptions",
+    "IkHanOptions",
+    "nearest_configuration",
+    "solve_batch",
+    "unreachable_reason",
+]
+
+#: Grid size of the PSO's fallback search and of :func:`unreachable_reason` per branch.
+FALLBACK_GRID_POINTS: int = 720
+#: Grid size of :func:`nearest_configuration` per branch.
+NEAREST_GRID_POINTS: int = 1440
+
+_STATUS_TEXT = {
+    **STATUS_TEXT,
+    solver.STATUS_JOINT_LIMITS: "a joint outside its limits",
+    solver.STATUS_COLLISION: "collision (X2: d <= xi_0)",
+}
+
+
+def _not_ssrms_reason(robot: Robot) -> str | None:
+    if robot.is_ssrms:
+        return None
+    return (
+        "IK-HAN solves the SSRMS-type arm of the paper in closed form from its elbow "
+        f"orientation (joints 3-5 parallel, Table 1); robot {robot.name!r} is not SSRMS-type"
+    )
+
+
+@dataclass(frozen=True)
+class IkHanOptions:
+    """Options of ``ik-han`` (names of docs/results_format.md).
+
+    Attributes:
+        particles: Swarm size (n_max).
+        iterations: Generations after the initial swarm (r_max).
+        inertia: Inertia weight w of eq. (39).
+        cognitive: Acceleration h1 toward the particle's own best.
+        social: Acceleration h2 toward the swarm best.
+        weights: lambda1..lambda4 of eq. (41).
+        tasks: The tasks switched on, a subset of X1, X2, X3, X4.
+        obstacle_model: Distance model of X2: ``"exact"`` (link capsules) or ``"paper"``
+            (arm-plane box); see :mod:`ssrms_compare.ik_han_tasks`.
+        collision_distance_m: xi_0 [m], measured from a link axis (``exact``) or from the
+            arm-plane box (``paper``); the default c4/2 is the capsule radius.
+        safety_margin_m: xi [m]; X2 acts below d_s = xi_0 + xi.
+        seed: Seed of the PSO's random numbers.
+    """
+
+    particles: int = 15
+    iterations: int = 15
+    inertia: float = 0.79
+    cognitive: float = 1.532
+    social: float = 1.49
+    weights: tuple[float, ...] = PAPER_WEIGHTS
+    tasks: tuple[str, ...] = ("X1", "X3", "X4")
+    obstacle_model: Literal["paper", "exact"] = "exact"
+    collision_distance_m: float = BOOM_RADIUS_M
+    safety_margin_m: float = 0.05
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.particles < 1:
+            raise ValueError(f"particles must be >= 1, got {self.particles}")
+        if self.iterations < 0:
+            raise ValueError(f"iterations must be >= 0, got {self.iterations}")
+        for name in ("inertia", "cognitive", "social", "collision_distance_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        if not (math.isfinite(self.safety_margin_m) and self.safety_margin_m > 0.0):
+            raise ValueError(f"safety_margin_m must be finite and > 0, got {self.safety_margin_m}")
+        if len(self.weights) != 4 or not all(math.isfinite(w) and w >= 0.0 for w in self.weights):
+            raise ValueError(
+                f"weights must be 4 finite numbers >= 0 (lambda1..lambda4), got {self.weights!r}"
+            )
+        unknown = [t for t in self.tasks if t not in TASK_NAMES]
+        if unknown:
+            raise ValueError(f"unknown task(s) {unknown}; tasks are {list(TASK_NAMES)}")
+        if not self.tasks or len(set(self.tasks)) != len(self.tasks):
+            raise ValueError(f"tasks must be a non-empty list without repeats, got {self.tasks}")
+        if self.obstacle_model not in OBSTACLE_MODELS:
+            raise ValueError(
+                f"obstacle_model must be one of {list(OBSTACLE_MODELS)}, "
+                f"got {self.obstacle_model!r}"
+            )
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed}")
+
+
+@dataclass(frozen=True)
+class IkHanGridOptions(IkHanOptions):
+    """Options of ``ik-han-grid``: those of ``ik-han`` (the PSO ones are accepted and unused,
+    so one option table can drive both) plus the grid.
+
+    Attributes:
+        grid_points: Azimuth samples over the full circle per branch.
+        refine_tolerance_rad: Golden-section refinement stops at this bracket width [rad].
+    """
+
+    grid_points: int = 720
+    refine_tolerance_rad: float = 1e-9
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.grid_points < 8:
+            raise ValueError(f"grid_points must be >= 8, got {self.grid_points}")
+        if not (math.isfinite(self.refine_tolerance_rad) and self.refine_tolerance_rad > 0.0):
+            raise ValueError(
+                f"refine_tolerance_rad must be finite and > 0, got {self.refine_tolerance_rad}"
+            )
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """Everything the compiled solver needs for one robot, scene and option set."""
+
+    kinematics: KinematicConstants
+    constants: np.ndarray
+    capsules: np.ndarray
+    obstacles: np.ndarray
+    particles: int
+    iterations: int
+
+    @property
+    def random_count(self) -> int:
+        return random_count(self.particles, self.iterations)
+
+
+def _problem(
+    robot: Robot, obstacles: tuple[SphereObstacle, ...], options: IkHanOptions
+) -> _Problem:
+    kinematics = kinematic_constants(robot)
+    constants = np.zeros(solver.CONSTANT_COUNT)
+    constants[solver.K_C : solver.K_C + 9] = kinematics.c
+    for k, task in enumerate(TASK_NAMES):
+        on = task in options.tasks
+        constants[solver.K_TASK_ON + k] = 1.0 if on else 0.0
+        constants[solver.K_WEIGHT + k] = options.weights[k] if on else 0.0
+    constants[solver.K_EXACT] = 1.0 if options.obstacle_model == "exact" else 0.0
+    constants[solver.K_XI0] = options.collision_distance_m
+    constants[solver.K_XI] = options.safety_margin_m
+    constants[solver.K_INERTIA] = options.inertia
+    constants[solver.K_COGNITIVE] = options.cognitive
+    constants[solver.K_SOCIAL] = options.social
+    constants[solver.K_PARTICLES] = options.particles
+    constants[solver.K_ITERATIONS] = options.iterations
+    grid = options.grid_points if isinstance(options, IkHanGridOptions) else FALLBACK_GRID_POINTS
+    constants[solver.K_GRID] = grid
+    tolerance = options.refine_tolerance_rad if isinstance(options, IkHanGridOptions) else 1e-9
+    constants[solver.K_REFINE_TOL] = tolerance
+    constants[solver.K_LIMITS_FREE] = 1.0 if kinematics.limits_cover_atan2_range else 0.0
+    return _Problem(
+        kinematics=kinematics,
+        constants=constants,
+        capsules=np.ascontiguousarray(capsule_array(robot)),
+        obstacles=np.ascontiguousarray(obstacle_array(obstacles)),
+        particles=options.particles,
+        iterations=options.iterations,
+    )
+
+
+def _failure_reason(info: np.ndarray, constants: np.ndarray) -> str:
+    result = int(info[solver.I_RESULT])
+    if result == solver.RESULT_NO_CIRCLE:
+        offset_sum = constants[2] + constants[4] + constants[6]
+        return (
+            f"target out of reach: the wrist point O6 is {info[solver.I_WRIST_DISTANCE]:.6g} m "
+            f"from the shoulder point O1, not more than D = c2 + c4 + c6 = {offset_sum:.6g} m, "
+            "so no elbow orientation satisfies eq. (31)"
+        )
+    counts = info[solver.I_COUNTS : solver.I_COUNTS + 8]
+    total = int(np.sum(counts))
+    parts = [
+        f"{int(n)} {_STATUS_TEXT.get(status, f'status {status}')}"
+        for status, n in enumerate(counts)
+        if n > 0 and status != 0
+    ]
+    return (
+        f"no feasible elbow orientation on any of the 8 branches: of {total} azimuth samples, "
+        + ", ".join(parts)
+    )
+
+
+def _homogeneous(target: pin.SE3) -> np.ndarray:
+    return np.ascontiguousarray(target.homogeneous)
+
+
+class _IkHanBase(IKMethod):
+    """The parts ``ik-han`` and ``ik-han-grid`` share (see the module docstring)."""
+
+    mode: ClassVar[int] = solver.MODE_PSO
+
+    def __init__(
+        self, robot: Robot, obstacles: Iterable[SphereObstacle] = (), **options: Any
+    ) -> None:
+        super().__init__(robot, obstacles, **options)
+        self._problem = _problem(robot, self.obstacles, self.options)
+        p = self._problem
+        k = p.kinematics
+        # The arguments of the compiled call that do not change from step to step.
+        self._static = (p.constants, k.fixed, k.offsets, k.lower, k.upper, p.capsules, p.obstacles)
+        self._stream = RandomStream(self.options.seed, p.random_count)
+        # solve() is a pure function of its inputs: it always uses the first numbers.
+        self._solve_rand = RandomStream(self.options.seed, p.random_count, block=1).next()
+        self._out_q = np.empty(7)
+        self._info = np.empty(solver.INFO_COUNT)
+        self._history = np.empty(max(self.options.iterations + 1, 2))
+        self._azimuth = math.nan
+        # Compile (or load from the cache) outside every clock.
+        q_warm = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
+        self._run(robot.fk(q_warm), q_warm, self._solve_rand)
+
+    @classmethod
+    def not_applicable_reason(cls, robot: Robot) -> str | None:
+        """IK-HAN applies only to the paper's SSRMS-type arm."""
+        return _not_ssrms_reason(robot)
+
+    # ------------------------------------------------------------------ the compiled call
+    def _run(self, target: pin.SE3, q_prev: np.ndarray, rand: np.ndarray) -> None:
+        H = np.ascontiguousarray(target.homogeneous)
+        solver.solve_pose(
+            H, q_prev, self.mode, *self._static, rand, self._out_q, self._info, self._history
+        )
+
+    def _result(self, q_prev: np.ndarray, azimuth_prev: float) -> StepResult:
+        info = self._info.tolist()  # one conversion; the dict below takes Python floats
+        pso = self.mode == solver.MODE_PSO
+        history = self._history[: self.options.iterations + 1 if pso else 2].copy()
+        evaluations = info[solver.I_EVALUATIONS]
+        evaluations = int(evaluations) if math.isfinite(evaluations) else 0
+        iterations = self.options.iterations if pso else evaluations
+        if info[solver.I_RESULT] != solver.RESULT_FOUND:
+            nan = math.nan
+            extras_failed: dict[str, Any] = {
+                "azimuth_rad": nan,
+                "branch": -1,
+                "branch_switch": False,
+                "x2_active": False,
+                "X1": nan,
+                "X2": nan,
+                "X3": nan,
+                "X4": nan,
+                "fitness": nan,
+                "fitness_history": history,
+                "grid_fallback": pso and info[solver.I_FALLBACK] == 1.0,
+                "evaluations": evaluations,
+                "reason": _failure_reason(self._info, self._problem.constants),
+            }
+            return StepResult(
+                q=q_prev.copy(), found=False, iterations=iterations, extras=extras_failed
+            )
+        branch = int(info[solver.I_BRANCH])
+        extras: dict[str, Any] = {
+            "azimuth_rad": azimuth_prev + info[solver.I_DELTA],
+            "branch": branch,
+            "branch_switch": branch != info[solver.I_BRANCH_PREV],
+            "x2_active": info[solver.I_X2_ACTIVE] != 0.0,
+            "X1": info[solver.I_X],
+            "X2": info[solver.I_X + 1],
+            "X3": info[solver.I_X + 2],
+            "X4": info[solver.I_X + 3],
+            "fitness": info[solver.I_FITNESS],
+            "fitness_history": history,
+            "grid_fallback": pso and info[solver.I_FALLBACK] != 0.0,
+            "evaluations": evaluations,
+        }
+        return StepResult(q=self._out_q.copy(), found=True, iterations=iterations, extras=extras)
+
+    # ------------------------------------------------------------------ IKMethod hooks
+    def _reset(self, q0: np.ndarray) -> None:
+        k = self._problem.kinematics
+        azimuth = float(
+            solver.configuration_azimuth(q0, self._problem.constants, k.fixed, k.offsets)
+        )
+        self._azimuth = azimuth if math.isfinite(azimuth) else 0.0
+        self._stream.reset()
+
+    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
+        del dt  # Unused: IK-HAN is position-level.
+        rand = self._stream.next() if self.mode == solver.MODE_PSO else self._solve_rand
+        self._run(target, q_prev, rand)
+        result = self._result(q_prev, self._azimuth)
+        if result.found:
+            self._azimuth = result.extras["azimuth_rad"]
+        return result
+
+    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        self._run(target, q_seed, self._solve_rand)
+        azimuth = float(self._info[solver.I_PREV_AZIMUTH])
+        return self._result(q_seed, azimuth if math.isfinite(azimuth) else 0.0)
+
+
+@register
+class IkHan(_IkHanBase):
+    """IK-HAN: elbow-orientation closed form + PSO on the azimuth (the paper's method)."""
+
+    name = "ik-han"
+    description = (
+        "IK-HAN (the paper): exact elbow-orientation closed form, PSO on the azimuth, "
+        "tasks X1-X4, branch continuity"
+    )
+    Options = IkHanOptions
+    mode = solver.MODE_PSO
+
+
+@register
+class IkHanGrid(_IkHanBase):
+    """IK-HAN with a dense azimuth grid + golden section: the global optimum of the fitness."""
+
+    name = "ik-han-grid"
+    description = (
+        "IK-HAN fitness on a dense azimuth grid refined by golden section "
+        "(deterministic reference of the PSO)"
+    )
+    Options = IkHanGridOptions
+    mode = solver.MODE_GRID
+
+
+# ---------------------------------------------------------------------- module functions
+def _search_constants(robot: Robot, grid_points: int, tolerance_rad: float) -> np.ndarray:
+    constants = _problem(robot, (), IkHanOptions()).constants.copy()
+    constants[solver.K_GRID] = grid_points
+    constants[solver.K_REFINE_TOL] = tolerance_rad
+    return constants
+
+
+def _check_robot(robot: Robot) -> None:
+    reason = _not_ssrms_reason(robot)
+    if reason is not None:
+        from ssrms_compare.errors import MethodNotApplicableError
+
+        raise MethodNotApplicableError(reason)
+
+
+def nearest_configuration(robot: Robot, target: pin.SE3, q_ref: np.ndarray) -> np.ndarray:
+    """The exact IK solution within the joint limits nearest to ``q_ref``.
+
+    Searches every azimuth and all 8 branches (a grid of :data:`NEAREST_GRID_POINTS` azimuths
+    per branch, refined by golden section) for the smallest Euclidean distance
+    ``|q - q_ref|``, each angle taken in its representation nearest ``q_ref`` within limits.
+    This is how experiments pick their start: the paper's theta_ini does not map to its
+    x_ini under Table 1, so ``nearest_configuration(robot, x_ini, theta_ini)`` does.
+
+    Args:
+        robot: The SSRMS-type robot.
+        target: Tool pose.
+        q_ref: Reference configuration [rad].
+
+    Returns:
+        The configuration [rad], exact to rounding.
+
+    Raises:
+        UnreachableTargetError: no solution (the message says why).
+        InvalidInputError: a non-finite target or q_ref.
+    """
+    _check_robot(robot)
+    check_pose(target)
+    q_ref = robot.check_q(q_ref, "q_ref")
+    k = kinematic_constants(robot)
+    constants = _search_constants(robot, NEAREST_GRID_POINTS, 1e-12)
+    out_q = np.empty(7)
+    counts = np.zeros(8)
+    cost = solver.nearest_solution(
+        _homogeneous(target), q_ref, constants, k.fixed, k.offsets, k.lower, k.upper, out_q, counts
+    )
+    if not math.isfinite(cost) or cost < 0.0:
+        raise UnreachableTargetError(unreachable_reason(robot, target) or "no solution found")
+    return out_q
+
+
+def unreachable_reason(robot: Robot, target: pin.SE3) -> str | None:
+    """Why ``target`` has no IK solution within the limits, or ``None`` when it has one.
+
+    A target is unreachable when its wrist point is too close to the shoulder (no circle of
+    elbow orientations, eq. 31) or when no azimuth on any branch is feasible (sampled on a grid
+    of :data:`FALLBACK_GRID_POINTS` azimuths per branch).
+    """
+    _check_robot(robot)
+    check_pose(target)
+    k = kinematic_constants(robot)
+    constants = _search_constants(robot, FALLBACK_GRID_POINTS, 1e-9)
+    counts = np.zeros(8)
+    H = _homogeneous(target)
+    has_circle = solver.feasibility_scan(H, constants, k.fixed, k.offsets, k.lower, k.upper, counts)
+    info = np.full(solver.INFO_COUNT, np.nan)
+    if not has_circle:
+        circle = np.empty(6)
+        from ssrms_compare.eo_geometry import target_circle
+
+        target_circle(H, constants[:9], circle)
+        info[solver.I_RESULT] = solver.RESULT_NO_CIRCLE
+        info[solver.I_WRIST_DISTANCE] = circle[5]
+        return _failure_reason(info, constants)
+    if counts[0] > 0:
+        return None
+    info[solver.I_RESULT] = solver.RESULT_NO_FEASIBLE
+    info[solver.I_COUNTS : solver.I_COUNTS + 8] = counts
+    return _failure_reason(info, constants)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Solutions of :func:`solve_batch`, one row per pose.
+
+    Attributes:
+        q: (N, 7) configurations [rad] (the seed where not found).
+        found: (N,) whether a solution was found.
+        branch: (N,) branch 0..7 (-1 where not found).
+        branch_switch: (N,) whether the branch differs from the seed's.
+        delta_rad: (N,) azimuth from the seed's e_o projected on the circle [rad].
+        fitness: (N,) fitness at the solution (nan where not found).
+        tasks: (N, 4) X1..X4 at the solution.
+        reasons: Why each pose failed (``""`` where found).
+        solve_time_s: Wall time of the one compiled call for all poses [s].
+    """
+
+    q: np.ndarray
+    found: np.ndarray
+    branch: np.ndarray
+    branch_switch: np.ndarray
+    delta_rad: np.ndarray
+    fitness: np.ndarray
+    tasks: np.ndarray
+    reasons: tuple[str, ...]
+    solve_time_s: float
+
+
+def solve_batch(
+    robot: Robot,
+    targets: Sequence[pin.SE3] | np.ndarray,
+    q_seeds: np.ndarray,
+    method: str = "ik-han-grid",
+    obstacles: Iterable[SphereObstacle] = (),
+    **options: Any,
+) -> BatchResult:
+    """Solve many independent poses in one compiled call (workspace maps, random poses).
+
+    Each pose is one ``solve`` of the method from its seed: branch and azimuth reference come
+    from the seed. The PSO of pose i uses row i of a ``(N, random_count)`` block drawn from
+    ``numpy.random.default_rng(seed)``, so a batch is reproducible.
+
+    Args:
+        robot: The SSRMS-type robot.
+        targets: N ``pinocchio.SE3`` or an (N, 4, 4) array of homogeneous poses.
+        q_seeds: (N, 7) seeds, or one (7,) seed for every pose [rad].
+        method: ``"ik-han-grid"`` or ``"ik-han"``.
+        obstacles: Sphere obstacles.
+        **options: Options of the method.
+
+    Raises:
+        InvalidInputError: an unknown method, bad shapes or non-finite poses (named by index).
+    """
+    _check_robot(robot)
+    classes = {"ik-han": IkHan, "ik-han-grid": IkHanGrid}
+    if method not in classes:
+        raise InvalidInputError(
+            f"solve_batch: method must be one of {sorted(classes)}, got {method!r}"
+        )
+    cls = classes[method]
+    opts = build_options(cls.Options, options, method)
+    obstacle_tuple = tuple(obstacles)
+    for ob in obstacle_tuple:
+        if not isinstance(ob, SphereObstacle):
+            raise InvalidInputError(f"{method}: obstacles must be SphereObstacle, got {ob!r}")
+    if isinstance(targets, np.ndarray):
+        Hs = np.ascontiguousarray(targets, dtype=float)
+        if Hs.ndim != 3 or Hs.shape[1:] != (4, 4):
+            raise InvalidInputError(f"targets must be (N, 4, 4), got shape {Hs.shape}")
+        for i, H in enumerate(Hs):
+            check_pose(pin.SE3(H), f"targets[{i}]")
+    else:
+        Hs = np.ascontiguousarray(
+            [check_pose(t, f"targets[{i}]").homogeneous for i, t in enumerate(targets)],
+            dtype=float,
+        ).reshape(-1, 4, 4)
+    n = Hs.shape[0]
+    seeds = np.asarray(q_seeds, dtype=float)
+    if seeds.shape == (7,):
+        seeds = np.broadcast_to(seeds, (n, 7))
+    if seeds.shape != (n, 7):
+        raise InvalidInputError(f"q_seeds must be (7,) or ({n}, 7), got shape {seeds.shape}")
+    if not np.all(np.isfinite(seeds)):
+        bad = int(np.argwhere(~np.isfinite(seeds))[0, 0])
+        raise InvalidInputError(f"q_seeds[{bad}] has a non-finite entry: {seeds[bad].tolist()}")
+    seeds = np.ascontiguousarray(seeds)
+    problem = _problem(robot, obstacle_tuple, opts)
+    k = problem.kinematics
+    rands = np.random.default_rng(opts.seed).random((n, problem.random_count))
+    out_q = np.empty((n, 7))
+    info = np.empty((n, solver.INFO_COUNT))
+    history = np.empty((n, max(opts.iterations + 1, 2)))
+    start = time.perf_counter()
+    solver.solve_poses(
+        Hs, seeds, cls.mode, problem.constants, k.fixed, k.offsets, k.lower, k.upper,
+        problem.capsules, problem.obstacles, rands, out_q, info, history,
+    )  # fmt: skip
+    elapsed = time.perf_counter() - start
+    found = info[:, solver.I_RESULT] == solver.RESULT_FOUND
+    branch = np.where(found, info[:, solver.I_BRANCH], -1).astype(int)
+    reasons = tuple(
+        "" if ok else _failure_reason(row, problem.constants)
+        for ok, row in zip(found, info, strict=True)
+    )
+    return BatchResult(
+        q=out_q,
+        found=found,
+        branch=branch,
+        branch_switch=found & (branch != info[:, solver.I_BRANCH_PREV]),
+        delta_rad=info[:, solver.I_DELTA].copy(),
+        fitness=info[:, solver.I_FITNESS].copy(),
+        tasks=info[:, solver.I_X : solver.I_X + 4].copy(),
+        reasons=reasons,
+        solve_time_s=elapsed,
+    )
