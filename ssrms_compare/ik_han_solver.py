@@ -129,11 +129,12 @@ _REFINE_BUDGET = 200
 # The compiled functions pass three tuples of arrays:
 #   problem = (constants, fixed, offsets, lower, upper, capsules, obstacles)   per robot/scene
 #   target  = (H, circle, basis, q_prev)                                       per step
-#   work    = (e_o, frames, origins, plane, q_raw, q_out, distances, segments, tasks_out)
+#   work    = (e_o, frames, origins, plane, q_raw, q_out, distances, segments, tasks_out,
+#              grid scores)
 
 
 @jit(allocates=True)
-def _workspace(n_obstacles, n_capsules):
+def _workspace(n_obstacles, n_capsules, n_grid):
     """The scratch arrays of one search (``work``)."""
     return (
         np.empty(3),  # e_o
@@ -145,6 +146,7 @@ def _workspace(n_obstacles, n_capsules):
         np.empty(n_obstacles),  # distances d_i
         np.empty((n_capsules, 6)),  # capsule segments in the world
         np.empty(4),  # X1..X4
+        np.empty(n_grid),  # the grid's scores
     )
 
 
@@ -162,7 +164,7 @@ def _candidate(kind, delta, branch, report, target, problem, work):
     """
     H, circle, basis, q_prev = target
     constants, fixed, _, lower, upper, capsules, obstacles = problem
-    e_o, frames, origins, plane, q_raw, q_out, distances, segments, tasks_out = work
+    e_o, frames, origins, plane, q_raw, q_out, distances, segments, tasks_out, _ = work
     c = constants[K_C : K_C + 9]
     delta = wrap_to_window(delta, -math.pi, _TWO_PI)
     orientation_on_circle(circle, basis, delta, e_o)
@@ -274,41 +276,22 @@ def _pso(branch, target, problem, work, rand, history, swarm):
 
 
 @jit
-def _scan(kind, branch, target, problem, work, counts):
-    """Dense grid over [-pi, pi) on one branch, then golden section around the best sample.
+def _golden(kind, branch, a, b, target, problem, work):
+    """Golden-section search of the score on [a, b] down to ``constants[K_REFINE_TOL]``.
 
-    The grid has ``constants[K_GRID]`` points; the refinement brackets the best sample by its
-    two neighbours and stops at ``constants[K_REFINE_TOL]``. The fitness is unimodal in that
-    bracket unless the grid is too coarse to separate two minima; the better of the grid
-    sample and the refinement is returned. ``counts[status]`` is incremented per sample.
+    Infeasible points score ``+inf``, so a bracket that contains a feasibility boundary
+    converges to the boundary when the score decreases toward it.
 
     Returns:
-        (best delta, best score, best grid score, evaluations).
+        (best point, its score, evaluations).
     """
-    constants = problem[0]
-    points = int(constants[K_GRID])
-    step = _TWO_PI / points
-    best = 0.0
-    best_f = math.inf
-    for j in range(points):
-        delta = -math.pi + j * step
-        f, status = _candidate(kind, delta, branch, False, target, problem, work)
-        counts[status] += 1
-        if f < best_f:
-            best_f = f
-            best = delta
-    grid_f = best_f
-    if best_f == math.inf:
-        return best, best_f, grid_f, points
-    a = best - step
-    b = best + step
+    tolerance = problem[0][K_REFINE_TOL]
     c1 = b - _GOLDEN * (b - a)
     c2 = a + _GOLDEN * (b - a)
     f1, _ = _candidate(kind, c1, branch, False, target, problem, work)
     f2, _ = _candidate(kind, c2, branch, False, target, problem, work)
-    evaluations = points + 2
-    tolerance = constants[K_REFINE_TOL]
-    while b - a > tolerance and evaluations < points + _REFINE_BUDGET:
+    evaluations = 2
+    while b - a > tolerance and evaluations < _REFINE_BUDGET:
         if f1 <= f2:
             b = c2
             c2 = c1
@@ -322,12 +305,54 @@ def _scan(kind, branch, target, problem, work, counts):
             c2 = a + _GOLDEN * (b - a)
             f2, _ = _candidate(kind, c2, branch, False, target, problem, work)
         evaluations += 1
-    if f1 < best_f:
-        best_f = f1
-        best = c1
-    if f2 < best_f:
-        best_f = f2
-        best = c2
+    if f1 <= f2:
+        return c1, f1, evaluations
+    return c2, f2, evaluations
+
+
+@jit
+def _scan(kind, branch, target, problem, work, counts):
+    """Dense grid over [-pi, pi) on one branch, then golden section around its local minima.
+
+    The grid has ``constants[K_GRID]`` points. Every sample that is not above its two
+    neighbours (an infeasible neighbour counts as +inf, the grid is periodic) is refined by
+    golden section between its neighbours; this finds the interior minima and the minima on
+    a feasibility boundary (the arm stretched, say), which the samples alone approach only to
+    one grid step. The best of all samples and refinements is returned; a basin or a
+    feasible arc narrower than one grid step can be missed. ``counts[status]`` is
+    incremented per sample.
+
+    Returns:
+        (best delta, best score, best grid score, evaluations).
+    """
+    constants = problem[0]
+    values = work[9]
+    points = int(constants[K_GRID])
+    step = _TWO_PI / points
+    best = 0.0
+    best_f = math.inf
+    for j in range(points):
+        delta = -math.pi + j * step
+        f, status = _candidate(kind, delta, branch, False, target, problem, work)
+        values[j] = f
+        counts[status] += 1
+        if f < best_f:
+            best_f = f
+            best = delta
+    grid_f = best_f
+    evaluations = points
+    if best_f == math.inf:
+        return best, best_f, grid_f, evaluations
+    for j in range(points):
+        f = values[j]
+        if f == math.inf or f > values[j - 1] or f > values[(j + 1) % points]:
+            continue
+        delta = -math.pi + j * step
+        x, fx, used = _golden(kind, branch, delta - step, delta + step, target, problem, work)
+        evaluations += used
+        if fx < best_f:
+            best_f = fx
+            best = x
     return wrap_to_window(best, -math.pi, _TWO_PI), best_f, grid_f, evaluations
 
 
@@ -386,7 +411,7 @@ def _solve_one(H, q_prev, mode, problem, rand, out_q, info, history):
     info[:] = math.nan
     history[:] = math.nan
     out_q[:] = q_prev
-    work = _workspace(obstacles.shape[0], capsules.shape[0])
+    work = _workspace(obstacles.shape[0], capsules.shape[0], int(constants[K_GRID]))
     counts = np.zeros(8)
     target, branch_prev, has_circle = _target(H, q_prev, problem, work, info)
     if not has_circle:
@@ -495,7 +520,7 @@ def nearest_solution(H, q_ref, constants, fixed, offsets, lower, upper, out_q, c
         The Euclidean joint distance [rad] (``inf``: no solution; ``-1``: no circle).
     """
     problem = (constants, fixed, offsets, lower, upper, np.empty((0, 7)), np.empty((0, 4)))
-    work = _workspace(0, 0)
+    work = _workspace(0, 0, int(constants[K_GRID]))
     counts[:] = 0.0
     info = np.empty(INFO_COUNT)
     target, _, has_circle = _target(H, q_ref, problem, work, info)
@@ -519,7 +544,7 @@ def feasibility_scan(H, constants, fixed, offsets, lower, upper, counts):
         False when the target has no circle.
     """
     problem = (constants, fixed, offsets, lower, upper, np.empty((0, 7)), np.empty((0, 4)))
-    work = _workspace(0, 0)
+    work = _workspace(0, 0, int(constants[K_GRID]))
     counts[:] = 0.0
     info = np.empty(INFO_COUNT)
     q_ref = np.zeros(7)
