@@ -384,8 +384,28 @@ def branch_frames(e_o, branch, H, c, frames, origins, plane):
 
 
 @jit
+def joint_angle(frames, fixed, i):
+    """Angle of joint i+1 in (-pi, pi] from frames i and i+1: ``atan2(x . v, x . u)`` [rad].
+
+    x is the x axis of frame i+1 and (u, v) the x and y axes of frame i turned by the fixed
+    part ``fixed[i]`` of the joint.
+    """
+    # l = R_i^T x_{i+1} (x_{i+1} in frame i)
+    l0 = frames[i, 0, 0] * frames[i + 1, 0, 0]
+    l1 = frames[i, 0, 1] * frames[i + 1, 0, 0]
+    l2 = frames[i, 0, 2] * frames[i + 1, 0, 0]
+    for k in range(1, 3):
+        l0 += frames[i, k, 0] * frames[i + 1, k, 0]
+        l1 += frames[i, k, 1] * frames[i + 1, k, 0]
+        l2 += frames[i, k, 2] * frames[i + 1, k, 0]
+    cos_q = l0 * fixed[i, 0, 0] + l1 * fixed[i, 1, 0] + l2 * fixed[i, 2, 0]
+    sin_q = l0 * fixed[i, 0, 1] + l1 * fixed[i, 1, 1] + l2 * fixed[i, 2, 1]
+    return math.atan2(sin_q, cos_q)
+
+
+@jit
 def joint_angles(frames, fixed, q):
-    """Joint angles in (-pi, pi] from consecutive frames: ``atan2(x_i . v_i, x_i . u_i)``.
+    """All 7 joint angles in (-pi, pi] (:func:`joint_angle`).
 
     Args:
         frames: (8, 3, 3) frames 0..7 (from :func:`branch_frames` or :func:`forward_frames`).
@@ -393,17 +413,7 @@ def joint_angles(frames, fixed, q):
         q: Output, 7 angles [rad].
     """
     for i in range(7):
-        # l = R_{i-1}^T x_i (x_i in frame i-1)
-        l0 = frames[i, 0, 0] * frames[i + 1, 0, 0]
-        l1 = frames[i, 0, 1] * frames[i + 1, 0, 0]
-        l2 = frames[i, 0, 2] * frames[i + 1, 0, 0]
-        for k in range(1, 3):
-            l0 += frames[i, k, 0] * frames[i + 1, k, 0]
-            l1 += frames[i, k, 1] * frames[i + 1, k, 0]
-            l2 += frames[i, k, 2] * frames[i + 1, k, 0]
-        cos_q = l0 * fixed[i, 0, 0] + l1 * fixed[i, 1, 0] + l2 * fixed[i, 2, 0]
-        sin_q = l0 * fixed[i, 0, 1] + l1 * fixed[i, 1, 1] + l2 * fixed[i, 2, 1]
-        q[i] = math.atan2(sin_q, cos_q)
+        q[i] = joint_angle(frames, fixed, i)
 
 
 @jit(allocates=True)
@@ -473,35 +483,49 @@ def branch_of_frames(frames, origins, c):
 
 
 @jit
-def nearest_representation(q_raw, q_ref, lower, upper, q_out):
-    """Per joint, the representation ``q_raw + 2 pi k`` within limits nearest ``q_ref``.
+def representation(angle, reference, lower, upper, continuous):
+    """The value ``angle + 2 pi k`` a joint takes, or nan when none is allowed [rad].
 
-    Returns:
-        False when some joint has no representation within its limits.
+    Args:
+        angle: The angle (any value) [rad].
+        reference: The previous (or seed) value of the joint [rad].
+        lower, upper: Joint limits [rad].
+        continuous: Tracking: the value must be the representation nearest ``reference``
+            (a smooth continuation, within pi of it); it is not allowed when outside the
+            limits (the joint would have to jump by 2 pi). Otherwise: the representation
+            within the limits nearest ``reference``.
     """
     two_pi = 2.0 * math.pi
+    k = math.floor((reference - angle) / two_pi + 0.5)
+    nearest = angle + k * two_pi
+    if continuous:
+        if lower <= nearest <= upper:
+            return nearest
+        return math.nan
+    best = math.inf
+    value = math.nan
+    # The limits span a few turns at most; search the turns around the nearest one.
+    for dk in range(-4, 5):
+        candidate = nearest + dk * two_pi
+        if lower <= candidate <= upper:
+            gap = abs(candidate - reference)
+            if gap < best:
+                best = gap
+                value = candidate
+    return value
+
+
+@jit
+def nearest_representation(q_raw, q_ref, lower, upper, continuous, q_out):
+    """:func:`representation` of every joint.
+
+    Returns:
+        False when some joint has no allowed value.
+    """
     for i in range(q_raw.shape[0]):
-        k = math.floor((q_ref[i] - q_raw[i]) / two_pi + 0.5)
-        best = math.inf
-        value = math.nan
-        for dk in (-1.0, 0.0, 1.0):
-            candidate = q_raw[i] + (k + dk) * two_pi
-            if lower[i] <= candidate <= upper[i]:
-                gap = abs(candidate - q_ref[i])
-                if gap < best:
-                    best = gap
-                    value = candidate
-        if not (best < math.inf):
-            # q_ref far outside the limits: fall back to any representation within them.
-            for kk in range(-3, 4):
-                candidate = q_raw[i] + kk * two_pi
-                if lower[i] <= candidate <= upper[i]:
-                    gap = abs(candidate - q_ref[i])
-                    if gap < best:
-                        best = gap
-                        value = candidate
-            if not (best < math.inf):
-                return False
+        value = representation(q_raw[i], q_ref[i], lower[i], upper[i], continuous)
+        if value != value:  # nan
+            return False
         q_out[i] = value
     return True
 

@@ -40,11 +40,13 @@ from ssrms_compare.eo_geometry import (
     branch_reach,
     circle_basis,
     forward_frames,
+    joint_angle,
     joint_angles,
     nearest_representation,
     orientation_on_circle,
     paper_basis,
     prepare_frames,
+    representation,
     target_circle,
 )
 from ssrms_compare.ik_han_tasks import (
@@ -87,15 +89,14 @@ K_PARTICLES = 23
 K_ITERATIONS = 24
 K_GRID = 25  # grid points over the window
 K_REFINE_TOL = 26  # golden-section bracket width to stop at [rad]
-K_LIMITS_FREE = 27  # 1.0 when the limits contain [-pi, pi] (they never bind)
-CONSTANT_COUNT = 28
+CONSTANT_COUNT = 27
 
 # ---------------------------------------------------------------- layout of ``info``
 I_RESULT = 0
 I_DELTA = 1
 I_BRANCH = 2
 I_BRANCH_PREV = 3
-I_FALLBACK = 4
+I_GRID_FALLBACK = 4
 I_X = 5  # X1..X4 at 5..8
 I_FITNESS = 9
 I_X2_ACTIVE = 10
@@ -104,7 +105,15 @@ I_WRIST_DISTANCE = 12
 I_MIN_DISTANCE = 13  # smallest obstacle distance d_i of the X2 model [m] (inf: no obstacle)
 I_COUNTS = 14  # 8 status counts of the grid samples of the step
 I_PREV_AZIMUTH = 22  # paper azimuth of the previous e_o on its own circle [rad]
-INFO_COUNT = 23
+I_RECONFIGURED = 23  # 1.0: nothing was feasible on the current branch with continuity
+INFO_COUNT = 24
+
+# ---------------------------------------------------------------- layout of ``flags`` (target)
+F_CONTINUOUS = 0  # 1.0: tracking, every joint must continue within pi of q_prev
+F_ANY_AT_RISK = 1  # 1.0 when some joint can reach a limit (its angle must be checked)
+F_AT_RISK = 2  # 7 flags: joint i can reach a limit
+F_CHECK_LIMITS = 9  # 1.0: check the joints at risk in the search (else only at the result)
+FLAG_COUNT = 10
 
 MODE_PSO = 0
 MODE_GRID = 1
@@ -156,22 +165,25 @@ def _candidate(kind, delta, branch, report, target, problem, work):
 
     ``kind`` 0: the fitness. With ``report`` every X1..X4, the joint angles (``q_out``) and
     the obstacle distances are computed and written to ``work``, whatever the tasks; otherwise
-    only what the fitness needs (the first half of the closed form when neither limits nor
-    obstacles need the frames). ``kind`` 1: the Euclidean joint distance to ``q_prev``.
+    only what the fitness needs: the first half of the closed form
+    (:func:`~ssrms_compare.eo_geometry.branch_reach`) when neither a joint limit nor an
+    obstacle needs the frames, and only the angles of the joints that can reach a limit.
+    ``kind`` 1: the Euclidean joint distance to ``q_prev``.
 
     Returns:
         (score, status).
     """
-    H, circle, basis, q_prev = target
+    H, circle, basis, q_prev, flags = target
     constants, fixed, _, lower, upper, capsules, obstacles = problem
     e_o, frames, origins, plane, q_raw, q_out, distances, segments, tasks_out, _ = work
     c = constants[K_C : K_C + 9]
     delta = wrap_to_window(delta, -math.pi, _TWO_PI)
     orientation_on_circle(circle, basis, delta, e_o)
     x2_on = constants[K_TASK_ON + 1] != 0.0
-    limits_bind = constants[K_LIMITS_FREE] == 0.0
-    angles = report or limits_bind or kind == _KIND_NEAREST
-    if angles or (x2_on and obstacles.shape[0] > 0):
+    continuous = flags[F_CONTINUOUS] != 0.0
+    angles = report or kind == _KIND_NEAREST
+    some_at_risk = flags[F_ANY_AT_RISK] != 0.0 and flags[F_CHECK_LIMITS] != 0.0
+    if angles or some_at_risk or (x2_on and obstacles.shape[0] > 0):
         status = branch_frames(e_o, branch, H, c, frames, origins, plane)
     else:  # only feasibility is needed: the first half of the closed form
         status = branch_reach(e_o, branch, H, c, origins[6], plane[8:17])
@@ -179,8 +191,15 @@ def _candidate(kind, delta, branch, report, target, problem, work):
         return math.inf, status
     if angles:
         joint_angles(frames, fixed, q_raw)
-        if not nearest_representation(q_raw, q_prev, lower, upper, q_out):
+        if not nearest_representation(q_raw, q_prev, lower, upper, continuous, q_out):
             return math.inf, STATUS_JOINT_LIMITS
+    elif some_at_risk:
+        for i in range(7):
+            if flags[F_AT_RISK + i] != 0.0:
+                angle = joint_angle(frames, fixed, i)
+                value = representation(angle, q_prev[i], lower[i], upper[i], continuous)
+                if value != value:  # nan: no allowed value
+                    return math.inf, STATUS_JOINT_LIMITS
     if kind == _KIND_NEAREST:
         total = 0.0
         for k in range(7):
@@ -381,18 +400,40 @@ def configuration_azimuth(q, constants, fixed, offsets):
     return _frames_azimuth(frames, origins, constants)
 
 
+@jit
+def _set_continuity(flags, continuous, q_prev, lower, upper):
+    """Fill ``flags``: the continuity rule and which joints can reach a limit.
+
+    Continuous (tracking): a joint's value stays within pi of q_prev, so it can reach a limit
+    only if ``q_prev - pi < lower`` or ``q_prev + pi > upper``. Otherwise: any representation
+    may be taken, and a joint whose limits contain [-pi, pi] never binds.
+    """
+    flags[F_CONTINUOUS] = 1.0 if continuous else 0.0
+    any_at_risk = False
+    for i in range(7):
+        if continuous:
+            at_risk = q_prev[i] - math.pi < lower[i] or q_prev[i] + math.pi > upper[i]
+        else:
+            at_risk = lower[i] > -math.pi or upper[i] < math.pi
+        flags[F_AT_RISK + i] = 1.0 if at_risk else 0.0
+        any_at_risk = any_at_risk or at_risk
+    flags[F_ANY_AT_RISK] = 1.0 if any_at_risk else 0.0
+    flags[F_CHECK_LIMITS] = 0.0
+
+
 @jit(allocates=True)
-def _target(H, q_prev, problem, work, info):
-    """The ``target`` tuple of a step: circle, basis from the previous e_o, branch of q_prev.
+def _target(H, q_prev, continuous, problem, work, info):
+    """The ``target`` tuple of a step: circle, basis from the previous e_o, continuity flags.
 
     Returns:
-        (target, previous branch, whether the target has a circle).
+        (target, branch of q_prev, whether the target has a circle).
     """
-    constants, fixed, offsets = problem[0], problem[1], problem[2]
+    constants, fixed, offsets, lower, upper = problem[:5]
     frames, origins = work[1], work[2]
     c = constants[K_C : K_C + 9]
     circle = np.empty(6)
     basis = np.empty(6)
+    flags = np.empty(FLAG_COUNT)
     has_circle = target_circle(H, c, circle)
     info[I_WRIST_DISTANCE] = circle[5]
     forward_frames(q_prev, fixed, offsets, frames, origins)
@@ -401,51 +442,90 @@ def _target(H, q_prev, problem, work, info):
     if has_circle and not circle_basis(circle, frames[4, :, 2], basis):
         paper_basis(circle, basis)
     prepare_frames(H, c, frames, origins)
-    return (H, circle, basis, q_prev), branch_prev, has_circle
+    _set_continuity(flags, continuous, q_prev, lower, upper)
+    return (H, circle, basis, q_prev, flags), branch_prev, has_circle
 
 
 @jit(allocates=True)
-def _solve_one(H, q_prev, mode, problem, rand, out_q, info, history):
-    """One IK-HAN step (see the module docstring for the rules)."""
-    constants, capsules, obstacles = problem[0], problem[5], problem[6]
-    info[:] = math.nan
-    history[:] = math.nan
-    out_q[:] = q_prev
-    work = _workspace(obstacles.shape[0], capsules.shape[0], int(constants[K_GRID]))
-    counts = np.zeros(8)
-    target, branch_prev, has_circle = _target(H, q_prev, problem, work, info)
-    if not has_circle:
-        info[I_RESULT] = RESULT_NO_CIRCLE
-        return
-    info[I_BRANCH_PREV] = branch_prev
-    fallback = 0.0
-    evaluations = 0
+def _search(mode, branch, target, problem, work, rand, history, counts):
+    """The method's optimiser on one branch: PSO (then the grid if no particle is feasible)
+    or the grid.
+
+    Returns:
+        (best delta, best fitness, 1.0 if the PSO fell back to the grid, evaluations).
+    """
+    constants = problem[0]
     best = 0.0
     best_f = math.inf
-    branch = branch_prev
+    evaluations = 0
+    grid_fallback = 0.0
     if mode == MODE_PSO:
         swarm = np.empty((4, int(constants[K_PARTICLES])))
         best, best_f = _pso(branch, target, problem, work, rand, history, swarm)
         evaluations += int(constants[K_PARTICLES]) * (1 + int(constants[K_ITERATIONS]))
-    if best_f == math.inf:  # the grid: ik-han-grid's search, or the PSO found nothing
-        fallback = 1.0 if mode == MODE_PSO else 0.0
+    if best_f == math.inf:
+        grid_fallback = 1.0 if mode == MODE_PSO else 0.0
         best, best_f, grid_f, used = _scan(_KIND_FITNESS, branch, target, problem, work, counts)
         evaluations += used
         if mode == MODE_GRID:
             history[0] = grid_f
             history[1] = best_f
-    if best_f == math.inf:  # the current branch is infeasible: search every other one
-        fallback = 1.0
+    return best, best_f, grid_fallback, evaluations
+
+
+@jit(allocates=True)
+def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history):
+    """One IK-HAN step (see the module docstring for the rules)."""
+    constants, lower, upper = problem[0], problem[3], problem[4]
+    capsules, obstacles = problem[5], problem[6]
+    info[:] = math.nan
+    history[:] = math.nan
+    out_q[:] = q_prev
+    work = _workspace(obstacles.shape[0], capsules.shape[0], int(constants[K_GRID]))
+    counts = np.zeros(8)
+    target, branch_prev, has_circle = _target(H, q_prev, continuous, problem, work, info)
+    if not has_circle:
+        info[I_RESULT] = RESULT_NO_CIRCLE
+        return
+    info[I_BRANCH_PREV] = branch_prev
+    grid_fallback = 0.0
+    reconfigured = 0.0
+    evaluations = 0
+    branch = branch_prev
+    flags = target[4]
+    # 1. The current branch, by the method's optimiser (the PSO falls back to the grid). The
+    #    joint limits are first checked only at the result: when the optimum found without
+    #    them is within the limits it is the optimum with them; otherwise search again with
+    #    every candidate checked.
+    best, best_f, grid_fallback, used = _search(
+        mode, branch, target, problem, work, rand, history, counts
+    )
+    evaluations += used
+    if best_f < math.inf and flags[F_ANY_AT_RISK] != 0.0:
+        _, status = _candidate(_KIND_FITNESS, best, branch, True, target, problem, work)
+        if status == STATUS_JOINT_LIMITS:
+            flags[F_CHECK_LIMITS] = 1.0
+            best, best_f, grid_fallback, used = _search(
+                mode, branch, target, problem, work, rand, history, counts
+            )
+            evaluations += used
+    # 2. Nothing feasible: reconfigure. Every branch on the grid, and any representation of
+    #    the angles within the limits (tracking gives up continuity here, and says so).
+    if best_f == math.inf:
+        reconfigured = 1.0
+        _set_continuity(flags, False, q_prev, lower, upper)
+        flags[F_CHECK_LIMITS] = 1.0
         for other in range(BRANCH_COUNT):
-            if other == branch_prev:
-                continue
+            if other == branch_prev and not continuous:
+                continue  # already searched with this rule
             d_other, f_other, _, used = _scan(_KIND_FITNESS, other, target, problem, work, counts)
             evaluations += used
             if f_other < best_f:
                 best_f = f_other
                 best = d_other
                 branch = other
-    info[I_FALLBACK] = fallback
+    info[I_GRID_FALLBACK] = grid_fallback
+    info[I_RECONFIGURED] = reconfigured
     info[I_EVALUATIONS] = evaluations
     info[I_COUNTS : I_COUNTS + 8] = counts
     if best_f == math.inf:
@@ -472,8 +552,8 @@ def _solve_one(H, q_prev, mode, problem, rand, out_q, info, history):
 
 @jit(allocates=True)
 def solve_pose(
-    H, q_prev, mode, constants, fixed, offsets, lower, upper, capsules, obstacles, rand, out_q,
-    info, history,
+    H, q_prev, mode, continuous, constants, fixed, offsets, lower, upper, capsules, obstacles,
+    rand, out_q, info, history,
 ):  # fmt: skip
     """One IK-HAN step for target ``H`` (4x4) from ``q_prev`` [rad].
 
@@ -482,6 +562,9 @@ def solve_pose(
         q_prev: Previous configuration [rad] (gives the branch, the azimuth reference and the
             representation of every angle).
         mode: :data:`MODE_PSO` or :data:`MODE_GRID`.
+        continuous: Tracking: every joint continues within pi of q_prev (a 2 pi jump at a
+            limit is infeasible) until nothing is feasible; otherwise (position level) any
+            representation within the limits, nearest q_prev.
         constants: :data:`CONSTANT_COUNT` floats (see the ``K_*`` layout).
         fixed, offsets, lower, upper: From :func:`~ssrms_compare.eo_geometry.kinematic_constants`.
         capsules: (n, 7) link capsules; obstacles: (m, 4) spheres.
@@ -492,18 +575,20 @@ def solve_pose(
             (the grid: its best sample, then the refined best).
     """
     problem = (constants, fixed, offsets, lower, upper, capsules, obstacles)
-    _solve_one(H, q_prev, mode, problem, rand, out_q, info, history)
+    _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
 
 
 @jit(allocates=True)
 def solve_poses(
-    Hs, q_prevs, mode, constants, fixed, offsets, lower, upper, capsules, obstacles, rands,
-    out_q, info, history,
+    Hs, q_prevs, mode, continuous, constants, fixed, offsets, lower, upper, capsules, obstacles,
+    rands, out_q, info, history,
 ):  # fmt: skip
     """:func:`solve_pose` for N independent poses (the first axis of every per-pose array)."""
     problem = (constants, fixed, offsets, lower, upper, capsules, obstacles)
     for i in range(Hs.shape[0]):
-        _solve_one(Hs[i], q_prevs[i], mode, problem, rands[i], out_q[i], info[i], history[i])
+        _solve_one(
+            Hs[i], q_prevs[i], mode, continuous, problem, rands[i], out_q[i], info[i], history[i]
+        )
 
 
 @jit(allocates=True)
@@ -523,7 +608,7 @@ def nearest_solution(H, q_ref, constants, fixed, offsets, lower, upper, out_q, c
     work = _workspace(0, 0, int(constants[K_GRID]))
     counts[:] = 0.0
     info = np.empty(INFO_COUNT)
-    target, _, has_circle = _target(H, q_ref, problem, work, info)
+    target, _, has_circle = _target(H, q_ref, False, problem, work, info)
     if not has_circle:
         return -1.0
     best_cost = math.inf
@@ -548,7 +633,7 @@ def feasibility_scan(H, constants, fixed, offsets, lower, upper, counts):
     counts[:] = 0.0
     info = np.empty(INFO_COUNT)
     q_ref = np.zeros(7)
-    target, _, has_circle = _target(H, q_ref, problem, work, info)
+    target, _, has_circle = _target(H, q_ref, False, problem, work, info)
     if not has_circle:
         return False
     constants_grid_only = constants.copy()

@@ -200,7 +200,6 @@ def _problem(
     constants[solver.K_GRID] = grid
     tolerance = options.refine_tolerance_rad if isinstance(options, IkHanGridOptions) else 1e-9
     constants[solver.K_REFINE_TOL] = tolerance
-    constants[solver.K_LIMITS_FREE] = 1.0 if kinematics.limits_cover_atan2_range else 0.0
     return _Problem(
         kinematics=kinematics,
         constants=constants,
@@ -260,7 +259,8 @@ class _IkHanBase(IKMethod):
         self._azimuth = math.nan
         # Compile (or load from the cache) outside every clock.
         q_warm = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
-        self._run(robot.fk(q_warm), q_warm, self._solve_rand)
+        self._run(robot.fk(q_warm), q_warm, self._solve_rand, True)
+        self._run(robot.fk(q_warm), q_warm, self._solve_rand, False)
 
     @classmethod
     def not_applicable_reason(cls, robot: Robot) -> str | None:
@@ -268,11 +268,12 @@ class _IkHanBase(IKMethod):
         return _not_ssrms_reason(robot)
 
     # ------------------------------------------------------------------ the compiled call
-    def _run(self, target: pin.SE3, q_prev: np.ndarray, rand: np.ndarray) -> None:
+    def _run(self, target: pin.SE3, q_prev: np.ndarray, rand: np.ndarray, continuous: bool) -> None:
         H = np.ascontiguousarray(target.homogeneous)
         solver.solve_pose(
-            H, q_prev, self.mode, *self._static, rand, self._out_q, self._info, self._history
-        )
+            H, q_prev, self.mode, continuous, *self._static, rand, self._out_q, self._info,
+            self._history,
+        )  # fmt: skip
 
     def _result(self, q_prev: np.ndarray, azimuth_prev: float) -> StepResult:
         info = self._info.tolist()  # one conversion; the dict below takes Python floats
@@ -294,7 +295,8 @@ class _IkHanBase(IKMethod):
                 "X4": nan,
                 "fitness": nan,
                 "fitness_history": history,
-                "grid_fallback": pso and info[solver.I_FALLBACK] == 1.0,
+                "grid_fallback": pso and info[solver.I_GRID_FALLBACK] == 1.0,
+                "reconfigured": info[solver.I_RECONFIGURED] == 1.0,
                 "evaluations": evaluations,
                 "reason": _failure_reason(self._info, self._problem.constants),
             }
@@ -313,7 +315,8 @@ class _IkHanBase(IKMethod):
             "X4": info[solver.I_X + 3],
             "fitness": info[solver.I_FITNESS],
             "fitness_history": history,
-            "grid_fallback": pso and info[solver.I_FALLBACK] != 0.0,
+            "grid_fallback": pso and info[solver.I_GRID_FALLBACK] != 0.0,
+            "reconfigured": info[solver.I_RECONFIGURED] != 0.0,
             "evaluations": evaluations,
         }
         return StepResult(q=self._out_q.copy(), found=True, iterations=iterations, extras=extras)
@@ -330,14 +333,14 @@ class _IkHanBase(IKMethod):
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
         del dt  # Unused: IK-HAN is position-level.
         rand = self._stream.next() if self.mode == solver.MODE_PSO else self._solve_rand
-        self._run(target, q_prev, rand)
+        self._run(target, q_prev, rand, True)
         result = self._result(q_prev, self._azimuth)
         if result.found:
             self._azimuth = result.extras["azimuth_rad"]
         return result
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
-        self._run(target, q_seed, self._solve_rand)
+        self._run(target, q_seed, self._solve_rand, False)
         azimuth = float(self._info[solver.I_PREV_AZIMUTH])
         return self._result(q_seed, azimuth if math.isfinite(azimuth) else 0.0)
 
@@ -543,7 +546,7 @@ def solve_batch(
     history = np.empty((n, max(opts.iterations + 1, 2)))
     start = time.perf_counter()
     solver.solve_poses(
-        Hs, seeds, cls.mode, problem.constants, k.fixed, k.offsets, k.lower, k.upper,
+        Hs, seeds, cls.mode, False, problem.constants, k.fixed, k.offsets, k.lower, k.upper,
         problem.capsules, problem.obstacles, rands, out_q, info, history,
     )  # fmt: skip
     elapsed = time.perf_counter() - start
