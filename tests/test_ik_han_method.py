@@ -1,0 +1,431 @@
+"""The methods ik-han and ik-han-grid: the paper's path, PSO against the grid, limits, branches.
+
+References: Pinocchio FK (exactness), independent Python scans of the closed form (that a
+reported switch was needed, that the nearest configuration is nearest), a 20000-point grid
+(the grid's optimum), the same code run without numba (determinism), coal (via the tasks
+tests).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ssrms_compare import (
+    InvalidInputError,
+    MethodNotApplicableError,
+    UnknownOptionError,
+    UnreachableTargetError,
+    make_method,
+    pose_from_paper,
+)
+from ssrms_compare import eo_geometry as geo
+from ssrms_compare import ik_han_solver as solver
+from ssrms_compare._jit import source_digest
+from ssrms_compare.methods.ik_han import (
+    nearest_configuration,
+    solve_batch,
+    unreachable_reason,
+)
+from ssrms_compare.robot import Robot, SsrmsGeometry
+
+REPO = Path(__file__).resolve().parents[1]
+X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]
+X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
+THETA_INI = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
+TWO_PI = 2.0 * math.pi
+EXTRAS = (
+    "azimuth_rad", "branch", "branch_switch", "x2_active", "X1", "X2", "X3", "X4", "fitness",
+    "fitness_history",
+)  # fmt: skip
+
+
+def free_motion_path(duration_s: float = 35.0, dt_s: float = 0.1) -> list[pin.SE3]:
+    """Section V-A: x_ini to x_t, linear in position, slerp in orientation."""
+    start = pose_from_paper(X_INI, normalize=True)
+    end = pose_from_paper(X_TARGET, normalize=True)
+    q_start, q_end = pin.Quaternion(start.rotation), pin.Quaternion(end.rotation)
+    n = round(duration_s / dt_s)
+    path = []
+    for k in range(n + 1):
+        s = k / n
+        rotation = q_start.slerp(s, q_end).toRotationMatrix()
+        path.append(pin.SE3(rotation, (1 - s) * start.translation + s * end.translation))
+    return path
+
+
+def pose_error(robot, q, target) -> tuple[float, float]:
+    reached = robot.fk(q)
+    return (
+        float(np.linalg.norm(reached.translation - target.translation)),
+        float(np.linalg.norm(pin.log3(reached.rotation.T @ target.rotation))),
+    )
+
+
+def feasible_continuations(robot, target, q_prev, branch, points=3600, continuous=True):
+    """Python scan: the azimuths where ``branch`` has every joint allowed (limits, continuity)."""
+    circle = geo.elbow_circle(robot, target)
+    lower, upper = robot.lower_rad, robot.upper_rad
+    found = []
+    for phi in np.linspace(0.0, TWO_PI, points, endpoint=False):
+        q, _ = geo.solve_branch(robot, target, circle.orientation(phi), branch)
+        if q is None:
+            continue
+        values = [
+            geo.representation(q[i], q_prev[i], lower[i], upper[i], continuous) for i in range(7)
+        ]
+        if not any(math.isnan(v) for v in values):
+            found.append(phi)
+    return found
+
+
+@pytest.fixture(scope="module")
+def path():
+    return free_motion_path()
+
+
+@pytest.fixture(scope="module")
+def paper_start(ssrms):
+    return nearest_configuration(ssrms, pose_from_paper(X_INI, normalize=True), THETA_INI)
+
+
+def track(method, q0, waypoints):
+    method.reset(q0)
+    results = []
+    for target in waypoints:
+        results.append(method.step(target, 0.1))
+    return results
+
+
+# ---------------------------------------------------------------------------- start and path
+def test_nearest_configuration_is_exact_within_limits_and_nearest(ssrms, paper_start):
+    x_ini = pose_from_paper(X_INI, normalize=True)
+    position, rotation = pose_error(ssrms, paper_start, x_ini)
+    assert position < 1e-9 and rotation < 1e-9
+    assert ssrms.within_limits(paper_start)
+    # the paper's theta_ini does not map to x_ini under Table 1 (issue 2)
+    assert np.linalg.norm(ssrms.fk(THETA_INI).translation - x_ini.translation) > 2.0
+    best = np.linalg.norm(paper_start - THETA_INI)
+    circle = geo.elbow_circle(ssrms, x_ini)
+    lower, upper = ssrms.lower_rad, ssrms.upper_rad
+    for phi in np.linspace(0.0, TWO_PI, 720, endpoint=False):
+        for q, _ in geo.solve_all_branches(ssrms, x_ini, circle.orientation(phi)):
+            if q is None:
+                continue
+            q = np.array([geo.representation(q[i], THETA_INI[i], lower[i], upper[i], False)
+                          for i in range(7)])  # fmt: skip
+            assert np.linalg.norm(q - THETA_INI) >= best - 1e-9
+
+
+@pytest.mark.parametrize("name", ["ik-han", "ik-han-grid"])
+def test_free_motion_path_keeps_the_branch_and_is_exact(ssrms, paper_start, path, name):
+    """From the paper's start taken in (-pi, pi]: no switch, small joint steps, exact poses."""
+    q0 = (paper_start + math.pi) % TWO_PI - math.pi
+    results = track(make_method(name, ssrms), q0, path)
+    q_prev = q0
+    azimuth_prev = None
+    for target, result in zip(path, results, strict=True):
+        assert result.found
+        assert set(EXTRAS) <= set(result.extras)
+        assert not result.extras["branch_switch"] and not result.extras["reconfigured"]
+        assert result.extras["branch"] == geo.branch_of(ssrms, q0)
+        position, rotation = pose_error(ssrms, result.q, target)
+        assert position < 1e-9 and rotation < 1e-9
+        assert ssrms.within_limits(result.q)
+        assert np.max(np.abs(result.q - q_prev)) < 0.15  # rad per 0.1 s step
+        azimuth = result.extras["azimuth_rad"]
+        if azimuth_prev is not None:  # continuous azimuth; X1 is the square of its step
+            assert abs(azimuth - azimuth_prev) < 0.15
+            assert result.extras["X1"] == pytest.approx((azimuth - azimuth_prev) ** 2, abs=1e-15)
+        q_prev, azimuth_prev = result.q, azimuth
+
+
+def test_from_the_contract_start_the_limits_force_one_reported_reconfiguration(
+    ssrms, paper_start, path
+):
+    """nearest_configuration(x_ini, theta_ini) has joint 4 at -4.11 rad: along the path joints
+    3 and 4 reach +-270 deg, and the branch switch is reported where it is needed."""
+    results = track(make_method("ik-han", ssrms), paper_start, path)
+    q_prev = paper_start
+    reconfigured = []
+    for k, (target, result) in enumerate(zip(path, results, strict=True)):
+        assert result.found
+        position, rotation = pose_error(ssrms, result.q, target)
+        assert position < 1e-9 and rotation < 1e-9
+        assert ssrms.within_limits(result.q)
+        if result.extras["reconfigured"]:
+            reconfigured.append(k)
+            assert result.extras["branch_switch"]
+            branch_prev = geo.branch_of(ssrms, q_prev)
+            assert result.extras["branch"] != branch_prev
+            # independently: the previous branch has no continuous, within-limits azimuth
+            assert feasible_continuations(ssrms, target, q_prev, branch_prev) == []
+        else:
+            assert not result.extras["branch_switch"]
+            assert np.max(np.abs(result.q - q_prev)) < math.pi  # continuous joints
+        q_prev = result.q
+    assert len(reconfigured) == 1
+
+
+# ---------------------------------------------------------------------------- PSO and grid
+def test_pso_against_the_grid_optimum_along_the_path(ssrms, paper_start, path):
+    """Same problem (target, q_prev) for both: the grid is never worse; the PSO misses little."""
+    q0 = (paper_start + math.pi) % TWO_PI - math.pi
+    pso = make_method("ik-han", ssrms)
+    grid = make_method("ik-han-grid", ssrms)
+    pso.reset(q0)
+    relative_miss = []
+    for target in path[::3]:
+        q_prev = pso.q
+        result = pso.step(target, 0.1)
+        grid.reset(q_prev)
+        reference = grid.step(target, 0.1)
+        assert reference.extras["fitness"] <= result.extras["fitness"] + 1e-12
+        relative_miss.append(
+            (result.extras["fitness"] - reference.extras["fitness"]) / reference.extras["fitness"]
+        )
+        history = result.extras["fitness_history"]
+        assert history.shape == (16,)
+        assert np.all(np.diff(history) <= 0.0)  # the swarm best never gets worse
+        assert history[-1] == pytest.approx(result.extras["fitness"], rel=1e-12)
+    relative_miss = np.array(relative_miss)
+    assert np.median(relative_miss) < 1e-3
+    assert np.mean(relative_miss > 1e-2) < 0.1
+
+
+def test_grid_reaches_the_optimum_of_a_20000_point_grid(ssrms):
+    rng = np.random.default_rng(21)
+    n = 60
+    qs = np.array([ssrms.random_q(rng) for _ in range(n)])
+    seeds = qs + rng.normal(0.0, 0.1, qs.shape)
+    targets = np.array([ssrms.fk(q).homogeneous for q in qs])
+    grid = solve_batch(ssrms, targets, seeds)
+    fine = solve_batch(ssrms, targets, seeds, grid_points=20000)
+    assert grid.found.all() and fine.found.all()
+    assert np.all(grid.fitness <= fine.fitness + 1e-9)
+
+
+# ---------------------------------------------------------------------------- determinism
+def test_same_seed_same_result_bit_for_bit(ssrms):
+    q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
+    target0 = ssrms.fk(q0)
+    waypoints = [pin.SE3(target0.rotation, target0.translation + 0.01 * k * np.array([1, 0, 1]))
+                 for k in range(40)]  # fmt: skip
+    runs = [track(make_method("ik-han", ssrms, seed=s), q0, waypoints) for s in (7, 7, 8)]
+    for a, b in zip(runs[0], runs[1], strict=True):
+        assert np.array_equal(a.q, b.q)
+        assert np.array_equal(a.extras["fitness_history"], b.extras["fitness_history"])
+    assert any(
+        not np.array_equal(a.extras["fitness_history"], c.extras["fitness_history"])
+        for a, c in zip(runs[0], runs[2], strict=True)
+    )
+    # solve() is a pure function of its inputs
+    method = make_method("ik-han", ssrms, seed=7)
+    first, second = method.solve(waypoints[5], q0), method.solve(waypoints[5], q0)
+    assert np.array_equal(first.q, second.q)
+
+
+_SCRIPT = textwrap.dedent(
+    """
+    import json
+    import numpy as np
+    import pinocchio as pin
+    from ssrms_compare import SphereObstacle, load_ssrms, make_method
+
+    robot = load_ssrms()
+    q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
+    obstacles = (SphereObstacle((1.0, 0.5, 1.2), 0.1, "b1"),)
+    cases = [
+        ("ik-han", {}),
+        ("ik-han", {"tasks": ["X1", "X2", "X3", "X4"]}),
+        ("ik-han", {"tasks": ["X1", "X2", "X3", "X4"], "obstacle_model": "paper"}),
+        ("ik-han-grid", {"tasks": ["X1", "X2", "X3", "X4"]}),
+    ]
+    out = []
+    for name, options in cases:
+        method = make_method(name, robot, obstacles=obstacles, **options)
+        method.reset(q0)
+        target = robot.fk(q0)
+        for _ in range(3):
+            target = pin.SE3(target.rotation, target.translation + np.array([0.01, -0.005, 0.002]))
+            r = method.step(target, 0.1)
+            out.append([r.q.tolist(), r.extras["fitness_history"].tolist(), r.extras["fitness"]])
+    print(json.dumps(out))
+    """
+)
+
+
+def _run_script(tmp_path, disable_jit: bool) -> list:
+    script = tmp_path / "ik_han_steps.py"
+    script.write_text(_SCRIPT)
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    if disable_jit:
+        env["NUMBA_DISABLE_JIT"] = "1"
+    done = subprocess.run(
+        [sys.executable, str(script)], env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(done.stdout)
+
+
+def test_compiled_and_pure_python_give_the_same_bits(tmp_path):
+    """The whole search run by numba and run as plain Python (NUMBA_DISABLE_JIT): identical."""
+    assert _run_script(tmp_path, False) == _run_script(tmp_path, True)
+
+
+def test_kernel_py_func_equals_compiled(ssrms):
+    method = make_method("ik-han", ssrms)
+    q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
+    H = np.ascontiguousarray(ssrms.fk(q0 + 0.05).homogeneous)
+    outputs = []
+    for function in (solver.solve_pose, solver.solve_pose.py_func):
+        out_q, info, history = np.empty(7), np.empty(solver.INFO_COUNT), np.empty(16)
+        function(H, q0, solver.MODE_PSO, True, *method._static, method._solve_rand, out_q, info,
+                 history)  # fmt: skip
+        outputs.append((out_q, info, history))
+    for a, b in zip(*outputs, strict=True):
+        assert np.array_equal(a, b, equal_nan=True)
+
+
+def test_cache_key_covers_every_compiled_module():
+    stamp = solver.solve_pose._cache._cache_file._source_stamp
+    assert stamp[1] == source_digest()
+
+
+# ---------------------------------------------------------------------------- limits, branches
+def narrowed(ssrms, lower, upper) -> Robot:
+    model = pin.Model(ssrms.model)
+    model.lowerPositionLimit = np.asarray(lower, dtype=float)
+    model.upperPositionLimit = np.asarray(upper, dtype=float)
+    return Robot(model, ssrms.collision_model, "tool", "ssrms-narrow", ssrms=SsrmsGeometry())
+
+
+def test_joint_limits_are_a_hard_rule(ssrms):
+    robot = narrowed(ssrms, np.full(7, -2.0), np.full(7, 2.0))
+    rng = np.random.default_rng(22)
+    for name in ("ik-han", "ik-han-grid"):
+        method = make_method(name, robot)
+        for _ in range(30):
+            q = rng.uniform(-1.9, 1.9, 7)
+            target = robot.fk(q)
+            result = method.solve(target, q + rng.normal(0, 0.05, 7))
+            assert result.found
+            assert robot.within_limits(result.q)
+            position, rotation = pose_error(robot, result.q, target)
+            assert position < 1e-9 and rotation < 1e-9
+
+
+def test_limits_that_exclude_every_solution_give_a_reason(ssrms):
+    # joint 4 (elbow) locked near 0: the arm is stretched, a target 1 m from the base is out
+    lower = np.full(7, -4.7)
+    upper = np.full(7, 4.7)
+    lower[3], upper[3] = -0.01, 0.01
+    robot = narrowed(ssrms, lower, upper)
+    q = np.array([0.3, 1.0, -0.5, 1.5, 0.4, -0.8, 0.2])
+    target = ssrms.fk(q)
+    method = make_method("ik-han-grid", robot)
+    result = method.solve(target, np.zeros(7))
+    assert not result.found
+    assert "joint outside its limits" in result.extras["reason"]
+    assert np.array_equal(result.q, np.zeros(7))
+    assert "joint outside its limits" in unreachable_reason(robot, target)
+
+
+def test_a_needed_branch_switch_is_reported(ssrms):
+    rng = np.random.default_rng(23)
+    n = 1500
+    qs = np.array([ssrms.random_q(rng) for _ in range(n)])
+    seeds = np.array([ssrms.random_q(rng) for _ in range(n)])
+    targets = np.array([ssrms.fk(q).homogeneous for q in qs])
+    batch = solve_batch(ssrms, targets, seeds)
+    assert batch.found.all()
+    switched = np.flatnonzero(batch.branch_switch)
+    assert 0 < len(switched) < 0.05 * n  # the seed's branch rarely fails for a random target
+    method = make_method("ik-han", ssrms)
+    for i in switched[:2]:
+        target = pin.SE3(targets[i])
+        result = method.solve(target, seeds[i])
+        assert result.found and result.extras["branch_switch"] and result.extras["reconfigured"]
+        branch_prev = geo.branch_of(ssrms, seeds[i])
+        assert result.extras["branch"] != branch_prev
+        assert feasible_continuations(ssrms, target, seeds[i], branch_prev, continuous=False) == []
+
+
+# ---------------------------------------------------------------------------- unreachable
+def test_unreachable_targets_fail_with_a_reason_and_no_nan(ssrms):
+    q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
+    at_shoulder = pin.SE3(np.eye(3), np.array([0.0, 0.21, 0.6245]))
+    far = pin.SE3(np.eye(3), np.array([10.0, 0.0, 0.0]))
+    for name in ("ik-han", "ik-han-grid"):
+        method = make_method(name, ssrms)
+        method.reset(q0)
+        for target, text in ((at_shoulder, "target out of reach"), (far, "no feasible elbow")):
+            result = method.step(target, 0.1)
+            assert not result.found
+            assert text in result.extras["reason"]
+            assert np.array_equal(result.q, q0)
+            assert np.array_equal(method.q, q0)
+    assert "not more than D = c2 + c4 + c6" in unreachable_reason(ssrms, at_shoulder)
+    assert "elbow triangle open" in unreachable_reason(ssrms, far)
+    assert unreachable_reason(ssrms, ssrms.fk(q0)) is None
+    with pytest.raises(UnreachableTargetError, match="elbow triangle open"):
+        nearest_configuration(ssrms, far, q0)
+
+
+# ---------------------------------------------------------------------------- batch
+def test_batch_solves_random_reachable_poses_exactly(ssrms):
+    rng = np.random.default_rng(24)
+    n = 300
+    qs = np.array([ssrms.random_q(rng) for _ in range(n)])
+    seeds = np.array([ssrms.random_q(rng) for _ in range(n)])
+    targets = [ssrms.fk(q) for q in qs]
+    batch = solve_batch(ssrms, targets, seeds)
+    assert batch.found.all()
+    method = make_method("ik-han-grid", ssrms)
+    for i, target in enumerate(targets):
+        position, rotation = pose_error(ssrms, batch.q[i], target)
+        assert position < 1e-9 and rotation < 1e-9
+        if i < 20:  # one compiled call for all = the method's solve, bit for bit
+            assert np.array_equal(method.solve(target, seeds[i]).q, batch.q[i])
+    pso = solve_batch(ssrms, targets[:5], seeds[:5], method="ik-han")
+    assert np.array_equal(pso.q[0], make_method("ik-han", ssrms).solve(targets[0], seeds[0]).q)
+
+
+# ---------------------------------------------------------------------------- bad input
+def test_bad_input_gets_a_clear_error(ssrms, panda):
+    with pytest.raises(InvalidInputError, match=r"quaternion .* has norm 1\.00005"):
+        pose_from_paper([0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0.01])
+    nan_target = pin.SE3(np.eye(3), np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(InvalidInputError, match="non-finite"):
+        nearest_configuration(ssrms, nan_target, THETA_INI)
+    with pytest.raises(InvalidInputError, match="non-finite"):
+        unreachable_reason(ssrms, nan_target)
+    with pytest.raises(InvalidInputError, match=r"targets\[1\] has a non-finite entry"):
+        solve_batch(ssrms, [ssrms.fk(THETA_INI), nan_target], THETA_INI)
+    with pytest.raises(InvalidInputError, match=r"q_seeds must be \(7,\) or \(1, 7\)"):
+        solve_batch(ssrms, [ssrms.fk(THETA_INI)], np.zeros(6))
+    with pytest.raises(InvalidInputError, match="method must be one of"):
+        solve_batch(ssrms, [ssrms.fk(THETA_INI)], THETA_INI, method="dls")
+    with pytest.raises(UnknownOptionError, match=r"unknown option\(s\) \['particle'\]"):
+        make_method("ik-han", ssrms, particle=15)
+    with pytest.raises(InvalidInputError, match=r"unknown task\(s\) \['X5'\]"):
+        make_method("ik-han", ssrms, tasks=["X1", "X5"])
+    with pytest.raises(UnknownOptionError, match="'obstacle_model' must be one of"):
+        make_method("ik-han", ssrms, obstacle_model="box")
+    with pytest.raises(InvalidInputError, match="weights must be 4 finite numbers"):
+        make_method("ik-han", ssrms, weights=[0.1, 0.2])
+    with pytest.raises(InvalidInputError, match="particles must be >= 1, got 0"):
+        make_method("ik-han", ssrms, particles=0)
+    with pytest.raises(InvalidInputError, match="grid_points must be >= 8"):
+        make_method("ik-han-grid", ssrms, grid_points=4)
+    for name in ("ik-han", "ik-han-grid"):
+        with pytest.raises(MethodNotApplicableError, match="not SSRMS-type"):
+            make_method(name, panda)
