@@ -591,12 +591,46 @@ def solve_poses(
         )
 
 
+@jit
+def _polish(kind, branch, x, target, problem, work):
+    """Newton steps on the score's central differences from a golden-section minimum.
+
+    Golden section locates a smooth minimum only to about sqrt(machine epsilon) in the
+    variable (the score is flat there); the root of the derivative is sharp. Steps that leave
+    the feasible set, meet a non-convex score or move more than ``1e-4`` rad are refused (a
+    minimum on a feasibility boundary stays where golden section put it).
+
+    Returns:
+        (point, its score).
+    """
+    h = 1e-5
+    f0, _ = _candidate(kind, x, branch, False, target, problem, work)
+    for _ in range(4):
+        f_minus, _ = _candidate(kind, x - h, branch, False, target, problem, work)
+        f_plus, _ = _candidate(kind, x + h, branch, False, target, problem, work)
+        curvature = (f_plus - 2.0 * f0 + f_minus) / (h * h)
+        if not (f_minus < math.inf and f_plus < math.inf and curvature > 0.0):
+            break
+        step = -(f_plus - f_minus) / (2.0 * h) / curvature
+        if not abs(step) < 1e-4:
+            break
+        f_new, _ = _candidate(kind, x + step, branch, False, target, problem, work)
+        if not f_new < math.inf:
+            break
+        x += step
+        f0 = f_new
+        if abs(step) < 1e-14:
+            break
+    return x, f0
+
+
 @jit(allocates=True)
 def nearest_solution(H, q_ref, constants, fixed, offsets, lower, upper, out_q, counts):
     """The exact solution within limits nearest ``q_ref`` over all azimuths and branches.
 
-    On each of the 8 branches a grid of ``constants[K_GRID]`` azimuths and a golden-section
-    refinement of its best sample; the best branch wins.
+    On each of the 8 branches a grid of ``constants[K_GRID]`` azimuths, golden section on its
+    local minima and Newton steps on the best (:func:`_polish`); the best branch wins. The
+    result is reproducible to about 1e-10 rad.
 
     Args:
         counts: Output, 8 status counts of the grid samples.
@@ -614,6 +648,8 @@ def nearest_solution(H, q_ref, constants, fixed, offsets, lower, upper, out_q, c
     best_cost = math.inf
     for branch in range(BRANCH_COUNT):
         delta, cost, _, _ = _scan(_KIND_NEAREST, branch, target, problem, work, counts)
+        if cost < math.inf:
+            delta, cost = _polish(_KIND_NEAREST, branch, delta, target, problem, work)
         if cost < best_cost:
             _candidate(_KIND_NEAREST, delta, branch, True, target, problem, work)
             best_cost = cost
