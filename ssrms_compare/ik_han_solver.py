@@ -659,22 +659,31 @@ def nearest_solution(H, q_ref, constants, fixed, offsets, lower, upper, out_q, c
 
 @jit(allocates=True)
 def feasibility_scan(H, constants, fixed, offsets, lower, upper, counts):
-    """Status counts of ``constants[K_GRID]`` azimuths x 8 branches (joint limits included).
+    """Sample ``constants[K_GRID]`` azimuths x 8 branches (joint limits included) until one
+    is feasible.
+
+    Args:
+        counts: Output, 8 status counts of the samples taken (all of them when none is
+            feasible; ``counts[0] == 1`` when one is).
 
     Returns:
         False when the target has no circle.
     """
     problem = (constants, fixed, offsets, lower, upper, np.empty((0, 7)), np.empty((0, 4)))
-    work = _workspace(0, 0, int(constants[K_GRID]))
+    work = _workspace(0, 0, 0)
     counts[:] = 0.0
     info = np.empty(INFO_COUNT)
     q_ref = np.zeros(7)
     target, _, has_circle = _target(H, q_ref, False, problem, work, info)
     if not has_circle:
         return False
-    constants_grid_only = constants.copy()
-    constants_grid_only[K_REFINE_TOL] = _TWO_PI  # no refinement: only the samples count
-    problem = (constants_grid_only, fixed, offsets, lower, upper, problem[5], problem[6])
+    points = int(constants[K_GRID])
+    step = _TWO_PI / points
     for branch in range(BRANCH_COUNT):
-        _scan(_KIND_NEAREST, branch, target, problem, work, counts)
+        for j in range(points):
+            delta = -math.pi + j * step
+            _, status = _candidate(_KIND_NEAREST, delta, branch, False, target, problem, work)
+            counts[status] += 1
+            if status == 0:
+                return True
     return True

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
@@ -32,8 +33,17 @@ import pinocchio as pin
 from ssrms_compare import ik_han_solver as solver
 from ssrms_compare.collision import SphereObstacle
 from ssrms_compare.dh import BOOM_RADIUS_M
-from ssrms_compare.eo_geometry import STATUS_TEXT, KinematicConstants, kinematic_constants
-from ssrms_compare.errors import InvalidInputError, UnreachableTargetError
+from ssrms_compare.eo_geometry import (
+    STATUS_TEXT,
+    KinematicConstants,
+    kinematic_constants,
+    target_circle,
+)
+from ssrms_compare.errors import (
+    InvalidInputError,
+    MethodNotApplicableError,
+    UnreachableTargetError,
+)
 from ssrms_compare.ik_han_tasks import (
     OBSTACLE_MODELS,
     PAPER_WEIGHTS,
@@ -94,7 +104,8 @@ class IkHanOptions:
             (arm-plane box); see :mod:`ssrms_compare.ik_han_tasks`.
         collision_distance_m: xi_0 [m], measured from a link axis (``exact``) or from the
             arm-plane box (``paper``); the default c4/2 is the capsule radius.
-        safety_margin_m: xi [m]; X2 acts below d_s = xi_0 + xi.
+        safety_margin_m: xi [m]; X2 acts below d_s = xi_0 + xi (0: X2 is only the
+            collision rule).
         seed: Seed of the PSO's random numbers.
     """
 
@@ -119,8 +130,10 @@ class IkHanOptions:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-        if not (math.isfinite(self.safety_margin_m) and self.safety_margin_m > 0.0):
-            raise ValueError(f"safety_margin_m must be finite and > 0, got {self.safety_margin_m}")
+        if not (math.isfinite(self.safety_margin_m) and self.safety_margin_m >= 0.0):
+            raise ValueError(
+                f"safety_margin_m must be finite and >= 0, got {self.safety_margin_m!r}"
+            )
         if len(self.weights) != 4 or not all(math.isfinite(w) and w >= 0.0 for w in self.weights):
             raise ValueError(
                 f"weights must be 4 finite numbers >= 0 (lambda1..lambda4), got {self.weights!r}"
@@ -372,18 +385,29 @@ class IkHanGrid(_IkHanBase):
 
 
 # ---------------------------------------------------------------------- module functions
-def _search_constants(robot: Robot, grid_points: int, tolerance_rad: float) -> np.ndarray:
-    constants = _problem(robot, (), IkHanOptions()).constants.copy()
-    constants[solver.K_GRID] = grid_points
-    constants[solver.K_REFINE_TOL] = tolerance_rad
-    return constants
+_SEARCH_CACHE: weakref.WeakKeyDictionary[Robot, dict[tuple[int, float], Any]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def _search_constants(
+    robot: Robot, grid_points: int, tolerance_rad: float
+) -> tuple[np.ndarray, KinematicConstants]:
+    """Constants of the module functions' searches, built once per robot."""
+    per_robot = _SEARCH_CACHE.setdefault(robot, {})
+    key = (grid_points, tolerance_rad)
+    if key not in per_robot:
+        problem = _problem(robot, (), IkHanOptions())
+        constants = problem.constants.copy()
+        constants[solver.K_GRID] = grid_points
+        constants[solver.K_REFINE_TOL] = tolerance_rad
+        per_robot[key] = (constants, problem.kinematics)
+    return per_robot[key]
 
 
 def _check_robot(robot: Robot) -> None:
     reason = _not_ssrms_reason(robot)
     if reason is not None:
-        from ssrms_compare.errors import MethodNotApplicableError
-
         raise MethodNotApplicableError(reason)
 
 
@@ -411,8 +435,7 @@ def nearest_configuration(robot: Robot, target: pin.SE3, q_ref: np.ndarray) -> n
     _check_robot(robot)
     check_pose(target)
     q_ref = robot.check_q(q_ref, "q_ref")
-    k = kinematic_constants(robot)
-    constants = _search_constants(robot, NEAREST_GRID_POINTS, 1e-12)
+    constants, k = _search_constants(robot, NEAREST_GRID_POINTS, 1e-12)
     out_q = np.empty(7)
     counts = np.zeros(8)
     cost = solver.nearest_solution(
@@ -432,16 +455,13 @@ def unreachable_reason(robot: Robot, target: pin.SE3) -> str | None:
     """
     _check_robot(robot)
     check_pose(target)
-    k = kinematic_constants(robot)
-    constants = _search_constants(robot, FALLBACK_GRID_POINTS, 1e-9)
+    constants, k = _search_constants(robot, FALLBACK_GRID_POINTS, 1e-9)
     counts = np.zeros(8)
     H = _homogeneous(target)
     has_circle = solver.feasibility_scan(H, constants, k.fixed, k.offsets, k.lower, k.upper, counts)
     info = np.full(solver.INFO_COUNT, np.nan)
     if not has_circle:
         circle = np.empty(6)
-        from ssrms_compare.eo_geometry import target_circle
-
         target_circle(H, constants[:9], circle)
         info[solver.I_RESULT] = solver.RESULT_NO_CIRCLE
         info[solver.I_WRIST_DISTANCE] = circle[5]
