@@ -15,14 +15,20 @@ Search rules, the same for both optimisers:
 
 1. The current branch is the branch of the previous configuration. It is searched first and
    kept whenever it has a feasible azimuth (branch continuity).
-2. PSO only: if no particle is feasible, the grid searches the current branch (the feasible
+2. Joint limits are a hard rule. Tracking (``continuous``) also asks every joint to continue
+   within pi of its previous value: a joint that would have to wrap by 2 pi at a limit makes
+   the candidate infeasible. Position-level solves take any representation within the
+   limits, nearest the seed. The limits are first checked only at the search's result; if it
+   violates them the search runs again with every candidate checked.
+3. PSO only: if no particle is feasible, the grid searches the current branch (the feasible
    arc may be too short for 15 random particles).
-3. If the current branch has no feasible azimuth on the grid, every branch is searched on the
-   grid and the best fitness wins (a *branch switch*, reported).
-4. If no branch is feasible the step fails with per-status counts of the grid samples.
+4. If the current branch has nothing feasible, the step *reconfigures*: every branch is
+   searched on the grid with any representation within the limits, and the best fitness
+   wins (a branch switch or a joint wrap, reported in ``info``).
+5. If nothing is feasible the step fails with per-status counts of the grid samples.
 
-Infeasible candidates (singular e_o, open or folded elbow triangle, a joint without a
-representation within its limits, a collision when X2 is on) have fitness ``+inf``.
+Infeasible candidates (singular e_o, open or folded elbow triangle, a joint without an allowed
+value, a collision when X2 is on) have fitness ``+inf``.
 """
 
 from __future__ import annotations
