@@ -105,7 +105,7 @@ I_BRANCH_PREV = 3
 I_GRID_FALLBACK = 4
 I_X = 5  # X1..X4 at 5..8
 I_FITNESS = 9
-I_X2_ACTIVE = 10
+I_X2_ACTIVE = 10  # 1.0: X2 is a task and acted (see _solve_one)
 I_EVALUATIONS = 11
 I_WRIST_DISTANCE = 12
 I_MIN_DISTANCE = 13  # smallest obstacle distance d_i of the X2 model [m] (inf: no obstacle)
@@ -537,11 +537,23 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
     if best_f == math.inf:
         info[I_RESULT] = RESULT_NO_FEASIBLE
         return
+    # X2 is active when the arm, keeping its elbow orientation (delta = 0 on its branch), would
+    # be inside the safety distance of an obstacle: the step where the task acts, whether or
+    # not the chosen solution ends up beyond d_s (the optimum usually sits right on it).
+    safety_distance = constants[K_XI0] + constants[K_XI]
+    distances = work[6]
+    x2_on = constants[K_TASK_ON + 1] != 0.0 and obstacles.shape[0] > 0
+    kept_inside = False
+    if x2_on:
+        _, status = _candidate(_KIND_FITNESS, 0.0, branch_prev, False, target, problem, work)
+        if status == 0 or status == STATUS_COLLISION:
+            for k in range(distances.shape[0]):
+                kept_inside = kept_inside or distances[k] < safety_distance
     fitness, status = _candidate(_KIND_FITNESS, best, branch, True, target, problem, work)
     if status != 0:  # cannot happen: the same candidate was feasible in the search
         info[I_RESULT] = RESULT_NO_FEASIBLE
         return
-    distances, tasks_out = work[6], work[8]
+    tasks_out = work[8]
     out_q[:] = work[5]
     info[I_RESULT] = RESULT_FOUND
     info[I_DELTA] = wrap_to_window(best, -math.pi, _TWO_PI)
@@ -552,7 +564,7 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
     for k in range(distances.shape[0]):
         min_distance = min(min_distance, distances[k])
     info[I_MIN_DISTANCE] = min_distance
-    active = constants[K_TASK_ON + 1] != 0.0 and min_distance < constants[K_XI0] + constants[K_XI]
+    active = x2_on and (kept_inside or min_distance < safety_distance)
     info[I_X2_ACTIVE] = 1.0 if active else 0.0
 
 
