@@ -244,6 +244,13 @@ def _candidate(kind, delta, branch, report, target, problem, work):
 
 
 @jit
+def _evaluate(kind, delta, branch, report, target, problem, work):
+    """:func:`_candidate` as a call (it is inlined only into the hot loops of the PSO and the
+    grid, which keeps the compile time down)."""
+    return _candidate(kind, delta, branch, report, target, problem, work)
+
+
+@jit
 def _pso(branch, target, problem, work, rand, history, swarm):
     """PSO (eq. 39) over delta in [-pi, pi) on one branch.
 
@@ -313,8 +320,8 @@ def _golden(kind, branch, a, b, target, problem, work):
     tolerance = problem[0][K_REFINE_TOL]
     c1 = b - _GOLDEN * (b - a)
     c2 = a + _GOLDEN * (b - a)
-    f1, _ = _candidate(kind, c1, branch, False, target, problem, work)
-    f2, _ = _candidate(kind, c2, branch, False, target, problem, work)
+    f1, _ = _evaluate(kind, c1, branch, False, target, problem, work)
+    f2, _ = _evaluate(kind, c2, branch, False, target, problem, work)
     evaluations = 2
     while b - a > tolerance and evaluations < _REFINE_BUDGET:
         if f1 <= f2:
@@ -322,13 +329,13 @@ def _golden(kind, branch, a, b, target, problem, work):
             c2 = c1
             f2 = f1
             c1 = b - _GOLDEN * (b - a)
-            f1, _ = _candidate(kind, c1, branch, False, target, problem, work)
+            f1, _ = _evaluate(kind, c1, branch, False, target, problem, work)
         else:
             a = c1
             c1 = c2
             f1 = f2
             c2 = a + _GOLDEN * (b - a)
-            f2, _ = _candidate(kind, c2, branch, False, target, problem, work)
+            f2, _ = _evaluate(kind, c2, branch, False, target, problem, work)
         evaluations += 1
     if f1 <= f2:
         return c1, f1, evaluations
@@ -508,7 +515,7 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
     )
     evaluations += used
     if best_f < math.inf and flags[F_ANY_AT_RISK] != 0.0:
-        _, status = _candidate(_KIND_FITNESS, best, branch, True, target, problem, work)
+        _, status = _evaluate(_KIND_FITNESS, best, branch, True, target, problem, work)
         if status == STATUS_JOINT_LIMITS:
             flags[F_CHECK_LIMITS] = 1.0
             best, best_f, grid_fallback, used = _search(
@@ -545,11 +552,11 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
     x2_on = constants[K_TASK_ON + 1] != 0.0 and obstacles.shape[0] > 0
     kept_inside = False
     if x2_on:
-        _, status = _candidate(_KIND_FITNESS, 0.0, branch_prev, False, target, problem, work)
+        _, status = _evaluate(_KIND_FITNESS, 0.0, branch_prev, False, target, problem, work)
         if status == 0 or status == STATUS_COLLISION:
             for k in range(distances.shape[0]):
                 kept_inside = kept_inside or distances[k] < safety_distance
-    fitness, status = _candidate(_KIND_FITNESS, best, branch, True, target, problem, work)
+    fitness, status = _evaluate(_KIND_FITNESS, best, branch, True, target, problem, work)
     if status != 0:  # cannot happen: the same candidate was feasible in the search
         info[I_RESULT] = RESULT_NO_FEASIBLE
         return
@@ -622,17 +629,17 @@ def _polish(kind, branch, x, target, problem, work):
         (point, its score).
     """
     h = 1e-5
-    f0, _ = _candidate(kind, x, branch, False, target, problem, work)
+    f0, _ = _evaluate(kind, x, branch, False, target, problem, work)
     for _ in range(4):
-        f_minus, _ = _candidate(kind, x - h, branch, False, target, problem, work)
-        f_plus, _ = _candidate(kind, x + h, branch, False, target, problem, work)
+        f_minus, _ = _evaluate(kind, x - h, branch, False, target, problem, work)
+        f_plus, _ = _evaluate(kind, x + h, branch, False, target, problem, work)
         curvature = (f_plus - 2.0 * f0 + f_minus) / (h * h)
         if not (f_minus < math.inf and f_plus < math.inf and curvature > 0.0):
             break
         step = -(f_plus - f_minus) / (2.0 * h) / curvature
         if not abs(step) < 1e-4:
             break
-        f_new, _ = _candidate(kind, x + step, branch, False, target, problem, work)
+        f_new, _ = _evaluate(kind, x + step, branch, False, target, problem, work)
         if not f_new < math.inf:
             break
         x += step
@@ -669,7 +676,7 @@ def nearest_solution(H, q_ref, constants, fixed, offsets, lower, upper, out_q, c
         if cost < math.inf:
             delta, cost = _polish(_KIND_NEAREST, branch, delta, target, problem, work)
         if cost < best_cost:
-            _candidate(_KIND_NEAREST, delta, branch, True, target, problem, work)
+            _evaluate(_KIND_NEAREST, delta, branch, True, target, problem, work)
             best_cost = cost
             out_q[:] = work[5]
     return best_cost
@@ -700,7 +707,7 @@ def feasibility_scan(H, constants, fixed, offsets, lower, upper, counts):
     for branch in range(BRANCH_COUNT):
         for j in range(points):
             delta = -math.pi + j * step
-            _, status = _candidate(_KIND_NEAREST, delta, branch, False, target, problem, work)
+            _, status = _evaluate(_KIND_NEAREST, delta, branch, False, target, problem, work)
             counts[status] += 1
             if status == 0:
                 return True

@@ -434,7 +434,7 @@ def nearest_configuration(robot: Robot, target: pin.SE3, q_ref: np.ndarray) -> n
     """
     _check_robot(robot)
     check_pose(target)
-    q_ref = robot.check_q(q_ref, "q_ref")
+    q_ref = np.array(robot.check_q(q_ref, "q_ref"), dtype=float)  # writable, contiguous
     constants, k = _search_constants(robot, NEAREST_GRID_POINTS, 1e-12)
     out_q = np.empty(7)
     counts = np.zeros(8)
@@ -557,7 +557,7 @@ def solve_batch(
     if not np.all(np.isfinite(seeds)):
         bad = int(np.argwhere(~np.isfinite(seeds))[0, 0])
         raise InvalidInputError(f"q_seeds[{bad}] has a non-finite entry: {seeds[bad].tolist()}")
-    seeds = np.ascontiguousarray(seeds)
+    seeds = np.array(seeds, dtype=float, order="C")  # writable: one compiled signature
     problem = _problem(robot, obstacle_tuple, opts)
     k = problem.kinematics
     rands = np.random.default_rng(opts.seed).random((n, problem.random_count))
