@@ -50,8 +50,9 @@ class RandomStream:
 
     Search k (counted from :meth:`reset`) gets the numbers ``k * count .. (k + 1) * count - 1``
     of the stream of ``numpy.random.default_rng(seed)``: the same for a given seed and k,
-    however the stream is cut. They are drawn ``block`` searches at a time (drawing is then
-    about 0.3 us per search instead of 2 us); the search that starts a block pays the draw.
+    however the stream is cut. They are drawn ``block`` searches at a time; the default 1 keeps
+    every step's cost the same (2 us per 465 numbers; a block of 32 costs 1.6 us per search
+    on average but 50 us in the search that draws it).
 
     Args:
         seed: The seed (>= 0).
@@ -59,7 +60,7 @@ class RandomStream:
         block: Searches drawn at once.
     """
 
-    def __init__(self, seed: int, count: int, block: int = 32) -> None:
+    def __init__(self, seed: int, count: int, block: int = 1) -> None:
         self.seed = seed
         self.count = count
         self.block = block

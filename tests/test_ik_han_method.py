@@ -214,6 +214,70 @@ def test_grid_reaches_the_optimum_of_a_20000_point_grid(ssrms):
     assert np.all(grid.fitness <= fine.fitness + 1e-9)
 
 
+def reference_pso(fitness, rand, particles, generations, w, h1, h2):
+    """Eq. (39) in plain numpy, with the choices documented in ssrms_compare.pso."""
+    width = TWO_PI
+
+    def wrap(x):
+        y = x - width * math.floor((x + math.pi) / width)
+        return y - width if y >= math.pi else y
+
+    x = [-math.pi + width * r for r in rand[:particles]]
+    v = [0.0] * particles
+    own, own_f = list(x), [fitness(xi) for xi in x]
+    best_f = min(own_f)
+    best = own[own_f.index(best_f)]
+    history, k = [best_f], particles
+    for _ in range(generations):
+        swarm_best = best
+        for p in range(particles):
+            r1, r2 = rand[k], rand[k + 1]
+            k += 2
+            v[p] = w * v[p] + h1 * r1 * (own[p] - x[p]) + h2 * r2 * (swarm_best - x[p])
+            v[p] = min(width, max(-width, v[p]))
+            x[p] = wrap(x[p] + v[p])
+            f = fitness(x[p])
+            if f < own_f[p]:
+                own_f[p], own[p] = f, x[p]
+            if f < best_f:
+                best_f, best = f, x[p]
+        history.append(best_f)
+    return np.array(history), best
+
+
+def test_pso_follows_eq_39(ssrms):
+    """With X1 alone (fitness 0.09 delta^2) on a branch feasible on the whole circle, the
+    swarm history equals a plain-numpy PSO fed the same random numbers, bit for bit."""
+    q0 = np.array([0.55, -0.92, -1.84, 2.0, 1.25, 1.65, 0.43])
+    target = ssrms.fk(q0)
+    circle = geo.elbow_circle(ssrms, target)
+    branch = geo.branch_of(ssrms, q0)
+    for phi in np.linspace(0, TWO_PI, 720, endpoint=False):  # feasible everywhere
+        assert geo.solve_branch(ssrms, target, circle.orientation(phi), branch)[0] is not None
+    for particles, iterations in ((15, 15), (7, 30)):
+        method = make_method("ik-han", ssrms, tasks=["X1"], particles=particles,
+                             iterations=iterations, seed=3)  # fmt: skip
+        result = method.solve(target, q0)
+        expected, best = reference_pso(
+            lambda d: 0.09 * (d * d), method._solve_rand, particles, iterations, 0.79, 1.532, 1.49
+        )
+        assert np.array_equal(result.extras["fitness_history"], expected)
+        assert result.extras["X1"] == best * best
+
+
+def test_random_stream_does_not_depend_on_how_it_is_cut():
+    from ssrms_compare.pso import RandomStream
+
+    count = 31
+    reference = np.random.default_rng(5).random(10 * count).reshape(10, count)
+    for block in (1, 3, 10):
+        stream = RandomStream(5, count, block=block)
+        rows = [stream.next().copy() for _ in range(10)]
+        assert np.array_equal(np.array(rows), reference)
+        stream.reset()
+        assert np.array_equal(stream.next(), reference[0])
+
+
 # ---------------------------------------------------------------------------- determinism
 def test_same_seed_same_result_bit_for_bit(ssrms):
     q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])

@@ -265,7 +265,7 @@ class _IkHanBase(IKMethod):
         self._static = (p.constants, k.fixed, k.offsets, k.lower, k.upper, p.capsules, p.obstacles)
         self._stream = RandomStream(self.options.seed, p.random_count)
         # solve() is a pure function of its inputs: it always uses the first numbers.
-        self._solve_rand = RandomStream(self.options.seed, p.random_count, block=1).next()
+        self._solve_rand = RandomStream(self.options.seed, p.random_count).next().copy()
         self._out_q = np.empty(7)
         self._info = np.empty(solver.INFO_COUNT)
         self._history = np.empty(max(self.options.iterations + 1, 2))
