@@ -289,6 +289,63 @@ def branch_reach(e_o, branch, H, c, o6, arm):
 
 
 @jit
+def branch_points(e_o, branch, H, c, frames, origins, plane):
+    """The closed form up to the points: O2..O5, x3, x4, z6 and the arm-plane triangle.
+
+    Enough for the obstacle distances (every capsule end is an origin or a corner
+    ``O_f + a_f x_f``); :func:`branch_frames` completes the frames for the joint angles.
+    :func:`prepare_frames` must have been called for the same target and arrays.
+
+    Args:
+        e_o: Unit elbow orientation on the target's circle.
+        branch: 0..7, ``b_s + 2 b_e + 4 b_w`` (bit set: sign -1).
+        H: Target pose (4x4).
+        c: Link parameters c0..c8 [m].
+        frames: Output (8, 3, 3): here only the x axes of frames 3, 4 and the z axis of 6.
+        origins: Output (8, 3): O2..O5 [m] (O0, O1, O6, O7 set by :func:`prepare_frames`).
+        plane: Output, 17 floats: w_hat (3), m_hat (3, from line O3-O5' toward O4'), |w|, h
+            [m], then the scratch of :func:`branch_reach`.
+
+    Returns:
+        A status: 0 feasible, else one of the ``STATUS_*`` codes (outputs then undefined).
+    """
+    arm = plane[8:17]
+    status = branch_reach(e_o, branch, H, c, origins[6], arm)
+    if status != STATUS_FEASIBLE:
+        return status
+    s_elbow = -1.0 if (branch & 2) else 1.0
+    # Points O2, O3, O5 and the z axis of frame 6.
+    origins[2, 0] = c[1] * arm[0]
+    origins[2, 1] = c[0]
+    origins[2, 2] = c[1] * arm[1]
+    for k in range(3):
+        frames[6, k, 2] = arm[2 + k]
+        origins[3, k] = origins[2, k] + c[2] * e_o[k]
+        origins[5, k] = origins[6, k] - c[7] * arm[2 + k]
+    w_norm = arm[8]
+    reach = c[3] + c[5]
+    # Height (Heron, stable near the open triangle) and projection of c3 on w.
+    product = (reach + w_norm) * (reach - w_norm) * (w_norm + c[3] - c[5]) * (w_norm - c[3] + c[5])
+    height = math.sqrt(product) / (2.0 * w_norm)
+    along = (c[3] * c[3] - c[5] * c[5] + w_norm * w_norm) / (2.0 * w_norm)
+    plane[0] = arm[5] / w_norm
+    plane[1] = arm[6] / w_norm
+    plane[2] = arm[7] / w_norm
+    # m = s_e (e_o x w_hat): from the line O3-O5' toward the elbow point O4'.
+    plane[3] = s_elbow * (e_o[1] * plane[2] - e_o[2] * plane[1])
+    plane[4] = s_elbow * (e_o[2] * plane[0] - e_o[0] * plane[2])
+    plane[5] = s_elbow * (e_o[0] * plane[1] - e_o[1] * plane[0])
+    plane[_W_NORM] = w_norm
+    plane[_HEIGHT] = height
+    for k in range(3):
+        x3 = (along * plane[k] + height * plane[3 + k]) / c[3]
+        frames[3, k, 0] = x3
+        frames[4, k, 0] = ((w_norm - along) * plane[k] - height * plane[3 + k]) / c[5]
+        origins[4, k] = origins[3, k] + c[3] * x3 + c[4] * e_o[k]
+    return STATUS_FEASIBLE
+
+
+@jit
 def branch_frames(e_o, branch, H, c, frames, origins, plane):
     """All D-H frames of one branch for one elbow orientation (the closed form).
 
@@ -308,13 +365,11 @@ def branch_frames(e_o, branch, H, c, frames, origins, plane):
     Returns:
         A status: 0 feasible, else one of the ``STATUS_*`` codes (outputs then undefined).
     """
-    arm = plane[8:17]
-    status = branch_reach(e_o, branch, H, c, origins[6], arm)
+    status = branch_points(e_o, branch, H, c, frames, origins, plane)
     if status != STATUS_FEASIBLE:
         return status
-    s_elbow = -1.0 if (branch & 2) else 1.0
-    z2x = arm[0]
-    z2z = arm[1]
+    z2x = plane[8]
+    z2z = plane[9]
     # frame 1: z1 = e_b = (0, 1, 0), y1 = -z2, x1 = y1 x z1 = (z2_z, 0, -z2_x)
     frames[1, 0, 0] = z2z
     frames[1, 1, 0] = 0.0
@@ -334,38 +389,9 @@ def branch_frames(e_o, branch, H, c, frames, origins, plane):
     frames[2, 0, 0] = e_o[1] * z2z
     frames[2, 1, 0] = e_o[2] * z2x - e_o[0] * z2z
     frames[2, 2, 0] = -e_o[1] * z2x
-    # Points O2, O3, O5 and the z axis of frame 6.
-    origins[2, 0] = c[1] * z2x
-    origins[2, 1] = c[0]
-    origins[2, 2] = c[1] * z2z
+    # frames 3, 4: z = e_o, y = z x x; frame 5: z = e_o, y = z6; frame 6: y = -e_e
     for k in range(3):
-        frames[6, k, 2] = arm[2 + k]
-        origins[3, k] = origins[2, k] + c[2] * e_o[k]
-        origins[5, k] = origins[6, k] - c[7] * arm[2 + k]
-    wx = arm[5]
-    wy = arm[6]
-    wz = arm[7]
-    w_norm = arm[8]
-    reach = c[3] + c[5]
-    # Height (Heron, stable near the open triangle) and projection of c3 on w.
-    product = (reach + w_norm) * (reach - w_norm) * (w_norm + c[3] - c[5]) * (w_norm - c[3] + c[5])
-    height = math.sqrt(product) / (2.0 * w_norm)
-    along = (c[3] * c[3] - c[5] * c[5] + w_norm * w_norm) / (2.0 * w_norm)
-    plane[0] = wx / w_norm
-    plane[1] = wy / w_norm
-    plane[2] = wz / w_norm
-    # m = s_e (e_o x w_hat): from the line O3-O5' toward the elbow point O4'.
-    plane[3] = s_elbow * (e_o[1] * plane[2] - e_o[2] * plane[1])
-    plane[4] = s_elbow * (e_o[2] * plane[0] - e_o[0] * plane[2])
-    plane[5] = s_elbow * (e_o[0] * plane[1] - e_o[1] * plane[0])
-    plane[_W_NORM] = w_norm
-    plane[_HEIGHT] = height
-    for k in range(3):
-        x3 = (along * plane[k] + height * plane[3 + k]) / c[3]
-        x4 = ((w_norm - along) * plane[k] - height * plane[3 + k]) / c[5]
-        frames[3, k, 0] = x3
         frames[3, k, 2] = e_o[k]
-        frames[4, k, 0] = x4
         frames[4, k, 2] = e_o[k]
         frames[5, k, 2] = e_o[k]
         frames[5, k, 1] = frames[6, k, 2]
@@ -378,8 +404,6 @@ def branch_frames(e_o, branch, H, c, frames, origins, plane):
         frames[i, 0, 0] = frames[i, 1, 1] * frames[i, 2, 2] - frames[i, 2, 1] * frames[i, 1, 2]
         frames[i, 1, 0] = frames[i, 2, 1] * frames[i, 0, 2] - frames[i, 0, 1] * frames[i, 2, 2]
         frames[i, 2, 0] = frames[i, 0, 1] * frames[i, 1, 2] - frames[i, 1, 1] * frames[i, 0, 2]
-    for k in range(3):
-        origins[4, k] = origins[3, k] + c[3] * frames[3, k, 0] + c[4] * e_o[k]
     return STATUS_FEASIBLE
 
 

@@ -43,6 +43,7 @@ from ssrms_compare.eo_geometry import (
     azimuth_on_circle,
     branch_frames,
     branch_of_frames,
+    branch_points,
     branch_reach,
     circle_basis,
     forward_frames,
@@ -189,8 +190,10 @@ def _candidate(kind, delta, branch, report, target, problem, work):
     continuous = flags[F_CONTINUOUS] != 0.0
     angles = report or kind == _KIND_NEAREST
     some_at_risk = flags[F_ANY_AT_RISK] != 0.0 and flags[F_CHECK_LIMITS] != 0.0
-    if angles or some_at_risk or (x2_on and obstacles.shape[0] > 0):
+    if angles or some_at_risk:
         status = branch_frames(e_o, branch, H, c, frames, origins, plane)
+    elif x2_on and obstacles.shape[0] > 0:  # the points are enough for the distances
+        status = branch_points(e_o, branch, H, c, frames, origins, plane)
     else:  # only feasibility is needed: the first half of the closed form
         status = branch_reach(e_o, branch, H, c, origins[6], plane[8:17])
     if status != 0:

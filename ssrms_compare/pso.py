@@ -50,9 +50,9 @@ class RandomStream:
 
     Search k (counted from :meth:`reset`) gets the numbers ``k * count .. (k + 1) * count - 1``
     of the stream of ``numpy.random.default_rng(seed)``: the same for a given seed and k,
-    however the stream is cut. They are drawn ``block`` searches at a time; the default 1 keeps
-    every step's cost the same (2 us per 465 numbers; a block of 32 costs 1.6 us per search
-    on average but 50 us in the search that draws it).
+    however the stream is cut. They are drawn ``block`` searches at a time into one buffer;
+    the default 1 keeps every step's cost the same (2 us for 465 numbers; a block of 32 costs
+    a little less on average but 50 us in the search that draws it).
 
     Args:
         seed: The seed (>= 0).
@@ -69,14 +69,14 @@ class RandomStream:
     def reset(self) -> None:
         """Start again at search 0."""
         self._rng = np.random.default_rng(self.seed)
-        self._numbers = np.empty((0, self.count))
-        self._next = 0
+        self._numbers = np.empty((self.block, self.count))
+        self._next = self.block
         self.index = 0
 
     def next(self) -> np.ndarray:
-        """The numbers of the next search (a view into the current block)."""
-        if self._next >= self._numbers.shape[0]:
-            self._numbers = self._rng.random((self.block, self.count))
+        """The numbers of the next search: a view, overwritten by a later call."""
+        if self._next >= self.block:
+            self._rng.random(out=self._numbers)  # the same buffer every time: warm in cache
             self._next = 0
         row = self._numbers[self._next]
         self._next += 1
