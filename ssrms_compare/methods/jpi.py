@@ -173,9 +173,9 @@ class JacobianPseudoInverse(IKMethod):
         feedforward, error = self._reference(tool_pose, target, dt)
         gain = error_gain_per_s(self.options.kp_per_s, dt)
         velocity = self._velocity(jacobian, feedforward + gain * error, q_prev, 1.0)
-        # The null-space term keeps joints away from their limits but does not guarantee it;
-        # like dls and qp, jpi clips the integrated joints to the limits.
-        q = np.clip(q_prev + dt * velocity, self._lower, self._upper)
+        # No clipping: the null-space gradient is eq. (56)'s only joint-limit protection, and
+        # the tests show qp keeping limits that jpi crosses.
+        q = q_prev + dt * velocity
         return StepResult(
             q=q,
             found=math.isfinite(float(q.sum())),
