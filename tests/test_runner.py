@@ -429,7 +429,7 @@ def test_nothing_is_written_when_validation_fails(tmp_path):
     bad_q0 = quick_config(tmp_path, [("-0.543506316171", "-0.443506316171")])
     with pytest.raises(ConfigError, match=r"key 'start\.q0' does not reach start\.pose"):
         run_experiment(bad_q0, tmp_path / "run")
-    outside = quick_config(tmp_path, [("2.073489352410", "5.073489352410")])
+    outside = quick_config(tmp_path, [("2.073489358900", "5.073489358900")])
     with pytest.raises(ConfigError, match=r"key 'start\.q0' is outside the joint limits"):
         run_experiment(outside, tmp_path / "run")
     with pytest.raises(UnknownMethodError, match="--methods: unknown method 'nope'"):
