@@ -63,3 +63,28 @@ def test_paper_quaternions_are_rounded_and_need_normalize():
     np.testing.assert_allclose(T.rotation.T @ T.rotation, np.eye(3), atol=1e-15)
     with pytest.raises(InvalidInputError, match="tolerance 0.001"):
         pose_from_paper([0, 0, 0, 0.9, 0, 0, 0], normalize=True)
+
+
+@pytest.mark.parametrize(
+    ("rotation", "message"),
+    [
+        (np.diag([1.0, 1.0, -1.0]), "not orthonormal"),  # a reflection
+        (np.diag([1.0, 1.0, 1.0 + 1e-5]), "not orthonormal"),
+        (np.array([[1.0, 1e-5, 0], [0, 1.0, 0], [0, 0, 1.0]]), "not orthonormal"),
+    ],
+)
+def test_check_pose_rejects_what_is_not_a_rotation(rotation, message):
+    from ssrms_compare.poses import check_pose
+
+    with pytest.raises(InvalidInputError, match=message):
+        check_pose(pin.SE3(rotation, np.zeros(3)))
+
+
+def test_check_pose_accepts_random_rotations_and_rejects_non_finite():
+    from ssrms_compare.poses import check_pose
+
+    for _ in range(100):
+        T = pin.SE3.Random()
+        assert check_pose(T) is T
+    with pytest.raises(InvalidInputError, match="non-finite"):
+        check_pose(pin.SE3(np.eye(3), np.array([0.0, -np.inf, 0.0])))
