@@ -52,10 +52,14 @@ class ReproduceCase:
     Attributes:
         name: The config's file stem in ``experiments/`` (and the run's directory name).
         description: What it reproduces.
+        config_stem: The stem of the config the default (non-quick) reproduce runs, when it is
+            not ``name`` (the 10,000-pose benchmark takes about 20 min with every method, so
+            ``reproduce`` runs the 500-pose one).
     """
 
     name: str
     description: str
+    config_stem: str | None = None
 
 
 #: The experiments, in the order they run and appear in the report.
@@ -63,7 +67,9 @@ CASES: tuple[ReproduceCase, ...] = (
     ReproduceCase("free_motion", "paper Section V-A, Figs. 14-16"),
     ReproduceCase("static_obstacles", "the paper's static-obstacles case (designed: no data)"),
     ReproduceCase("dynamic_obstacles", "paper Section V-B, Figs. 17-21 and Table 2"),
-    ReproduceCase("random_poses", "solve-mode benchmark on random reachable poses"),
+    ReproduceCase(
+        "random_poses", "solve-mode benchmark on random reachable poses", "random_poses_500"
+    ),
     ReproduceCase("panda_generality", "Franka Panda, numerical methods only"),
 )
 
@@ -174,7 +180,7 @@ def _config_path(case: ReproduceCase, directory: Path, quick: bool) -> Path:
         candidate = directory / "quick" / f"{case.name}.toml"
         if candidate.is_file():
             return candidate
-    path = directory / f"{case.name}.toml"
+    path = directory / f"{case.config_stem or case.name}.toml"
     if not path.is_file():
         raise ConfigError(
             f"reproduce: experiment config {str(path)!r} does not exist (case {case.name!r})"

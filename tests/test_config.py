@@ -135,7 +135,7 @@ def test_solve_and_panda_configs():
         assert config.poses.q_seed == PAPER_THETA_INI
         assert config.poses.position_tolerance_m == 1e-6
         assert config.poses.rotation_tolerance_rad == 1e-6
-    assert (full.poses.count, quick.poses.count) == (10000, 200)
+    assert (full.poses.count, quick.poses.count) == (10000, 60)
     panda = load_config(EXPERIMENTS / "panda_generality.toml")
     assert panda.robot == "panda" and panda.methods == "all"
     assert panda.trajectory.n_steps == 200
@@ -160,19 +160,24 @@ def test_quick_configs_differ_from_the_full_ones_only_in_dt(paper_methods, name)
     assert same == full
 
 
-def test_quick_random_poses_are_the_first_of_the_full_run(ssrms):
+@pytest.mark.parametrize(
+    ("path", "count"), [("quick/random_poses.toml", 60), ("random_poses_500.toml", 500)]
+)
+def test_smaller_random_poses_are_the_first_of_the_full_run(ssrms, path, count):
     from ssrms_compare.trajectories import random_configurations
 
     full = load_config(EXPERIMENTS / "random_poses.toml")
-    quick = load_config(EXPERIMENTS / "quick" / "random_poses.toml")
+    small = load_config(EXPERIMENTS / path)
     assert (
-        dataclasses.replace(quick, poses=full.poses, description=full.description, path=full.path)
+        dataclasses.replace(
+            small, poses=full.poses, description=full.description, path=full.path, name=full.name
+        )
         == full
     )
-    assert quick.poses == dataclasses.replace(full.poses, count=200)
-    first = random_configurations(ssrms, 200, np.random.default_rng(quick.seed))
+    assert small.poses == dataclasses.replace(full.poses, count=count)
+    first = random_configurations(ssrms, count, np.random.default_rng(small.seed))
     every = random_configurations(ssrms, 10000, np.random.default_rng(full.seed))
-    np.testing.assert_array_equal(first, every[:200])
+    np.testing.assert_array_equal(first, every[:count])
 
 
 def test_every_shipped_config_loads(paper_methods):
