@@ -107,6 +107,29 @@ def _nan_to_none(value: float) -> float | None:
     return None if value is None or (isinstance(value, float) and math.isnan(value)) else value
 
 
+def solve_success(
+    columns: dict[str, np.ndarray], solve_tolerances: tuple[float, float]
+) -> np.ndarray:
+    """Which solves succeeded: position and rotation within tolerance and q within the limits.
+
+    As in TRAC-IK's benchmark, a solution outside the joint limits is not a success (a method
+    that iterates without limits can reach the pose with a joint at 100 rad).
+
+    Args:
+        columns: Per-step ``pos_err_m``, ``rot_err_rad`` and ``limit_margin_rad``.
+        solve_tolerances: ``(position [m], rotation [rad])``.
+
+    Returns:
+        A boolean array, one entry per pose.
+    """
+    position_tol_m, rotation_tol_rad = solve_tolerances
+    return (
+        (columns["pos_err_m"] <= position_tol_m)
+        & (columns["rot_err_rad"] <= rotation_tol_rad)
+        & (columns["limit_margin_rad"] >= 0.0)
+    )
+
+
 def summarize(
     method: str,
     columns: dict[str, np.ndarray],
@@ -152,10 +175,7 @@ def summarize(
     if switches is not None:
         row["branch_switches"] = int(np.nansum(np.asarray(switches, dtype=float)))
     if solve_tolerances is not None:
-        position_tol_m, rotation_tol_rad = solve_tolerances
-        success = (columns["pos_err_m"] <= position_tol_m) & (
-            columns["rot_err_rad"] <= rotation_tol_rad
-        )
+        success = solve_success(columns, solve_tolerances)
         row["success_rate"] = float(np.mean(success))
         row["iterations_median"] = float(np.median(columns["iterations"]))
     return {key: _nan_to_none(value) for key, value in row.items()}

@@ -65,7 +65,7 @@ from ssrms_compare.errors import (
     UnreachableTargetError,
 )
 from ssrms_compare.machine import git_commit, machine_info, package_versions
-from ssrms_compare.metrics import StepMeter, summarize
+from ssrms_compare.metrics import StepMeter, solve_success, summarize
 from ssrms_compare.poses import orientation_error, pose_from_paper, pose_to_paper
 from ssrms_compare.results import (
     FORMAT_VERSION,
@@ -656,6 +656,7 @@ def _write_steps(path: Path, outcome: MethodOutcome, task: MethodTask, solve_tol
     jump = measured["joint_jump_rad"].tolist()
     eo = measured["eo"].tolist()
     extras = [outcome.extras[key] for key in extra_keys]
+    success = solve_success(measured, solve_tol).tolist() if solve else None
 
     def rows():
         for k in range(len(times)):
@@ -663,7 +664,7 @@ def _write_steps(path: Path, outcome: MethodOutcome, task: MethodTask, solve_tol
             row += [iterations[k], found[k], clearance[k], manipulability[k], margin[k], jump[k]]
             row += eo[k]
             if solve:
-                row.append(pos[k] <= solve_tol[0] and rot[k] <= solve_tol[1])
+                row.append(success[k])
             row += [column[k] for column in extras]
             yield row
 
