@@ -168,3 +168,21 @@ def test_velocity_level_methods_stay_stable_with_coarse_waypoints(ssrms, name):
         worst = max(worst, np.linalg.norm(target.translation - ssrms.fk(result.q).translation))
         assert ssrms.within_limits(result.q)
     assert worst < 5e-3
+
+
+@pytest.mark.parametrize("name", ["jpi", "ik-clo"])
+def test_position_level_solutions_come_back_within_limits(ssrms, rng, name):
+    """jpi and ik-clo iterate without limits; solve wraps drifted joints by 2 pi into them."""
+    from ssrms_compare.methods._differential import wrap_into_limits
+
+    lower, upper = ssrms.lower_rad, ssrms.upper_rad
+    q = np.array([100.0, -0.5, 7.0, -9.0, 0.1, 4.0, -4.0])
+    wrapped = wrap_into_limits(q, lower, upper)
+    assert ssrms.within_limits(wrapped)
+    np.testing.assert_allclose(ssrms.fk(wrapped).homogeneous, ssrms.fk(q).homogeneous, atol=1e-12)
+    np.testing.assert_array_equal(wrapped[[1, 4, 5, 6]], q[[1, 4, 5, 6]])  # inside: untouched
+    seed = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
+    method = make_method(name, ssrms)
+    for _ in range(30):
+        result = method.solve(ssrms.fk(ssrms.random_q(rng)), seed)
+        assert ssrms.within_limits(result.q)

@@ -176,3 +176,22 @@ def error_gain_per_s(kp_per_s: float, dt: float) -> float:
     exactly ``Kp dt = 1`` with the default Kp = 10/s; the quick configs use dt = 0.5 s).
     """
     return min(kp_per_s, 1.0 / dt)
+
+
+def wrap_into_limits(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Move each joint outside its limits by a multiple of 2 pi into them, where possible [rad].
+
+    A revolute joint at ``q + 2 pi k`` gives the same pose, so a position-level iteration that
+    drifted out of range (``jpi`` and ``ik-clo`` have no hard limit) keeps its pose and comes
+    back within limits whenever the range allows (the SSRMS's +-270 deg always does); a joint
+    that cannot be brought in stays as it is and the result fails the limit check.
+    """
+    wrapped = q.copy()
+    outside = (q < lower) | (q > upper)
+    for i in np.flatnonzero(outside):
+        candidate = q[i] - 2.0 * np.pi * np.round(
+            (q[i] - 0.5 * (lower[i] + upper[i])) / (2.0 * np.pi)
+        )
+        if lower[i] <= candidate <= upper[i]:
+            wrapped[i] = candidate
+    return wrapped

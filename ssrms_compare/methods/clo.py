@@ -49,6 +49,7 @@ from ssrms_compare.methods._differential import (
     check_solve_options,
     pose_error_norms,
     within_tolerance,
+    wrap_into_limits,
 )
 from ssrms_compare.methods.method import IKMethod, StepResult, register
 
@@ -181,6 +182,8 @@ class ClosedLoopOptimalIK(IKMethod):
     def __init__(self, robot, obstacles=(), **options) -> None:
         super().__init__(robot, obstacles, **options)
         self._kinematics = ToolKinematics(robot)
+        self._lower = robot.model.lowerPositionLimit.copy()
+        self._upper = robot.model.upperPositionLimit.copy()
         self._Q = np.diag(np.array(self.options.state_weights, dtype=float))
         self._r = self.options.input_weight
         self._R = self._r * np.eye(robot.nq)
@@ -222,7 +225,7 @@ class ClosedLoopOptimalIK(IKMethod):
                 break
             q = q + self._control(jacobian, pin.log6(tool_pose.actInv(target)).vector)
         return StepResult(
-            q=q,
+            q=wrap_into_limits(q, self._lower, self._upper),
             found=bool(converged),
             iterations=iteration,
             extras={

@@ -48,6 +48,7 @@ from ssrms_compare.methods._differential import (
     error_gain_per_s,
     pose_error_norms,
     within_tolerance,
+    wrap_into_limits,
 )
 from ssrms_compare.methods.method import IKMethod, StepResult, register
 
@@ -198,7 +199,7 @@ class JacobianPseudoInverse(IKMethod):
             velocity = self._velocity(jacobian, error, q, fade * opts.solve_time_step_s)
             q = q + velocity
         return StepResult(
-            q=q,
+            q=wrap_into_limits(q, self._lower, self._upper),
             found=bool(converged),
             iterations=iteration,
             extras={
