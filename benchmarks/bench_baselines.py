@@ -32,7 +32,7 @@ from ssrms_compare import (
     make_method,
     pose_from_paper,
 )
-from ssrms_compare.machine import machine_info, package_versions
+from ssrms_compare.machine import machine_line
 
 X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]
 X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
@@ -60,12 +60,7 @@ SSRMS_METHODS: dict[str, tuple[str, dict, float | None]] = {
 
 def machine() -> str:
     """The machine and the versions that shape the timings, in one line."""
-    info, versions = machine_info(), package_versions()
-    return (
-        f"{info['cpu']}, {info['cores']} cores, Python {info['python']}, "
-        f"numpy {versions['numpy']}, pinocchio {versions['pinocchio']}, "
-        f"qpsolvers {versions.get('qpsolvers', 'not installed')}"
-    )
+    return machine_line("numpy", "pinocchio", "qpsolvers")
 
 
 def interpolate(start: pin.SE3, end: pin.SE3, fraction: float) -> pin.SE3:

@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare import SphereObstacle, load_ssrms, make_method, pose_from_paper
-from ssrms_compare.machine import machine_info, package_versions
+from ssrms_compare.machine import machine_line
 from ssrms_compare.methods.ik_han import nearest_configuration, solve_batch
 from ssrms_compare.trajectories import interpolate_pose
 
@@ -65,12 +65,8 @@ VARIANTS: dict[str, tuple[str, dict, bool, float]] = {
 
 
 def machine() -> str:
-    info, versions = machine_info(), package_versions()
-    return (
-        f"{info['cpu']}, {info['cores']} cores, Python {info['python']}, "
-        f"numpy {versions['numpy']}, numba {versions.get('numba', '?')}, "
-        f"pinocchio {versions['pinocchio']}"
-    )
+    """The machine and the versions that shape the timings, in one line."""
+    return machine_line("numpy", "numba", "pinocchio")
 
 
 def free_motion_path() -> list[pin.SE3]:

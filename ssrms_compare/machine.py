@@ -94,3 +94,10 @@ def git_commit() -> str | None:
     if not commit:
         return None
     return f"{commit}+dirty" if dirty else commit
+
+
+def machine_line(*packages: str) -> str:
+    """The CPU, cores, Python and the versions of ``packages``, in one line for benchmarks."""
+    info, versions = machine_info(), package_versions()
+    shown = ", ".join(f"{name} {versions.get(name, 'not installed')}" for name in packages)
+    return f"{info['cpu']}, {info['cores']} cores, Python {info['python']}, {shown}"
