@@ -609,8 +609,10 @@ def test_unreachable_waypoint_of_a_paper_case_is_a_config_error(tmp_path):
 
 
 @pytest.mark.usefixtures("paper_methods")
-def test_without_ik_han_the_paper_start_is_a_clear_error(tmp_path):
-    if HAVE_IK_HAN:
-        pytest.skip("IK-HAN is available")
+def test_without_ik_han_the_paper_start_is_a_clear_error(tmp_path, monkeypatch):
+    # An installation whose IK-HAN module lacks nearest_configuration (a partial install).
+    import ssrms_compare.methods.ik_han as ik_han
+
+    monkeypatch.delattr(ik_han, "nearest_configuration")
     with pytest.raises(ConfigError, match=r"free_motion\.toml: key 'start\.q_ref' needs IK-HAN"):
         plan_experiment(EXPERIMENTS / "free_motion.toml", methods=["dls"])
