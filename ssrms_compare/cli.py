@@ -161,6 +161,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
                     "pos_err_xyz_m": pos_err.tolist(),
                     "pos_err_m": float(np.linalg.norm(pos_err)),
                     "rot_err_rad": float(rot_err),
+                    "reason": None if result.found else result.extras.get("reason"),
                 }
             )
         )
@@ -170,6 +171,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             f"found:             {'yes' if result.found else 'no'} "
             f"({result.iterations} iterations, {result.solve_time_s * 1e6:.0f} us)"
         )
+        if not result.found and result.extras.get("reason"):
+            print(f"reason:            {result.extras['reason']}")
         print("q [rad]:           " + " ".join(f"{v:.9f}" for v in result.q))
         print(
             f"position error:    {np.linalg.norm(pos_err):.3e} m  "

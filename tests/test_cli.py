@@ -120,6 +120,13 @@ def test_ik_reaches_the_pose(capsys, ssrms):
         capsys, "ik", "--pose", "9", "9", "9", "1", "0", "0", "0", "--method", "dls"
     )
     assert code == 1 and "found:             no" in out
+    # IK-HAN says why: the wrist point is too close to the shoulder for eq. (31).
+    code, out, _ = run_cli(
+        capsys, "ik", "--pose", "0", "0", "0", "1", "0", "0", "0", "--method", "ik-han", "--json"
+    )
+    result = json.loads(out)
+    assert code == 1 and not result["found"]
+    assert "out of reach" in result["reason"] and "eq. (31)" in result["reason"]
 
 
 @pytest.mark.parametrize(
