@@ -235,7 +235,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     reproduce = _optional("ssrms_compare.reproduce", "reproduce")
-    print(reproduce(Path(args.out), args.quick))
+    print(reproduce(Path(args.out), args.quick, progress=True))
     return 0
 
 

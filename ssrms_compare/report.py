@@ -535,6 +535,8 @@ def _steps_table(w: _Writer, run: RunData, label: str) -> None:
     if dt and run.mode == "track":
         bits.append(f"dt = {dt:g} s")
     w.add(f"Run directory `{run.path.name}`: " + ", ".join(bits) + ".", "")
+    for skipped in run.manifest.get("skipped_methods") or []:
+        w.add(f"*Not run: `{skipped.get('method')}`: {skipped.get('reason')}.*", "")
     obstacles = run.manifest.get("obstacles") or []
     if obstacles:
         safety = run.manifest.get("safety") or {}

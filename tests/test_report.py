@@ -262,3 +262,14 @@ def test_number_formats_are_fixed(value, style, text, latex):
     assert cell.tex == latex
     if text and text not in ("inf",) and not text.endswith("%"):
         assert math.isclose(float(cell.text), float(value), rel_tol=5e-4, abs_tol=5e-2)
+
+
+def test_methods_the_run_skipped_are_named_with_their_reason(runs, tmp_path):
+    run = shutil.copytree(runs["track"], tmp_path / "skipped")
+    manifest = json.loads((run / "manifest.json").read_text())
+    manifest["skipped_methods"] = [
+        {"method": "pink", "reason": "the Pink library is not installed"}
+    ]
+    (run / "manifest.json").write_text(json.dumps(manifest))
+    text = write_report([run], tmp_path / "report").read_text()
+    assert "*Not run: `pink`: the Pink library is not installed.*" in text
