@@ -171,7 +171,9 @@ def test_report_and_reproduce_call_their_modules(capsys, tmp_path, monkeypatch):
     report = types.ModuleType("ssrms_compare.report")
     report.write_report = lambda runs, out: calls.append(("report", runs, out)) or out / "r.md"
     reproduce = types.ModuleType("ssrms_compare.reproduce")
-    reproduce.reproduce = lambda out, quick: calls.append(("reproduce", out, quick)) or out
+    reproduce.reproduce = lambda out, quick, progress: (
+        calls.append(("reproduce", out, quick)) or out
+    )
     monkeypatch.setitem(sys.modules, "ssrms_compare.report", report)
     monkeypatch.setitem(sys.modules, "ssrms_compare.reproduce", reproduce)
     code, out, _ = run_cli(capsys, "report", str(tmp_path), str(tmp_path), "--out", "rep")
