@@ -21,6 +21,7 @@ normalised (:data:`ssrms_compare.poses.ROUNDED_QUATERNION_TOLERANCE`), and the r
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import json
 import math
 import tomllib
@@ -293,7 +294,10 @@ class _Table:
         self.used.add(name)
         if name not in self.data:
             if default is _MISSING:
-                raise self.error("is missing", self.path(name))
+                others = [key for key in self.data if key not in self.used]
+                close = difflib.get_close_matches(name, others, n=1, cutoff=0.5)
+                hint = f" (found unknown key '{self.path(close[0])}': a typo?)" if close else ""
+                raise self.error(f"is missing{hint}", self.path(name))
             return default
         return self.data[name]
 

@@ -237,6 +237,10 @@ def test_minimal_config_and_its_defaults(tmp_path):
     ("edit", "expected"),
     [
         (("dt_s = 0.1", "dt_s = 0.1\ndtt = 3"), r"unknown key 'trajectory\.dtt' \(valid keys"),
+        (
+            ("dt_s = 0.1", "dtt = 0.1"),
+            r"key 'trajectory\.dt_s' is missing \(found unknown key 'trajectory\.dtt': a typo\?\)",
+        ),
         (("[experiment]", "[experiment]\nrobt = 1"), r"unknown key 'experiment\.robt'"),
         (("[experiment]", "[extra]\n[experiment]"), r"unknown key 'extra'"),
         (
