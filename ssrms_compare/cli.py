@@ -235,7 +235,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     reproduce = _optional("ssrms_compare.reproduce", "reproduce")
-    print(reproduce(Path(args.out), args.quick, progress=True))
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    print(reproduce(Path(args.out), args.quick, progress=progress))
     return 0
 
 
@@ -268,6 +269,21 @@ def _finite(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
     return value
+
+
+def _add_progress_options(parser: argparse.ArgumentParser) -> None:
+    """``--progress`` / ``--no-progress`` (default: a progress bar when stderr is a terminal)."""
+    progress = parser.add_mutually_exclusive_group()
+    progress.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=None,
+        help="draw a progress bar on stderr (default: when stderr is a terminal)",
+    )
+    progress.add_argument(
+        "--no-progress", dest="progress", action="store_false", help="no progress bar"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -304,17 +320,7 @@ def build_parser() -> argparse.ArgumentParser:
         "which keeps the timings clean)",
     )
     p_run.add_argument("--seed", type=_non_negative_int, metavar="S", help="override the seed")
-    progress = p_run.add_mutually_exclusive_group()
-    progress.add_argument(
-        "--progress",
-        dest="progress",
-        action="store_true",
-        default=None,
-        help="draw a progress bar on stderr (default: when stderr is a terminal)",
-    )
-    progress.add_argument(
-        "--no-progress", dest="progress", action="store_false", help="no progress bar"
-    )
+    _add_progress_options(p_run)
     p_run.set_defaults(func=_cmd_run)
 
     p_table = sub.add_parser(
@@ -392,6 +398,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", metavar="DIR", default="reproduction", help="default: reproduction"
     )
     p_reproduce.add_argument("--quick", action="store_true", help="short versions of the runs")
+    _add_progress_options(p_reproduce)
     p_reproduce.set_defaults(func=_cmd_reproduce)
     return parser
 
