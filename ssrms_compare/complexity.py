@@ -205,6 +205,9 @@ class ComplexitySettings:
         max_seconds_per_point: Fewer timed steps (but at least ``min_timed_steps``) when the
             first step says the point would take longer than this [s].
         min_timed_steps: The least number of timed steps of a point.
+        repeats: Times each point is measured (reset, warm-up, timed steps); the repeat with
+            the smallest median is kept, so a burst of load on the machine during one repeat
+            does not become a point of the fit (a 100-step median was seen 2x off that way).
         dt_s: Time step of the tracking [s].
         seed: Seed of the chains' start configurations and of the PSO.
     """
@@ -218,6 +221,7 @@ class ComplexitySettings:
     warmup_steps: int = 10
     max_seconds_per_point: float = 0.6
     min_timed_steps: int = 8
+    repeats: int = 3
     dt_s: float = 0.1
     seed: int = 0
 
@@ -228,6 +232,10 @@ class ComplexitySettings:
                 raise InvalidInputError(
                     f"complexity settings: {name} must be positive integers, got {values!r}"
                 )
+        if self.repeats < 1:
+            raise InvalidInputError(
+                f"complexity settings: repeats must be >= 1, got {self.repeats}"
+            )
         if self.timed_steps < 1 or self.min_timed_steps < 1 or self.warmup_steps < 0:
             raise InvalidInputError(
                 "complexity settings: step counts must be >= 1 "
@@ -246,6 +254,7 @@ class ComplexitySettings:
             warmup_steps=3,
             max_seconds_per_point=0.25,
             min_timed_steps=5,
+            repeats=1,
         )
 
 
@@ -263,6 +272,18 @@ class PointTiming:
 
 
 def _time_steps(
+    method,
+    robot: Robot,
+    targets: Callable[[int], pin.SE3],
+    q0: np.ndarray,
+    settings: ComplexitySettings,
+) -> PointTiming:
+    """:func:`_time_once` ``settings.repeats`` times; the timing with the smallest median."""
+    timings = [_time_once(method, robot, targets, q0, settings) for _ in range(settings.repeats)]
+    return min(timings, key=lambda timing: timing.step_time_median_s)
+
+
+def _time_once(
     method,
     robot: Robot,
     targets: Callable[[int], pin.SE3],
