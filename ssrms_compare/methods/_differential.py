@@ -17,11 +17,13 @@ the ``LOCAL`` Jacobian. The minimum-norm joint velocity does not depend on this 
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
 
+from ssrms_compare.methods.method import StepResult
 from ssrms_compare.robot import Robot
 
 __all__ = [
@@ -195,3 +197,18 @@ def wrap_into_limits(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.
         if lower[i] <= candidate <= upper[i]:
             wrapped[i] = candidate
     return wrapped
+
+
+def tracking_result(q: np.ndarray, error: np.ndarray) -> StepResult:
+    """The result of one tracking step of a differential method (jpi, ik-clo).
+
+    Args:
+        q: The integrated joints [rad].
+        error: The 6-D pose error the step corrected [m, rad].
+    """
+    return StepResult(
+        q=q,
+        found=math.isfinite(float(q.sum())),
+        iterations=1,
+        extras={"error_norm": math.sqrt(float(error @ error))},
+    )

@@ -48,6 +48,7 @@ from ssrms_compare.methods._differential import (
     ToolKinematics,
     check_solve_options,
     pose_error_norms,
+    tracking_result,
     within_tolerance,
     wrap_into_limits,
 )
@@ -207,12 +208,7 @@ class ClosedLoopOptimalIK(IKMethod):
         tool_pose, jacobian = self._kinematics.update(q_prev)
         error = pin.log6(tool_pose.actInv(target)).vector
         q = q_prev + self._control(jacobian, error)
-        return StepResult(
-            q=q,
-            found=math.isfinite(float(q.sum())),
-            iterations=1,
-            extras={"error_norm": math.sqrt(float(error @ error))},
-        )
+        return tracking_result(q, error)
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
         opts = self.options

@@ -34,7 +34,6 @@ null-space motion of constant size causes.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +46,7 @@ from ssrms_compare.methods._differential import (
     check_solve_options,
     error_gain_per_s,
     pose_error_norms,
+    tracking_result,
     within_tolerance,
     wrap_into_limits,
 )
@@ -177,12 +177,7 @@ class JacobianPseudoInverse(IKMethod):
         # No clipping: the null-space gradient is eq. (56)'s only joint-limit protection, and
         # the tests show qp keeping limits that jpi crosses.
         q = q_prev + dt * velocity
-        return StepResult(
-            q=q,
-            found=math.isfinite(float(q.sum())),
-            iterations=1,
-            extras={"error_norm": math.sqrt(float(error @ error))},
-        )
+        return tracking_result(q, error)
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
         opts = self.options
