@@ -32,7 +32,7 @@ from ssrms_compare import (
     make_method,
     pose_from_paper,
 )
-from ssrms_compare.machine import machine_line
+from ssrms_compare.experiment.machine import machine_line
 
 X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]
 X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]

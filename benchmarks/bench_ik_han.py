@@ -35,9 +35,9 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare import SphereObstacle, load_ssrms, make_method, pose_from_paper
-from ssrms_compare.machine import machine_line
+from ssrms_compare.experiment.machine import machine_line
+from ssrms_compare.experiment.trajectories import interpolate_pose
 from ssrms_compare.methods.ik_han import nearest_configuration, solve_batch
-from ssrms_compare.trajectories import interpolate_pose
 
 X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]
 X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
@@ -209,7 +209,7 @@ def random_poses(robot, count: int, seed: int) -> dict[str, dict]:
 
 # ---------------------------------------------------------------------------- figures
 def write_figures(directory: str, timing: dict, on_path: dict, on_random: dict) -> None:
-    from ssrms_compare.figures import new_figure, readable_log_axis, save_figure
+    from ssrms_compare.report.figures import new_figure, readable_log_axis, save_figure
 
     fig = new_figure(7.0, 3.6)
     ax = fig.subplots()

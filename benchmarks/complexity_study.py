@@ -13,12 +13,12 @@ from __future__ import annotations
 import argparse
 import tempfile
 
-from ssrms_compare.complexity import (
+from ssrms_compare.experiment.machine import machine_info
+from ssrms_compare.study.complexity import (
     agreement_sentences,
     load_complexity,
     run_complexity_study,
 )
-from ssrms_compare.machine import machine_info
 
 
 def main() -> None:

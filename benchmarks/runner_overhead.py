@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.config import StartConfig, load_config
-from ssrms_compare.machine import machine_info
-from ssrms_compare.metrics import StepMeter
-from ssrms_compare.runner import _write_steps, load_robot, plan_experiment, run_method
+from ssrms_compare.experiment.config import StartConfig, load_config
+from ssrms_compare.experiment.machine import machine_info
+from ssrms_compare.experiment.metrics import StepMeter
+from ssrms_compare.experiment.runner import _write_steps, load_robot, plan_experiment, run_method
 
 REPO = Path(__file__).resolve().parents[1]
 REPEATS = 5
@@ -32,9 +32,9 @@ REPEATS = 5
 
 def case(name: str):
     """The config with the explicit start of the quick case (no IK-HAN needed)."""
-    from ssrms_compare.methods import method as method_module
+    from ssrms_compare.methods import base as method_module
 
-    text = (REPO / "experiments" / f"{name}.toml").read_text()
+    text = (REPO / "ssrms_compare" / "experiments" / f"{name}.toml").read_text()
     cut = text.find("[options.")  # the IK-HAN options need IK-HAN registered
     if cut >= 0 and "ik-han" not in method_module.method_names():
         text = text[:cut]
@@ -42,7 +42,7 @@ def case(name: str):
         handle.write(text)
     config = load_config(handle.name)
     os.unlink(handle.name)
-    q0 = load_config(REPO / "experiments" / "smoke.toml").start.q0
+    q0 = load_config(REPO / "ssrms_compare" / "experiments" / "smoke.toml").start.q0
     start = StartConfig(pose=config.start.pose, q0=q0)
     return config.replace(start=start, check_reachability=False, name=name)
 

@@ -5,7 +5,6 @@ The public names::
     from ssrms_compare import load_ssrms, make_method, pose_from_paper
 """
 
-from ssrms_compare.collision import Clearance, ClearanceQuery, SphereObstacle
 from ssrms_compare.errors import (
     ConfigError,
     InvalidInputError,
@@ -24,13 +23,14 @@ from ssrms_compare.methods import (
     method_descriptions,
     method_names,
 )
-from ssrms_compare.poses import (
+from ssrms_compare.model.collision import Clearance, ClearanceQuery, SphereObstacle
+from ssrms_compare.model.poses import (
     orientation_error,
     pose_from_paper,
     pose_to_paper,
     position_error,
 )
-from ssrms_compare.robot import Robot, load_example_robot, load_panda, load_ssrms, load_urdf
+from ssrms_compare.model.robot import Robot, load_example_robot, load_panda, load_ssrms, load_urdf
 
 __version__ = "0.1.0"
 

@@ -8,24 +8,23 @@ on stderr (``ssrms-compare: error: ...``) with exit code 2 and no traceback.
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import math
 import sys
 import tomllib
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import NoReturn
 
 import numpy as np
 
 from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
+from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
+from ssrms_compare.model.paper import THETA_INI
 
 __all__ = ["build_parser", "default_run_dir", "experiment_dirs", "find_experiment", "main"]
 
 PROG = "ssrms-compare"
-#: The paper's theta_ini [rad]: the default seed of ``ik`` on the SSRMS arm.
-THETA_INI = (0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45)
 #: example-robot-data's q0 of the Panda [rad]: the default seed of ``ik --robot panda``.
 PANDA_Q0 = (0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398)
 
@@ -39,8 +38,8 @@ class _Parser(argparse.ArgumentParser):
 
 # ---------------------------------------------------------------------- experiments
 def experiment_dirs() -> list[Path]:
-    """Where experiment configs are looked up: ``./experiments``, then the checkout's."""
-    candidates = [Path.cwd() / "experiments", Path(__file__).resolve().parents[1] / "experiments"]
+    """Where experiment configs are looked up: ``./experiments``, then the shipped ones."""
+    candidates = [Path.cwd() / "experiments", SHIPPED_EXPERIMENTS]
     found: list[Path] = []
     for candidate in candidates:
         if candidate.is_dir() and all(candidate.resolve() != f.resolve() for f in found):
@@ -113,13 +112,13 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _robot(name: str):
-    from ssrms_compare.runner import load_robot
+    from ssrms_compare.experiment.runner import load_robot
 
     return load_robot(name)
 
 
 def _cmd_fk(args: argparse.Namespace) -> int:
-    from ssrms_compare.poses import pose_to_paper
+    from ssrms_compare.model.poses import pose_to_paper
 
     robot = _robot(args.robot)
     q = robot.check_q(np.array(args.q, dtype=float), "q")
@@ -134,7 +133,7 @@ def _cmd_fk(args: argparse.Namespace) -> int:
 
 def _cmd_ik(args: argparse.Namespace) -> int:
     from ssrms_compare.methods import make_method, method_names
-    from ssrms_compare.poses import orientation_error, pose_from_paper, position_error
+    from ssrms_compare.model.poses import orientation_error, pose_from_paper, position_error
 
     robot = _robot(args.robot)
     method_name = args.method
@@ -183,8 +182,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from ssrms_compare.results import format_table, read_summary
-    from ssrms_compare.runner import execute_plan, plan_experiment
+    from ssrms_compare.experiment.runner import execute_plan, plan_experiment
+    from ssrms_compare.rundir.results import format_table, read_summary
 
     path = find_experiment(args.config)
     methods = None
@@ -202,30 +201,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_table(args: argparse.Namespace) -> int:
-    from ssrms_compare.results import format_table, read_summary
+    from ssrms_compare.rundir.results import format_table, read_summary
 
     print(format_table(read_summary(Path(args.run)), args.format))
     return 0
 
 
-def _optional(module: str, function: str) -> Any:
-    """``module.function``, or a clear error when the module is not in this installation."""
-    try:
-        loaded = importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name != module:
-            raise
-        loaded = None
-    found = getattr(loaded, function, None)
-    if found is None:
-        raise InvalidInputError(
-            f"{module}.{function} is not available in this installation (the module is missing)"
-        )
-    return found
-
-
 def _cmd_report(args: argparse.Namespace) -> int:
-    write_report = _optional("ssrms_compare.report", "write_report")
+    from ssrms_compare.report.write import write_report
+
     for run in args.runs:
         if not Path(run).is_dir():
             raise InvalidInputError(f"run directory not found: {run!r}")
@@ -234,7 +218,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    reproduce = _optional("ssrms_compare.reproduce", "reproduce")
+    from ssrms_compare.report.reproduce import reproduce
+
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     print(reproduce(Path(args.out), args.quick, progress=progress))
     return 0

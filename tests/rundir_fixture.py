@@ -24,9 +24,14 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare import SphereObstacle, load_ssrms, make_method
-from ssrms_compare.collision import ClearanceQuery
-from ssrms_compare.poses import orientation_error, pose_from_paper, pose_to_paper, position_error
-from ssrms_compare.results import (
+from ssrms_compare.model.collision import ClearanceQuery
+from ssrms_compare.model.poses import (
+    orientation_error,
+    pose_from_paper,
+    pose_to_paper,
+    position_error,
+)
+from ssrms_compare.rundir.results import (
     SOLVE_SUMMARY_COLUMNS,
     SUMMARY_COLUMNS,
     TRACE_COLUMNS,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import importlib
 import json
 import os
 import subprocess
@@ -14,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ssrms_compare import cli, pose_from_paper
+from ssrms_compare import pose_from_paper
 from ssrms_compare.cli import build_parser, main
 
 REPO = Path(__file__).resolve().parents[1]
-SMOKE = REPO / "experiments" / "smoke.toml"
+SMOKE = REPO / "ssrms_compare" / "experiments" / "smoke.toml"
 X_INI = ["0.5969", "0.4214", "-1.7", "0", "0.53", "-0.848", "0"]
 
 
@@ -168,14 +167,14 @@ def test_bad_config_is_one_line_and_writes_nothing(capsys, tmp_path):
 
 def test_report_and_reproduce_call_their_modules(capsys, tmp_path, monkeypatch):
     calls = []
-    report = types.ModuleType("ssrms_compare.report")
+    report = types.ModuleType("ssrms_compare.report.write")
     report.write_report = lambda runs, out: calls.append(("report", runs, out)) or out / "r.md"
-    reproduce = types.ModuleType("ssrms_compare.reproduce")
+    reproduce = types.ModuleType("ssrms_compare.report.reproduce")
     reproduce.reproduce = lambda out, quick, progress: (
         calls.append(("reproduce", out, quick)) or out
     )
-    monkeypatch.setitem(sys.modules, "ssrms_compare.report", report)
-    monkeypatch.setitem(sys.modules, "ssrms_compare.reproduce", reproduce)
+    monkeypatch.setitem(sys.modules, "ssrms_compare.report.write", report)
+    monkeypatch.setitem(sys.modules, "ssrms_compare.report.reproduce", reproduce)
     code, out, _ = run_cli(capsys, "report", str(tmp_path), str(tmp_path), "--out", "rep")
     assert code == 0 and out.strip() == str(Path("rep") / "r.md")
     assert calls[-1] == ("report", [tmp_path, tmp_path], Path("rep"))
@@ -183,21 +182,6 @@ def test_report_and_reproduce_call_their_modules(capsys, tmp_path, monkeypatch):
     assert code == 0 and calls[-1] == ("reproduce", Path("reproduction"), True)
     code, _, err = run_cli(capsys, "report", str(tmp_path / "nothing"))
     assert_one_line_error(code, err, "run directory not found")
-
-
-@pytest.mark.parametrize("module", ["report", "reproduce"])
-def test_report_and_reproduce_without_their_module(capsys, tmp_path, monkeypatch, module):
-    real_import = importlib.import_module
-
-    def missing(name, *args):
-        if name == f"ssrms_compare.{module}":
-            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
-        return real_import(name, *args)
-
-    monkeypatch.setattr(cli.importlib, "import_module", missing)
-    argv = ["report", str(tmp_path)] if module == "report" else ["reproduce", "--quick"]
-    code, _, err = run_cli(capsys, *argv)
-    assert_one_line_error(code, err, f"ssrms_compare.{module}", "not available")
 
 
 def test_every_subcommand_has_help(capsys):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from ssrms_compare import ClearanceQuery, InvalidInputError, SphereObstacle
-from ssrms_compare.collision import capsule_sphere_distance, segment_point_distance
-from ssrms_compare.dh import BOOM_RADIUS_M, ssrms_capsules
+from ssrms_compare.model.collision import capsule_sphere_distance, segment_point_distance
+from ssrms_compare.model.dh import BOOM_RADIUS_M, ssrms_capsules
 
 
 def closed_form_distances(robot, q, obstacles):

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ssrms_compare import ConfigError, pose_from_paper
-from ssrms_compare.config import (
+from ssrms_compare.experiment.config import (
     PAPER_THETA_INI,
     CircleConfig,
     HoldConfig,
@@ -20,10 +20,10 @@ from ssrms_compare.config import (
     config_to_dict,
     load_config,
 )
-from ssrms_compare.methods import method as method_module
+from ssrms_compare.methods import base as method_module
 
 REPO = Path(__file__).resolve().parents[1]
-EXPERIMENTS = REPO / "experiments"
+EXPERIMENTS = REPO / "ssrms_compare" / "experiments"
 PAPER_CASES = ("free_motion", "dynamic_obstacles", "static_obstacles")
 
 
@@ -164,7 +164,7 @@ def test_quick_configs_differ_from_the_full_ones_only_in_dt(paper_methods, name)
     ("path", "count"), [("quick/random_poses.toml", 60), ("random_poses_500.toml", 500)]
 )
 def test_smaller_random_poses_are_the_first_of_the_full_run(ssrms, path, count):
-    from ssrms_compare.trajectories import random_configurations
+    from ssrms_compare.experiment.trajectories import random_configurations
 
     full = load_config(EXPERIMENTS / "random_poses.toml")
     small = load_config(EXPERIMENTS / path)

@@ -1,7 +1,7 @@
 """Forward kinematics of the URDF (through Pinocchio) against an independent D-H implementation.
 
 The implementation below is written from Table 1 of the paper and the Section V parameters,
-without using ``ssrms_compare.dh``: it is the second implementation the model is checked with.
+without using ``ssrms_compare.model.dh``: it is the second implementation the model is checked with.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from conftest import REPO, load_reference
 
-from ssrms_compare.dh import ssrms_urdf
+from ssrms_compare.model.dh import ssrms_urdf
 
 C = [0.21, 0.2515, 0.24, 1.5, 0.2265, 1.5, 0.24, 0.2515, 0.6245]  # c0..c8 [m]
 # Table 1: (a_{i-1}, alpha_{i-1} [deg], d_i, theta_i at home [deg])
@@ -90,7 +90,7 @@ def test_home_is_q_zero_and_paper_theta_ini_is_not_x_ini(ssrms):
 def test_committed_urdf_is_the_generator_output():
     committed = (REPO / "robots" / "ssrms.urdf").read_text(encoding="utf-8")
     assert committed == ssrms_urdf(), (
-        "regenerate with: python -m ssrms_compare.dh robots/ssrms.urdf"
+        "regenerate with: python -m ssrms_compare.model.dh robots/ssrms.urdf"
     )
 
 

@@ -10,7 +10,7 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.image import imread
 
-from ssrms_compare import figures
+from ssrms_compare.report import figures
 
 T = np.linspace(0.0, 10.0, 101)
 RNG = np.random.default_rng(4)

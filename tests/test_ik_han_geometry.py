@@ -13,8 +13,8 @@ import pinocchio as pin
 import pytest
 
 from ssrms_compare import InvalidInputError
-from ssrms_compare import eo_geometry as geo
-from ssrms_compare.dh import SSRMS_PARAMS_M
+from ssrms_compare.ik_han import closed_form as geo
+from ssrms_compare.model.dh import SSRMS_PARAMS_M
 
 TWO_PI = 2.0 * math.pi
 

@@ -28,15 +28,15 @@ from ssrms_compare import (
     make_method,
     pose_from_paper,
 )
-from ssrms_compare import eo_geometry as geo
-from ssrms_compare import ik_han_solver as solver
-from ssrms_compare._jit import source_digest
+from ssrms_compare.ik_han import closed_form as geo
+from ssrms_compare.ik_han import solver as solver
+from ssrms_compare.ik_han._jit import source_digest
 from ssrms_compare.methods.ik_han import (
     nearest_configuration,
     solve_batch,
     unreachable_reason,
 )
-from ssrms_compare.robot import Robot, SsrmsGeometry
+from ssrms_compare.model.robot import Robot, SsrmsGeometry
 
 REPO = Path(__file__).resolve().parents[1]
 X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]
@@ -215,7 +215,7 @@ def test_grid_reaches_the_optimum_of_a_20000_point_grid(ssrms):
 
 
 def reference_pso(fitness, rand, particles, generations, w, h1, h2):
-    """Eq. (39) in plain numpy, with the choices documented in ssrms_compare.pso."""
+    """Eq. (39) in plain numpy, with the choices documented in ssrms_compare.ik_han.pso."""
     width = TWO_PI
 
     def wrap(x):
@@ -266,7 +266,7 @@ def test_pso_follows_eq_39(ssrms):
 
 
 def test_random_stream_does_not_depend_on_how_it_is_cut():
-    from ssrms_compare.pso import RandomStream
+    from ssrms_compare.ik_han.pso import RandomStream
 
     count = 31
     reference = np.random.default_rng(5).random(10 * count).reshape(10, count)

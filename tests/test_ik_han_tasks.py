@@ -10,9 +10,9 @@ import pytest
 from scipy.optimize import lsq_linear
 
 from ssrms_compare import ClearanceQuery, SphereObstacle, make_method
-from ssrms_compare import eo_geometry as geo
-from ssrms_compare import ik_han_tasks as tasks
-from ssrms_compare.dh import BOOM_RADIUS_M, SSRMS_PARAMS_M
+from ssrms_compare.ik_han import closed_form as geo
+from ssrms_compare.ik_han import tasks as tasks
+from ssrms_compare.model.dh import BOOM_RADIUS_M, SSRMS_PARAMS_M
 
 XI0 = BOOM_RADIUS_M
 XI = 0.05
@@ -166,7 +166,7 @@ def test_x3_and_x4_formulas():
 
 def test_capsules_come_from_the_dh_capsules(ssrms):
     """Every row of capsule_array reproduces its CapsuleSpec segment in the world."""
-    from ssrms_compare.dh import ssrms_capsules
+    from ssrms_compare.model.dh import ssrms_capsules
 
     rng = np.random.default_rng(15)
     q = ssrms.random_q(rng)

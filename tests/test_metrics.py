@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ssrms_compare.metrics import solve_success
+from ssrms_compare.experiment.metrics import solve_success
 
 
 def test_a_solution_outside_the_limits_is_not_a_success():

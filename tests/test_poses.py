@@ -15,7 +15,7 @@ from ssrms_compare import (
     pose_to_paper,
     position_error,
 )
-from ssrms_compare.poses import orientation_error_paper
+from ssrms_compare.model.poses import orientation_error_paper
 
 
 def test_round_trip_and_scalar_first(rng):
@@ -74,14 +74,14 @@ def test_paper_quaternions_are_rounded_and_need_normalize():
     ],
 )
 def test_check_pose_rejects_what_is_not_a_rotation(rotation, message):
-    from ssrms_compare.poses import check_pose
+    from ssrms_compare.model.poses import check_pose
 
     with pytest.raises(InvalidInputError, match=message):
         check_pose(pin.SE3(rotation, np.zeros(3)))
 
 
 def test_check_pose_accepts_random_rotations_and_rejects_non_finite():
-    from ssrms_compare.poses import check_pose
+    from ssrms_compare.model.poses import check_pose
 
     for _ in range(100):
         T = pin.SE3.Random()

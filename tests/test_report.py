@@ -17,9 +17,9 @@ import pytest
 from rundir_fixture import write_tiny_run, write_tiny_solve_run
 
 from ssrms_compare import InvalidInputError
-from ssrms_compare.complexity import ComplexitySettings, run_complexity_study
-from ssrms_compare.report import convergence_index, load_run, write_report
-from ssrms_compare.tables import number_cell
+from ssrms_compare.report.tables import number_cell
+from ssrms_compare.report.write import convergence_index, load_run, write_report
+from ssrms_compare.study.complexity import ComplexitySettings, run_complexity_study
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -15,16 +15,16 @@ import pytest
 from rundir_fixture import write_tiny_run
 
 from ssrms_compare import ConfigError
-from ssrms_compare.report import write_report
-from ssrms_compare.reproduce import (
+from ssrms_compare.report.reproduce import (
     CASES,
     PAPER_FIGS_FILES,
     REGENERATE_COMMAND,
     export_paper_figures,
     reproduce,
 )
+from ssrms_compare.report.write import write_report
 
-HAS_RUNNER = importlib.util.find_spec("ssrms_compare.runner") is not None
+HAS_RUNNER = importlib.util.find_spec("ssrms_compare.experiment.runner") is not None
 
 
 @pytest.mark.skipif(not HAS_RUNNER, reason="runner not merged yet")
@@ -81,8 +81,8 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     import sys
     import types
 
-    from ssrms_compare import reproduce as module
-    from ssrms_compare.complexity import ComplexitySettings
+    from ssrms_compare.report import reproduce as module
+    from ssrms_compare.study.complexity import ComplexitySettings
 
     calls = []
 
@@ -91,7 +91,9 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
         return write_tiny_run(out_dir / "run-0", experiment=config.stem, n_steps=10)
 
     monkeypatch.setitem(
-        sys.modules, "ssrms_compare.runner", types.SimpleNamespace(run_experiment=run_experiment)
+        sys.modules,
+        "ssrms_compare.experiment.runner",
+        types.SimpleNamespace(run_experiment=run_experiment),
     )
     cases = (module.ReproduceCase("free_motion", ""), module.ReproduceCase("dynamic_obstacles", ""))
     monkeypatch.setattr(module, "CASES", cases)

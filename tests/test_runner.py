@@ -33,15 +33,15 @@ from ssrms_compare import (
     UnknownMethodError,
     pose_from_paper,
 )
-from ssrms_compare.collision import capsule_sphere_distance
-from ssrms_compare.config import PAPER_THETA_INI, StartConfig, load_config
-from ssrms_compare.dh import SSRMS_DH, dh_transform, ssrms_capsules
-from ssrms_compare.methods import method as method_module
-from ssrms_compare.results import SUMMARY_COLUMNS, steps_columns
-from ssrms_compare.runner import plan_experiment, run_experiment
+from ssrms_compare.experiment.config import PAPER_THETA_INI, StartConfig, load_config
+from ssrms_compare.experiment.runner import plan_experiment, run_experiment
+from ssrms_compare.methods import base as method_module
+from ssrms_compare.model.collision import capsule_sphere_distance
+from ssrms_compare.model.dh import SSRMS_DH, dh_transform, ssrms_capsules
+from ssrms_compare.rundir.results import SUMMARY_COLUMNS, steps_columns
 
 REPO = Path(__file__).resolve().parents[1]
-EXPERIMENTS = REPO / "experiments"
+EXPERIMENTS = REPO / "ssrms_compare" / "experiments"
 SMOKE = EXPERIMENTS / "smoke.toml"
 X_INI = [0.5969, 0.4214, -1.7, 0.0, 0.53, -0.848, 0.0]
 LIMIT = math.radians(270.0)
@@ -539,7 +539,7 @@ def test_static_case_a_method_without_collision_term_collides(tmp_path):
 def test_static_case_is_avoidable(ssrms):
     """A collision-aware reference (SLSQP: nearest exact IK with clearance >= xi + 0.01 m) tracks
     the first 40 s exactly while keeping clear of the obstacle: the case can be solved."""
-    from ssrms_compare.trajectories import base_axis, sample_trajectory
+    from ssrms_compare.experiment.trajectories import base_axis, sample_trajectory
 
     config = static_case()
     x_ini = pose_from_paper(config.start.pose)

@@ -11,8 +11,7 @@ from scipy import stats
 from scipy.spatial.transform import Rotation, Slerp
 
 from ssrms_compare import InvalidInputError, pose_from_paper
-from ssrms_compare.dh import SSRMS_DH, dh_transform
-from ssrms_compare.trajectories import (
+from ssrms_compare.experiment.trajectories import (
     CircleSegment,
     HoldSegment,
     LineSegment,
@@ -22,6 +21,7 @@ from ssrms_compare.trajectories import (
     random_configurations,
     sample_trajectory,
 )
+from ssrms_compare.model.dh import SSRMS_DH, dh_transform
 
 X_INI = [0.5969, 0.4214, -1.7, 0.0, 0.53, -0.848, 0.0]
 X_T = [0.625, 0.255, -3.422, 0.0, 0.5299, -0.848, 0.0]

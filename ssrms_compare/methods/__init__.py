@@ -1,6 +1,6 @@
-"""IK methods, one module each, all behind :class:`~ssrms_compare.methods.method.IKMethod`."""
+"""IK methods, one module each, all behind :class:`~ssrms_compare.methods.base.IKMethod`."""
 
-from ssrms_compare.methods.method import (
+from ssrms_compare.methods.base import (
     IKMethod,
     StepResult,
     get_method_class,

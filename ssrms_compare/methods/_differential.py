@@ -23,8 +23,8 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.methods.method import StepResult
-from ssrms_compare.robot import Robot
+from ssrms_compare.methods.base import StepResult
+from ssrms_compare.model.robot import Robot
 
 __all__ = [
     "SolveOptions",

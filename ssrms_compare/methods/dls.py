@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.methods.method import IKMethod, StepResult, register
+from ssrms_compare.methods.base import IKMethod, StepResult, register
 
 
 @dataclass(frozen=True)

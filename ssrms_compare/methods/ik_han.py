@@ -7,11 +7,11 @@
 * ``ik-han-grid``: the same fitness evaluated on a dense azimuth grid and refined by golden
   section: the global optimum the PSO is measured against.
 
-Both are exact to rounding (the closed form of :mod:`ssrms_compare.eo_geometry`), respect the
+Both are exact to rounding (the closed form of :mod:`ssrms_compare.ik_han.closed_form`), respect the
 joint limits as a hard rule, keep the branch of the previous configuration unless it becomes
 infeasible (and report every switch) and measure the azimuth from the previous solution (a
 continuous reference). The search itself is one compiled call
-(:mod:`ssrms_compare.ik_han_solver`).
+(:mod:`ssrms_compare.ik_han.solver`).
 
 Module functions: :func:`nearest_configuration`, :func:`unreachable_reason` and the batch entry
 point :func:`solve_batch`. See ``docs/ik_han.md`` for the derivation and every reading of the
@@ -30,31 +30,31 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare import ik_han_solver as solver
-from ssrms_compare.collision import SphereObstacle
-from ssrms_compare.dh import BOOM_RADIUS_M
-from ssrms_compare.eo_geometry import (
-    STATUS_TEXT,
-    KinematicConstants,
-    kinematic_constants,
-    target_circle,
-)
 from ssrms_compare.errors import (
     InvalidInputError,
     MethodNotApplicableError,
     UnreachableTargetError,
 )
-from ssrms_compare.ik_han_tasks import (
+from ssrms_compare.ik_han import solver as solver
+from ssrms_compare.ik_han.closed_form import (
+    STATUS_TEXT,
+    KinematicConstants,
+    kinematic_constants,
+    target_circle,
+)
+from ssrms_compare.ik_han.pso import RandomStream, random_count
+from ssrms_compare.ik_han.tasks import (
     OBSTACLE_MODELS,
     PAPER_WEIGHTS,
     TASK_NAMES,
     capsule_array,
     obstacle_array,
 )
-from ssrms_compare.methods.method import IKMethod, StepResult, build_options, register
-from ssrms_compare.poses import check_pose
-from ssrms_compare.pso import RandomStream, random_count
-from ssrms_compare.robot import Robot
+from ssrms_compare.methods.base import IKMethod, StepResult, build_options, register
+from ssrms_compare.model.collision import SphereObstacle
+from ssrms_compare.model.dh import BOOM_RADIUS_M
+from ssrms_compare.model.poses import check_pose
+from ssrms_compare.model.robot import Robot
 
 __all__ = [
     "BatchResult",
@@ -101,7 +101,7 @@ class IkHanOptions:
         weights: lambda1..lambda4 of eq. (41).
         tasks: The tasks switched on, a subset of X1, X2, X3, X4.
         obstacle_model: Distance model of X2: ``"exact"`` (link capsules) or ``"paper"``
-            (arm-plane box); see :mod:`ssrms_compare.ik_han_tasks`.
+            (arm-plane box); see :mod:`ssrms_compare.ik_han.tasks`.
         collision_distance_m: xi_0 [m], measured from a link axis (``exact``) or from the
             arm-plane box (``paper``); the default c4/2 is the capsule radius.
         safety_margin_m: xi [m]; X2 acts below d_s = xi_0 + xi (0: X2 is only the

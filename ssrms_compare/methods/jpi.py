@@ -50,7 +50,7 @@ from ssrms_compare.methods._differential import (
     within_tolerance,
     wrap_into_limits,
 )
-from ssrms_compare.methods.method import IKMethod, StepResult, register
+from ssrms_compare.methods.base import IKMethod, StepResult, register
 
 __all__ = ["JacobianPseudoInverse", "JpiOptions", "joint_limit_gradient"]
 

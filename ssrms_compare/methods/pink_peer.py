@@ -8,7 +8,7 @@ Each step sets the targets and calls :func:`pink.solve_ik` once:
   cost that resolves the redundancy;
 * ``ConfigurationLimit`` (Pink's joint position limits, with its gain) and ``VelocityLimit``;
 * with obstacles, Pink's ``SelfCollisionBarrier`` on a collision model whose pairs are the
-  link-obstacle pairs of :class:`~ssrms_compare.collision.ClearanceQuery`: a control-barrier
+  link-obstacle pairs of :class:`~ssrms_compare.model.collision.ClearanceQuery`: a control-barrier
   constraint ``dh/dq v + gain h >= 0`` with ``h = d - d_min`` per pair.
 
 ``safe_displacement_gain`` of Pink's barrier defaults to 0 here: Pink's term adds a cost
@@ -36,7 +36,6 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.collision import ClearanceQuery
 from ssrms_compare.errors import SolverNotInstalledError
 from ssrms_compare.methods._differential import (
     check_solve_options,
@@ -44,7 +43,8 @@ from ssrms_compare.methods._differential import (
     within_tolerance,
 )
 from ssrms_compare.methods._qp_backends import QpSolverName, require_qp_solver, solver_settings
-from ssrms_compare.methods.method import IKMethod, StepResult, register
+from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.collision import ClearanceQuery
 
 __all__ = ["PinkOptions", "PinkPeer", "import_pink"]
 

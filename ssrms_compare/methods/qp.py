@@ -16,7 +16,7 @@ Each step solves, through :func:`qpsolvers.solve_problem` only, the QP in the jo
   ``d_dot >= -xi (d - d_s) / (d_i - d_s)``, for every link-obstacle pair closer than the
   influence distance ``d_i``. ``d``, the witness point ``p`` on the link and the unit normal ``n``
   from the link to the obstacle come from coal through the geometry model of
-  :class:`~ssrms_compare.collision.ClearanceQuery` (the toolkit's one clearance measurement);
+  :class:`~ssrms_compare.model.collision.ClearanceQuery` (the toolkit's one clearance measurement);
   for a static obstacle ``d_dot = -n^T J_p(p) v`` with ``J_p`` the Jacobian of the point ``p``
   moving with the link. The gain is capped, ``xi' = min(xi, (d_i - d_s) / dt)``, so that one
   step cannot carry a pair past ``d_s`` to first order: ``d_{k+1} - d_s >= (1 - xi' dt /
@@ -41,7 +41,6 @@ import pinocchio as pin
 import qpsolvers
 import scipy.sparse as sparse
 
-from ssrms_compare.collision import ClearanceQuery
 from ssrms_compare.methods._differential import (
     ToolKinematics,
     TwistReference,
@@ -56,7 +55,8 @@ from ssrms_compare.methods._qp_backends import (
     solution_status,
     solve_problem,
 )
-from ssrms_compare.methods.method import IKMethod, StepResult, register
+from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.collision import ClearanceQuery
 
 __all__ = ["QpOptions", "QuadraticProgramIK"]
 

@@ -52,8 +52,8 @@ import scipy.spatial
 
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.methods._differential import pose_error_norms
-from ssrms_compare.methods.method import IKMethod, StepResult, register
-from ssrms_compare.poses import check_pose
+from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.poses import check_pose
 
 __all__ = ["RbfNetwork", "RbfNeuralNetworkIK", "RbfNnOptions"]
 

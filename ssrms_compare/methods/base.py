@@ -1,0 +1,338 @@
+"""The one interface every IK method implements, its result type and the registry.
+
+An IK method is built on a :class:`~ssrms_compare.model.robot.Robot` with
+:func:`make_method(name, robot, **options) <make_method>`. It has two modes:
+
+* tracking: :meth:`IKMethod.reset` to a start configuration, then one :meth:`IKMethod.step`
+  per trajectory waypoint (the paper's "efficiency": the time between adjacent waypoints);
+* position level: :meth:`IKMethod.solve` iterates from a seed to tolerance.
+
+Options of a method are a frozen dataclass (``Options``) declared on its class; an unknown
+option name or a value of the wrong type is an error that names it. Methods register
+themselves with :func:`register`; every module of :mod:`ssrms_compare.methods` is imported on
+the first registry lookup, so a new method only needs a new module.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import pkgutil
+import time
+import typing
+from abc import ABC, abstractmethod
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.errors import (
+    InvalidInputError,
+    MethodNotApplicableError,
+    UnknownMethodError,
+    UnknownOptionError,
+)
+from ssrms_compare.model.collision import SphereObstacle
+from ssrms_compare.model.poses import check_pose
+from ssrms_compare.model.robot import Robot
+
+__all__ = [
+    "IKMethod",
+    "NoOptions",
+    "StepResult",
+    "build_options",
+    "get_method_class",
+    "make_method",
+    "method_descriptions",
+    "method_names",
+    "register",
+]
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What one ``step`` or ``solve`` returns.
+
+    Attributes:
+        q: Joint angles after the step [rad] (the previous ones when ``found`` is False and the
+            method keeps its configuration).
+        found: Whether the method produced a configuration it stands by.
+        solve_time_s: Time of the method's own work [s] (validation, logging and the
+            measurements of the runner are outside the clock).
+        iterations: Iterations the method used (PSO generations, Newton steps...).
+        extras: Method-specific traces (``reason`` when not found, fitness history...).
+    """
+
+    q: np.ndarray
+    found: bool
+    solve_time_s: float = float("nan")
+    iterations: int = 0
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class NoOptions:
+    """Options of a method that has none."""
+
+
+def _hints(options_cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(options_cls)
+
+
+def _check_type(method: str, key: str, value: Any, expected: Any) -> Any:
+    """Check (and mildly coerce: int to float, list to tuple) one option value."""
+    origin = typing.get_origin(expected)
+    args = typing.get_args(expected)
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        if value is None and type(None) in args:
+            return None
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _check_type(method, key, value, arg)
+            except UnknownOptionError:
+                continue
+        raise UnknownOptionError(f"{method}: option {key!r} has the wrong type: {value!r}")
+    if origin is typing.Literal:
+        if value not in args:
+            raise UnknownOptionError(
+                f"{method}: option {key!r} must be one of {list(args)}, got {value!r}"
+            )
+        return value
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise UnknownOptionError(f"{method}: option {key!r} must be a list, got {value!r}")
+        inner = args[0] if args else Any
+        return tuple(_check_type(method, key, v, inner) for v in value)
+    if expected is Any:
+        return value
+    if expected is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise UnknownOptionError(f"{method}: option {key!r} must be a number, got {value!r}")
+        return float(value)
+    if expected is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise UnknownOptionError(f"{method}: option {key!r} must be an integer, got {value!r}")
+        return value
+    if expected is bool:
+        if not isinstance(value, bool):
+            raise UnknownOptionError(
+                f"{method}: option {key!r} must be true or false, got {value!r}"
+            )
+        return value
+    if expected is str:
+        if not isinstance(value, str):
+            raise UnknownOptionError(f"{method}: option {key!r} must be a string, got {value!r}")
+        return value
+    return value
+
+
+def build_options(options_cls: type, options: dict[str, Any], method: str) -> Any:
+    """Validate ``options`` against the dataclass ``options_cls`` and build it.
+
+    Raises:
+        UnknownOptionError: an unknown name (the message lists the valid ones) or a value of
+            the wrong type; ``ValueError`` raised by the dataclass's own checks is re-raised as
+            :class:`InvalidInputError`.
+    """
+    valid = {f.name for f in dataclasses.fields(options_cls)}
+    unknown = sorted(set(options) - valid)
+    if unknown:
+        raise UnknownOptionError(
+            f"{method}: unknown option(s) {unknown}; valid options: {sorted(valid) or 'none'}"
+        )
+    hints = _hints(options_cls)
+    checked = {k: _check_type(method, k, v, hints.get(k, Any)) for k, v in options.items()}
+    try:
+        return options_cls(**checked)
+    except (ValueError, TypeError) as exc:
+        raise InvalidInputError(f"{method}: {exc}") from exc
+
+
+class IKMethod(ABC):
+    """Base class of every IK method.
+
+    Subclasses set ``name``, ``description`` and ``Options``, and implement :meth:`_step` and
+    :meth:`_solve`. The base class validates inputs, keeps the current configuration and times
+    the subclass's own work.
+
+    Args:
+        robot: The robot to solve for.
+        obstacles: Sphere obstacles of the scene; methods without a collision term ignore them.
+        **options: Fields of ``Options``.
+
+    Raises:
+        MethodNotApplicableError: the method cannot run on this robot.
+        UnknownOptionError: an unknown option name or a value of the wrong type.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    Options: ClassVar[type] = NoOptions
+
+    def __init__(
+        self, robot: Robot, obstacles: Iterable[SphereObstacle] = (), **options: Any
+    ) -> None:
+        reason = self.not_applicable_reason(robot)
+        if reason is not None:
+            raise MethodNotApplicableError(
+                f"method {self.name!r} does not apply to robot {robot.name!r}: {reason}"
+            )
+        self.robot = robot
+        self.obstacles: tuple[SphereObstacle, ...] = tuple(obstacles)
+        for ob in self.obstacles:
+            if not isinstance(ob, SphereObstacle):
+                raise InvalidInputError(
+                    f"{self.name}: obstacles must be SphereObstacle, got {ob!r}"
+                )
+        self.options = build_options(self.Options, options, self.name)
+        self._q: np.ndarray | None = None
+
+    @classmethod
+    def not_applicable_reason(cls, robot: Robot) -> str | None:
+        """Why the method cannot run on ``robot``, or ``None`` when it can."""
+        del robot  # Unused: most methods apply to any arm.
+        return None
+
+    @property
+    def q(self) -> np.ndarray:
+        """The current configuration [rad] (read-only copy)."""
+        if self._q is None:
+            raise InvalidInputError(f"{self.name}: call reset(q0) before step()")
+        return self._q.copy()
+
+    def prepare(self, waypoints: Sequence[pin.SE3], q0: np.ndarray) -> dict[str, Any]:
+        """Offline preparation on the waypoints of an experiment, before :meth:`reset`.
+
+        The runner calls it once per method and run, outside every clock, and records what it
+        returns (training size and time of a learned method...) in the run manifest. Most
+        methods need nothing and return ``{}``.
+
+        Args:
+            waypoints: The desired tool poses the method will be given, in order.
+            q0: The start configuration [rad].
+        """
+        del waypoints, q0  # Unused: only learned methods prepare.
+        return {}
+
+    def reset(self, q0: np.ndarray) -> None:
+        """Start tracking from configuration ``q0`` [rad]."""
+        self._q = self.robot.check_q(q0, "q0").copy()
+        self._reset(self._q.copy())
+
+    def step(self, target: pin.SE3, dt: float) -> StepResult:
+        """One tracking step toward waypoint ``target`` [SE3], ``dt`` [s] after the last.
+
+        Returns:
+            The result; the method's configuration becomes ``result.q``.
+        """
+        check_pose(target)
+        if not (np.isfinite(dt) and dt > 0.0):
+            raise InvalidInputError(f"{self.name}: dt must be finite and > 0 [s], got {dt!r}")
+        q_prev = self.q
+        start = time.perf_counter()
+        result = self._step(target, float(dt), q_prev)
+        elapsed = time.perf_counter() - start
+        result = self._timed(result, elapsed)
+        self._q = np.array(result.q, dtype=float)
+        return result
+
+    def solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        """Iterate from ``q_seed`` [rad] until ``target`` is reached or the budget is spent.
+
+        Does not change the tracking state.
+        """
+        check_pose(target)
+        seed = self.robot.check_q(q_seed, "q_seed")
+        start = time.perf_counter()
+        result = self._solve(target, seed.copy())
+        elapsed = time.perf_counter() - start
+        return self._timed(result, elapsed)
+
+    @staticmethod
+    def _timed(result: StepResult, elapsed_s: float) -> StepResult:
+        if np.isnan(result.solve_time_s):
+            return dataclasses.replace(result, solve_time_s=elapsed_s)
+        return result
+
+    def _reset(self, q0: np.ndarray) -> None:  # noqa: B027 - optional hook
+        """Hook for subclasses that keep state along a trajectory."""
+
+    @abstractmethod
+    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
+        """The method's own tracking step (timed by the base class)."""
+
+    @abstractmethod
+    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        """The method's own position-level solve (timed by the base class)."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(robot={self.robot.name!r}, options={self.options!r})"
+
+
+# ---------------------------------------------------------------------- registry
+_REGISTRY: dict[str, type[IKMethod]] = {}
+_DISCOVERED = False
+
+
+def register(cls: type[IKMethod]) -> type[IKMethod]:
+    """Class decorator: add an :class:`IKMethod` subclass to the registry under ``cls.name``."""
+    if not cls.name:
+        raise ValueError(f"{cls.__name__} has no name")
+    if cls.name in _REGISTRY and _REGISTRY[cls.name] is not cls:
+        raise ValueError(f"method name {cls.name!r} is registered twice")
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def _discover() -> None:
+    """Import every module of ``ssrms_compare.methods`` once (each registers its methods)."""
+    global _DISCOVERED
+    if _DISCOVERED:
+        return
+    _DISCOVERED = True
+    package = importlib.import_module("ssrms_compare.methods")
+    for info in pkgutil.iter_modules(package.__path__):
+        if info.name != "method" and not info.name.startswith("_"):
+            importlib.import_module(f"ssrms_compare.methods.{info.name}")
+
+
+def method_names() -> list[str]:
+    """Names of every registered method, sorted."""
+    _discover()
+    return sorted(_REGISTRY)
+
+
+def method_descriptions() -> dict[str, str]:
+    """One-line description of every registered method."""
+    _discover()
+    return {name: _REGISTRY[name].description for name in sorted(_REGISTRY)}
+
+
+def get_method_class(name: str) -> type[IKMethod]:
+    """The class registered under ``name``.
+
+    Raises:
+        UnknownMethodError: with the list of known names.
+    """
+    _discover()
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise UnknownMethodError(
+            f"unknown method {name!r}; known methods: {', '.join(sorted(_REGISTRY))}"
+        ) from None
+
+
+def make_method(name: str, robot: Robot, **options: Any) -> IKMethod:
+    """Build the method ``name`` for ``robot``.
+
+    Args:
+        name: A registered name (see :func:`method_names`).
+        robot: The robot.
+        **options: ``obstacles=`` (sphere obstacles) and the fields of the method's ``Options``.
+    """
+    return get_method_class(name)(robot, **options)

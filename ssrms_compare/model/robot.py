@@ -1,0 +1,359 @@
+"""The robot model: a small object that owns a Pinocchio model, its data and collision model.
+
+:func:`load_ssrms` builds the SSRMS-type arm of the paper from the D-H table
+(:mod:`ssrms_compare.model.dh`); :func:`load_urdf` and :func:`load_example_robot` give the same object
+for any other serial arm (the experiments use the Franka Panda with its fingers locked).
+
+A :class:`Robot` is not thread-safe: it owns one ``pinocchio.Data``. Methods that need their
+own scratch space call :meth:`Robot.new_data`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.errors import InvalidInputError, ModelError
+from ssrms_compare.model.dh import SSRMS_DH, SSRMS_PARAMS_M, DHRow, ssrms_capsules, ssrms_urdf
+
+__all__ = ["Robot", "SsrmsGeometry", "load_example_robot", "load_panda", "load_ssrms", "load_urdf"]
+
+
+@dataclass(frozen=True)
+class SsrmsGeometry:
+    """Constants of the SSRMS layout used by the closed-form solver and the X2 models.
+
+    Attributes:
+        table: The D-H table, rows 1..7.
+        params_m: The link parameters c0..c8 [m].
+    """
+
+    table: tuple[DHRow, ...] = SSRMS_DH
+    params_m: dict[str, float] | None = None
+
+    def c(self, i: int) -> float:
+        """Link parameter c_i [m]."""
+        params = self.params_m if self.params_m is not None else SSRMS_PARAMS_M
+        return params[f"c{i}"]
+
+    @property
+    def elbow_offset_sum_m(self) -> float:
+        """D = c2 + c4 + c6 of eq. (31) [m]."""
+        return self.c(2) + self.c(4) + self.c(6)
+
+
+class Robot:
+    """A serial arm: Pinocchio model, data and collision model, and the queries IK needs.
+
+    Args:
+        model: The kinematic model (only the arm's joints; lock the others before).
+        collision_model: Its collision geometry (capsules for the SSRMS arm).
+        tool_frame: Name of the end-effector frame.
+        name: A short name (``ssrms``, ``panda``).
+        ssrms: The SSRMS constants when the model is the paper's arm, else ``None``; IK-HAN and
+            the RBF network only apply when it is set.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        collision_model: pin.GeometryModel,
+        tool_frame: str,
+        name: str,
+        ssrms: SsrmsGeometry | None = None,
+    ) -> None:
+        if not model.existFrame(tool_frame):
+            raise ModelError(f"robot {name!r} has no frame named {tool_frame!r}")
+        if model.nq != model.nv:
+            raise ModelError(
+                f"robot {name!r}: only revolute/prismatic arms are supported (nq != nv)"
+            )
+        self.model = model
+        self.data = model.createData()
+        self.collision_model = collision_model
+        self.name = name
+        self.tool_frame = tool_frame
+        self.tool_frame_id = model.getFrameId(tool_frame)
+        self.ssrms = ssrms
+        # Frames of the joints (the child body frame of every joint), in joint order.
+        self.joint_frame_ids: list[int] = []
+        for joint_id in range(1, model.njoints):
+            frame_ids = [
+                fid
+                for fid, frame in enumerate(model.frames)
+                if frame.parentJoint == joint_id and frame.type == pin.FrameType.BODY
+            ]
+            self.joint_frame_ids.append(
+                frame_ids[0] if frame_ids else model.getFrameId(model.names[joint_id])
+            )
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def nq(self) -> int:
+        """Number of joints."""
+        return self.model.nq
+
+    @property
+    def lower_rad(self) -> np.ndarray:
+        """Lower joint limits [rad]."""
+        return self.model.lowerPositionLimit.copy()
+
+    @property
+    def upper_rad(self) -> np.ndarray:
+        """Upper joint limits [rad]."""
+        return self.model.upperPositionLimit.copy()
+
+    @property
+    def velocity_limit_rad_s(self) -> np.ndarray:
+        """Joint velocity limits [rad/s]."""
+        return self.model.velocityLimit.copy()
+
+    @property
+    def is_ssrms(self) -> bool:
+        """Whether this is the paper's SSRMS-type arm (IK-HAN applies)."""
+        return self.ssrms is not None
+
+    def new_data(self) -> pin.Data:
+        """A fresh ``pinocchio.Data`` for a caller that needs its own scratch space."""
+        return self.model.createData()
+
+    # ------------------------------------------------------------------ checks
+    def check_q(self, q: np.ndarray | list[float], name: str = "q") -> np.ndarray:
+        """Return ``q`` as a float array after checking its length and finiteness.
+
+        Raises:
+            InvalidInputError: wrong length or a non-finite entry.
+        """
+        arr = np.asarray(q, dtype=float).reshape(-1)
+        if arr.shape[0] != self.nq:
+            raise InvalidInputError(
+                f"{name} must have {self.nq} entries for robot {self.name!r}, got {arr.shape[0]}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise InvalidInputError(f"{name} has a non-finite entry: {arr.tolist()}")
+        return arr
+
+    def within_limits(self, q: np.ndarray, tol_rad: float = 0.0) -> bool:
+        """Whether every joint is within its limits (widened by ``tol_rad``)."""
+        return bool(np.all(q >= self.model.lowerPositionLimit - tol_rad)) and bool(
+            np.all(q <= self.model.upperPositionLimit + tol_rad)
+        )
+
+    def limit_margin_rad(self, q: np.ndarray) -> float:
+        """Smallest distance of a joint to one of its limits [rad] (negative when outside)."""
+        return float(
+            np.min(np.minimum(q - self.model.lowerPositionLimit, self.model.upperPositionLimit - q))
+        )
+
+    # ------------------------------------------------------------------ kinematics
+    def fk(self, q: np.ndarray, frame: str | None = None) -> pin.SE3:
+        """Pose of a frame in the world (default: the tool frame).
+
+        Args:
+            q: Joint angles [rad].
+            frame: Frame name; ``None`` for the tool frame.
+
+        Returns:
+            ``transform_frame_to_world`` as a ``pinocchio.SE3`` (a copy).
+        """
+        q = self.check_q(q)
+        fid = self.tool_frame_id if frame is None else self._frame_id(frame)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return pin.SE3(self.data.oMf[fid])
+
+    def joint_frames(self, q: np.ndarray) -> list[pin.SE3]:
+        """Poses of frames 1..n (the frame of every joint) and last the tool frame, in the world.
+
+        For the SSRMS arm these are the D-H frames 1..7 of the paper, then ``tool`` (= frame 7).
+        """
+        q = self.check_q(q)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        ids = [*self.joint_frame_ids, self.tool_frame_id]
+        return [pin.SE3(self.data.oMf[fid]) for fid in ids]
+
+    def jacobian(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
+        """The 6xn frame Jacobian in ``LOCAL_WORLD_ALIGNED`` (linear rows first).
+
+        Args:
+            q: Joint angles [rad].
+            frame: Frame name; ``None`` for the tool frame.
+
+        Returns:
+            J such that [v; w] = J qdot, v the velocity of the frame origin and w the angular
+            velocity, both in world axes.
+        """
+        q = self.check_q(q)
+        fid = self.tool_frame_id if frame is None else self._frame_id(frame)
+        return pin.computeFrameJacobian(
+            self.model, self.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        ).copy()
+
+    def manipulability(self, q: np.ndarray) -> float:
+        """Yoshikawa manipulability sqrt(det(J J^T)) of the tool Jacobian."""
+        J = self.jacobian(q)
+        return float(math.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
+
+    def elbow_orientation(self, q: np.ndarray) -> np.ndarray:
+        """e_o: the z axis of D-H frame 4 in the world (common axis of joints 3-5), unit.
+
+        Raises:
+            ModelError: when the robot is not the SSRMS arm.
+        """
+        if not self.is_ssrms:
+            raise ModelError(f"robot {self.name!r} has no elbow orientation (not SSRMS-type)")
+        q = self.check_q(q)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.joint_frame_ids[3]].rotation[:, 2].copy()
+
+    def random_q(self, rng: np.random.Generator, margin_rad: float = 0.0) -> np.ndarray:
+        """A uniform random configuration within the limits (shrunk by ``margin_rad``)."""
+        lo = self.model.lowerPositionLimit + margin_rad
+        hi = self.model.upperPositionLimit - margin_rad
+        return rng.uniform(lo, hi)
+
+    def _frame_id(self, frame: str) -> int:
+        if not self.model.existFrame(frame):
+            raise InvalidInputError(f"robot {self.name!r} has no frame named {frame!r}")
+        return self.model.getFrameId(frame)
+
+    def __repr__(self) -> str:
+        return f"Robot(name={self.name!r}, nq={self.nq}, tool_frame={self.tool_frame!r})"
+
+
+def _build_from_xml(xml: str, name: str) -> tuple[pin.Model, pin.GeometryModel]:
+    model = pin.buildModelFromXML(xml)
+    collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
+    return model, collision
+
+
+def load_ssrms(urdf_path: str | Path | None = None) -> Robot:
+    """The paper's SSRMS-type arm.
+
+    Args:
+        urdf_path: A URDF file to read; ``None`` (the default) builds it from the D-H table
+            with :func:`ssrms_compare.model.dh.ssrms_urdf`, byte-identical to ``robots/ssrms.urdf``.
+
+    Returns:
+        The robot, tool frame ``tool`` (= frame 7 of the paper).
+
+    Raises:
+        ModelError: the URDF file does not exist or cannot be parsed.
+    """
+    if urdf_path is None:
+        xml = ssrms_urdf()
+    else:
+        path = Path(urdf_path)
+        if not path.is_file():
+            raise ModelError(f"URDF file not found: {str(path)!r}")
+        xml = path.read_text(encoding="utf-8")
+    try:
+        model, collision = _build_from_xml(xml, "ssrms")
+    except (RuntimeError, ValueError) as exc:
+        raise ModelError(f"cannot parse the SSRMS URDF {str(urdf_path)!r}: {exc}") from exc
+    _name_capsules(collision)
+    return Robot(model, collision, "tool", "ssrms", ssrms=SsrmsGeometry())
+
+
+def _name_capsules(collision: pin.GeometryModel) -> None:
+    """Give the geometry objects the capsule names of the generator (``link3_boom``...).
+
+    Pinocchio names collision objects ``<link>_<k>`` in document order; the generator writes
+    the capsules of a link in the order of :func:`ssrms_compare.model.dh.ssrms_capsules`.
+    """
+    by_link: dict[str, list[str]] = {}
+    for cap in ssrms_capsules():
+        by_link.setdefault(cap.link, []).append(cap.name)
+    for geom in collision.geometryObjects:
+        link, _, index = geom.name.rpartition("_")
+        names = by_link.get(link)
+        if names is not None and index.isdigit() and int(index) < len(names):
+            geom.name = names[int(index)]
+
+
+def _lock(
+    model: pin.Model, collision: pin.GeometryModel, locked: list[str], q_ref: np.ndarray
+) -> tuple[pin.Model, pin.GeometryModel]:
+    if not locked:
+        return model, collision
+    ids = []
+    for joint in locked:
+        if not model.existJointName(joint):
+            raise ModelError(f"cannot lock joint {joint!r}: the model has no such joint")
+        ids.append(model.getJointId(joint))
+    reduced, geoms = pin.buildReducedModel(model, [collision], ids, q_ref)
+    return reduced, geoms[0]
+
+
+def load_urdf(
+    urdf_path: str | Path,
+    tool_frame: str,
+    locked_joints: list[str] | None = None,
+    package_dirs: list[str] | None = None,
+    name: str | None = None,
+) -> Robot:
+    """Any serial arm from a URDF file.
+
+    Args:
+        urdf_path: Path of the URDF.
+        tool_frame: End-effector frame name.
+        locked_joints: Joints to lock at their neutral position (grippers...).
+        package_dirs: Where ``package://`` meshes are looked up.
+        name: Short name; the file stem by default.
+
+    Raises:
+        ModelError: missing file, unknown frame or joint.
+    """
+    path = Path(urdf_path)
+    if not path.is_file():
+        raise ModelError(f"URDF file not found: {str(path)!r}")
+    try:
+        model = pin.buildModelFromUrdf(str(path))
+        collision = pin.buildGeomFromUrdf(
+            model, str(path), pin.GeometryType.COLLISION, package_dirs=package_dirs or []
+        )
+    except (RuntimeError, ValueError) as exc:
+        raise ModelError(f"cannot parse URDF {str(path)!r}: {exc}") from exc
+    model, collision = _lock(model, collision, locked_joints or [], pin.neutral(model))
+    return Robot(model, collision, tool_frame, name or path.stem)
+
+
+#: example-robot-data names the experiments know, with their tool frame and locked joints.
+_EXAMPLE_ROBOTS: dict[str, tuple[str, list[str]]] = {
+    "panda": ("panda_hand_tcp", ["panda_finger_joint1", "panda_finger_joint2"]),
+}
+
+
+def load_example_robot(name: str, tool_frame: str | None = None) -> Robot:
+    """A robot of ``example-robot-data`` with its non-arm joints locked.
+
+    Args:
+        name: Robot name in example-robot-data (``panda``...).
+        tool_frame: End-effector frame; a known default for the robots of the experiments.
+
+    Raises:
+        ModelError: unknown robot or frame.
+    """
+    import example_robot_data
+
+    try:
+        wrapper = example_robot_data.load(name)
+    except (ValueError, ImportError, RuntimeError, KeyError) as exc:
+        raise ModelError(f"example-robot-data has no robot {name!r}: {exc}") from exc
+    default_tool, locked = _EXAMPLE_ROBOTS.get(name, (None, []))
+    tool = tool_frame or default_tool
+    if tool is None:
+        raise ModelError(f"robot {name!r}: give tool_frame, no default is known")
+    if not wrapper.model.existFrame(tool) and name == "panda":
+        tool = "panda_hand"
+    q_ref = wrapper.q0 if wrapper.q0 is not None else pin.neutral(wrapper.model)
+    model, collision = _lock(wrapper.model, wrapper.collision_model, locked, q_ref)
+    return Robot(model, collision, tool, name)
+
+
+def load_panda() -> Robot:
+    """The Franka Panda of example-robot-data, fingers locked (7 arm joints)."""
+    return load_example_robot("panda")

@@ -1,0 +1,349 @@
+"""``reproduce``: every experiment of the paper, the complexity study and the report, in one go.
+
+:func:`reproduce` runs, in this order, the three paper cases (free motion, static and dynamic
+obstacles), the random-pose benchmark, the Panda case and the complexity study, then writes
+the report. Layout of ``out_dir``::
+
+    runs/<case>/...        one run directory per case (written by ssrms_compare.experiment.runner)
+    complexity/            the complexity study (ssrms_compare.study.complexity)
+    report/report.md       the report, its figures and tables
+    reproduce.json         wall time of every stage [s] (kept out of the report, so reports diff)
+
+``--quick`` (<= 60 s on a 2-core machine) uses ``experiments/quick/<case>.toml`` when it
+exists (shorter trajectories, fewer random poses), the full config otherwise, and the small
+grid of :meth:`~ssrms_compare.study.complexity.ComplexitySettings.quick`.
+
+:func:`export_paper_figures` copies the figures that reproduce the paper's into ``paper_figs/``
+with an index; ``python -m ssrms_compare.report.reproduce --out runs/reproduce --paper-figs
+paper_figs`` regenerates the committed ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import shutil
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ssrms_compare.errors import ConfigError, SsrmsCompareError
+from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
+from ssrms_compare.report.write import write_report
+from ssrms_compare.study.complexity import run_complexity_study
+
+__all__ = [
+    "CASES",
+    "PAPER_FIGS_FILES",
+    "ReproduceCase",
+    "default_experiments_dir",
+    "export_paper_figures",
+    "main",
+    "reproduce",
+]
+
+
+@dataclass(frozen=True)
+class ReproduceCase:
+    """One experiment of :func:`reproduce`.
+
+    Attributes:
+        name: The config's file stem in ``experiments/`` (and the run's directory name).
+        description: What it reproduces.
+        config_stem: The stem of the config the default (non-quick) reproduce runs, when it is
+            not ``name`` (the 10,000-pose benchmark takes about 20 min with every method, so
+            ``reproduce`` runs the 500-pose one).
+    """
+
+    name: str
+    description: str
+    config_stem: str | None = None
+
+
+#: The experiments, in the order they run and appear in the report.
+CASES: tuple[ReproduceCase, ...] = (
+    ReproduceCase("free_motion", "paper Section V-A, Figs. 14-16"),
+    ReproduceCase("static_obstacles", "the paper's static-obstacles case (designed: no data)"),
+    ReproduceCase("dynamic_obstacles", "paper Section V-B, Figs. 17-21 and Table 2"),
+    ReproduceCase(
+        "random_poses", "solve-mode benchmark on random reachable poses", "random_poses_500"
+    ),
+    ReproduceCase("panda_generality", "Franka Panda, numerical methods only"),
+)
+
+#: ``paper_figs/`` file -> (report file, paper figure, what it shows).
+PAPER_FIGS_FILES: dict[str, tuple[str, str, str]] = {
+    "fig14ab_free_motion_configurations.png": (
+        "free_motion_configurations.png",
+        "14a-b",
+        "free motion: the arm in two views",
+    ),
+    "fig14cd_free_motion_eo_joints.png": (
+        "free_motion_eo_joints.png",
+        "14c-d",
+        "free motion: e_o and joint trajectories",
+    ),
+    "fig15_free_motion_convergence.png": (
+        "free_motion_convergence.png",
+        "15",
+        "free motion: convergence index (52) per generation",
+    ),
+    "fig16_free_motion_errors.png": (
+        "free_motion_errors_time.png",
+        "16",
+        "free motion: position and orientation errors",
+    ),
+    "fig17ad_dynamic_obstacles_configurations.png": (
+        "dynamic_obstacles_configurations.png",
+        "17a-d",
+        "dynamic obstacles: the arm and the obstacles in two views",
+    ),
+    "fig17e_dynamic_obstacles_eo_joints.png": (
+        "dynamic_obstacles_eo_joints.png",
+        "17e",
+        "dynamic obstacles: e_o and joints",
+    ),
+    "fig18a_dynamic_obstacles_x2_active.png": (
+        "dynamic_obstacles_x2_active.png",
+        "18a",
+        "dynamic obstacles: when X2 is active",
+    ),
+    "fig18b_dynamic_obstacles_convergence.png": (
+        "dynamic_obstacles_convergence.png",
+        "18b",
+        "dynamic obstacles: convergence index, free motion vs avoidance",
+    ),
+    "fig19_dynamic_obstacles_errors.png": (
+        "dynamic_obstacles_errors_time.png",
+        "19",
+        "dynamic obstacles: errors over time",
+    ),
+    "fig20_dynamic_obstacles_error_histograms.png": (
+        "dynamic_obstacles_error_histograms.png",
+        "20",
+        "dynamic obstacles: error histograms",
+    ),
+    "fig21_dynamic_obstacles_manipulability.png": (
+        "dynamic_obstacles_manipulability_tasks.png",
+        "21",
+        "dynamic obstacles: manipulability against X3 and X4",
+    ),
+    "extra_dynamic_obstacles_distributions.png": (
+        "dynamic_obstacles_distributions.png",
+        "-",
+        "dynamic obstacles: error and step-time distributions of every method",
+    ),
+    "extra_dynamic_obstacles_clearance.png": (
+        "dynamic_obstacles_clearance.png",
+        "-",
+        "dynamic obstacles: clearance of every method",
+    ),
+    "extra_static_obstacles_clearance.png": (
+        "static_obstacles_clearance.png",
+        "-",
+        "static obstacles: clearance of every method",
+    ),
+    "extra_random_poses_distributions.png": (
+        "random_poses_distributions.png",
+        "-",
+        "random poses: error and time per solve",
+    ),
+    "extra_complexity_swarm.png": (
+        "complexity_swarm.png",
+        "Sec. V-C-2",
+        "IK-HAN step time vs particles x iterations",
+    ),
+    "extra_complexity_dof.png": (
+        "complexity_dof.png",
+        "Sec. V-C-2",
+        "jpi / qp / dls step time vs DOF",
+    ),
+    "table2.md": ("table2.md", "Table 2", "Table 2, printed and measured (also .csv, .tex)"),
+    "table2.csv": ("table2.csv", "Table 2", "the same as CSV"),
+    "table2.tex": ("table2.tex", "Table 2", "the same as a LaTeX tabular"),
+}
+
+REGENERATE_COMMAND = "PYTHONPATH=$PWD python -m ssrms_compare.report.reproduce --out runs/reproduce --paper-figs paper_figs"
+
+
+def default_experiments_dir() -> Path:
+    """The experiment configs shipped with the package (``ssrms_compare/experiments/``)."""
+    return SHIPPED_EXPERIMENTS
+
+
+def _config_path(case: ReproduceCase, directory: Path, quick: bool) -> Path:
+    if quick:
+        candidate = directory / "quick" / f"{case.name}.toml"
+        if candidate.is_file():
+            return candidate
+    path = directory / f"{case.config_stem or case.name}.toml"
+    if not path.is_file():
+        raise ConfigError(
+            f"reproduce: experiment config {str(path)!r} does not exist (case {case.name!r})"
+        )
+    return path
+
+
+def _runner():
+    try:
+        return importlib.import_module("ssrms_compare.experiment.runner")
+    except ModuleNotFoundError as exc:
+        if exc.name != "ssrms_compare.experiment.runner":
+            raise
+        raise SsrmsCompareError(
+            "reproduce needs ssrms_compare.experiment.runner, which is not installed in this checkout"
+        ) from None
+
+
+def reproduce(
+    out_dir: str | Path,
+    quick: bool = False,
+    *,
+    experiments_dir: str | Path | None = None,
+    progress: bool = False,
+    paper_figs_dir: str | Path | None = None,
+) -> Path:
+    """Run every experiment and the complexity study, then write the report.
+
+    Args:
+        out_dir: Where to write (``runs/``, ``complexity/``, ``report/``).
+        quick: The short versions (<= 60 s on a 2-core machine).
+        experiments_dir: The experiment configs; ``experiments/`` of the checkout by default.
+        progress: Print one line per stage (and let the runner show its progress bar).
+        paper_figs_dir: When given, also export the paper's figures there
+            (:func:`export_paper_figures`).
+
+    Returns:
+        The path of ``report.md``.
+
+    Raises:
+        ConfigError: an experiment config is missing.
+        SsrmsCompareError: the runner is not installed.
+    """
+    runner = _runner()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    directory = Path(experiments_dir) if experiments_dir is not None else default_experiments_dir()
+    configs = [(case, _config_path(case, directory, quick)) for case in CASES]
+    say = print if progress else (lambda *args, **kwargs: None)
+    stages: dict[str, float] = {}
+    run_dirs: list[Path] = []
+    for case, config in configs:
+        start = time.perf_counter()
+        say(f"reproduce: {case.name} ({config})", flush=True)
+        run_dirs.append(
+            Path(runner.run_experiment(config, out / "runs" / case.name, progress=progress))
+        )
+        stages[case.name] = time.perf_counter() - start
+    start = time.perf_counter()
+    say("reproduce: complexity study", flush=True)
+    complexity_dir = run_complexity_study(out / "complexity", quick=quick)
+    stages["complexity"] = time.perf_counter() - start
+    start = time.perf_counter()
+    say("reproduce: report", flush=True)
+    report = write_report([*run_dirs, complexity_dir], out / "report")
+    stages["report"] = time.perf_counter() - start
+    if paper_figs_dir is not None:
+        export_paper_figures(report.parent, paper_figs_dir, quick=quick)
+    stages["total"] = sum(stages.values())
+    (out / "reproduce.json").write_text(
+        json.dumps(
+            {
+                "quick": quick,
+                "configs": {c.name: str(p) for c, p in configs},
+                "wall_time_s": {k: round(v, 3) for k, v in stages.items()},
+            },
+            indent=2,
+        )
+        + "\n",
+        encoding="utf-8",
+    )
+    say(f"reproduce: done in {stages['total']:.1f} s; report at {report}", flush=True)
+    return report
+
+
+def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool = False) -> Path:
+    """Copy the figures that reproduce the paper's to ``dest`` and write its ``README.md``.
+
+    Each line of the index maps a file to the paper's figure and says what was measured (the
+    caption of the report, which carries the measured numbers).
+
+    Args:
+        report_dir: A report directory (with ``index.json``).
+        dest: The ``paper_figs/`` directory.
+        quick: Whether the report came from ``reproduce --quick`` (said in the index).
+
+    Returns:
+        The path of the index ``README.md``.
+    """
+    report_dir, dest = Path(report_dir), Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    index = json.loads((report_dir / "index.json").read_text(encoding="utf-8"))
+    captions = {
+        item["file"]: item["caption"] for item in index["items"] if item["kind"] == "figure"
+    }
+    lines = [
+        "# paper_figs: the paper's figures, regenerated from run data",
+        "",
+        "Regenerate every file here with one command, from the repository root:",
+        "",
+        "```bash",
+        REGENERATE_COMMAND,
+        "```",
+        "",
+        "It runs every experiment, the complexity study and the report "
+        "(`runs/reproduce/report/report.md`), then copies the files below."
+        + (" These files come from `--quick` runs (short trajectories)." if quick else ""),
+        "",
+        "| file | paper | what was measured |",
+        "|---|---|---|",
+    ]
+    missing = []
+    for name, (source, paper, what) in PAPER_FIGS_FILES.items():
+        path = report_dir / source
+        if not path.is_file():
+            missing.append(
+                f"- `{name}` ({what}): not produced by this run "
+                "(see the skipped figures of the report)"
+            )
+            continue
+        shutil.copyfile(path, dest / name)
+        lines.append(f"| `{name}` | {paper} | {captions.get(source, what)} |")
+    if missing:
+        lines += ["", "Not produced:", "", *missing]
+    readme = dest / "README.md"
+    readme.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return readme
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m ssrms_compare.report.reproduce [--out DIR] [--quick] [--paper-figs DIR]``."""
+    parser = argparse.ArgumentParser(
+        prog="python -m ssrms_compare.report.reproduce",
+        description="Run the paper's experiments and the complexity study, write the report.",
+    )
+    parser.add_argument("--out", default="runs/reproduce", help="output directory")
+    parser.add_argument("--quick", action="store_true", help="short versions (<= 60 s)")
+    parser.add_argument(
+        "--paper-figs",
+        default=None,
+        metavar="DIR",
+        help="also copy the paper's figures and an index into DIR",
+    )
+    args = parser.parse_args(argv)
+    try:
+        report = reproduce(
+            args.out, quick=args.quick, progress=True, paper_figs_dir=args.paper_figs
+        )
+    except SsrmsCompareError as exc:
+        print(f"reproduce: error: {exc}", file=sys.stderr)
+        return 2
+    print(report)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
