@@ -58,6 +58,7 @@ __all__ = [
     "TrajectoryConfig",
     "config_to_dict",
     "load_config",
+    "parse_config",
 ]
 
 #: The paper's theta_ini (Section V) [rad]: the reference of the start configuration of the
@@ -601,7 +602,20 @@ def _read_method_options(root: _Table) -> dict[str, dict[str, Any]]:
     return result
 
 
-def _parse(where: str, data: dict[str, Any], stem: str) -> ExperimentConfig:
+def parse_config(data: dict[str, Any], where: str, stem: str = "experiment") -> ExperimentConfig:
+    """Validate an experiment config given as the dict of its TOML (sweeps edit that dict).
+
+    Args:
+        data: The parsed TOML.
+        where: What to name in error messages (the file).
+        stem: The default experiment name (the file's stem).
+
+    Returns:
+        The validated config.
+
+    Raises:
+        ConfigError: as :func:`load_config`.
+    """
     root = _Table(where, data, "")
     experiment = root.table("experiment")
     robot = experiment.get("robot", _choice(*ROBOTS), f"one of {', '.join(ROBOTS)}", "ssrms")
@@ -677,7 +691,7 @@ def load_config(path: str | Path) -> ExperimentConfig:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{where}: malformed TOML: {exc}") from None
-    return _parse(where, data, file.stem)
+    return parse_config(data, where, file.stem)
 
 
 # ---------------------------------------------------------------------- writing
