@@ -14,7 +14,7 @@ import argparse
 import tempfile
 
 from ssrms_compare.experiment.machine import machine_info
-from ssrms_compare.study.complexity import (
+from ssrms_compare.study import (
     agreement_sentences,
     load_complexity,
     run_complexity_study,

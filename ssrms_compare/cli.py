@@ -183,7 +183,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from ssrms_compare.experiment.runner import execute_plan, plan_experiment
-    from ssrms_compare.rundir.results import format_table, read_summary
+    from ssrms_compare.report.tables import run_table
+    from ssrms_compare.rundir.read import load_run
 
     path = find_experiment(args.config)
     methods = None
@@ -195,15 +196,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else default_run_dir(path, plan.config.name)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress)
-    print(format_table(read_summary(run_dir), "md"))
+    print(run_table(load_run(run_dir, steps=False)).to_markdown(), end="")
     print(f"run directory: {run_dir}")
     return 0
 
 
 def _cmd_table(args: argparse.Namespace) -> int:
-    from ssrms_compare.rundir.results import format_table, read_summary
+    from ssrms_compare.report.tables import run_table
+    from ssrms_compare.rundir.read import load_run
 
-    print(format_table(read_summary(Path(args.run)), args.format))
+    print(run_table(load_run(Path(args.run), steps=False)).render(args.format), end="")
     return 0
 
 
@@ -221,7 +223,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ssrms_compare.report.reproduce import reproduce
 
     progress = sys.stderr.isatty() if args.progress is None else args.progress
-    print(reproduce(Path(args.out), args.quick, progress=progress))
+    paper_figs = {} if args.paper_figs is None else {"paper_figs_dir": Path(args.paper_figs)}
+    print(reproduce(Path(args.out), args.quick, progress=progress, **paper_figs))
     return 0
 
 
@@ -310,9 +313,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p_table = sub.add_parser(
         "table",
-        help="print the summary of a run as a table",
-        description="The key columns of RUN/summary.csv as Markdown, CSV (full precision) "
-        "or LaTeX.",
+        help="print the per-case table of a run",
+        description="The per-case table of RUN (one row per method of RUN/summary.csv), "
+        "exactly as the report writes it to <case>_summary.md/.csv/.tex: Markdown, CSV or "
+        "LaTeX.",
     )
     p_table.add_argument("run", metavar="RUN", help="a run directory")
     p_table.add_argument("--format", choices=("md", "csv", "latex"), default="md")
@@ -383,6 +387,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", metavar="DIR", default="reproduction", help="default: reproduction"
     )
     p_reproduce.add_argument("--quick", action="store_true", help="short versions of the runs")
+    p_reproduce.add_argument(
+        "--paper-figs",
+        metavar="DIR",
+        help="also copy the figures that reproduce the paper's, with an index, into DIR",
+    )
     _add_progress_options(p_reproduce)
     p_reproduce.set_defaults(func=_cmd_reproduce)
     return parser

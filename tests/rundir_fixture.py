@@ -1,14 +1,15 @@
 """Tiny run directories written exactly in the format of ``docs/results_format.md``.
 
-The report must be testable before the runner exists, so these helpers write what the runner
-will write, from physically meaningful data:
+The report tests use these small hand-built run directories instead of full runs (seconds,
+and every column is known), written with the format's own column lists and writers from
+physically meaningful data:
 
 * the waypoints are FK of a real joint path of the SSRMS arm (so stick figures look like the
   arm), with two sphere obstacles placed beside the path;
 * ``dls`` is the real registered method stepping along those waypoints;
-* ``ik-han`` is *synthetic* (the method is not merged in this branch): the joint path plus a
-  small seeded perturbation, with IK-HAN's scalar extras and a PSO-like trace of best fitness
-  per generation. Every derived column (errors, clearance, manipulability, e_o...) is computed
+* ``ik-han`` is *synthetic* (fast and fully controlled): the joint path plus a small seeded
+  perturbation, with IK-HAN's scalar extras and a PSO-like trace of best fitness per
+  generation. Every derived column (errors, clearance, manipulability, e_o...) is computed
   from its q with the toolkit's own functions, so the rows are self-consistent.
 
 Only the tests use this module; it is not part of the package.
@@ -25,23 +26,23 @@ import pinocchio as pin
 
 from ssrms_compare import SphereObstacle, load_ssrms, make_method
 from ssrms_compare.model.collision import ClearanceQuery
+from ssrms_compare.model.paper import THETA_INI as PAPER_THETA_INI
 from ssrms_compare.model.poses import (
     orientation_error,
     pose_from_paper,
     pose_to_paper,
     position_error,
 )
-from ssrms_compare.rundir.results import (
+from ssrms_compare.rundir.atomic import write_csv, write_json
+from ssrms_compare.rundir.format import (
     SOLVE_SUMMARY_COLUMNS,
     SUMMARY_COLUMNS,
     TRACE_COLUMNS,
     WAYPOINT_COLUMNS,
     steps_columns,
-    write_csv,
-    write_json,
 )
 
-THETA_INI = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
+THETA_INI = np.array(PAPER_THETA_INI)
 JOINT_PATH_DELTA = np.array([0.35, -0.25, 0.3, 0.45, -0.25, 0.35, 0.15])
 SAFETY_MARGIN_M = 0.05
 COLLISION_DISTANCE_M = 0.11325

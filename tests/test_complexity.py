@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ssrms_compare import InvalidInputError, method_names
-from ssrms_compare.study.complexity import (
+from ssrms_compare.study import (
     ComplexityResults,
     ComplexitySettings,
     agreement_sentences,

@@ -17,9 +17,11 @@ import pytest
 from rundir_fixture import write_tiny_run, write_tiny_solve_run
 
 from ssrms_compare import InvalidInputError
+from ssrms_compare.report import write_report
+from ssrms_compare.report.analysis import convergence_index
 from ssrms_compare.report.tables import number_cell
-from ssrms_compare.report.write import convergence_index, load_run, write_report
-from ssrms_compare.study.complexity import ComplexitySettings, run_complexity_study
+from ssrms_compare.rundir.read import load_run
+from ssrms_compare.study import ComplexitySettings, run_complexity_study
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -142,6 +144,7 @@ def test_tables_are_the_summary_numbers_in_a_fixed_format(report, runs):
     assert table2["dls"]["complexity measured"].startswith("n^")
 
 
+@pytest.mark.slow
 def test_a_number_changed_in_summary_csv_changes_the_tables(runs, tmp_path):
     run = shutil.copytree(runs["track"], tmp_path / "run")
     rows = _read_csv(run / "summary.csv")
@@ -165,6 +168,7 @@ def test_a_number_changed_in_summary_csv_changes_the_tables(runs, tmp_path):
     assert "123.5" in (report.parent / "table2.tex").read_text()
 
 
+@pytest.mark.slow
 def test_a_run_without_ik_han_skips_its_figures_with_a_line(tmp_path):
     run = write_tiny_run(
         tmp_path / "run",
@@ -189,6 +193,7 @@ def test_a_run_without_ik_han_skips_its_figures_with_a_line(tmp_path):
     assert "no dynamic-obstacles run was given" in text
 
 
+@pytest.mark.slow
 def test_two_reports_of_the_same_runs_are_identical(runs, report, tmp_path):
     again = write_report([runs["track"], runs["solve"], runs["complexity"]], tmp_path / "again")
     assert again.read_text() == report.read_text()
@@ -202,7 +207,7 @@ def test_two_reports_of_the_same_runs_are_identical(runs, report, tmp_path):
 def test_incomplete_run_directories_are_refused_by_name(runs, tmp_path):
     run = shutil.copytree(runs["track"], tmp_path / "interrupted")
     (run / "summary.csv").unlink()
-    with pytest.raises(InvalidInputError, match="summary.csv is missing"):
+    with pytest.raises(InvalidInputError, match="has no summary.csv"):
         write_report([run], tmp_path / "report")
     with pytest.raises(InvalidInputError, match="does not exist"):
         write_report([tmp_path / "nope"], tmp_path / "report")
@@ -264,6 +269,7 @@ def test_number_formats_are_fixed(value, style, text, latex):
         assert math.isclose(float(cell.text), float(value), rel_tol=5e-4, abs_tol=5e-2)
 
 
+@pytest.mark.slow
 def test_methods_the_run_skipped_are_named_with_their_reason(runs, tmp_path):
     run = shutil.copytree(runs["track"], tmp_path / "skipped")
     manifest = json.loads((run / "manifest.json").read_text())

@@ -1,20 +1,21 @@
 """``reproduce``: every experiment, the complexity study and the report, end to end.
 
-The end-to-end test needs the runner and the methods (another issue); until they are merged
-it skips with that reason. ``export_paper_figures`` is tested now on a report of tiny runs.
+The end-to-end test runs ``reproduce --quick`` for real (about a minute: marked slow); the
+wiring and ``export_paper_figures`` are tested on reports of tiny runs.
 """
 
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import re
 
 import pytest
 from rundir_fixture import write_tiny_run
 
+import ssrms_compare.report.reproduce as module
 from ssrms_compare import ConfigError
+from ssrms_compare.report import write_report
 from ssrms_compare.report.reproduce import (
     CASES,
     PAPER_FIGS_FILES,
@@ -22,12 +23,10 @@ from ssrms_compare.report.reproduce import (
     export_paper_figures,
     reproduce,
 )
-from ssrms_compare.report.write import write_report
-
-HAS_RUNNER = importlib.util.find_spec("ssrms_compare.experiment.runner") is not None
+from ssrms_compare.study import ComplexitySettings
 
 
-@pytest.mark.skipif(not HAS_RUNNER, reason="runner not merged yet")
+@pytest.mark.slow
 def test_reproduce_quick_end_to_end(tmp_path):
     report = reproduce(tmp_path / "out", quick=True)
     assert report == tmp_path / "out" / "report" / "report.md"
@@ -55,6 +54,7 @@ def test_reproduce_quick_end_to_end(tmp_path):
     assert timing["quick"] is True and set(timing["wall_time_s"]) >= {"complexity", "report"}
 
 
+@pytest.mark.slow
 def test_export_paper_figures_copies_and_indexes_what_the_report_made(tmp_path):
     run = write_tiny_run(tmp_path / "run", n_steps=20)
     report = write_report([run], tmp_path / "report")
@@ -76,25 +76,16 @@ def test_export_paper_figures_copies_and_indexes_what_the_report_made(tmp_path):
     assert "- `fig14ab_free_motion_configurations.png`" in text
 
 
+@pytest.mark.slow
 def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     """With a stand-in runner (tiny runs from the fixture): configs, layout, report, timing."""
-    import sys
-    import types
-
-    from ssrms_compare.report import reproduce as module
-    from ssrms_compare.study.complexity import ComplexitySettings
-
     calls = []
 
     def run_experiment(config, out_dir, methods=None, seed=None, jobs=1, progress=False):
         calls.append(config)
         return write_tiny_run(out_dir / "run-0", experiment=config.stem, n_steps=10)
 
-    monkeypatch.setitem(
-        sys.modules,
-        "ssrms_compare.experiment.runner",
-        types.SimpleNamespace(run_experiment=run_experiment),
-    )
+    monkeypatch.setattr(module, "run_experiment", run_experiment)
     cases = (module.ReproduceCase("free_motion", ""), module.ReproduceCase("dynamic_obstacles", ""))
     monkeypatch.setattr(module, "CASES", cases)
     tiny = ComplexitySettings(

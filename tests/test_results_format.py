@@ -1,7 +1,7 @@
-"""The column lists of ssrms_compare.rundir.results against docs/results_format.md, the contract.
+"""The column lists of ssrms_compare.rundir.format against docs/results_format.md, the contract.
 
 The runner and the test run directories (tests/rundir_fixture.py) both take their columns from
-ssrms_compare.rundir.results, so this is the check that those lists say what the document says.
+ssrms_compare.rundir.format, so this is the check that those lists say what the document says.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import re
 
 from conftest import REPO
 
-from ssrms_compare.rundir.results import (
+from ssrms_compare.rundir.format import (
     SOLVE_SUMMARY_COLUMNS,
     SUMMARY_COLUMNS,
     TRACE_COLUMNS,

@@ -38,7 +38,7 @@ from ssrms_compare.experiment.runner import plan_experiment, run_experiment
 from ssrms_compare.methods import base as method_module
 from ssrms_compare.model.collision import capsule_sphere_distance
 from ssrms_compare.model.dh import SSRMS_DH, dh_transform, ssrms_capsules
-from ssrms_compare.rundir.results import SUMMARY_COLUMNS, steps_columns
+from ssrms_compare.rundir.format import SUMMARY_COLUMNS, steps_columns
 
 REPO = Path(__file__).resolve().parents[1]
 EXPERIMENTS = REPO / "ssrms_compare" / "experiments"

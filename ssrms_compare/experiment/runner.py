@@ -73,17 +73,16 @@ from ssrms_compare.experiment.trajectories import (
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.poses import orientation_error, pose_from_paper, pose_to_paper
 from ssrms_compare.model.robot import Robot
-from ssrms_compare.rundir.results import (
+from ssrms_compare.rundir.atomic import write_csv, write_json
+from ssrms_compare.rundir.format import (
     FORMAT_VERSION,
     SOLVE_SUMMARY_COLUMNS,
     SUMMARY_COLUMNS,
     TRACE_COLUMNS,
     WAYPOINT_COLUMNS,
-    is_run_directory,
     steps_columns,
-    write_csv,
-    write_json,
 )
+from ssrms_compare.rundir.read import is_run_directory
 
 __all__ = [
     "ExperimentPlan",

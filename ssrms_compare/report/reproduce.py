@@ -14,34 +14,32 @@ exists (shorter trajectories, fewer random poses), the full config otherwise, an
 grid of :meth:`~ssrms_compare.study.complexity.ComplexitySettings.quick`.
 
 :func:`export_paper_figures` copies the figures that reproduce the paper's into ``paper_figs/``
-with an index; ``python -m ssrms_compare.report.reproduce --out runs/reproduce --paper-figs
-paper_figs`` regenerates the committed ones.
+with an index; ``ssrms-compare reproduce --out runs/reproduce --paper-figs paper_figs``
+(:data:`REGENERATE_COMMAND`) regenerates the committed ones. The command line is in
+:mod:`ssrms_compare.cli`.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
 import json
 import shutil
-import sys
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from ssrms_compare.errors import ConfigError, SsrmsCompareError
+from ssrms_compare.errors import ConfigError
 from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
+from ssrms_compare.experiment.runner import run_experiment
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
 
 __all__ = [
     "CASES",
     "PAPER_FIGS_FILES",
+    "REGENERATE_COMMAND",
     "ReproduceCase",
     "default_experiments_dir",
     "export_paper_figures",
-    "main",
     "reproduce",
 ]
 
@@ -166,7 +164,8 @@ PAPER_FIGS_FILES: dict[str, tuple[str, str, str]] = {
     "table2.tex": ("table2.tex", "Table 2", "the same as a LaTeX tabular"),
 }
 
-REGENERATE_COMMAND = "PYTHONPATH=$PWD python -m ssrms_compare.report.reproduce --out runs/reproduce --paper-figs paper_figs"
+#: The command that regenerates the committed ``paper_figs/`` (from the repository root).
+REGENERATE_COMMAND = "ssrms-compare reproduce --out runs/reproduce --paper-figs paper_figs"
 
 
 def default_experiments_dir() -> Path:
@@ -187,17 +186,6 @@ def _config_path(case: ReproduceCase, directory: Path, quick: bool) -> Path:
     return path
 
 
-def _runner():
-    try:
-        return importlib.import_module("ssrms_compare.experiment.runner")
-    except ModuleNotFoundError as exc:
-        if exc.name != "ssrms_compare.experiment.runner":
-            raise
-        raise SsrmsCompareError(
-            "reproduce needs ssrms_compare.experiment.runner, which is not installed in this checkout"
-        ) from None
-
-
 def reproduce(
     out_dir: str | Path,
     quick: bool = False,
@@ -211,7 +199,7 @@ def reproduce(
     Args:
         out_dir: Where to write (``runs/``, ``complexity/``, ``report/``).
         quick: The short versions (<= 60 s on a 2-core machine).
-        experiments_dir: The experiment configs; ``experiments/`` of the checkout by default.
+        experiments_dir: The experiment configs; those shipped with the package by default.
         progress: Print one line per stage (and let the runner show its progress bar).
         paper_figs_dir: When given, also export the paper's figures there
             (:func:`export_paper_figures`).
@@ -221,9 +209,7 @@ def reproduce(
 
     Raises:
         ConfigError: an experiment config is missing.
-        SsrmsCompareError: the runner is not installed.
     """
-    runner = _runner()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     directory = Path(experiments_dir) if experiments_dir is not None else default_experiments_dir()
@@ -234,9 +220,7 @@ def reproduce(
     for case, config in configs:
         start = time.perf_counter()
         say(f"reproduce: {case.name} ({config})", flush=True)
-        run_dirs.append(
-            Path(runner.run_experiment(config, out / "runs" / case.name, progress=progress))
-        )
+        run_dirs.append(Path(run_experiment(config, out / "runs" / case.name, progress=progress)))
         stages[case.name] = time.perf_counter() - start
     start = time.perf_counter()
     say("reproduce: complexity study", flush=True)
@@ -317,33 +301,3 @@ def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool =
     readme = dest / "README.md"
     readme.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return readme
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m ssrms_compare.report.reproduce [--out DIR] [--quick] [--paper-figs DIR]``."""
-    parser = argparse.ArgumentParser(
-        prog="python -m ssrms_compare.report.reproduce",
-        description="Run the paper's experiments and the complexity study, write the report.",
-    )
-    parser.add_argument("--out", default="runs/reproduce", help="output directory")
-    parser.add_argument("--quick", action="store_true", help="short versions (<= 60 s)")
-    parser.add_argument(
-        "--paper-figs",
-        default=None,
-        metavar="DIR",
-        help="also copy the paper's figures and an index into DIR",
-    )
-    args = parser.parse_args(argv)
-    try:
-        report = reproduce(
-            args.out, quick=args.quick, progress=True, paper_figs_dir=args.paper_figs
-        )
-    except SsrmsCompareError as exc:
-        print(f"reproduce: error: {exc}", file=sys.stderr)
-        return 2
-    print(report)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

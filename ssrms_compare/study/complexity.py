@@ -8,35 +8,27 @@ median over many tracking steps after untimed warm-up steps:
   ``N_H1 n_H + N_H2 n_H log(n_H) + N_Hd N_Hg n_AA``: a constant plus a term linear in
   iterations x particles.
 * **Degrees of freedom.** ``jpi``, ``qp`` and ``dls`` on synthetic serial chains of 7 to 50
-  revolute joints built in Pinocchio (:func:`synthetic_chain`). The paper claims o(n^3) for
-  IK-JPI (eq. 61) and o(n^2) for IK-CLO (eq. 60).
+  revolute joints built in Pinocchio (:func:`~ssrms_compare.study.chains.synthetic_chain`).
+  The paper claims o(n^3) for IK-JPI (eq. 61) and o(n^2) for IK-CLO (eq. 60).
 
-Beside the times the flop counts of eqs. (59)-(61) are evaluated, log-log slopes are fitted
-(:func:`fit_loglog`) and one sentence per method says whether the measurement agrees with the
-paper's claim (:func:`agreement_sentences`).
+Beside the times the flop counts of eqs. (59)-(61) are evaluated
+(:mod:`ssrms_compare.study.formulas`); reading the results back, the log-log fits and one
+sentence per method on whether the measurement agrees with the paper's claim are in
+:mod:`ssrms_compare.study.results`.
 
 Methods that are not registered (or cannot run on a chain) are skipped with a note recorded in
-the results, so the study picks up ``ik-han``, ``jpi`` and ``qp`` as soon as they exist.
+the results.
 
-Interpretations of the paper (also in ``docs/report.md``):
-
-* Eq. (59) leaves N_H1 (firing rules) and N_H2 (trigonometric evaluations) open and does not
-  say which logarithm; we evaluate it with N_H1 = N_H2 = 1 and the natural log. Only its growth
-  with N_Hd N_Hg matters, and with n_H = 3 fixed the other two terms are constants.
-* Eqs. (60)-(61) are evaluated with N_c = N_J = 1 (one optimisation / correction per step) and
-  m = 6. Over n = 7..50 the local log-log slope of eq. (61) is below its asymptotic 3, because
-  the 3 m n^2 term dominates n^3 until n > 18; agreement is judged against the formula's slope
-  over the same range of n, not against the asymptotic exponent alone.
-* The results directory of the study is not a run directory: its ``manifest.json`` has
-  ``"mode": "complexity"``, and ``swarm.csv`` / ``dof.csv`` hold one row per measured point.
+The results directory of the study is not a run directory: its ``manifest.json`` has
+``"mode": "complexity"``, and ``swarm.csv`` / ``dof.csv`` hold one row per measured point
+(columns :data:`SWARM_COLUMNS`, :data:`DOF_COLUMNS`).
 """
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -46,151 +38,24 @@ from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
 from ssrms_compare.experiment.machine import git_commit, machine_info, package_versions
 from ssrms_compare.model.paper import THETA_INI
 from ssrms_compare.model.robot import Robot
-from ssrms_compare.rundir.results import read_csv, write_csv, write_json
+from ssrms_compare.rundir.atomic import write_csv, write_json
+from ssrms_compare.study.chains import synthetic_chain
+from ssrms_compare.study.formulas import flops_eq59, flops_eq60, flops_eq61
 
 __all__ = [
-    "ComplexityResults",
+    "DOF_COLUMNS",
+    "SWARM_COLUMNS",
     "ComplexitySettings",
-    "LoglogFit",
-    "agreement_sentences",
-    "fit_loglog",
-    "flops_eq59",
-    "flops_eq60",
-    "flops_eq61",
-    "load_complexity",
-    "machine_info",
-    "package_versions",
+    "PointTiming",
     "run_complexity_study",
-    "synthetic_chain",
 ]
 
-#: Workspace dimension m of eq. (61).
-WORKSPACE_DIM = 6
-#: How far a measured slope may be from the formula's slope over the same range and still
-#: "agree" [-].
-SLOPE_TOLERANCE = 0.3
 #: The joint path of the swarm study (theta_ini of the paper: not singular).
 _SWARM_Q_CENTER = np.array(THETA_INI)
 _SWARM_Q_AMPLITUDE = np.array([0.05, -0.04, 0.05, 0.06, -0.04, 0.05, 0.03])
 _PERIOD_STEPS = 200
 
 
-# ---------------------------------------------------------------------- the paper's formulas
-def flops_eq59(
-    particles, iterations, n_h: int = 3, n_aa: int = 1, n_h1: float = 1.0, n_h2: float = 1.0
-):
-    """Eq. (59): ``N_H1 n_H + N_H2 n_H log(n_H) + N_Hd N_Hg n_AA`` [flop].
-
-    ``N_Hd`` is the iteration count and ``N_Hg`` the swarm size; N_H1 = N_H2 = 1 and the
-    natural log by default (the paper gives neither).
-    """
-    particles = np.asarray(particles, dtype=float)
-    iterations = np.asarray(iterations, dtype=float)
-    return n_h1 * n_h + n_h2 * n_h * math.log(n_h) + iterations * particles * n_aa
-
-
-def flops_eq60(n, n_c: float = 1.0):
-    """Eq. (60), IK-CLO: ``N_c (n + 2 n^2)`` [flop]."""
-    n = np.asarray(n, dtype=float)
-    return n_c * (n + 2.0 * n**2)
-
-
-def flops_eq61(n, m: int = WORKSPACE_DIM, n_j: float = 1.0):
-    """Eq. (61), IK-JPI: ``N_J (3 m n^2 + n^3 + 1.5 m^2 n - 0.5 m n)`` [flop]."""
-    n = np.asarray(n, dtype=float)
-    return n_j * (3.0 * m * n**2 + n**3 + 1.5 * m**2 * n - 0.5 * m * n)
-
-
-@dataclass(frozen=True)
-class LoglogFit:
-    """A least-squares line through (log x, log y).
-
-    Attributes:
-        slope: The exponent k of ``y ~ x^k`` [-].
-        intercept: ``log y`` at ``x = 1``.
-        slope_upper: The slope over the points with ``x >= median(x)`` (the asymptotic end).
-        n_points: Number of points of the fit.
-    """
-
-    slope: float
-    intercept: float
-    slope_upper: float
-    n_points: int
-
-
-def fit_loglog(x: Sequence[float], y: Sequence[float]) -> LoglogFit:
-    """Fit ``log y = slope log x + intercept``, over all points and over the upper half.
-
-    Raises:
-        InvalidInputError: fewer than two distinct positive x values.
-    """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
-    x, y = x[ok], y[ok]
-    if len(np.unique(x)) < 2:
-        raise InvalidInputError(f"a log-log fit needs two distinct x > 0, got {x.tolist()}")
-    slope, intercept = np.polyfit(np.log(x), np.log(y), 1)
-    upper = x >= np.median(x)
-    slope_upper = (
-        float(np.polyfit(np.log(x[upper]), np.log(y[upper]), 1)[0])
-        if len(np.unique(x[upper])) >= 2
-        else float(slope)
-    )
-    return LoglogFit(float(slope), float(intercept), slope_upper, len(x))
-
-
-# ---------------------------------------------------------------------- synthetic chains
-def synthetic_chain(n_joints: int, reach_m: float = 3.5) -> Robot:
-    """A serial chain of ``n_joints`` revolute joints, as a :class:`Robot`.
-
-    The axes cycle z, y, x (no two neighbours parallel), each link is ``reach_m / n_joints``
-    long along the local z axis with a small lateral offset, limits are +-270 deg and 1 rad/s,
-    and a ``tool`` frame sits one link beyond the last joint. The collision model is empty.
-
-    Raises:
-        InvalidInputError: ``n_joints < 2``.
-    """
-    if n_joints < 2:
-        raise InvalidInputError(f"a synthetic chain needs >= 2 joints, got {n_joints}")
-    model = pin.Model()
-    model.name = f"chain{n_joints}"
-    link_m = reach_m / n_joints
-    axes = (pin.JointModelRZ, pin.JointModelRY, pin.JointModelRX)
-    limit = math.radians(270.0)
-    parent, previous_frame = 0, 0
-    for i in range(n_joints):
-        offset = np.array([0.1 * link_m * (i % 2), 0.0, link_m if i else 0.1])
-        joint_id = model.addJoint(
-            parent,
-            axes[i % 3](),
-            pin.SE3(np.eye(3), offset),
-            f"joint{i + 1}",
-            np.array([100.0]),
-            np.array([1.0]),
-            np.array([-limit]),
-            np.array([limit]),
-        )
-        model.appendBodyToJoint(
-            joint_id, pin.Inertia.FromCylinder(1.0, 0.05, link_m), pin.SE3.Identity()
-        )
-        previous_frame = model.addBodyFrame(
-            f"link{i + 1}", joint_id, pin.SE3.Identity(), previous_frame
-        )
-        parent = joint_id
-    model.addFrame(
-        pin.Frame(
-            "tool",
-            parent,
-            previous_frame,
-            pin.SE3(np.eye(3), np.array([0.0, 0.0, link_m])),
-            pin.FrameType.OP_FRAME,
-        )
-    )
-    return Robot(model, pin.GeometryModel(), "tool", model.name)
-
-
-# ---------------------------------------------------------------------- the study
 @dataclass(frozen=True)
 class ComplexitySettings:
     """What the study measures.
@@ -297,7 +162,10 @@ def _time_once(
     for _ in range(settings.warmup_steps):
         method.step(targets(k), settings.dt_s)
         k += 1
-    times, iterations, found, errors = [], [], [], []
+    times: list[float] = []
+    iterations: list[int] = []
+    found: list[bool] = []
+    errors: list[float] = []
     budget = settings.timed_steps
     while len(times) < budget:
         target = targets(k)
@@ -453,8 +321,8 @@ def run_complexity_study(
             )
             say(f"{name} n={n}: {timing.step_time_median_s * 1e6:.1f} us")
 
-    _write_rows(out / "swarm.csv", _SWARM_COLUMNS, swarm_rows)
-    _write_rows(out / "dof.csv", _DOF_COLUMNS, dof_rows)
+    _write_rows(out / "swarm.csv", SWARM_COLUMNS, swarm_rows)
+    _write_rows(out / "dof.csv", DOF_COLUMNS, dof_rows)
     manifest = {
         "format": 1,
         "experiment": "complexity",
@@ -481,8 +349,8 @@ _TIMING_COLUMNS = (
     "found_rate",
     "pos_err_median_m",
 )
-_SWARM_COLUMNS = ("method", "particles", "iterations", "flops_eq59", *_TIMING_COLUMNS)
-_DOF_COLUMNS = ("method", "dof", "flops_eq60", "flops_eq61", *_TIMING_COLUMNS)
+SWARM_COLUMNS = ("method", "particles", "iterations", "flops_eq59", *_TIMING_COLUMNS)
+DOF_COLUMNS = ("method", "dof", "flops_eq60", "flops_eq61", *_TIMING_COLUMNS)
 
 
 def _unique(items: Sequence[str]) -> list[str]:
@@ -491,148 +359,3 @@ def _unique(items: Sequence[str]) -> list[str]:
 
 def _write_rows(path: Path, columns: Sequence[str], rows: Sequence[dict]) -> None:
     write_csv(path, columns, ([row[column] for column in columns] for row in rows))
-
-
-# ---------------------------------------------------------------------- reading back
-@dataclass(frozen=True)
-class ComplexityResults:
-    """A complexity results directory, read back.
-
-    Attributes:
-        path: The directory.
-        manifest: Its ``manifest.json``.
-        swarm: Rows of ``swarm.csv`` (numbers as floats, ``method`` as text).
-        dof: Rows of ``dof.csv``.
-    """
-
-    path: Path
-    manifest: dict
-    swarm: tuple[dict, ...] = field(default=())
-    dof: tuple[dict, ...] = field(default=())
-
-    @property
-    def notes(self) -> list[str]:
-        """The notes of the study (skipped methods)."""
-        return list(self.manifest.get("notes", []))
-
-    def dof_methods(self) -> list[str]:
-        """Methods of the DOF study, in measurement order."""
-        return _unique([r["method"] for r in self.dof])
-
-    def dof_series(self, method: str) -> tuple[np.ndarray, np.ndarray]:
-        """(n, median step time [s]) of one method."""
-        rows = [r for r in self.dof if r["method"] == method]
-        return (
-            np.array([r["dof"] for r in rows]),
-            np.array([r["step_time_median_s"] for r in rows]),
-        )
-
-    def swarm_fit(self) -> LoglogFit | None:
-        """Fit of IK-HAN's median step time against particles x iterations."""
-        if len(self.swarm) < 2:
-            return None
-        work = [r["particles"] * r["iterations"] for r in self.swarm]
-        try:
-            return fit_loglog(work, [r["step_time_median_s"] for r in self.swarm])
-        except InvalidInputError:
-            return None
-
-    def dof_fit(self, method: str) -> LoglogFit | None:
-        """Fit of one method's median step time against n."""
-        n, t = self.dof_series(method)
-        try:
-            return fit_loglog(n, t)
-        except InvalidInputError:
-            return None
-
-
-def load_complexity(path: str | Path) -> ComplexityResults:
-    """Read a directory written by :func:`run_complexity_study`.
-
-    Raises:
-        InvalidInputError: no ``manifest.json`` with ``"mode": "complexity"``.
-    """
-    path = Path(path)
-    manifest_path = path / "manifest.json"
-    try:
-        manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InvalidInputError(f"{manifest_path}: not a readable manifest ({exc})") from exc
-    if manifest.get("mode") != "complexity":
-        raise InvalidInputError(
-            f"{manifest_path}: mode is {manifest.get('mode')!r}, not 'complexity'"
-        )
-
-    def read(name: str) -> tuple[dict, ...]:
-        file = path / name
-        if not file.is_file():
-            return ()
-        return tuple(
-            {k: (v if k == "method" else (float(v) if v else math.nan)) for k, v in row.items()}
-            for row in read_csv(file)
-        )
-
-    return ComplexityResults(path, manifest, read("swarm.csv"), read("dof.csv"))
-
-
-# ---------------------------------------------------------------------- the verdicts
-def _verdict(measured: float, predicted: float) -> str:
-    if abs(measured - predicted) <= SLOPE_TOLERANCE:
-        return "agrees with"
-    return "grows more slowly than" if measured < predicted else "grows faster than"
-
-
-def agreement_sentences(results: ComplexityResults) -> dict[str, str]:
-    """One sentence per measured method on the paper's O() claim.
-
-    A measurement agrees when its log-log slope over the upper half of the measured range is
-    within :data:`SLOPE_TOLERANCE` of the slope of the paper's formula over the same points.
-    """
-    sentences: dict[str, str] = {}
-    fit = results.swarm_fit()
-    if fit is not None:
-        work = np.array([r["particles"] * r["iterations"] for r in results.swarm])
-        flops = np.array([r["flops_eq59"] for r in results.swarm])
-        predicted = fit_loglog(work, flops)
-        name = results.swarm[0]["method"]
-        verdict = _verdict(fit.slope_upper, predicted.slope_upper)
-        sentences[name] = (
-            f"{name}: eq. (59) grows as (particles x iterations)^{predicted.slope_upper:.2f} "
-            f"over the larger half of the grid; the measured step time grows as "
-            f"^{fit.slope_upper:.2f} there (^{fit.slope:.2f} over the whole grid "
-            f"{int(work.min())}..{int(work.max())}), so the measurement {verdict} the paper's "
-            f"claim that the optimisation work is linear in the swarm work "
-            f"(o(n_H) in Table 2: independent of the arm's DOF, which IK-HAN cannot vary)."
-        )
-    claims = {
-        "jpi": ("IK-JPI", "o(n^3)", "61", flops_eq61),
-        "ik-clo": ("IK-CLO", "o(n^2)", "60", flops_eq60),
-    }
-    for method in results.dof_methods():
-        fit = results.dof_fit(method)
-        if fit is None:
-            continue
-        n, _ = results.dof_series(method)
-        span = f"n = {int(n.min())}..{int(n.max())}"
-        measured = (
-            f"the measured step time grows as n^{fit.slope_upper:.2f} over the upper "
-            f"half of {span} (n^{fit.slope:.2f} over all of it)"
-        )
-        if method in claims:
-            label, claim, eq, formula = claims[method]
-            predicted = fit_loglog(n, formula(n))
-            verdict = _verdict(fit.slope_upper, predicted.slope_upper)
-            sentences[method] = (
-                f"{method}: the paper claims {claim} for {label} (eq. {eq}, whose slope is "
-                f"{predicted.slope_upper:.2f} over the same points); {measured}, so the "
-                f"measurement {verdict} the claim."
-            )
-        else:
-            p61 = fit_loglog(n, flops_eq61(n)).slope_upper
-            p60 = fit_loglog(n, flops_eq60(n)).slope_upper
-            sentences[method] = (
-                f"{method}: the paper makes no O() claim for it; {measured} "
-                f"(for reference, eq. (61) of IK-JPI has slope {p61:.2f} and eq. (60) of "
-                f"IK-CLO {p60:.2f} over the same points)."
-            )
-    return sentences

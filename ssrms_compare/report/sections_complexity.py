@@ -1,0 +1,161 @@
+"""The complexity section of the report: the study's tables, figures and verdicts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ssrms_compare.report import figures
+from ssrms_compare.report.document import (
+    Document,
+)
+from ssrms_compare.report.tables import (
+    Cell,
+    Table,
+    number_cell,
+)
+from ssrms_compare.study.formulas import fit_loglog, flops_eq60, flops_eq61
+from ssrms_compare.study.results import ComplexityResults, agreement_sentences
+
+
+def complexity_section(w: Document, results: ComplexityResults) -> None:
+    """The complexity study: swarm and DOF tables and figures, and the O() verdicts."""
+    settings = results.manifest.get("settings", {})
+    w.add(
+        "## Complexity study (paper Section V-C-2, measured)",
+        "",
+        f"Median of the method's own time per tracking step (`StepResult.solve_time_s`) over "
+        f"up to {settings.get('timed_steps', '?')} steps after "
+        f"{settings.get('warmup_steps', '?')} untimed warm-up steps per point. IK-HAN on the "
+        "SSRMS arm for every particles x iterations of the grid; the DOF methods on synthetic "
+        "serial chains of revolute joints (axes z, y, x in turn) tracking a 2 cm circle.",
+        "",
+    )
+    for note in results.notes:
+        w.add(f"- {note}")
+    if results.notes:
+        w.add("")
+    if results.swarm:
+        rows = tuple(
+            (
+                Cell(r["method"]),
+                number_cell(r["particles"], "int"),
+                number_cell(r["iterations"], "int"),
+                number_cell(r["particles"] * r["iterations"], "int"),
+                number_cell(r["flops_eq59"], "sig4"),
+                number_cell(1e6 * r["step_time_median_s"], "f1"),
+                number_cell(1e6 * r["step_time_p25_s"], "f1"),
+                number_cell(1e6 * r["step_time_p75_s"], "f1"),
+                number_cell(r["n_steps"], "int"),
+            )
+            for r in results.swarm
+        )
+        w.table(
+            Table(
+                "complexity_swarm",
+                "IK-HAN step time against swarm size and iterations",
+                (
+                    "method",
+                    "particles",
+                    "iterations",
+                    "particles x iterations",
+                    "eq. (59) [flop]",
+                    "median [us]",
+                    "p25 [us]",
+                    "p75 [us]",
+                    "timed steps",
+                ),
+                rows,
+                notes=(
+                    "Eq. (59) with N_H1 = N_H2 = 1, natural log, n_H = 3, "
+                    "n_AA = 1 (the paper leaves N_H1, N_H2 open).",
+                ),
+            )
+        )
+        fit = results.swarm_fit()
+        if fit is not None:
+            p = np.array([r["particles"] for r in results.swarm])
+            i = np.array([r["iterations"] for r in results.swarm])
+            t_us = 1e6 * np.array([r["step_time_median_s"] for r in results.swarm])
+            fig = figures.swarm_scaling_figure(
+                p,
+                i,
+                t_us,
+                slope=fit.slope,
+                intercept=fit.intercept + math.log(1e6),
+                flops_eq59=np.array([r["flops_eq59"] for r in results.swarm]),
+                method=results.swarm[0]["method"],
+            )
+            w.figure(
+                fig,
+                "complexity_swarm",
+                "IK-HAN median step time against particles x iterations (log-log, fitted "
+                f"slope {fit.slope:.2f}; eq. (59) dashed, scaled) and over the grid.",
+            )
+    else:
+        w.skip("IK-HAN swarm-size study", "IK-HAN did not run (see the notes above)")
+    methods = results.dof_methods()
+    if methods:
+        dofs = sorted({int(r["dof"]) for r in results.dof})
+        by = {(r["method"], int(r["dof"])): r for r in results.dof}
+        header = ("n", "eq. (60) [flop]", "eq. (61) [flop]", *(f"{m} median [us]" for m in methods))
+        dof_rows = tuple(
+            (
+                number_cell(n, "int"),
+                number_cell(float(flops_eq60(n)), "sig4"),
+                number_cell(float(flops_eq61(n)), "sig4"),
+                *(
+                    number_cell(1e6 * by[(m, n)]["step_time_median_s"], "f1")
+                    if (m, n) in by
+                    else Cell("")
+                    for m in methods
+                ),
+            )
+            for n in dofs
+        )
+        w.table(
+            Table(
+                "complexity_dof",
+                "step time against degrees of freedom, beside the flop counts of eqs. (60)-(61)",
+                header,
+                dof_rows,
+                notes=("Eqs. (60)-(61) with N_c = N_J = 1 and m = 6.",),
+            )
+        )
+        fits = {m: results.dof_fit(m) for m in methods}
+        dof = {m: results.dof_series(m)[0] for m in methods}
+        dof_t_us = {m: 1e6 * results.dof_series(m)[1] for m in methods}
+        n_range = np.array(dofs, dtype=float)
+        fig = figures.dof_scaling_figure(
+            dof,
+            dof_t_us,
+            {m: (f.slope, f.intercept + math.log(1e6)) for m, f in fits.items() if f},
+            flop_counts={
+                "eq. (61), IK-JPI [flop]": (n_range, flops_eq61(n_range)),
+                "eq. (60), IK-CLO [flop]": (n_range, flops_eq60(n_range)),
+            },
+        )
+        slopes = ", ".join(f"{m} {f.slope:.2f}" for m, f in fits.items() if f)
+        w.figure(
+            fig,
+            "complexity_dof",
+            f"Median step time against DOF on synthetic chains (log-log; fitted slopes "
+            f"{slopes}) with the flop counts of eqs. (60)-(61) on the right axis "
+            f"(slopes {fit_loglog(n_range, flops_eq60(n_range)).slope:.2f} and "
+            f"{fit_loglog(n_range, flops_eq61(n_range)).slope:.2f} over this range).",
+        )
+    else:
+        w.skip("DOF study", "none of its methods ran (see the notes above)")
+    sentences = agreement_sentences(results)
+    if sentences:
+        w.add("### Does the measurement agree with the paper's O() claims?", "")
+        for sentence in sentences.values():
+            w.add(f"- {sentence}")
+        w.add(
+            "",
+            "A measurement agrees when its log-log slope over the upper half of the "
+            "measured range is within 0.3 of the slope of the paper's formula over the same "
+            "points.",
+            "",
+        )

@@ -1,0 +1,169 @@
+"""The complexity study's results directory, read back, and the verdicts on the paper's claims.
+
+:func:`load_complexity` reads what :func:`~ssrms_compare.study.complexity.run_complexity_study`
+wrote, with the run-directory file readers (:mod:`ssrms_compare.rundir.read`).
+:func:`agreement_sentences` says, per method, whether the measured log-log slope agrees with
+the paper's O() claim: a measurement agrees when its slope over the upper half of the measured
+range is within :data:`SLOPE_TOLERANCE` of the slope of the paper's formula over the same
+points.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ssrms_compare.errors import InvalidInputError
+from ssrms_compare.rundir.read import read_csv, read_json
+from ssrms_compare.study.formulas import LoglogFit, fit_loglog, flops_eq60, flops_eq61
+
+__all__ = ["SLOPE_TOLERANCE", "ComplexityResults", "agreement_sentences", "load_complexity"]
+
+#: How far a measured slope may be from the formula's slope over the same range and still
+#: "agree" [-].
+SLOPE_TOLERANCE = 0.3
+
+
+@dataclass(frozen=True)
+class ComplexityResults:
+    """A complexity results directory, read back.
+
+    Attributes:
+        path: The directory.
+        manifest: Its ``manifest.json``.
+        swarm: Rows of ``swarm.csv`` (numbers as floats, ``method`` as text).
+        dof: Rows of ``dof.csv``.
+    """
+
+    path: Path
+    manifest: dict
+    swarm: tuple[dict, ...] = field(default=())
+    dof: tuple[dict, ...] = field(default=())
+
+    @property
+    def notes(self) -> list[str]:
+        """The notes of the study (skipped methods)."""
+        return list(self.manifest.get("notes", []))
+
+    def dof_methods(self) -> list[str]:
+        """Methods of the DOF study, in measurement order."""
+        return list(dict.fromkeys(r["method"] for r in self.dof))
+
+    def dof_series(self, method: str) -> tuple[np.ndarray, np.ndarray]:
+        """(n, median step time [s]) of one method."""
+        rows = [r for r in self.dof if r["method"] == method]
+        return (
+            np.array([r["dof"] for r in rows]),
+            np.array([r["step_time_median_s"] for r in rows]),
+        )
+
+    def swarm_fit(self) -> LoglogFit | None:
+        """Fit of IK-HAN's median step time against particles x iterations."""
+        if len(self.swarm) < 2:
+            return None
+        work = [r["particles"] * r["iterations"] for r in self.swarm]
+        try:
+            return fit_loglog(work, [r["step_time_median_s"] for r in self.swarm])
+        except InvalidInputError:
+            return None
+
+    def dof_fit(self, method: str) -> LoglogFit | None:
+        """Fit of one method's median step time against n."""
+        n, t = self.dof_series(method)
+        try:
+            return fit_loglog(n, t)
+        except InvalidInputError:
+            return None
+
+
+def load_complexity(path: str | Path) -> ComplexityResults:
+    """Read a directory written by :func:`~ssrms_compare.study.complexity.run_complexity_study`.
+
+    Raises:
+        InvalidInputError: no readable ``manifest.json`` with ``"mode": "complexity"``.
+    """
+    path = Path(path)
+    manifest_path = path / "manifest.json"
+    manifest = read_json(manifest_path)
+    if manifest.get("mode") != "complexity":
+        raise InvalidInputError(
+            f"{manifest_path}: mode is {manifest.get('mode')!r}, not 'complexity'"
+        )
+
+    def read(name: str) -> tuple[dict, ...]:
+        file = path / name
+        if not file.is_file():
+            return ()
+        return tuple(
+            {k: (v if k == "method" else (float(v) if v else math.nan)) for k, v in row.items()}
+            for row in read_csv(file)
+        )
+
+    return ComplexityResults(path, manifest, read("swarm.csv"), read("dof.csv"))
+
+
+# ---------------------------------------------------------------------- the verdicts
+def _verdict(measured: float, predicted: float) -> str:
+    if abs(measured - predicted) <= SLOPE_TOLERANCE:
+        return "agrees with"
+    return "grows more slowly than" if measured < predicted else "grows faster than"
+
+
+def agreement_sentences(results: ComplexityResults) -> dict[str, str]:
+    """One sentence per measured method on the paper's O() claim.
+
+    A measurement agrees when its log-log slope over the upper half of the measured range is
+    within :data:`SLOPE_TOLERANCE` of the slope of the paper's formula over the same points.
+    """
+    sentences: dict[str, str] = {}
+    fit = results.swarm_fit()
+    if fit is not None:
+        work = np.array([r["particles"] * r["iterations"] for r in results.swarm])
+        flops = np.array([r["flops_eq59"] for r in results.swarm])
+        predicted = fit_loglog(work, flops)
+        name = results.swarm[0]["method"]
+        verdict = _verdict(fit.slope_upper, predicted.slope_upper)
+        sentences[name] = (
+            f"{name}: eq. (59) grows as (particles x iterations)^{predicted.slope_upper:.2f} "
+            f"over the larger half of the grid; the measured step time grows as "
+            f"^{fit.slope_upper:.2f} there (^{fit.slope:.2f} over the whole grid "
+            f"{int(work.min())}..{int(work.max())}), so the measurement {verdict} the paper's "
+            f"claim that the optimisation work is linear in the swarm work "
+            f"(o(n_H) in Table 2: independent of the arm's DOF, which IK-HAN cannot vary)."
+        )
+    claims: dict[str, tuple[str, str, str, Callable[..., np.ndarray]]] = {
+        "jpi": ("IK-JPI", "o(n^3)", "61", flops_eq61),
+        "ik-clo": ("IK-CLO", "o(n^2)", "60", flops_eq60),
+    }
+    for method in results.dof_methods():
+        fit = results.dof_fit(method)
+        if fit is None:
+            continue
+        n, _ = results.dof_series(method)
+        span = f"n = {int(n.min())}..{int(n.max())}"
+        measured = (
+            f"the measured step time grows as n^{fit.slope_upper:.2f} over the upper "
+            f"half of {span} (n^{fit.slope:.2f} over all of it)"
+        )
+        if method in claims:
+            label, claim, eq, formula = claims[method]
+            predicted = fit_loglog(n, formula(n))
+            verdict = _verdict(fit.slope_upper, predicted.slope_upper)
+            sentences[method] = (
+                f"{method}: the paper claims {claim} for {label} (eq. {eq}, whose slope is "
+                f"{predicted.slope_upper:.2f} over the same points); {measured}, so the "
+                f"measurement {verdict} the claim."
+            )
+        else:
+            p61 = fit_loglog(n, flops_eq61(n)).slope_upper
+            p60 = fit_loglog(n, flops_eq60(n)).slope_upper
+            sentences[method] = (
+                f"{method}: the paper makes no O() claim for it; {measured} "
+                f"(for reference, eq. (61) of IK-JPI has slope {p61:.2f} and eq. (60) of "
+                f"IK-CLO {p60:.2f} over the same points)."
+            )
+    return sentences
