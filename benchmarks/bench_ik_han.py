@@ -37,11 +37,13 @@ import pinocchio as pin
 from ssrms_compare import SphereObstacle, load_ssrms, make_method, pose_from_paper
 from ssrms_compare.experiment.machine import machine_line
 from ssrms_compare.experiment.trajectories import interpolate_pose
-from ssrms_compare.methods.ik_han import nearest_configuration, solve_batch
+from ssrms_compare.methods.ik_han import solve_batch
+from ssrms_compare.model.analytic import nearest_configuration
+from ssrms_compare.model.paper import THETA_INI as PAPER_THETA_INI
+from ssrms_compare.model.paper import X_INI
 
-X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]
 X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
-THETA_INI = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
+THETA_INI = np.array(PAPER_THETA_INI)
 DT_S = 0.1
 OBSTACLES = (
     SphereObstacle((-0.541, 0.688, -1.360), 0.1, "s1"),

@@ -13,7 +13,9 @@ import pinocchio as pin
 import pytest
 
 from ssrms_compare import InvalidInputError
-from ssrms_compare.ik_han import closed_form as geo
+from ssrms_compare.ik_han import closed_form as cf
+from ssrms_compare.ik_han import forward, limits
+from ssrms_compare.ik_han import geometry as geo
 from ssrms_compare.model.dh import SSRMS_PARAMS_M
 
 TWO_PI = 2.0 * math.pi
@@ -30,15 +32,15 @@ def all_branches(
     """The 8 branches through the compiled functions, the constants built once (fast loop)."""
     H = np.ascontiguousarray(target.homogeneous)
     frames, origins, plane = np.empty((8, 3, 3)), np.empty((8, 3)), np.empty(17)
-    geo.prepare_frames(H, constants.c, frames, origins)
+    cf.prepare_frames(H, constants.c, frames, origins)
     out = []
     for branch in range(8):
-        status = int(geo.branch_frames(e_o, branch, H, constants.c, frames, origins, plane))
+        status = int(cf.branch_frames(e_o, branch, H, constants.c, frames, origins, plane))
         if status:
             out.append((None, status))
             continue
         q = np.empty(7)
-        geo.joint_angles(frames, constants.fixed, q)
+        cf.joint_angles(frames, constants.fixed, q)
         out.append((q, status))
     return out
 
@@ -86,7 +88,7 @@ def test_every_feasible_branch_and_azimuth_is_exact(ssrms, constants):
             e_o = circle.orientation(azimuth)
             for q, status in all_branches(constants, target, e_o):
                 if q is None:
-                    assert status in geo.STATUS_TEXT
+                    assert status in cf.STATUS_TEXT
                     continue
                 feasible += 1
                 position, rotation = pose_error(ssrms, q, target)
@@ -122,7 +124,7 @@ def test_forward_frames_equal_pinocchio(ssrms, constants):
     frames, origins = np.empty((8, 3, 3)), np.empty((8, 3))
     for _ in range(100):
         q = ssrms.random_q(rng)
-        geo.forward_frames(q, constants.fixed, constants.offsets, frames, origins)
+        forward.forward_frames(q, constants.fixed, constants.offsets, frames, origins)
         for i, pose in enumerate(ssrms.joint_frames(q)[:7], start=1):
             np.testing.assert_allclose(frames[i], pose.rotation, atol=1e-14)
             np.testing.assert_allclose(origins[i], pose.translation, atol=1e-14)
@@ -131,9 +133,9 @@ def test_forward_frames_equal_pinocchio(ssrms, constants):
 @pytest.mark.parametrize(
     ("joint", "value", "status"),
     [
-        (1, 0.0, geo.STATUS_SHOULDER_SINGULAR),  # q2 = 0: e_o = e_b
-        (1, math.pi, geo.STATUS_SHOULDER_SINGULAR),  # q2 = pi: e_o = -e_b
-        (5, 0.0, geo.STATUS_WRIST_SINGULAR),  # q6 = 0: e_o = e_e
+        (1, 0.0, cf.STATUS_SHOULDER_SINGULAR),  # q2 = 0: e_o = e_b
+        (1, math.pi, cf.STATUS_SHOULDER_SINGULAR),  # q2 = pi: e_o = -e_b
+        (5, 0.0, cf.STATUS_WRIST_SINGULAR),  # q6 = 0: e_o = e_e
     ],
 )
 def test_singular_orientation_is_a_status_and_its_neighbours_are_exact(
@@ -145,7 +147,7 @@ def test_singular_orientation_is_a_status_and_its_neighbours_are_exact(
     target = ssrms.fk(q)
     e_o = ssrms.elbow_orientation(q)
     e_b = np.array([0.0, 1.0, 0.0])
-    axis = e_b if status == geo.STATUS_SHOULDER_SINGULAR else target.rotation[:, 2]
+    axis = e_b if status == cf.STATUS_SHOULDER_SINGULAR else target.rotation[:, 2]
     assert abs(abs(e_o @ axis) - 1.0) < 1e-12
     for solution, got in geo.solve_all_branches(ssrms, target, e_o):
         assert solution is None
@@ -157,7 +159,7 @@ def test_singular_orientation_is_a_status_and_its_neighbours_are_exact(
     for offset in (1e-3, 1e-6, -1e-7):
         for q_sol, got in all_branches(constants, target, circle.orientation(phi + offset)):
             if q_sol is None:
-                assert got in (geo.STATUS_OUT_OF_REACH, geo.STATUS_FOLDED)
+                assert got in (cf.STATUS_OUT_OF_REACH, cf.STATUS_FOLDED)
                 continue
             assert np.all(np.isfinite(q_sol))
             position, rotation = pose_error(ssrms, q_sol, target)
@@ -179,7 +181,7 @@ def test_no_circle_and_open_triangle_are_reported_not_nan(ssrms, constants):
     for phi in np.linspace(0, TWO_PI, 36, endpoint=False):
         for q, status in all_branches(constants, far, circle.orientation(phi)):
             assert q is None
-            assert status in (geo.STATUS_OUT_OF_REACH, geo.STATUS_SHOULDER_SINGULAR)
+            assert status in (cf.STATUS_OUT_OF_REACH, cf.STATUS_SHOULDER_SINGULAR)
 
 
 def test_branch_signs_and_bad_branch(ssrms):
@@ -195,8 +197,8 @@ def test_branch_signs_and_bad_branch(ssrms):
 def test_representation_rules():
     lower, upper = -1.5 * math.pi, 1.5 * math.pi
     # relaxed: the representation within limits nearest the reference
-    assert geo.representation(3.0, -3.0, lower, upper, False) == pytest.approx(3.0 - TWO_PI)
+    assert limits.representation(3.0, -3.0, lower, upper, False) == pytest.approx(3.0 - TWO_PI)
     # continuous: within pi of the reference, else not allowed (nan)
-    assert geo.representation(3.0, -3.0, lower, upper, True) == pytest.approx(3.0 - TWO_PI)
-    assert math.isnan(geo.representation(1.4, -4.6, lower, upper, True))  # -4.88 < lower
-    assert geo.representation(1.4, -4.6, lower, upper, False) == pytest.approx(1.4)
+    assert limits.representation(3.0, -3.0, lower, upper, True) == pytest.approx(3.0 - TWO_PI)
+    assert math.isnan(limits.representation(1.4, -4.6, lower, upper, True))  # -4.88 < lower
+    assert limits.representation(1.4, -4.6, lower, upper, False) == pytest.approx(1.4)

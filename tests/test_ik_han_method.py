@@ -8,6 +8,7 @@ tests).
 
 from __future__ import annotations
 
+import ast
 import json
 import math
 import os
@@ -28,14 +29,11 @@ from ssrms_compare import (
     make_method,
     pose_from_paper,
 )
-from ssrms_compare.ik_han import closed_form as geo
-from ssrms_compare.ik_han import solver as solver
-from ssrms_compare.ik_han._jit import source_digest
-from ssrms_compare.methods.ik_han import (
-    nearest_configuration,
-    solve_batch,
-    unreachable_reason,
-)
+from ssrms_compare.ik_han import geometry as geo
+from ssrms_compare.ik_han import layout, limits, solver
+from ssrms_compare.ik_han._jit import COMPILED_MODULES, source_digest
+from ssrms_compare.methods.ik_han import solve_batch
+from ssrms_compare.model.analytic import nearest_configuration, unreachable_reason
 from ssrms_compare.model.robot import Robot, SsrmsGeometry
 
 REPO = Path(__file__).resolve().parents[1]
@@ -81,7 +79,7 @@ def feasible_continuations(robot, target, q_prev, branch, points=3600, continuou
         if q is None:
             continue
         values = [
-            geo.representation(q[i], q_prev[i], lower[i], upper[i], continuous) for i in range(7)
+            limits.representation(q[i], q_prev[i], lower[i], upper[i], continuous) for i in range(7)
         ]
         if not any(math.isnan(v) for v in values):
             found.append(phi)
@@ -121,7 +119,7 @@ def test_nearest_configuration_is_exact_within_limits_and_nearest(ssrms, paper_s
         for q, _ in geo.solve_all_branches(ssrms, x_ini, circle.orientation(phi)):
             if q is None:
                 continue
-            q = np.array([geo.representation(q[i], THETA_INI[i], lower[i], upper[i], False)
+            q = np.array([limits.representation(q[i], THETA_INI[i], lower[i], upper[i], False)
                           for i in range(7)])  # fmt: skip
             assert np.linalg.norm(q - THETA_INI) >= best - 1e-9
 
@@ -340,6 +338,7 @@ def _run_script(tmp_path, disable_jit: bool) -> list:
     return json.loads(done.stdout)
 
 
+@pytest.mark.slow
 def test_compiled_and_pure_python_give_the_same_bits(tmp_path):
     """The whole search run by numba and run as plain Python (NUMBA_DISABLE_JIT): identical."""
     assert _run_script(tmp_path, False) == _run_script(tmp_path, True)
@@ -351,8 +350,8 @@ def test_kernel_py_func_equals_compiled(ssrms):
     H = np.ascontiguousarray(ssrms.fk(q0 + 0.05).homogeneous)
     outputs = []
     for function in (solver.solve_pose, solver.solve_pose.py_func):
-        out_q, info, history = np.empty(7), np.empty(solver.INFO_COUNT), np.empty(16)
-        function(H, q0, solver.MODE_PSO, True, *method._static, method._solve_rand, out_q, info,
+        out_q, info, history = np.empty(7), np.empty(layout.INFO_COUNT), np.empty(16)
+        function(H, q0, layout.MODE_PSO, True, *method._static, method._solve_rand, out_q, info,
                  history)  # fmt: skip
         outputs.append((out_q, info, history))
     for a, b in zip(*outputs, strict=True):
@@ -360,6 +359,21 @@ def test_kernel_py_func_equals_compiled(ssrms):
 
 
 def test_cache_key_covers_every_compiled_module():
+    """Every module with a compiled function, and every ik_han module one imports, is keyed."""
+    package = REPO / "ssrms_compare" / "ik_han"
+    compiled = {path.name for path in package.glob("*.py") if "\n@jit" in path.read_text()}
+    needed = set(compiled)
+    for name in compiled:
+        for node in ast.walk(ast.parse((package / name).read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module == "ssrms_compare.ik_han":
+                needed |= {f"{alias.name}.py" for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith(
+                "ssrms_compare.ik_han."
+            ):
+                needed.add(node.module.rsplit(".", 1)[1] + ".py")
+    assert {"closed_form.py", "fitness.py", "layout.py", "search.py", "solver.py"} <= needed
+    assert needed <= set(COMPILED_MODULES)
+    assert all((package / name).is_file() for name in COMPILED_MODULES)
     stamp = solver.solve_pose._cache._cache_file._source_stamp
     assert stamp[1] == source_digest()
 

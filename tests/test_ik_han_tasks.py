@@ -10,7 +10,9 @@ import pytest
 from scipy.optimize import lsq_linear
 
 from ssrms_compare import ClearanceQuery, SphereObstacle, make_method
-from ssrms_compare.ik_han import closed_form as geo
+from ssrms_compare.ik_han import closed_form as cf
+from ssrms_compare.ik_han import forward
+from ssrms_compare.ik_han import geometry as geo
 from ssrms_compare.ik_han import tasks as tasks
 from ssrms_compare.model.dh import BOOM_RADIUS_M, SSRMS_PARAMS_M
 
@@ -21,7 +23,7 @@ XI = 0.05
 def frames_of(ssrms, q):
     constants = geo.kinematic_constants(ssrms)
     frames, origins = np.empty((8, 3, 3)), np.empty((8, 3))
-    geo.forward_frames(q, constants.fixed, constants.offsets, frames, origins)
+    forward.forward_frames(q, constants.fixed, constants.offsets, frames, origins)
     return frames, origins
 
 
@@ -104,10 +106,10 @@ def test_paper_model_is_the_distance_to_the_arm_plane_box(ssrms):
         target = ssrms.fk(q)
         frames, origins, plane = np.empty((8, 3, 3)), np.empty((8, 3)), np.empty(17)
         H = np.ascontiguousarray(target.homogeneous)
-        geo.prepare_frames(H, constants.c, frames, origins)
+        cf.prepare_frames(H, constants.c, frames, origins)
         e_o = ssrms.elbow_orientation(q)
         branch = geo.branch_of(ssrms, q)
-        assert geo.branch_frames(e_o, branch, H, constants.c, frames, origins, plane) == 0
+        assert cf.branch_frames(e_o, branch, H, constants.c, frames, origins, plane) == 0
         # the triangle O3 - O4' - O5' from Pinocchio's frames, independently
         poses = ssrms.joint_frames(q)
         o3 = poses[2].translation

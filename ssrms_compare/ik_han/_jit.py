@@ -2,10 +2,12 @@
 
 Numba keys a function's on-disk cache on the modification time and size of the one file that
 defines the function; a change in a *called* function of another file is not seen (a documented
-limitation of numba's caching), so an edited ``eo_geometry.py`` would leave the cached IK-HAN
-kernel of ``ik_han_solver.py`` running the old geometry. :func:`jit` appends a digest of the
-sources of every compiled module of the package (:data:`COMPILED_MODULES`) to that key: a change
-in any of them recompiles every function, a cache built from the same sources is reused.
+limitation of numba's caching), so an edited ``closed_form.py`` would leave the cached IK-HAN
+kernel of ``solver.py`` running the old geometry; the same holds for the array layouts of
+``layout.py``, which numba freezes into the compiled code as constants. :func:`jit` appends a
+digest of the sources of every compiled module of the package (:data:`COMPILED_MODULES`) to
+that key: a change in any of them recompiles every function, a cache built from the same
+sources is reused.
 
 No ``fastmath``: the compiled code does the same IEEE operations as the Python source, so the
 results do not depend on whether a function runs compiled or as ``.py_func`` (tests check it).
@@ -23,12 +25,18 @@ import numba
 
 __all__ = ["COMPILED_MODULES", "jit", "source_digest"]
 
-#: The modules of the package whose functions are compiled together (file names).
+#: The modules of :mod:`ssrms_compare.ik_han` the compiled code is built from (file names): every
+#: module with a compiled function and every module whose constants compiled code reads.
 COMPILED_MODULES: tuple[str, ...] = (
     "_jit.py",
+    "layout.py",
     "closed_form.py",
+    "forward.py",
+    "limits.py",
     "tasks.py",
     "pso.py",
+    "fitness.py",
+    "search.py",
     "solver.py",
 )
 
@@ -64,9 +72,8 @@ def jit(
     """
     if function is None:
         return lambda f: jit(f, inline=inline, allocates=allocates)
-    dispatcher = numba.njit(cache=True, inline="always" if inline else "never", _nrt=allocates)(
-        function
-    )
+    njit: Any = numba.njit  # ``_nrt`` is a private keyword its type stubs do not list
+    dispatcher = njit(cache=True, inline="always" if inline else "never", _nrt=allocates)(function)
     cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
     if cache_file is not None and hasattr(cache_file, "_source_stamp"):
         cache_file._source_stamp = (cache_file._source_stamp, source_digest())

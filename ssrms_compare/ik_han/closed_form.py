@@ -40,23 +40,20 @@ from ``e_o x e_b = (-e_oz, 0, e_ox)`` and z6 in the target frame (where e_e = (0
 are perpendicular to their two axes to rounding even close to the singularity; the solution
 stays exact to rounding for every feasible e_o.
 
-The functions decorated with :func:`~ssrms_compare.ik_han._jit.jit` are compiled (numba) and work on
-preallocated arrays; the plain-Python functions at the end wrap them for a :class:`Robot`.
+The functions are compiled (numba, :func:`~ssrms_compare.ik_han._jit.jit`) and work on
+preallocated arrays. Their Python API for a :class:`~ssrms_compare.model.robot.Robot` is
+:mod:`ssrms_compare.ik_han.geometry`; the forward direction (the frames and the branch of a
+configuration) is :mod:`ssrms_compare.ik_han.forward`, the joint-limit rule (which turn
+``angle + 2 pi k`` a joint takes) :mod:`ssrms_compare.ik_han.limits`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
-from ssrms_compare.errors import InvalidInputError, ModelError
 from ssrms_compare.ik_han._jit import jit
-from ssrms_compare.model.dh import SSRMS_DH
-from ssrms_compare.model.poses import check_pose
-from ssrms_compare.model.robot import Robot
 
 __all__ = [
     "BRANCH_COUNT",
@@ -67,15 +64,17 @@ __all__ = [
     "STATUS_SHOULDER_SINGULAR",
     "STATUS_TEXT",
     "STATUS_WRIST_SINGULAR",
-    "ElbowCircle",
-    "KinematicConstants",
-    "branch_of",
-    "branch_signs",
-    "elbow_circle",
-    "kinematic_constants",
+    "azimuth_on_circle",
+    "branch_frames",
+    "branch_points",
+    "branch_reach",
+    "circle_basis",
+    "joint_angle",
+    "joint_angles",
+    "orientation_on_circle",
+    "paper_basis",
     "prepare_frames",
-    "solve_all_branches",
-    "solve_branch",
+    "target_circle",
 ]
 
 #: Number of closed-form branches per elbow orientation (shoulder x elbow x wrist sign).
@@ -107,18 +106,6 @@ _W_HAT, _M_HAT, _W_NORM, _HEIGHT = 0, 3, 6, 7
 
 
 # ----------------------------------------------------------------------------- compiled
-@jit
-def cross_into(a, b, out):
-    """out = a x b (3-vectors)."""
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-
-
-@jit
-def dot3(a, b):
-    """a . b (3-vectors)."""
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 @jit
@@ -432,297 +419,10 @@ def joint_angles(frames, fixed, q):
     """All 7 joint angles in (-pi, pi] (:func:`joint_angle`).
 
     Args:
-        frames: (8, 3, 3) frames 0..7 (from :func:`branch_frames` or :func:`forward_frames`).
+        frames: (8, 3, 3) frames 0..7 (from :func:`branch_frames` or
+            :func:`~ssrms_compare.ik_han.forward.forward_frames`).
         fixed: (7, 3, 3) fixed rotations ``RotX(alpha_{i-1}) RotZ(theta_i^home)`` of the joints.
         q: Output, 7 angles [rad].
     """
     for i in range(7):
         q[i] = joint_angle(frames, fixed, i)
-
-
-@jit(allocates=True)
-def forward_frames(q, fixed, offsets, frames, origins):
-    """Forward kinematics of the D-H chain (eq. 14): frames 0..7 and origins O0..O7.
-
-    Args:
-        q: Joint angles [rad].
-        fixed: (7, 3, 3) ``RotX(alpha_{i-1}) RotZ(theta_i^home)``.
-        offsets: (7, 3) origin of frame i in frame i-1 [m].
-        frames, origins: Outputs as in :func:`branch_frames`.
-    """
-    for r in range(3):
-        origins[0, r] = 0.0
-        for k in range(3):
-            frames[0, r, k] = 1.0 if r == k else 0.0
-    rot = np.empty((3, 3))
-    for i in range(7):
-        cq = math.cos(q[i])
-        sq = math.sin(q[i])
-        for r in range(3):
-            for k in range(3):
-                rot[r, k] = (
-                    frames[i, r, 0] * fixed[i, 0, k]
-                    + frames[i, r, 1] * fixed[i, 1, k]
-                    + frames[i, r, 2] * fixed[i, 2, k]
-                )
-            origins[i + 1, r] = origins[i, r] + (
-                frames[i, r, 0] * offsets[i, 0]
-                + frames[i, r, 1] * offsets[i, 1]
-                + frames[i, r, 2] * offsets[i, 2]
-            )
-            frames[i + 1, r, 0] = rot[r, 0] * cq + rot[r, 1] * sq
-            frames[i + 1, r, 1] = -rot[r, 0] * sq + rot[r, 1] * cq
-            frames[i + 1, r, 2] = rot[r, 2]
-
-
-@jit(allocates=True)
-def branch_of_frames(frames, origins, c):
-    """The branch (0..7) of a configuration given by its frames (see :func:`branch_frames`).
-
-    A sign that is undefined (singular configuration) counts as +1.
-    """
-    e_o = frames[4, :, 2]
-    z2 = frames[2, :, 2]
-    z6 = frames[6, :, 2]
-    e_e = frames[7, :, 2]
-    # shoulder: z2 . (e_o x e_b), e_o x e_b = (-e_oz, 0, e_ox)
-    shoulder = -z2[0] * e_o[2] + z2[2] * e_o[0]
-    cross = np.empty(3)
-    cross_into(e_o, e_e, cross)
-    wrist = dot3(z6, cross)
-    w = np.empty(3)
-    for k in range(3):
-        w[k] = origins[5, k] - origins[3, k] - (c[4] + c[6]) * e_o[k]
-    n = np.empty(3)
-    cross_into(e_o, w, n)
-    elbow = frames[3, 0, 0] * n[0] + frames[3, 1, 0] * n[1] + frames[3, 2, 0] * n[2]
-    branch = 0
-    if shoulder < 0.0:
-        branch += 1
-    if elbow < 0.0:
-        branch += 2
-    if wrist < 0.0:
-        branch += 4
-    return branch
-
-
-@jit
-def representation(angle, reference, lower, upper, continuous):
-    """The value ``angle + 2 pi k`` a joint takes, or nan when none is allowed [rad].
-
-    Args:
-        angle: The angle (any value) [rad].
-        reference: The previous (or seed) value of the joint [rad].
-        lower, upper: Joint limits [rad].
-        continuous: Tracking: the value must be the representation nearest ``reference``
-            (a smooth continuation, within pi of it); it is not allowed when outside the
-            limits (the joint would have to jump by 2 pi). Otherwise: the representation
-            within the limits nearest ``reference``.
-    """
-    two_pi = 2.0 * math.pi
-    k = math.floor((reference - angle) / two_pi + 0.5)
-    nearest = angle + k * two_pi
-    if continuous:
-        if lower <= nearest <= upper:
-            return nearest
-        return math.nan
-    best = math.inf
-    value = math.nan
-    # The limits span a few turns at most; search the turns around the nearest one.
-    for dk in range(-4, 5):
-        candidate = nearest + dk * two_pi
-        if lower <= candidate <= upper:
-            gap = abs(candidate - reference)
-            if gap < best:
-                best = gap
-                value = candidate
-    return value
-
-
-@jit
-def nearest_representation(q_raw, q_ref, lower, upper, continuous, q_out):
-    """:func:`representation` of every joint.
-
-    Returns:
-        False when some joint has no allowed value.
-    """
-    for i in range(q_raw.shape[0]):
-        value = representation(q_raw[i], q_ref[i], lower[i], upper[i], continuous)
-        if value != value:  # nan
-            return False
-        q_out[i] = value
-    return True
-
-
-# ----------------------------------------------------------------------------- Python API
-@dataclass(frozen=True)
-class KinematicConstants:
-    """The arrays the compiled solver needs, built once per robot.
-
-    Attributes:
-        c: Link parameters c0..c8 [m].
-        fixed: (7, 3, 3) ``RotX(alpha_{i-1}) RotZ(theta_i^home)`` per joint.
-        offsets: (7, 3) origin of frame i in frame i-1 [m].
-        lower: Lower joint limits [rad].
-        upper: Upper joint limits [rad].
-    """
-
-    c: np.ndarray
-    fixed: np.ndarray
-    offsets: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
-
-    @property
-    def limits_cover_atan2_range(self) -> bool:
-        """Whether every angle in [-pi, pi] is within limits (then limits never bind)."""
-        return bool(np.all(self.lower <= -math.pi) and np.all(self.upper >= math.pi))
-
-
-#: The alpha_{i-1} and home angles the closed form assumes (Table 1) [rad].
-_LAYOUT = tuple((row.alpha_rad, row.theta_home_rad) for row in SSRMS_DH)
-
-
-def kinematic_constants(robot: Robot) -> KinematicConstants:
-    """The solver constants of an SSRMS-type robot.
-
-    Raises:
-        ModelError: the robot is not SSRMS-type or its D-H table is not laid out as Table 1
-            (the closed form depends on the twists and home angles, not on the lengths).
-    """
-    if not robot.is_ssrms or robot.ssrms is None:
-        raise ModelError(f"robot {robot.name!r} is not SSRMS-type: no elbow-orientation solver")
-    table = robot.ssrms.table
-    layout = tuple((row.alpha_rad, row.theta_home_rad) for row in table)
-    a_ok = all(row.a_m == 0.0 for k, row in enumerate(table) if k not in (3, 4))
-    if len(table) != 7 or not np.allclose(layout, _LAYOUT, atol=1e-12) or not a_ok:
-        raise ModelError(
-            f"robot {robot.name!r}: the D-H table is not laid out as Table 1 of the paper"
-        )
-    c = np.array([robot.ssrms.c(i) for i in range(9)], dtype=float)
-    fixed = np.empty((7, 3, 3))
-    offsets = np.empty((7, 3))
-    for i, row in enumerate(table):
-        ca, sa = math.cos(row.alpha_rad), math.sin(row.alpha_rad)
-        ct, st = math.cos(row.theta_home_rad), math.sin(row.theta_home_rad)
-        rot_x = np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
-        rot_z = np.array([[ct, -st, 0.0], [st, ct, 0.0], [0.0, 0.0, 1.0]])
-        fixed[i] = rot_x @ rot_z
-        offsets[i] = (row.a_m, -row.d_m * sa, row.d_m * ca)
-    return KinematicConstants(
-        c=c,
-        fixed=fixed,
-        offsets=offsets,
-        lower=robot.lower_rad.astype(float),
-        upper=robot.upper_rad.astype(float),
-    )
-
-
-@dataclass(frozen=True)
-class ElbowCircle:
-    """The circle of feasible-by-eq.-(31) elbow orientations of a target.
-
-    Attributes:
-        axis: Unit vector p = [O6 - O1].
-        d: Distance of the circle plane from the origin, D / |O6 - O1|.
-        radius: rho = sqrt(1 - d^2).
-        wrist_distance_m: |O6 - O1| [m].
-        reference: Unit r of the azimuth (the paper's e_r0 direction).
-        binormal: s = axis x r.
-    """
-
-    axis: np.ndarray
-    d: float
-    radius: float
-    wrist_distance_m: float
-    reference: np.ndarray
-    binormal: np.ndarray
-
-    def orientation(self, azimuth_rad: float) -> np.ndarray:
-        """e_o at an azimuth [rad] measured from ``reference``."""
-        return self.d * self.axis + self.radius * (
-            math.cos(azimuth_rad) * self.reference + math.sin(azimuth_rad) * self.binormal
-        )
-
-    def azimuth(self, e_o: np.ndarray) -> float:
-        """Azimuth of e_o in [0, 2 pi) [rad]."""
-        return float(np.arctan2(e_o @ self.binormal, e_o @ self.reference) % (2.0 * math.pi))
-
-
-def elbow_circle(robot: Robot, target: pin.SE3) -> ElbowCircle | None:
-    """The elbow-orientation circle of ``target`` with the paper's azimuth reference.
-
-    Returns:
-        ``None`` when the target has no circle (|O6 - O1| <= c2 + c4 + c6).
-    """
-    constants = kinematic_constants(robot)
-    H = np.ascontiguousarray(check_pose(target).homogeneous)
-    circle = np.empty(6)
-    if not target_circle(H, constants.c, circle):
-        return None
-    basis = np.empty(6)
-    paper_basis(circle, basis)
-    return ElbowCircle(
-        axis=circle[:3].copy(),
-        d=float(circle[3]),
-        radius=float(circle[4]),
-        wrist_distance_m=float(circle[5]),
-        reference=basis[:3].copy(),
-        binormal=basis[3:].copy(),
-    )
-
-
-def branch_signs(branch: int) -> tuple[int, int, int]:
-    """The (shoulder, elbow, wrist) signs +-1 of a branch number 0..7."""
-    if not 0 <= branch < BRANCH_COUNT:
-        raise InvalidInputError(f"branch must be in 0..7, got {branch!r}")
-    return tuple(-1 if branch & bit else 1 for bit in (1, 2, 4))  # type: ignore[return-value]
-
-
-def solve_branch(
-    robot: Robot, target: pin.SE3, e_o: np.ndarray, branch: int
-) -> tuple[np.ndarray | None, int]:
-    """The closed-form joint angles of one branch, in (-pi, pi], without joint limits.
-
-    Args:
-        robot: An SSRMS-type robot.
-        target: Tool pose.
-        e_o: Elbow orientation; must satisfy eq. (31) for the target (see :func:`elbow_circle`).
-        branch: 0..7.
-
-    Returns:
-        ``(q, status)``; q is ``None`` unless the status is :data:`STATUS_FEASIBLE`.
-    """
-    branch_signs(branch)
-    constants = kinematic_constants(robot)
-    H = np.ascontiguousarray(check_pose(target).homogeneous)
-    e_o = np.asarray(e_o, dtype=float).reshape(3)
-    if not np.all(np.isfinite(e_o)) or abs(np.linalg.norm(e_o) - 1.0) > 1e-9:
-        raise InvalidInputError(f"e_o must be a finite unit 3-vector, got {e_o.tolist()}")
-    frames = np.empty((8, 3, 3))
-    origins = np.empty((8, 3))
-    plane = np.empty(17)
-    prepare_frames(H, constants.c, frames, origins)
-    status = int(branch_frames(e_o, branch, H, constants.c, frames, origins, plane))
-    if status != STATUS_FEASIBLE:
-        return None, status
-    q = np.empty(7)
-    joint_angles(frames, constants.fixed, q)
-    return q, status
-
-
-def solve_all_branches(
-    robot: Robot, target: pin.SE3, e_o: np.ndarray
-) -> list[tuple[np.ndarray | None, int]]:
-    """:func:`solve_branch` for the 8 branches, in branch order."""
-    return [solve_branch(robot, target, e_o, b) for b in range(BRANCH_COUNT)]
-
-
-def branch_of(robot: Robot, q: np.ndarray) -> int:
-    """The branch 0..7 of configuration ``q`` [rad] (a singular sign counts as +1)."""
-    constants = kinematic_constants(robot)
-    q = robot.check_q(q)
-    frames = np.empty((8, 3, 3))
-    origins = np.empty((8, 3))
-    forward_frames(q, constants.fixed, constants.offsets, frames, origins)
-    return int(branch_of_frames(frames, origins, constants.c))

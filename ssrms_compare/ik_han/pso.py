@@ -86,7 +86,7 @@ class RandomStream:
 
 @jit
 def wrap_to_window(x, low, width):
-    """x mapped periodically into [low, low + width)."""
+    """The value of ``x`` mapped periodically into [low, low + width)."""
     y = x - width * math.floor((x - low) / width)
     if y >= low + width:  # rounding of floor for x just below a period boundary
         y -= width

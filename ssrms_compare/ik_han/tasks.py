@@ -1,6 +1,7 @@
-"""The additional tasks X1-X4 of IK-HAN (Sections III-B and IV) and the fitness (41).
+"""The additional tasks X1-X4 of IK-HAN (Sections III-B and IV), compiled.
 
-``fitness = lambda1 X1 + lambda2 X2 + lambda3 X3 + lambda4 X4`` over the tasks switched on, with
+The fitness (41) that weighs them, ``lambda1 X1 + lambda2 X2 + lambda3 X3 + lambda4 X4`` over
+the tasks switched on, is :mod:`ssrms_compare.ik_han.fitness`. The tasks:
 
 * **X1** (eq. 40) ``(phi - phi_prev)^2``: phi_prev is the previous solution's e_o projected on
   the new circle, and the difference is wrapped to [-pi, pi) (the search window is centred on
@@ -144,7 +145,8 @@ def capsule_segments(frames, origins, capsules, segments):
     """World coordinates of every capsule's axis segment.
 
     Args:
-        frames, origins: D-H frames and origins (see :mod:`ssrms_compare.ik_han.closed_form`).
+        frames: (8, 3, 3) D-H frames (see :mod:`ssrms_compare.ik_han.closed_form`).
+        origins: (8, 3) D-H origins O0..O7 [m].
         capsules: (n, 7) from :func:`capsule_array`: per end, the origin index o, the frame
             index f and the coefficient a of ``O_o + a x_f``; then 1 / length^2.
         segments: Output (n, 6): start (3) and end - start (3) in the world [m].
@@ -167,7 +169,8 @@ def exact_distances(frames, origins, capsules, obstacles, segments, out):
     """``exact`` model: per obstacle, distance from its surface to the nearest link axis [m].
 
     Args:
-        frames, origins: D-H frames and origins (see :mod:`ssrms_compare.ik_han.closed_form`).
+        frames: (8, 3, 3) D-H frames (see :mod:`ssrms_compare.ik_han.closed_form`).
+        origins: (8, 3) D-H origins O0..O7 [m].
         capsules: (n, 7) from :func:`capsule_array`.
         obstacles: (m, 4): centre (3) and radius [m].
         segments: Scratch (n, 6).
@@ -189,7 +192,8 @@ def paper_distances(o3, e_o, plane, thickness_m, obstacles, out):
     Args:
         o3: Point O3 [m].
         e_o: Elbow orientation.
-        plane: w_hat (3), m_hat (3), |w|, h from :func:`~ssrms_compare.ik_han.closed_form.branch_frames`.
+        plane: w_hat (3), m_hat (3), |w|, h from
+            :func:`~ssrms_compare.ik_han.closed_form.branch_frames`.
         thickness_m: Box thickness along e_o, a4 = c4 [m].
         obstacles: (m, 4): centre (3) and radius [m].
         out: Output, m distances.

@@ -7,22 +7,22 @@
 * ``ik-han-grid``: the same fitness evaluated on a dense azimuth grid and refined by golden
   section: the global optimum the PSO is measured against.
 
-Both are exact to rounding (the closed form of :mod:`ssrms_compare.ik_han.closed_form`), respect the
-joint limits as a hard rule, keep the branch of the previous configuration unless it becomes
-infeasible (and report every switch) and measure the azimuth from the previous solution (a
-continuous reference). The search itself is one compiled call
-(:mod:`ssrms_compare.ik_han.solver`).
+Both are exact to rounding (the closed form of :mod:`ssrms_compare.ik_han.closed_form`),
+respect the joint limits as a hard rule, keep the branch of the previous configuration unless it
+becomes infeasible (and report every switch) and measure the azimuth from the previous solution
+(a continuous reference). The search itself is one compiled call
+(:mod:`ssrms_compare.ik_han.solver`); this module turns options into its arrays and its
+``info`` into a :class:`~ssrms_compare.methods.base.StepResult`.
 
-Module functions: :func:`nearest_configuration`, :func:`unreachable_reason` and the batch entry
-point :func:`solve_batch`. See ``docs/ik_han.md`` for the derivation and every reading of the
-paper.
+Also :func:`solve_batch`, many independent poses in one compiled call. The nearest configuration
+and reachability are :mod:`ssrms_compare.model.analytic`. See ``docs/ik_han.md`` for the
+derivation and every reading of the paper.
 """
 
 from __future__ import annotations
 
 import math
 import time
-import weakref
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
@@ -30,19 +30,12 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.errors import (
-    InvalidInputError,
-    MethodNotApplicableError,
-    UnreachableTargetError,
-)
-from ssrms_compare.ik_han import solver as solver
-from ssrms_compare.ik_han.closed_form import (
-    STATUS_TEXT,
-    KinematicConstants,
-    kinematic_constants,
-    target_circle,
-)
+from ssrms_compare.errors import InvalidInputError
+from ssrms_compare.ik_han import layout, solver
+from ssrms_compare.ik_han.analytic import check_robot, failure_reason
+from ssrms_compare.ik_han.geometry import KinematicConstants, kinematic_constants, not_ssrms_reason
 from ssrms_compare.ik_han.pso import RandomStream, random_count
+from ssrms_compare.ik_han.search import FALLBACK_GRID_POINTS
 from ssrms_compare.ik_han.tasks import (
     OBSTACLE_MODELS,
     PAPER_WEIGHTS,
@@ -62,30 +55,8 @@ __all__ = [
     "IkHanGrid",
     "IkHanGridOptions",
     "IkHanOptions",
-    "nearest_configuration",
     "solve_batch",
-    "unreachable_reason",
 ]
-
-#: Grid size of the PSO's fallback search and of :func:`unreachable_reason` per branch.
-FALLBACK_GRID_POINTS: int = 720
-#: Grid size of :func:`nearest_configuration` per branch.
-NEAREST_GRID_POINTS: int = 1440
-
-_STATUS_TEXT = {
-    **STATUS_TEXT,
-    solver.STATUS_JOINT_LIMITS: "a joint outside its limits",
-    solver.STATUS_COLLISION: "collision (X2: d <= xi_0)",
-}
-
-
-def _not_ssrms_reason(robot: Robot) -> str | None:
-    if robot.is_ssrms:
-        return None
-    return (
-        "IK-HAN solves the SSRMS-type arm of the paper in closed form from its elbow "
-        f"orientation (joints 3-5 parallel, Table 1); robot {robot.name!r} is not SSRMS-type"
-    )
 
 
 @dataclass(frozen=True)
@@ -154,8 +125,9 @@ class IkHanOptions:
 
 @dataclass(frozen=True)
 class IkHanGridOptions(IkHanOptions):
-    """Options of ``ik-han-grid``: those of ``ik-han`` (the PSO ones are accepted and unused,
-    so one option table can drive both) plus the grid.
+    """Options of ``ik-han-grid``: those of ``ik-han`` plus the grid.
+
+    The PSO options are accepted and unused, so one option table can drive both.
 
     Attributes:
         grid_points: Azimuth samples over the full circle per branch.
@@ -195,24 +167,24 @@ def _problem(
     robot: Robot, obstacles: tuple[SphereObstacle, ...], options: IkHanOptions
 ) -> _Problem:
     kinematics = kinematic_constants(robot)
-    constants = np.zeros(solver.CONSTANT_COUNT)
-    constants[solver.K_C : solver.K_C + 9] = kinematics.c
-    for k, task in enumerate(TASK_NAMES):
-        on = task in options.tasks
-        constants[solver.K_TASK_ON + k] = 1.0 if on else 0.0
-        constants[solver.K_WEIGHT + k] = options.weights[k] if on else 0.0
-    constants[solver.K_EXACT] = 1.0 if options.obstacle_model == "exact" else 0.0
-    constants[solver.K_XI0] = options.collision_distance_m
-    constants[solver.K_XI] = options.safety_margin_m
-    constants[solver.K_INERTIA] = options.inertia
-    constants[solver.K_COGNITIVE] = options.cognitive
-    constants[solver.K_SOCIAL] = options.social
-    constants[solver.K_PARTICLES] = options.particles
-    constants[solver.K_ITERATIONS] = options.iterations
-    grid = options.grid_points if isinstance(options, IkHanGridOptions) else FALLBACK_GRID_POINTS
-    constants[solver.K_GRID] = grid
-    tolerance = options.refine_tolerance_rad if isinstance(options, IkHanGridOptions) else 1e-9
-    constants[solver.K_REFINE_TOL] = tolerance
+    grid_points, tolerance_rad = FALLBACK_GRID_POINTS, 1e-9  # the PSO's fallback grid
+    if isinstance(options, IkHanGridOptions):
+        grid_points, tolerance_rad = options.grid_points, options.refine_tolerance_rad
+    constants = layout.solver_constants(
+        kinematics.c,
+        weights=options.weights,
+        tasks_on=tuple(task in options.tasks for task in TASK_NAMES),
+        exact=options.obstacle_model == "exact",
+        collision_distance_m=options.collision_distance_m,
+        safety_margin_m=options.safety_margin_m,
+        inertia=options.inertia,
+        cognitive=options.cognitive,
+        social=options.social,
+        particles=options.particles,
+        iterations=options.iterations,
+        grid_points=grid_points,
+        refine_tolerance_rad=tolerance_rad,
+    )
     return _Problem(
         kinematics=kinematics,
         constants=constants,
@@ -223,28 +195,6 @@ def _problem(
     )
 
 
-def _failure_reason(info: np.ndarray, constants: np.ndarray) -> str:
-    result = int(info[solver.I_RESULT])
-    if result == solver.RESULT_NO_CIRCLE:
-        offset_sum = constants[2] + constants[4] + constants[6]
-        return (
-            f"target out of reach: the wrist point O6 is {info[solver.I_WRIST_DISTANCE]:.6g} m "
-            f"from the shoulder point O1, not more than D = c2 + c4 + c6 = {offset_sum:.6g} m, "
-            "so no elbow orientation satisfies eq. (31)"
-        )
-    counts = info[solver.I_COUNTS : solver.I_COUNTS + 8]
-    total = int(np.sum(counts))
-    parts = [
-        f"{int(n)} {_STATUS_TEXT.get(status, f'status {status}')}"
-        for status, n in enumerate(counts)
-        if n > 0 and status != 0
-    ]
-    return (
-        f"no feasible elbow orientation on any of the 8 branches: of {total} azimuth samples, "
-        + ", ".join(parts)
-    )
-
-
 def _homogeneous(target: pin.SE3) -> np.ndarray:
     return np.ascontiguousarray(target.homogeneous)
 
@@ -252,7 +202,7 @@ def _homogeneous(target: pin.SE3) -> np.ndarray:
 class _IkHanBase(IKMethod):
     """The parts ``ik-han`` and ``ik-han-grid`` share (see the module docstring)."""
 
-    mode: ClassVar[int] = solver.MODE_PSO
+    mode: ClassVar[int] = layout.MODE_PSO
 
     def __init__(
         self, robot: Robot, obstacles: Iterable[SphereObstacle] = (), **options: Any
@@ -267,7 +217,7 @@ class _IkHanBase(IKMethod):
         # solve() is a pure function of its inputs: it always uses the first numbers.
         self._solve_rand = RandomStream(self.options.seed, p.random_count).next().copy()
         self._out_q = np.empty(7)
-        self._info = np.empty(solver.INFO_COUNT)
+        self._info = np.empty(layout.INFO_COUNT)
         self._history = np.empty(max(self.options.iterations + 1, 2))
         self._azimuth = math.nan
         # Compile (or load from the cache) outside every clock.
@@ -278,7 +228,7 @@ class _IkHanBase(IKMethod):
     @classmethod
     def not_applicable_reason(cls, robot: Robot) -> str | None:
         """IK-HAN applies only to the paper's SSRMS-type arm."""
-        return _not_ssrms_reason(robot)
+        return not_ssrms_reason(robot)
 
     # ------------------------------------------------------------------ the compiled call
     def _run(self, target: pin.SE3, q_prev: np.ndarray, rand: np.ndarray, continuous: bool) -> None:
@@ -290,12 +240,12 @@ class _IkHanBase(IKMethod):
 
     def _result(self, q_prev: np.ndarray, azimuth_prev: float) -> StepResult:
         info = self._info.tolist()  # one conversion; the dict below takes Python floats
-        pso = self.mode == solver.MODE_PSO
+        pso = self.mode == layout.MODE_PSO
         history = self._history[: self.options.iterations + 1 if pso else 2].copy()
-        evaluations = info[solver.I_EVALUATIONS]
+        evaluations = info[layout.I_EVALUATIONS]
         evaluations = int(evaluations) if math.isfinite(evaluations) else 0
         iterations = self.options.iterations if pso else evaluations
-        if info[solver.I_RESULT] != solver.RESULT_FOUND:
+        if info[layout.I_RESULT] != layout.RESULT_FOUND:
             nan = math.nan
             extras_failed: dict[str, Any] = {
                 "azimuth_rad": nan,
@@ -308,28 +258,28 @@ class _IkHanBase(IKMethod):
                 "X4": nan,
                 "fitness": nan,
                 "fitness_history": history,
-                "grid_fallback": pso and info[solver.I_GRID_FALLBACK] == 1.0,
-                "reconfigured": info[solver.I_RECONFIGURED] == 1.0,
+                "grid_fallback": pso and info[layout.I_GRID_FALLBACK] == 1.0,
+                "reconfigured": info[layout.I_RECONFIGURED] == 1.0,
                 "evaluations": evaluations,
-                "reason": _failure_reason(self._info, self._problem.constants),
+                "reason": failure_reason(self._info, self._problem.constants),
             }
             return StepResult(
                 q=q_prev.copy(), found=False, iterations=iterations, extras=extras_failed
             )
-        branch = int(info[solver.I_BRANCH])
+        branch = int(info[layout.I_BRANCH])
         extras: dict[str, Any] = {
-            "azimuth_rad": azimuth_prev + info[solver.I_DELTA],
+            "azimuth_rad": azimuth_prev + info[layout.I_DELTA],
             "branch": branch,
-            "branch_switch": branch != info[solver.I_BRANCH_PREV],
-            "x2_active": info[solver.I_X2_ACTIVE] != 0.0,
-            "X1": info[solver.I_X],
-            "X2": info[solver.I_X + 1],
-            "X3": info[solver.I_X + 2],
-            "X4": info[solver.I_X + 3],
-            "fitness": info[solver.I_FITNESS],
+            "branch_switch": branch != info[layout.I_BRANCH_PREV],
+            "x2_active": info[layout.I_X2_ACTIVE] != 0.0,
+            "X1": info[layout.I_X],
+            "X2": info[layout.I_X + 1],
+            "X3": info[layout.I_X + 2],
+            "X4": info[layout.I_X + 3],
+            "fitness": info[layout.I_FITNESS],
             "fitness_history": history,
-            "grid_fallback": pso and info[solver.I_GRID_FALLBACK] != 0.0,
-            "reconfigured": info[solver.I_RECONFIGURED] != 0.0,
+            "grid_fallback": pso and info[layout.I_GRID_FALLBACK] != 0.0,
+            "reconfigured": info[layout.I_RECONFIGURED] != 0.0,
             "evaluations": evaluations,
         }
         return StepResult(q=self._out_q.copy(), found=True, iterations=iterations, extras=extras)
@@ -345,7 +295,7 @@ class _IkHanBase(IKMethod):
 
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
         del dt  # Unused: IK-HAN is position-level.
-        rand = self._stream.next() if self.mode == solver.MODE_PSO else self._solve_rand
+        rand = self._stream.next() if self.mode == layout.MODE_PSO else self._solve_rand
         self._run(target, q_prev, rand, True)
         result = self._result(q_prev, self._azimuth)
         if result.found:
@@ -354,7 +304,7 @@ class _IkHanBase(IKMethod):
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
         self._run(target, q_seed, self._solve_rand, False)
-        azimuth = float(self._info[solver.I_PREV_AZIMUTH])
+        azimuth = float(self._info[layout.I_PREV_AZIMUTH])
         return self._result(q_seed, azimuth if math.isfinite(azimuth) else 0.0)
 
 
@@ -368,7 +318,7 @@ class IkHan(_IkHanBase):
         "tasks X1-X4, branch continuity"
     )
     Options = IkHanOptions
-    mode = solver.MODE_PSO
+    mode = layout.MODE_PSO
 
 
 @register
@@ -381,98 +331,10 @@ class IkHanGrid(_IkHanBase):
         "(deterministic reference of the PSO)"
     )
     Options = IkHanGridOptions
-    mode = solver.MODE_GRID
+    mode = layout.MODE_GRID
 
 
-# ---------------------------------------------------------------------- module functions
-_SEARCH_CACHE: weakref.WeakKeyDictionary[Robot, dict[tuple[int, float], Any]] = (
-    weakref.WeakKeyDictionary()
-)
-
-
-def _search_constants(
-    robot: Robot, grid_points: int, tolerance_rad: float
-) -> tuple[np.ndarray, KinematicConstants]:
-    """Constants of the module functions' searches, built once per robot."""
-    per_robot = _SEARCH_CACHE.setdefault(robot, {})
-    key = (grid_points, tolerance_rad)
-    if key not in per_robot:
-        problem = _problem(robot, (), IkHanOptions())
-        constants = problem.constants.copy()
-        constants[solver.K_GRID] = grid_points
-        constants[solver.K_REFINE_TOL] = tolerance_rad
-        per_robot[key] = (constants, problem.kinematics)
-    return per_robot[key]
-
-
-def _check_robot(robot: Robot) -> None:
-    reason = _not_ssrms_reason(robot)
-    if reason is not None:
-        raise MethodNotApplicableError(reason)
-
-
-def nearest_configuration(robot: Robot, target: pin.SE3, q_ref: np.ndarray) -> np.ndarray:
-    """The exact IK solution within the joint limits nearest to ``q_ref``.
-
-    Searches every azimuth and all 8 branches (a grid of :data:`NEAREST_GRID_POINTS` azimuths
-    per branch, refined by golden section) for the smallest Euclidean distance
-    ``|q - q_ref|``, each angle taken in its representation nearest ``q_ref`` within limits.
-    This is how experiments pick their start: the paper's theta_ini does not map to its
-    x_ini under Table 1, so ``nearest_configuration(robot, x_ini, theta_ini)`` does.
-
-    Args:
-        robot: The SSRMS-type robot.
-        target: Tool pose.
-        q_ref: Reference configuration [rad].
-
-    Returns:
-        The configuration [rad], exact to rounding.
-
-    Raises:
-        UnreachableTargetError: no solution (the message says why).
-        InvalidInputError: a non-finite target or q_ref.
-    """
-    _check_robot(robot)
-    check_pose(target)
-    q_ref = np.array(robot.check_q(q_ref, "q_ref"), dtype=float)  # writable, contiguous
-    constants, k = _search_constants(robot, NEAREST_GRID_POINTS, 1e-12)
-    out_q = np.empty(7)
-    counts = np.zeros(8)
-    cost = solver.nearest_solution(
-        _homogeneous(target), q_ref, constants, k.fixed, k.offsets, k.lower, k.upper, out_q, counts
-    )
-    if not math.isfinite(cost) or cost < 0.0:
-        raise UnreachableTargetError(unreachable_reason(robot, target) or "no solution found")
-    return out_q
-
-
-def unreachable_reason(robot: Robot, target: pin.SE3) -> str | None:
-    """Why ``target`` has no IK solution within the limits, or ``None`` when it has one.
-
-    A target is unreachable when its wrist point is too close to the shoulder (no circle of
-    elbow orientations, eq. 31) or when no azimuth on any branch is feasible (sampled on a grid
-    of :data:`FALLBACK_GRID_POINTS` azimuths per branch).
-    """
-    _check_robot(robot)
-    check_pose(target)
-    constants, k = _search_constants(robot, FALLBACK_GRID_POINTS, 1e-9)
-    counts = np.zeros(8)
-    H = _homogeneous(target)
-    has_circle = solver.feasibility_scan(H, constants, k.fixed, k.offsets, k.lower, k.upper, counts)
-    info = np.full(solver.INFO_COUNT, np.nan)
-    if not has_circle:
-        circle = np.empty(6)
-        target_circle(H, constants[:9], circle)
-        info[solver.I_RESULT] = solver.RESULT_NO_CIRCLE
-        info[solver.I_WRIST_DISTANCE] = circle[5]
-        return _failure_reason(info, constants)
-    if counts[0] > 0:
-        return None
-    info[solver.I_RESULT] = solver.RESULT_NO_FEASIBLE
-    info[solver.I_COUNTS : solver.I_COUNTS + 8] = counts
-    return _failure_reason(info, constants)
-
-
+# ---------------------------------------------------------------------- batch entry point
 @dataclass(frozen=True)
 class BatchResult:
     """Solutions of :func:`solve_batch`, one row per pose.
@@ -525,7 +387,7 @@ def solve_batch(
     Raises:
         InvalidInputError: an unknown method, bad shapes or non-finite poses (named by index).
     """
-    _check_robot(robot)
+    check_robot(robot)
     classes = {"ik-han": IkHan, "ik-han-grid": IkHanGrid}
     if method not in classes:
         raise InvalidInputError(
@@ -562,7 +424,7 @@ def solve_batch(
     k = problem.kinematics
     rands = np.random.default_rng(opts.seed).random((n, problem.random_count))
     out_q = np.empty((n, 7))
-    info = np.empty((n, solver.INFO_COUNT))
+    info = np.empty((n, layout.INFO_COUNT))
     history = np.empty((n, max(opts.iterations + 1, 2)))
     start = time.perf_counter()
     solver.solve_poses(
@@ -570,20 +432,20 @@ def solve_batch(
         problem.capsules, problem.obstacles, rands, out_q, info, history,
     )  # fmt: skip
     elapsed = time.perf_counter() - start
-    found = info[:, solver.I_RESULT] == solver.RESULT_FOUND
-    branch = np.where(found, info[:, solver.I_BRANCH], -1).astype(int)
+    found = info[:, layout.I_RESULT] == layout.RESULT_FOUND
+    branch = np.where(found, info[:, layout.I_BRANCH], -1).astype(int)
     reasons = tuple(
-        "" if ok else _failure_reason(row, problem.constants)
+        "" if ok else failure_reason(row, problem.constants)
         for ok, row in zip(found, info, strict=True)
     )
     return BatchResult(
         q=out_q,
         found=found,
         branch=branch,
-        branch_switch=found & (branch != info[:, solver.I_BRANCH_PREV]),
-        delta_rad=info[:, solver.I_DELTA].copy(),
-        fitness=info[:, solver.I_FITNESS].copy(),
-        tasks=info[:, solver.I_X : solver.I_X + 4].copy(),
+        branch_switch=found & (branch != info[:, layout.I_BRANCH_PREV]),
+        delta_rad=info[:, layout.I_DELTA].copy(),
+        fitness=info[:, layout.I_FITNESS].copy(),
+        tasks=info[:, layout.I_X : layout.I_X + 4].copy(),
         reasons=reasons,
         solve_time_s=elapsed,
     )

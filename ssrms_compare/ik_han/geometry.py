@@ -1,0 +1,228 @@
+"""The closed form for a :class:`~ssrms_compare.model.robot.Robot`: the Python API.
+
+The compiled kernels of :mod:`ssrms_compare.ik_han.closed_form` work on arrays; this module
+builds those arrays from a robot (:func:`kinematic_constants`, checked against the layout of
+Table 1) and answers the questions of one pose in Python types: the circle of elbow
+orientations of a target (:func:`elbow_circle`), the joint angles of one branch or of all 8
+at an elbow orientation (:func:`solve_branch`, :func:`solve_all_branches`) and the branch of a
+configuration (:func:`branch_of`). Other parts of the toolkit ask
+:mod:`ssrms_compare.model.analytic`, which calls this module.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.errors import InvalidInputError, ModelError
+from ssrms_compare.ik_han.closed_form import (
+    BRANCH_COUNT,
+    STATUS_FEASIBLE,
+    branch_frames,
+    joint_angles,
+    paper_basis,
+    prepare_frames,
+    target_circle,
+)
+from ssrms_compare.ik_han.forward import branch_of_frames, forward_frames
+from ssrms_compare.model.dh import SSRMS_DH
+from ssrms_compare.model.poses import check_pose
+from ssrms_compare.model.robot import Robot
+
+__all__ = [
+    "ElbowCircle",
+    "KinematicConstants",
+    "branch_of",
+    "branch_signs",
+    "elbow_circle",
+    "kinematic_constants",
+    "not_ssrms_reason",
+    "solve_all_branches",
+    "solve_branch",
+]
+
+
+def not_ssrms_reason(robot: Robot) -> str | None:
+    """Why IK-HAN's closed form does not apply to ``robot``, or ``None`` when it does."""
+    if robot.is_ssrms:
+        return None
+    return (
+        "IK-HAN solves the SSRMS-type arm of the paper in closed form from its elbow "
+        f"orientation (joints 3-5 parallel, Table 1); robot {robot.name!r} is not SSRMS-type"
+    )
+
+
+@dataclass(frozen=True)
+class KinematicConstants:
+    """The arrays the compiled solver needs, built once per robot.
+
+    Attributes:
+        c: Link parameters c0..c8 [m].
+        fixed: (7, 3, 3) ``RotX(alpha_{i-1}) RotZ(theta_i^home)`` per joint.
+        offsets: (7, 3) origin of frame i in frame i-1 [m].
+        lower: Lower joint limits [rad].
+        upper: Upper joint limits [rad].
+    """
+
+    c: np.ndarray
+    fixed: np.ndarray
+    offsets: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def limits_cover_atan2_range(self) -> bool:
+        """Whether every angle in [-pi, pi] is within limits (then limits never bind)."""
+        return bool(np.all(self.lower <= -math.pi) and np.all(self.upper >= math.pi))
+
+
+#: The alpha_{i-1} and home angles the closed form assumes (Table 1) [rad].
+_LAYOUT = tuple((row.alpha_rad, row.theta_home_rad) for row in SSRMS_DH)
+
+
+def kinematic_constants(robot: Robot) -> KinematicConstants:
+    """The solver constants of an SSRMS-type robot.
+
+    Raises:
+        ModelError: the robot is not SSRMS-type or its D-H table is not laid out as Table 1
+            (the closed form depends on the twists and home angles, not on the lengths).
+    """
+    if not robot.is_ssrms or robot.ssrms is None:
+        raise ModelError(f"robot {robot.name!r} is not SSRMS-type: no elbow-orientation solver")
+    table = robot.ssrms.table
+    layout = tuple((row.alpha_rad, row.theta_home_rad) for row in table)
+    a_ok = all(row.a_m == 0.0 for k, row in enumerate(table) if k not in (3, 4))
+    if len(table) != 7 or not np.allclose(layout, _LAYOUT, atol=1e-12) or not a_ok:
+        raise ModelError(
+            f"robot {robot.name!r}: the D-H table is not laid out as Table 1 of the paper"
+        )
+    c = np.array([robot.ssrms.c(i) for i in range(9)], dtype=float)
+    fixed = np.empty((7, 3, 3))
+    offsets = np.empty((7, 3))
+    for i, row in enumerate(table):
+        ca, sa = math.cos(row.alpha_rad), math.sin(row.alpha_rad)
+        ct, st = math.cos(row.theta_home_rad), math.sin(row.theta_home_rad)
+        rot_x = np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
+        rot_z = np.array([[ct, -st, 0.0], [st, ct, 0.0], [0.0, 0.0, 1.0]])
+        fixed[i] = rot_x @ rot_z
+        offsets[i] = (row.a_m, -row.d_m * sa, row.d_m * ca)
+    return KinematicConstants(
+        c=c,
+        fixed=fixed,
+        offsets=offsets,
+        lower=robot.lower_rad.astype(float),
+        upper=robot.upper_rad.astype(float),
+    )
+
+
+@dataclass(frozen=True)
+class ElbowCircle:
+    """The circle of feasible-by-eq.-(31) elbow orientations of a target.
+
+    Attributes:
+        axis: Unit vector p = [O6 - O1].
+        d: Distance of the circle plane from the origin, D / |O6 - O1|.
+        radius: rho = sqrt(1 - d^2).
+        wrist_distance_m: |O6 - O1| [m].
+        reference: Unit r of the azimuth (the paper's e_r0 direction).
+        binormal: s = axis x r.
+    """
+
+    axis: np.ndarray
+    d: float
+    radius: float
+    wrist_distance_m: float
+    reference: np.ndarray
+    binormal: np.ndarray
+
+    def orientation(self, azimuth_rad: float) -> np.ndarray:
+        """e_o at an azimuth [rad] measured from ``reference``."""
+        return self.d * self.axis + self.radius * (
+            math.cos(azimuth_rad) * self.reference + math.sin(azimuth_rad) * self.binormal
+        )
+
+    def azimuth(self, e_o: np.ndarray) -> float:
+        """Azimuth of e_o in [0, 2 pi) [rad]."""
+        return float(np.arctan2(e_o @ self.binormal, e_o @ self.reference) % (2.0 * math.pi))
+
+
+def elbow_circle(robot: Robot, target: pin.SE3) -> ElbowCircle | None:
+    """The elbow-orientation circle of ``target`` with the paper's azimuth reference.
+
+    Returns:
+        ``None`` when the target has no circle (|O6 - O1| <= c2 + c4 + c6).
+    """
+    constants = kinematic_constants(robot)
+    H = np.ascontiguousarray(check_pose(target).homogeneous)
+    circle = np.empty(6)
+    if not target_circle(H, constants.c, circle):
+        return None
+    basis = np.empty(6)
+    paper_basis(circle, basis)
+    return ElbowCircle(
+        axis=circle[:3].copy(),
+        d=float(circle[3]),
+        radius=float(circle[4]),
+        wrist_distance_m=float(circle[5]),
+        reference=basis[:3].copy(),
+        binormal=basis[3:].copy(),
+    )
+
+
+def branch_signs(branch: int) -> tuple[int, int, int]:
+    """The (shoulder, elbow, wrist) signs +-1 of a branch number 0..7."""
+    if not 0 <= branch < BRANCH_COUNT:
+        raise InvalidInputError(f"branch must be in 0..7, got {branch!r}")
+    return tuple(-1 if branch & bit else 1 for bit in (1, 2, 4))  # type: ignore[return-value]
+
+
+def solve_branch(
+    robot: Robot, target: pin.SE3, e_o: np.ndarray, branch: int
+) -> tuple[np.ndarray | None, int]:
+    """The closed-form joint angles of one branch, in (-pi, pi], without joint limits.
+
+    Args:
+        robot: An SSRMS-type robot.
+        target: Tool pose.
+        e_o: Elbow orientation; must satisfy eq. (31) for the target (see :func:`elbow_circle`).
+        branch: 0..7.
+
+    Returns:
+        ``(q, status)``; q is ``None`` unless the status is :data:`STATUS_FEASIBLE`.
+    """
+    branch_signs(branch)
+    constants = kinematic_constants(robot)
+    H = np.ascontiguousarray(check_pose(target).homogeneous)
+    e_o = np.asarray(e_o, dtype=float).reshape(3)
+    if not np.all(np.isfinite(e_o)) or abs(np.linalg.norm(e_o) - 1.0) > 1e-9:
+        raise InvalidInputError(f"e_o must be a finite unit 3-vector, got {e_o.tolist()}")
+    frames = np.empty((8, 3, 3))
+    origins = np.empty((8, 3))
+    plane = np.empty(17)
+    prepare_frames(H, constants.c, frames, origins)
+    status = int(branch_frames(e_o, branch, H, constants.c, frames, origins, plane))
+    if status != STATUS_FEASIBLE:
+        return None, status
+    q = np.empty(7)
+    joint_angles(frames, constants.fixed, q)
+    return q, status
+
+
+def solve_all_branches(
+    robot: Robot, target: pin.SE3, e_o: np.ndarray
+) -> list[tuple[np.ndarray | None, int]]:
+    """:func:`solve_branch` for the 8 branches, in branch order."""
+    return [solve_branch(robot, target, e_o, b) for b in range(BRANCH_COUNT)]
+
+
+def branch_of(robot: Robot, q: np.ndarray) -> int:
+    """The branch 0..7 of configuration ``q`` [rad] (a singular sign counts as +1)."""
+    constants = kinematic_constants(robot)
+    q = robot.check_q(q)
+    frames = np.empty((8, 3, 3))
+    origins = np.empty((8, 3))
+    forward_frames(q, constants.fixed, constants.offsets, frames, origins)
+    return int(branch_of_frames(frames, origins, constants.c))

@@ -1,0 +1,260 @@
+"""The compiled searches of the azimuth on one branch: the PSO of eq. (39) and the dense grid.
+
+Every search minimises a score of :mod:`ssrms_compare.ik_han.fitness` over the azimuth window
+[-pi, pi) of one branch (the fitness (41), or the joint distance to a reference):
+
+* :func:`swarm_search`: the PSO of eq. (39) (the update of :mod:`ssrms_compare.ik_han.pso`);
+* :func:`grid_search`: a dense grid, then :func:`golden_section` around its local minima;
+* :func:`polish`: Newton steps on a golden-section minimum (the nearest configuration);
+* :func:`branch_search`: the method's optimiser on one branch, the PSO falling back to the grid
+  when no particle is feasible.
+
+The step and solve drivers that combine them over the branches are
+:mod:`ssrms_compare.ik_han.solver`. Array layouts: :mod:`ssrms_compare.ik_han.layout`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ssrms_compare.ik_han._jit import jit
+from ssrms_compare.ik_han.fitness import candidate, evaluate
+from ssrms_compare.ik_han.layout import (
+    K_COGNITIVE,
+    K_GRID,
+    K_INERTIA,
+    K_ITERATIONS,
+    K_PARTICLES,
+    K_REFINE_TOL,
+    K_SOCIAL,
+    KIND_FITNESS,
+    MODE_GRID,
+    MODE_PSO,
+)
+from ssrms_compare.ik_han.pso import swarm_velocity, wrap_to_window
+
+__all__ = [
+    "FALLBACK_GRID_POINTS",
+    "branch_search",
+    "golden_section",
+    "grid_search",
+    "polish",
+    "swarm_search",
+]
+
+#: Grid size per branch of the PSO's fallback search and of the feasibility scan.
+FALLBACK_GRID_POINTS: int = 720
+
+_GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
+_TWO_PI = 2.0 * math.pi
+#: Most evaluations one golden-section refinement may use.
+_REFINE_BUDGET = 200
+
+
+@jit
+def swarm_search(branch, target, problem, work, rand, history, swarm):
+    """PSO (eq. 39) over delta in [-pi, pi) on one branch.
+
+    Args:
+        branch: The branch 0..7.
+        target: The step's ``target`` tuple.
+        problem: The ``problem`` tuple.
+        work: The ``work`` tuple.
+        rand: The uniform numbers (layout in :mod:`ssrms_compare.ik_han.pso`).
+        history: Output: the swarm best after every generation (0: the initial swarm).
+        swarm: (4, particles) scratch: positions, velocities, own bests, their fitness.
+
+    Returns:
+        (best delta, best fitness).
+    """
+    constants = problem[0]
+    n = int(constants[K_PARTICLES])
+    generations = int(constants[K_ITERATIONS])
+    low = -math.pi
+    width = _TWO_PI
+    x = swarm[0]
+    v = swarm[1]
+    own = swarm[2]
+    own_f = swarm[3]
+    best = 0.0
+    best_f = math.inf
+    for p in range(n):
+        v[p] = 0.0
+        x[p] = low + width * rand[p]
+        f, _ = candidate(KIND_FITNESS, x[p], branch, False, target, problem, work)
+        own[p] = x[p]
+        own_f[p] = f
+        if f < best_f:
+            best_f = f
+            best = x[p]
+    history[0] = best_f
+    k = n
+    inertia = constants[K_INERTIA]
+    cognitive = constants[K_COGNITIVE]
+    social = constants[K_SOCIAL]
+    for g in range(generations):
+        swarm_best = best  # synchronous: the swarm best after the previous generation
+        for p in range(n):
+            v[p] = swarm_velocity(
+                v[p], x[p], own[p], swarm_best, rand[k], rand[k + 1], inertia, cognitive, social,
+                width,
+            )  # fmt: skip
+            k += 2
+            x[p] = wrap_to_window(x[p] + v[p], low, width)
+            f, _ = candidate(KIND_FITNESS, x[p], branch, False, target, problem, work)
+            if f < own_f[p]:
+                own_f[p] = f
+                own[p] = x[p]
+            if f < best_f:
+                best_f = f
+                best = x[p]
+        history[g + 1] = best_f
+    return best, best_f
+
+
+@jit
+def golden_section(kind, branch, a, b, target, problem, work):
+    """Golden-section search of the score on [a, b] down to ``constants[K_REFINE_TOL]``.
+
+    Infeasible points score ``+inf``, so a bracket that contains a feasibility boundary
+    converges to the boundary when the score decreases toward it.
+
+    Returns:
+        (best point, its score, evaluations).
+    """
+    tolerance = problem[0][K_REFINE_TOL]
+    c1 = b - _GOLDEN * (b - a)
+    c2 = a + _GOLDEN * (b - a)
+    f1, _ = evaluate(kind, c1, branch, False, target, problem, work)
+    f2, _ = evaluate(kind, c2, branch, False, target, problem, work)
+    evaluations = 2
+    while b - a > tolerance and evaluations < _REFINE_BUDGET:
+        if f1 <= f2:
+            b = c2
+            c2 = c1
+            f2 = f1
+            c1 = b - _GOLDEN * (b - a)
+            f1, _ = evaluate(kind, c1, branch, False, target, problem, work)
+        else:
+            a = c1
+            c1 = c2
+            f1 = f2
+            c2 = a + _GOLDEN * (b - a)
+            f2, _ = evaluate(kind, c2, branch, False, target, problem, work)
+        evaluations += 1
+    if f1 <= f2:
+        return c1, f1, evaluations
+    return c2, f2, evaluations
+
+
+@jit
+def grid_search(kind, branch, target, problem, work, counts):
+    """Dense grid over [-pi, pi) on one branch, then golden section around its local minima.
+
+    The grid has ``constants[K_GRID]`` points. Every sample that is not above its two
+    neighbours (an infeasible neighbour counts as +inf, the grid is periodic) is refined by
+    golden section between its neighbours; this finds the interior minima and the minima on
+    a feasibility boundary (the arm stretched, say), which the samples alone approach only to
+    one grid step. The best of all samples and refinements is returned; a basin or a
+    feasible arc narrower than one grid step can be missed. ``counts[status]`` is
+    incremented per sample.
+
+    Returns:
+        (best delta, best score, best grid score, evaluations).
+    """
+    constants = problem[0]
+    values = work[9]
+    points = int(constants[K_GRID])
+    step = _TWO_PI / points
+    best = 0.0
+    best_f = math.inf
+    for j in range(points):
+        delta = -math.pi + j * step
+        f, status = candidate(kind, delta, branch, False, target, problem, work)
+        values[j] = f
+        counts[status] += 1
+        if f < best_f:
+            best_f = f
+            best = delta
+    grid_f = best_f
+    evaluations = points
+    if best_f == math.inf:
+        return best, best_f, grid_f, evaluations
+    for j in range(points):
+        f = values[j]
+        if f == math.inf or f > values[j - 1] or f > values[(j + 1) % points]:
+            continue
+        delta = -math.pi + j * step
+        x, fx, used = golden_section(
+            kind, branch, delta - step, delta + step, target, problem, work
+        )
+        evaluations += used
+        if fx < best_f:
+            best_f = fx
+            best = x
+    return wrap_to_window(best, -math.pi, _TWO_PI), best_f, grid_f, evaluations
+
+
+@jit(allocates=True)
+def branch_search(mode, branch, target, problem, work, rand, history, counts):
+    """The method's optimiser on one branch: PSO, or the grid.
+
+    The PSO falls back to the grid when no particle is feasible.
+
+    Returns:
+        (best delta, best fitness, 1.0 if the PSO fell back to the grid, evaluations).
+    """
+    constants = problem[0]
+    best = 0.0
+    best_f = math.inf
+    evaluations = 0
+    grid_fallback = 0.0
+    if mode == MODE_PSO:
+        swarm = np.empty((4, int(constants[K_PARTICLES])))
+        best, best_f = swarm_search(branch, target, problem, work, rand, history, swarm)
+        evaluations += int(constants[K_PARTICLES]) * (1 + int(constants[K_ITERATIONS]))
+    if best_f == math.inf:
+        grid_fallback = 1.0 if mode == MODE_PSO else 0.0
+        best, best_f, grid_f, used = grid_search(
+            KIND_FITNESS, branch, target, problem, work, counts
+        )
+        evaluations += used
+        if mode == MODE_GRID:
+            history[0] = grid_f
+            history[1] = best_f
+    return best, best_f, grid_fallback, evaluations
+
+
+@jit
+def polish(kind, branch, x, target, problem, work):
+    """Newton steps on the score's central differences from a golden-section minimum.
+
+    Golden section locates a smooth minimum only to about sqrt(machine epsilon) in the
+    variable (the score is flat there); the root of the derivative is sharp. Steps that leave
+    the feasible set, meet a non-convex score or move more than ``1e-4`` rad are refused (a
+    minimum on a feasibility boundary stays where golden section put it).
+
+    Returns:
+        (point, its score).
+    """
+    h = 1e-5
+    f0, _ = evaluate(kind, x, branch, False, target, problem, work)
+    for _ in range(4):
+        f_minus, _ = evaluate(kind, x - h, branch, False, target, problem, work)
+        f_plus, _ = evaluate(kind, x + h, branch, False, target, problem, work)
+        curvature = (f_plus - 2.0 * f0 + f_minus) / (h * h)
+        if not (f_minus < math.inf and f_plus < math.inf and curvature > 0.0):
+            break
+        step = -(f_plus - f_minus) / (2.0 * h) / curvature
+        if not abs(step) < 1e-4:
+            break
+        f_new, _ = evaluate(kind, x + step, branch, False, target, problem, work)
+        if not f_new < math.inf:
+            break
+        x += step
+        f0 = f_new
+        if abs(step) < 1e-14:
+            break
+    return x, f0
