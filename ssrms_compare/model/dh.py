@@ -180,12 +180,13 @@ def ssrms_capsules(
         if row.a_m > 0.0:
             capsules.append(CapsuleSpec(f"{link}_boom", link, i, (0.0, 0.0, 0.0), corner, radius_m))
         if row.d_m > 0.0:
-            end = (
+            raw_end = (
                 row.a_m,
                 -row.d_m * math.sin(row.alpha_rad),
                 row.d_m * math.cos(row.alpha_rad),
             )
-            end = tuple(0.0 if abs(v) < 1e-15 else v for v in end)
+            x, y, z = (0.0 if abs(v) < 1e-15 else v for v in raw_end)
+            end = (x, y, z)
             capsules.append(CapsuleSpec(f"{link}_offset", link, i, corner, end, radius_m))
     return tuple(capsules)
 

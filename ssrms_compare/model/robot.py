@@ -1,8 +1,8 @@
 """The robot model: a small object that owns a Pinocchio model, its data and collision model.
 
 :func:`load_ssrms` builds the SSRMS-type arm of the paper from the D-H table
-(:mod:`ssrms_compare.model.dh`); :func:`load_urdf` and :func:`load_example_robot` give the same object
-for any other serial arm (the experiments use the Franka Panda with its fingers locked).
+(:mod:`ssrms_compare.model.dh`); :func:`load_urdf` and :func:`load_example_robot` give the same
+object for any other serial arm (the experiments use the Franka Panda with its fingers locked).
 
 A :class:`Robot` is not thread-safe: it owns one ``pinocchio.Data``. Methods that need their
 own scratch space call :meth:`Robot.new_data`.
