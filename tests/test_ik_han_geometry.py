@@ -1,4 +1,6 @@
-"""The closed form of IK-HAN (eo_geometry): complete, exact, and without NaN where singular.
+"""The closed form of IK-HAN (ik_han.closed_form, forward, limits, geometry; model.analytic).
+
+Complete, exact, and without NaN where singular.
 
 The independent references are the configurations the targets were made from (completeness),
 Pinocchio's forward kinematics of the URDF (exactness) and a plain-numpy rebuild of the circle.
@@ -16,6 +18,7 @@ from ssrms_compare import InvalidInputError
 from ssrms_compare.ik_han import closed_form as cf
 from ssrms_compare.ik_han import forward, limits
 from ssrms_compare.ik_han import geometry as geo
+from ssrms_compare.model import analytic
 from ssrms_compare.model.dh import SSRMS_PARAMS_M
 
 TWO_PI = 2.0 * math.pi
@@ -202,3 +205,28 @@ def test_representation_rules():
     assert limits.representation(3.0, -3.0, lower, upper, True) == pytest.approx(3.0 - TWO_PI)
     assert math.isnan(limits.representation(1.4, -4.6, lower, upper, True))  # -4.88 < lower
     assert limits.representation(1.4, -4.6, lower, upper, False) == pytest.approx(1.4)
+
+
+def test_model_analytic_answers_what_the_configuration_was(ssrms):
+    """model.analytic on T = FK(q): e_o(q) is on the circle, q's branch returns q, q is nearest."""
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q = ssrms.random_q(rng)
+        target = ssrms.fk(q)
+        e_o = ssrms.elbow_orientation(q)
+        circle = analytic.elbow_circle(ssrms, target)
+        assert circle is not None
+        assert np.linalg.norm(circle.orientation(circle.azimuth(e_o)) - e_o) < 1e-12
+        solutions = analytic.all_branch_solutions(ssrms, target, e_o)
+        assert len(solutions) == 8
+        own, status = solutions[analytic.branch_of(ssrms, q)]
+        assert status == cf.STATUS_FEASIBLE and own is not None
+        assert wrapped_gap(own, q) < 1e-9
+        for solution, _ in solutions:
+            if solution is not None:
+                assert max(pose_error(ssrms, solution, target)) < 1e-9
+        assert analytic.unreachable_reason(ssrms, target) is None
+        assert np.max(np.abs(analytic.nearest_configuration(ssrms, target, q) - q)) < 1e-7
+    far = pin.SE3(np.eye(3), np.array([10.0, 0.0, 0.0]))
+    reason = analytic.unreachable_reason(ssrms, far)
+    assert reason is not None and "no feasible elbow orientation" in reason
