@@ -11,22 +11,24 @@ callers ask this module, never a method's internals:
 * :func:`elbow_circle`: the circle of elbow orientations of a target.
 
 The implementations are :mod:`ssrms_compare.ik_han.geometry` (one pose, one elbow orientation)
-and :mod:`ssrms_compare.ik_han.analytic` (searches over every azimuth and branch). Importing
-this module loads numba; the kernels compile (or load from the cache) on first use.
+and :mod:`ssrms_compare.ik_han.analytic` (searches over every azimuth and branch). They are
+imported on first call, so importing this module does not load numba (a command that never
+asks the geometry starts without it); the kernels compile, or load from the cache, then.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.ik_han import analytic as _analytic
-from ssrms_compare.ik_han import geometry as _geometry
-from ssrms_compare.ik_han.geometry import ElbowCircle
 from ssrms_compare.model.robot import Robot
 
+if TYPE_CHECKING:
+    from ssrms_compare.ik_han.geometry import ElbowCircle
+
 __all__ = [
-    "ElbowCircle",
     "all_branch_solutions",
     "branch_of",
     "elbow_circle",
@@ -51,7 +53,9 @@ def all_branch_solutions(
         For each branch in order, ``(q, status)``: ``q`` [rad] or ``None`` with a status code
         (:data:`ssrms_compare.ik_han.closed_form.STATUS_TEXT` says what it means).
     """
-    return _geometry.solve_all_branches(robot, target, e_o)
+    from ssrms_compare.ik_han import geometry
+
+    return geometry.solve_all_branches(robot, target, e_o)
 
 
 def nearest_configuration(robot: Robot, target: pin.SE3, q_ref: np.ndarray) -> np.ndarray:
@@ -66,7 +70,9 @@ def nearest_configuration(robot: Robot, target: pin.SE3, q_ref: np.ndarray) -> n
         UnreachableTargetError: no solution (the message says why).
         MethodNotApplicableError: the robot is not SSRMS-type.
     """
-    return _analytic.nearest_configuration(robot, target, q_ref)
+    from ssrms_compare.ik_han import analytic
+
+    return analytic.nearest_configuration(robot, target, q_ref)
 
 
 def unreachable_reason(robot: Robot, target: pin.SE3) -> str | None:
@@ -75,14 +81,20 @@ def unreachable_reason(robot: Robot, target: pin.SE3) -> str | None:
     Raises:
         MethodNotApplicableError: the robot is not SSRMS-type.
     """
-    return _analytic.unreachable_reason(robot, target)
+    from ssrms_compare.ik_han import analytic
+
+    return analytic.unreachable_reason(robot, target)
 
 
 def branch_of(robot: Robot, q: np.ndarray) -> int:
     """The branch 0..7 of configuration ``q`` [rad] (a singular sign counts as +1)."""
-    return _geometry.branch_of(robot, q)
+    from ssrms_compare.ik_han import geometry
+
+    return geometry.branch_of(robot, q)
 
 
 def elbow_circle(robot: Robot, target: pin.SE3) -> ElbowCircle | None:
     """The elbow-orientation circle of ``target``, or ``None`` when it has none."""
-    return _geometry.elbow_circle(robot, target)
+    from ssrms_compare.ik_han import geometry
+
+    return geometry.elbow_circle(robot, target)
