@@ -195,10 +195,6 @@ def _problem(
     )
 
 
-def _homogeneous(target: pin.SE3) -> np.ndarray:
-    return np.ascontiguousarray(target.homogeneous)
-
-
 class _IkHanBase(IKMethod):
     """The parts ``ik-han`` and ``ik-han-grid`` share (see the module docstring)."""
 
