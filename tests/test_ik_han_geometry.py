@@ -1,4 +1,6 @@
-"""The closed form of IK-HAN (eo_geometry): complete, exact, and without NaN where singular.
+"""The closed form of IK-HAN (ik_han.closed_form, forward, limits, geometry; model.analytic).
+
+Complete, exact, and without NaN where singular.
 
 The independent references are the configurations the targets were made from (completeness),
 Pinocchio's forward kinematics of the URDF (exactness) and a plain-numpy rebuild of the circle.
@@ -13,7 +15,10 @@ import pinocchio as pin
 import pytest
 
 from ssrms_compare import InvalidInputError
-from ssrms_compare.ik_han import closed_form as geo
+from ssrms_compare.ik_han import closed_form as cf
+from ssrms_compare.ik_han import forward, limits
+from ssrms_compare.ik_han import geometry as geo
+from ssrms_compare.model import analytic
 from ssrms_compare.model.dh import SSRMS_PARAMS_M
 
 TWO_PI = 2.0 * math.pi
@@ -30,15 +35,15 @@ def all_branches(
     """The 8 branches through the compiled functions, the constants built once (fast loop)."""
     H = np.ascontiguousarray(target.homogeneous)
     frames, origins, plane = np.empty((8, 3, 3)), np.empty((8, 3)), np.empty(17)
-    geo.prepare_frames(H, constants.c, frames, origins)
+    cf.prepare_frames(H, constants.c, frames, origins)
     out = []
     for branch in range(8):
-        status = int(geo.branch_frames(e_o, branch, H, constants.c, frames, origins, plane))
+        status = int(cf.branch_frames(e_o, branch, H, constants.c, frames, origins, plane))
         if status:
             out.append((None, status))
             continue
         q = np.empty(7)
-        geo.joint_angles(frames, constants.fixed, q)
+        cf.joint_angles(frames, constants.fixed, q)
         out.append((q, status))
     return out
 
@@ -86,7 +91,7 @@ def test_every_feasible_branch_and_azimuth_is_exact(ssrms, constants):
             e_o = circle.orientation(azimuth)
             for q, status in all_branches(constants, target, e_o):
                 if q is None:
-                    assert status in geo.STATUS_TEXT
+                    assert status in cf.STATUS_TEXT
                     continue
                 feasible += 1
                 position, rotation = pose_error(ssrms, q, target)
@@ -122,7 +127,7 @@ def test_forward_frames_equal_pinocchio(ssrms, constants):
     frames, origins = np.empty((8, 3, 3)), np.empty((8, 3))
     for _ in range(100):
         q = ssrms.random_q(rng)
-        geo.forward_frames(q, constants.fixed, constants.offsets, frames, origins)
+        forward.forward_frames(q, constants.fixed, constants.offsets, frames, origins)
         for i, pose in enumerate(ssrms.joint_frames(q)[:7], start=1):
             np.testing.assert_allclose(frames[i], pose.rotation, atol=1e-14)
             np.testing.assert_allclose(origins[i], pose.translation, atol=1e-14)
@@ -131,9 +136,9 @@ def test_forward_frames_equal_pinocchio(ssrms, constants):
 @pytest.mark.parametrize(
     ("joint", "value", "status"),
     [
-        (1, 0.0, geo.STATUS_SHOULDER_SINGULAR),  # q2 = 0: e_o = e_b
-        (1, math.pi, geo.STATUS_SHOULDER_SINGULAR),  # q2 = pi: e_o = -e_b
-        (5, 0.0, geo.STATUS_WRIST_SINGULAR),  # q6 = 0: e_o = e_e
+        (1, 0.0, cf.STATUS_SHOULDER_SINGULAR),  # q2 = 0: e_o = e_b
+        (1, math.pi, cf.STATUS_SHOULDER_SINGULAR),  # q2 = pi: e_o = -e_b
+        (5, 0.0, cf.STATUS_WRIST_SINGULAR),  # q6 = 0: e_o = e_e
     ],
 )
 def test_singular_orientation_is_a_status_and_its_neighbours_are_exact(
@@ -145,7 +150,7 @@ def test_singular_orientation_is_a_status_and_its_neighbours_are_exact(
     target = ssrms.fk(q)
     e_o = ssrms.elbow_orientation(q)
     e_b = np.array([0.0, 1.0, 0.0])
-    axis = e_b if status == geo.STATUS_SHOULDER_SINGULAR else target.rotation[:, 2]
+    axis = e_b if status == cf.STATUS_SHOULDER_SINGULAR else target.rotation[:, 2]
     assert abs(abs(e_o @ axis) - 1.0) < 1e-12
     for solution, got in geo.solve_all_branches(ssrms, target, e_o):
         assert solution is None
@@ -157,7 +162,7 @@ def test_singular_orientation_is_a_status_and_its_neighbours_are_exact(
     for offset in (1e-3, 1e-6, -1e-7):
         for q_sol, got in all_branches(constants, target, circle.orientation(phi + offset)):
             if q_sol is None:
-                assert got in (geo.STATUS_OUT_OF_REACH, geo.STATUS_FOLDED)
+                assert got in (cf.STATUS_OUT_OF_REACH, cf.STATUS_FOLDED)
                 continue
             assert np.all(np.isfinite(q_sol))
             position, rotation = pose_error(ssrms, q_sol, target)
@@ -179,7 +184,7 @@ def test_no_circle_and_open_triangle_are_reported_not_nan(ssrms, constants):
     for phi in np.linspace(0, TWO_PI, 36, endpoint=False):
         for q, status in all_branches(constants, far, circle.orientation(phi)):
             assert q is None
-            assert status in (geo.STATUS_OUT_OF_REACH, geo.STATUS_SHOULDER_SINGULAR)
+            assert status in (cf.STATUS_OUT_OF_REACH, cf.STATUS_SHOULDER_SINGULAR)
 
 
 def test_branch_signs_and_bad_branch(ssrms):
@@ -195,8 +200,33 @@ def test_branch_signs_and_bad_branch(ssrms):
 def test_representation_rules():
     lower, upper = -1.5 * math.pi, 1.5 * math.pi
     # relaxed: the representation within limits nearest the reference
-    assert geo.representation(3.0, -3.0, lower, upper, False) == pytest.approx(3.0 - TWO_PI)
+    assert limits.representation(3.0, -3.0, lower, upper, False) == pytest.approx(3.0 - TWO_PI)
     # continuous: within pi of the reference, else not allowed (nan)
-    assert geo.representation(3.0, -3.0, lower, upper, True) == pytest.approx(3.0 - TWO_PI)
-    assert math.isnan(geo.representation(1.4, -4.6, lower, upper, True))  # -4.88 < lower
-    assert geo.representation(1.4, -4.6, lower, upper, False) == pytest.approx(1.4)
+    assert limits.representation(3.0, -3.0, lower, upper, True) == pytest.approx(3.0 - TWO_PI)
+    assert math.isnan(limits.representation(1.4, -4.6, lower, upper, True))  # -4.88 < lower
+    assert limits.representation(1.4, -4.6, lower, upper, False) == pytest.approx(1.4)
+
+
+def test_model_analytic_answers_what_the_configuration_was(ssrms):
+    """model.analytic on T = FK(q): e_o(q) is on the circle, q's branch returns q, q is nearest."""
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q = ssrms.random_q(rng)
+        target = ssrms.fk(q)
+        e_o = ssrms.elbow_orientation(q)
+        circle = analytic.elbow_circle(ssrms, target)
+        assert circle is not None
+        assert np.linalg.norm(circle.orientation(circle.azimuth(e_o)) - e_o) < 1e-12
+        solutions = analytic.all_branch_solutions(ssrms, target, e_o)
+        assert len(solutions) == 8
+        own, status = solutions[analytic.branch_of(ssrms, q)]
+        assert status == cf.STATUS_FEASIBLE and own is not None
+        assert wrapped_gap(own, q) < 1e-9
+        for solution, _ in solutions:
+            if solution is not None:
+                assert max(pose_error(ssrms, solution, target)) < 1e-9
+        assert analytic.unreachable_reason(ssrms, target) is None
+        assert np.max(np.abs(analytic.nearest_configuration(ssrms, target, q) - q)) < 1e-7
+    far = pin.SE3(np.eye(3), np.array([10.0, 0.0, 0.0]))
+    reason = analytic.unreachable_reason(ssrms, far)
+    assert reason is not None and "no feasible elbow orientation" in reason
