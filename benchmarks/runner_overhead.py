@@ -12,7 +12,6 @@ those of dls from the start configuration of the paper cases (any method's would
 
 from __future__ import annotations
 
-import os
 import statistics
 import tempfile
 import time
@@ -21,27 +20,20 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.experiment.config import StartConfig, load_config
+from ssrms_compare.experiment import load_config, load_robot, plan_experiment
+from ssrms_compare.experiment.execute import run_method
 from ssrms_compare.experiment.machine import machine_info
 from ssrms_compare.experiment.metrics import StepMeter
-from ssrms_compare.experiment.runner import _write_steps, load_robot, plan_experiment, run_method
+from ssrms_compare.experiment.schema import StartConfig
+from ssrms_compare.rundir.write import write_steps
 
 REPO = Path(__file__).resolve().parents[1]
 REPEATS = 5
 
 
 def case(name: str):
-    """The config with the explicit start of the quick case (no IK-HAN needed)."""
-    from ssrms_compare.methods import base as method_module
-
-    text = (REPO / "ssrms_compare" / "experiments" / f"{name}.toml").read_text()
-    cut = text.find("[options.")  # the IK-HAN options need IK-HAN registered
-    if cut >= 0 and "ik-han" not in method_module.method_names():
-        text = text[:cut]
-    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as handle:
-        handle.write(text)
-    config = load_config(handle.name)
-    os.unlink(handle.name)
+    """The config with the explicit start of the smoke config (no nearest-solution start)."""
+    config = load_config(REPO / "ssrms_compare" / "experiments" / f"{name}.toml")
     q0 = load_config(REPO / "ssrms_compare" / "experiments" / "smoke.toml").start.q0
     start = StartConfig(pose=config.start.pose, q0=q0)
     return config.replace(start=start, check_reachability=False, name=name)
@@ -65,7 +57,7 @@ def main() -> None:
                 meter.measure(targets, outcome.qs, task.q_start)
                 measure_s.append(time.perf_counter() - start)
                 start = time.perf_counter()
-                _write_steps(Path(tmp) / "dls.csv", outcome, task, None)
+                write_steps(Path(tmp) / "dls.csv", outcome, task, None)
                 write_s.append(time.perf_counter() - start)
         dls_us = np.median(outcome.step_time_s) * 1e6
         print(

@@ -12,13 +12,14 @@ import json
 import math
 import sys
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
 from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
+from ssrms_compare.experiment import values
 from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
 from ssrms_compare.model.paper import THETA_INI
 
@@ -112,7 +113,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _robot(name: str):
-    from ssrms_compare.experiment.runner import load_robot
+    from ssrms_compare.experiment import load_robot
 
     return load_robot(name)
 
@@ -182,7 +183,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from ssrms_compare.experiment.runner import execute_plan, plan_experiment
+    from ssrms_compare.experiment import execute_plan, plan_experiment
     from ssrms_compare.rundir.results import format_table, read_summary
 
     path = find_experiment(args.config)
@@ -226,24 +227,22 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------- the parser
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
-    return value
+def _argument(
+    parse: Callable[[str], Any], check: Callable[[Any], Any], what: str
+) -> Callable[[str], Any]:
+    """An argparse ``type``: ``parse`` the text, then the shared ``check`` (``values``)."""
+
+    def convert(text: str) -> Any:
+        try:
+            return check(parse(text))
+        except ValueError:  # a parse error, or values.ValueCheckError
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+
+    return convert
 
 
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
-    return value
+_positive_int = _argument(int, values.integer(1), "an integer >= 1")
+_non_negative_int = _argument(int, values.integer(0), "an integer >= 0")
 
 
 def _finite(text: str) -> float:
@@ -251,9 +250,10 @@ def _finite(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
-    return value
+    try:
+        return values.number(value)
+    except values.ValueCheckError:
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}") from None
 
 
 def _add_progress_options(parser: argparse.ArgumentParser) -> None:

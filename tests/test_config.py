@@ -6,74 +6,22 @@ import dataclasses
 import json
 import re
 from pathlib import Path
-from typing import ClassVar
 
 import numpy as np
 import pytest
 
 from ssrms_compare import ConfigError, pose_from_paper
-from ssrms_compare.experiment.config import (
-    PAPER_THETA_INI,
-    CircleConfig,
-    HoldConfig,
-    LineConfig,
-    config_to_dict,
-    load_config,
-)
-from ssrms_compare.methods import base as method_module
+from ssrms_compare.experiment import load_config
+from ssrms_compare.experiment.schema import CircleConfig, HoldConfig, LineConfig, config_to_dict
+from ssrms_compare.model.paper import THETA_INI
 
 REPO = Path(__file__).resolve().parents[1]
 EXPERIMENTS = REPO / "ssrms_compare" / "experiments"
 PAPER_CASES = ("free_motion", "dynamic_obstacles", "static_obstacles")
 
 
-# ---------------------------------------------------------------------- IK-HAN stand-in
-@dataclasses.dataclass(frozen=True)
-class _IkHanOptions:
-    """The options of IK-HAN as docs/results_format.md fixes them (for loading configs only)."""
-
-    particles: int = 15
-    iterations: int = 15
-    inertia: float = 0.79
-    cognitive: float = 1.532
-    social: float = 1.49
-    weights: tuple[float, ...] = (0.09, 0.89, 0.01, 0.009)
-    tasks: tuple[str, ...] = ("X1", "X3", "X4")
-    obstacle_model: str = "exact"
-    collision_distance_m: float = 0.11325
-    safety_margin_m: float = 0.05
-    seed: int = 0
-
-
-def _stand_in(method_name: str) -> type:
-    class IkHanStandIn(method_module.IKMethod):
-        name: ClassVar[str] = method_name
-        description: ClassVar[str] = "stand-in so that configs naming IK-HAN load; cannot run"
-        Options: ClassVar[type] = _IkHanOptions
-
-        def _step(self, target, dt, q_prev):
-            raise AssertionError("the IK-HAN stand-in cannot run")
-
-        _solve = _step
-
-    return IkHanStandIn
-
-
-@pytest.fixture()
-def paper_methods(monkeypatch):
-    """Configs of the paper cases name ``ik-han``: until it lands, register a stand-in.
-
-    The stand-in only lets ``load_config`` validate the ``[options.ik-han]`` tables against
-    the options of the contract; once IK-HAN is registered this fixture changes nothing.
-    """
-    registered = method_module.method_names()
-    for name in ("ik-han", "ik-han-grid"):
-        if name not in registered:
-            monkeypatch.setitem(method_module._REGISTRY, name, _stand_in(name))
-
-
 # ---------------------------------------------------------------------- shipped configs
-def test_free_motion_config(paper_methods):
+def test_free_motion_config():
     config = load_config(EXPERIMENTS / "free_motion.toml")
     assert (config.name, config.robot, config.mode, config.methods) == (
         "free_motion",
@@ -86,7 +34,7 @@ def test_free_motion_config(paper_methods):
     line, hold = config.trajectory.segments
     assert isinstance(line, LineConfig) and line.end_s == 35.0
     assert isinstance(hold, HoldConfig) and hold.end_s == 100.0
-    assert config.start.q_ref == PAPER_THETA_INI and config.start.q0 is None
+    assert config.start.q_ref == THETA_INI and config.start.q0 is None
     # The printed quaternions are normalised: the same rotation, norm 1 to rounding.
     for printed, stored in (
         ([0.5969, 0.4214, -1.7, 0.0, 0.53, -0.848, 0.0], config.start.pose),
@@ -103,7 +51,7 @@ def test_free_motion_config(paper_methods):
     assert config.options_for("ik-han") == {"tasks": ["X1", "X3", "X4"]}
 
 
-def test_dynamic_obstacles_config(paper_methods):
+def test_dynamic_obstacles_config():
     config = load_config(EXPERIMENTS / "dynamic_obstacles.toml")
     assert config.trajectory.n_steps == 2000
     line, circle = config.trajectory.segments
@@ -132,7 +80,7 @@ def test_solve_and_panda_configs():
     quick = load_config(EXPERIMENTS / "quick/random_poses.toml")
     for config in (full, quick):
         assert config.mode == "solve" and config.start is None and config.trajectory is None
-        assert config.poses.q_seed == PAPER_THETA_INI
+        assert config.poses.q_seed == THETA_INI
         assert config.poses.position_tolerance_m == 1e-6
         assert config.poses.rotation_tolerance_rad == 1e-6
     assert (full.poses.count, quick.poses.count) == (10000, 60)
@@ -144,7 +92,7 @@ def test_solve_and_panda_configs():
 @pytest.mark.parametrize(
     "name", ["free_motion", "static_obstacles", "dynamic_obstacles", "panda_generality"]
 )
-def test_quick_configs_differ_from_the_full_ones_only_in_dt(paper_methods, name):
+def test_quick_configs_differ_from_the_full_ones_only_in_dt(name):
     full = load_config(EXPERIMENTS / f"{name}.toml")
     quick = load_config(EXPERIMENTS / "quick" / f"{name}.toml")
     assert quick.name == full.name  # reproduce --quick reports them under the case's name
@@ -180,7 +128,7 @@ def test_smaller_random_poses_are_the_first_of_the_full_run(ssrms, path, count):
     np.testing.assert_array_equal(first, every[:count])
 
 
-def test_every_shipped_config_loads(paper_methods):
+def test_every_shipped_config_loads():
     paths = sorted(EXPERIMENTS.glob("*.toml")) + sorted(EXPERIMENTS.glob("quick/*.toml"))
     cases = {*PAPER_CASES, "random_poses", "panda_generality"}
     assert {p.stem for p in paths if p.parent == EXPERIMENTS} >= cases

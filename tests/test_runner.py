@@ -21,7 +21,6 @@ import pinocchio as pin
 import pytest
 from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
-from test_config import paper_methods  # noqa: F401 - a fixture
 
 from ssrms_compare import (
     ClearanceQuery,
@@ -33,26 +32,18 @@ from ssrms_compare import (
     UnknownMethodError,
     pose_from_paper,
 )
-from ssrms_compare.experiment.config import PAPER_THETA_INI, StartConfig, load_config
-from ssrms_compare.experiment.runner import plan_experiment, run_experiment
+from ssrms_compare.experiment import load_config, plan_experiment, run_experiment
+from ssrms_compare.experiment.schema import StartConfig
 from ssrms_compare.methods import base as method_module
 from ssrms_compare.model.collision import capsule_sphere_distance
 from ssrms_compare.model.dh import SSRMS_DH, dh_transform, ssrms_capsules
+from ssrms_compare.model.paper import THETA_INI, X_INI
 from ssrms_compare.rundir.results import SUMMARY_COLUMNS, steps_columns
 
 REPO = Path(__file__).resolve().parents[1]
 EXPERIMENTS = REPO / "ssrms_compare" / "experiments"
 SMOKE = EXPERIMENTS / "smoke.toml"
-X_INI = [0.5969, 0.4214, -1.7, 0.0, 0.53, -0.848, 0.0]
 LIMIT = math.radians(270.0)
-
-try:
-    from ssrms_compare.methods.ik_han import nearest_configuration  # noqa: F401
-
-    HAVE_IK_HAN = True
-except ImportError:
-    HAVE_IK_HAN = False
-needs_ik_han = pytest.mark.skipif(not HAVE_IK_HAN, reason="IK-HAN not available")
 
 
 # ---------------------------------------------------------------------- helpers
@@ -103,6 +94,9 @@ class Recorder(method_module.IKMethod):
     name: ClassVar[str] = "recorder"
     description: ClassVar[str] = "test method"
     Options: ClassVar[type] = RecorderOptions
+    # Declared traces go to traces/: the first to recorder.csv, a second to recorder.<key>.csv;
+    # "vector", an array it does not declare, is written nowhere.
+    TRACE_EXTRAS: ClassVar[tuple[str, ...]] = ("history", "residuals")
 
     def prepare(self, waypoints, q0):
         CALLS.append(("prepare", len(waypoints), np.array(q0)))
@@ -118,7 +112,8 @@ class Recorder(method_module.IKMethod):
         if k == self.options.fail_at_step:
             raise KeyboardInterrupt
         extras = {
-            "fitness_history": np.linspace(1.0, 0.1, 4) + k,
+            "history": np.linspace(1.0, 0.1, 4) + k,
+            "residuals": [10.0 * k] if k < 2 else [],
             "branch_switch": k % 10 == 3,
             "azimuth_rad": 0.5 * k,
             "reason": "text is not a column",
@@ -299,6 +294,16 @@ def test_extras_traces_prepare_and_call_order(tmp_path, recorder):
     assert header == ["step", "t", "generation", "best_fitness"]
     assert len(traces) == 50 * 4
     assert traces[5] == {"step": "1", "t": "0.2", "generation": "1", "best_fitness": "1.7"}
+    header, residuals = read_rows(run / "traces" / "recorder.residuals.csv")
+    assert header == ["step", "t", "generation", "best_fitness"]
+    assert [(r["step"], r["generation"], r["best_fitness"]) for r in residuals] == [
+        ("0", "0", "0.0"),
+        ("1", "0", "10.0"),
+    ]
+    assert sorted(p.name for p in (run / "traces").iterdir()) == [
+        "recorder.csv",
+        "recorder.residuals.csv",
+    ]
 
 
 def test_shared_options_given_explicitly_win(tmp_path, recorder):
@@ -401,7 +406,7 @@ def test_solve_mode(tmp_path, ssrms):
     )
     run = run_experiment(solve, tmp_path / "run", methods=["dls"])
     manifest = json.loads((run / "manifest.json").read_text())
-    assert manifest["mode"] == "solve" and manifest["q_seed"] == list(PAPER_THETA_INI)
+    assert manifest["mode"] == "solve" and manifest["q_seed"] == list(THETA_INI)
     header, (summary,) = read_rows(run / "summary.csv")
     assert header[-2:] == ["success_rate", "iterations_median"]
     _, steps = read_rows(run / "steps" / "dls.csv")
@@ -418,7 +423,7 @@ def test_solve_mode(tmp_path, ssrms):
     np.testing.assert_allclose(
         [float(poses[0][c]) for c in "xyz"], ssrms.fk(q).translation, atol=1e-12
     )
-    seed = np.array(PAPER_THETA_INI)
+    seed = np.array(THETA_INI)
     q_first = np.array([float(steps[0][f"q{i}"]) for i in range(1, 8)])
     assert float(steps[0]["joint_jump_rad"]) == pytest.approx(np.linalg.norm(q_first - seed))
     assert manifest["solve_tolerances"] == {"position_m": 1e-6, "rotation_rad": 1e-6}
@@ -491,12 +496,11 @@ def test_the_start_of_the_paper_cases(ssrms):
     unwrapped = q0.copy()
     unwrapped[3] -= 2 * math.pi
     null = np.linalg.svd(ssrms.jacobian(unwrapped))[2][-1]
-    gradient = unwrapped - np.array(PAPER_THETA_INI)
+    gradient = unwrapped - np.array(THETA_INI)
     assert abs(null @ gradient) < 1e-6 * np.linalg.norm(gradient)
     assert np.linalg.norm(gradient) == pytest.approx(2.7657, abs=1e-4)
 
 
-@pytest.mark.usefixtures("paper_methods")
 def test_the_unwrapped_nearest_start_cannot_reach_x_t(tmp_path):
     """Why the start is wrapped into [-pi, pi): from q4 = -4.11 rad the elbow must straighten
     past the -270 deg limit to reach x_t; from the same configuration with q4 = +2.17 rad a
@@ -522,7 +526,6 @@ def static_case():
     return config.replace(start=start, check_reachability=False)
 
 
-@pytest.mark.usefixtures("paper_methods")
 def test_static_case_a_method_without_collision_term_collides(tmp_path):
     """The design of static_obstacles.toml: dls (no collision term) comes within xi_0."""
     run = run_experiment(static_case(), tmp_path / "run", methods=["dls"])
@@ -535,7 +538,6 @@ def test_static_case_a_method_without_collision_term_collides(tmp_path):
     assert clearance[0] > 0.4  # it starts well clear of it
 
 
-@pytest.mark.usefixtures("paper_methods")
 def test_static_case_is_avoidable(ssrms):
     """A collision-aware reference (SLSQP: nearest exact IK with clearance >= xi + 0.01 m) tracks
     the first 40 s exactly while keeping clear of the obstacle: the case can be solved."""
@@ -574,15 +576,12 @@ def test_static_case_is_avoidable(ssrms):
     assert worst_clearance > 0.05
 
 
-@needs_ik_han
-@pytest.mark.usefixtures("paper_methods")
 def test_paper_start_resolves_to_the_wrapped_nearest_solution():
     plan = plan_experiment(EXPERIMENTS / "free_motion.toml", methods=["dls"])
     np.testing.assert_allclose(plan.tasks[0].q_start, load_config(SMOKE).start.q0, atol=1e-9)
     assert plan.start["source"].startswith("nearest_configuration")
 
 
-@needs_ik_han
 def test_static_case_with_ik_han(tmp_path):
     """IK-HAN without X2 comes within the collision distance; with X2 it keeps clear."""
     config = load_config(EXPERIMENTS / "static_obstacles.toml")
@@ -597,7 +596,6 @@ def test_static_case_with_ik_han(tmp_path):
     assert int(summary["collisions"]) == 0
 
 
-@needs_ik_han
 def test_unreachable_waypoint_of_a_paper_case_is_a_config_error(tmp_path):
     text = (EXPERIMENTS / "free_motion.toml").read_text()
     far = text.replace("[0.625, 0.255, -3.422,", "[0.625, 0.255, -9.422,")
@@ -606,13 +604,3 @@ def test_unreachable_waypoint_of_a_paper_case_is_a_config_error(tmp_path):
     with pytest.raises(ConfigError, match=r"far\.toml: key 'trajectory\.segments\[0\]': waypoint"):
         run_experiment(path, tmp_path / "run")
     assert not (tmp_path / "run").exists()
-
-
-@pytest.mark.usefixtures("paper_methods")
-def test_without_ik_han_the_paper_start_is_a_clear_error(tmp_path, monkeypatch):
-    # An installation whose IK-HAN module lacks nearest_configuration (a partial install).
-    import ssrms_compare.methods.ik_han as ik_han
-
-    monkeypatch.delattr(ik_han, "nearest_configuration")
-    with pytest.raises(ConfigError, match=r"free_motion\.toml: key 'start\.q_ref' needs IK-HAN"):
-        plan_experiment(EXPERIMENTS / "free_motion.toml", methods=["dls"])

@@ -1,8 +1,8 @@
 """What a measurement ran on: the machine, the package versions and the git commit.
 
-Run manifests (:mod:`ssrms_compare.experiment.runner`), the complexity study
-(:mod:`ssrms_compare.study.complexity`) and the benchmark scripts record the same facts, so the report
-can name the machine and the versions behind every number.
+Run manifests (:mod:`ssrms_compare.rundir.write`), the complexity study
+(:mod:`ssrms_compare.study.complexity`) and the benchmark scripts record the same facts, so
+the report can name the machine and the versions behind every number.
 """
 
 from __future__ import annotations

@@ -74,7 +74,9 @@ def interpolate_pose(start: pin.SE3, end: pin.SE3, fraction: float) -> pin.SE3:
     return pin.SE3(rotation, (1.0 - s) * start.translation + s * end.translation)
 
 
-def normal_orientation(normal: Sequence[float], base_axis_in_world: Sequence[float]) -> np.ndarray:
+def normal_orientation(
+    normal: Sequence[float], base_axis_in_world: Sequence[float] | np.ndarray
+) -> np.ndarray:
     """The paper's target orientation from a normal: columns ``[x, y, z]`` with ``z = n``.
 
     ``x = (e_b x n) / |e_b x n|``, ``y = n x x``, ``z = n`` (``n`` normalised).

@@ -104,7 +104,7 @@ def _pin_osqp_algebra() -> None:
     if getattr(interface, "OSQP_ALGEBRA_BACKEND", "") is None and hasattr(
         interface, "default_algebra"
     ):
-        interface.OSQP_ALGEBRA_BACKEND = interface.default_algebra()
+        setattr(interface, "OSQP_ALGEBRA_BACKEND", interface.default_algebra())  # noqa: B010
 
 
 def solver_settings(solver: str) -> dict[str, Any]:

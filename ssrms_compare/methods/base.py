@@ -34,6 +34,7 @@ from ssrms_compare.errors import (
     UnknownMethodError,
     UnknownOptionError,
 )
+from ssrms_compare.experiment import values
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.poses import check_pose
 from ssrms_compare.model.robot import Robot
@@ -82,52 +83,20 @@ def _hints(options_cls: type) -> dict[str, Any]:
 
 
 def _check_type(method: str, key: str, value: Any, expected: Any) -> Any:
-    """Check (and mildly coerce: int to float, list to tuple) one option value."""
-    origin = typing.get_origin(expected)
-    args = typing.get_args(expected)
-    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
-        if value is None and type(None) in args:
-            return None
-        for arg in args:
-            if arg is type(None):
-                continue
-            try:
-                return _check_type(method, key, value, arg)
-            except UnknownOptionError:
-                continue
-        raise UnknownOptionError(f"{method}: option {key!r} has the wrong type: {value!r}")
-    if origin is typing.Literal:
-        if value not in args:
+    """Check (and mildly coerce: int to float, list to tuple) one option value.
+
+    The check is :func:`ssrms_compare.experiment.values.by_annotation`; this names the option.
+    """
+    try:
+        return values.by_annotation(value, expected)
+    except values.ValueCheckError as exc:
+        if not exc.what:
             raise UnknownOptionError(
-                f"{method}: option {key!r} must be one of {list(args)}, got {value!r}"
-            )
-        return value
-    if origin is tuple:
-        if not isinstance(value, list | tuple):
-            raise UnknownOptionError(f"{method}: option {key!r} must be a list, got {value!r}")
-        inner = args[0] if args else Any
-        return tuple(_check_type(method, key, v, inner) for v in value)
-    if expected is Any:
-        return value
-    if expected is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise UnknownOptionError(f"{method}: option {key!r} must be a number, got {value!r}")
-        return float(value)
-    if expected is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise UnknownOptionError(f"{method}: option {key!r} must be an integer, got {value!r}")
-        return value
-    if expected is bool:
-        if not isinstance(value, bool):
-            raise UnknownOptionError(
-                f"{method}: option {key!r} must be true or false, got {value!r}"
-            )
-        return value
-    if expected is str:
-        if not isinstance(value, str):
-            raise UnknownOptionError(f"{method}: option {key!r} must be a string, got {value!r}")
-        return value
-    return value
+                f"{method}: option {key!r} has the wrong type: {value!r}"
+            ) from None
+        raise UnknownOptionError(
+            f"{method}: option {key!r} must be {exc.what}, got {exc.value!r}"
+        ) from None
 
 
 def build_options(options_cls: type, options: dict[str, Any], method: str) -> Any:
@@ -155,7 +124,8 @@ def build_options(options_cls: type, options: dict[str, Any], method: str) -> An
 class IKMethod(ABC):
     """Base class of every IK method.
 
-    Subclasses set ``name``, ``description`` and ``Options``, and implement :meth:`_step` and
+    Subclasses set ``name``, ``description``, ``Options`` (and ``TRACE_EXTRAS`` when they
+    return per-step arrays worth keeping), and implement :meth:`_step` and
     :meth:`_solve`. The base class validates inputs, keeps the current configuration and times
     the subclass's own work.
 
@@ -172,6 +142,10 @@ class IKMethod(ABC):
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     Options: ClassVar[type] = NoOptions
+    #: Keys of ``StepResult.extras`` that hold a per-step 1-D array (a convergence history):
+    #: the runner writes them to ``traces/<method>.csv`` in long format, one row per element.
+    #: Undeclared non-scalar extras are not written.
+    TRACE_EXTRAS: ClassVar[tuple[str, ...]] = ()
 
     def __init__(
         self, robot: Robot, obstacles: Iterable[SphereObstacle] = (), **options: Any

@@ -253,6 +253,7 @@ class _IkHanBase(IKMethod):
     """The parts ``ik-han`` and ``ik-han-grid`` share (see the module docstring)."""
 
     mode: ClassVar[int] = solver.MODE_PSO
+    TRACE_EXTRAS = ("fitness_history",)
 
     def __init__(
         self, robot: Robot, obstacles: Iterable[SphereObstacle] = (), **options: Any
