@@ -5,9 +5,11 @@
   Jacobian in the tool frame (``LOCAL``) and point Jacobians for collision constraints.
 * :class:`TwistReference` keeps the previous waypoint and gives the two terms of the bracket of
   eq. (56), ``xdot_d`` and ``x_d - x``, as 6-D twists in the tool frame.
-* :func:`pose_error_norms` is the convergence test of every ``solve``: position error [m] and
-  rotation angle [rad], the quantities of eqs. (53)-(54); :func:`within_tolerance` compares
-  them with the options' tolerances and :func:`check_solve_options` validates those options.
+* :func:`pose_error_norms`: position error [m] and rotation angle [rad], the quantities of
+  eqs. (53)-(54), the convergence test of every ``solve`` (the loop itself is
+  :func:`ssrms_compare.methods._iterate.iterate_to_tolerance`);
+* :func:`error_gain_per_s`, :func:`wrap_into_limits`, :func:`tracking_result`: the gain cap,
+  the 2 pi wrap and the result of one tracking step.
 
 Frames. Every 6-D vector here is ``[linear; angular]`` in the *tool* frame (Pinocchio's
 ``LOCAL``): the error ``log6(T_tool^-1 T_desired)`` is a body twist of the tool, so it pairs with
@@ -18,7 +20,6 @@ the ``LOCAL`` Jacobian. The minimum-norm joint velocity does not depend on this 
 from __future__ import annotations
 
 import math
-from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -27,12 +28,9 @@ from ssrms_compare.methods.base import StepResult
 from ssrms_compare.model.robot import Robot
 
 __all__ = [
-    "SolveOptions",
     "ToolKinematics",
     "TwistReference",
-    "check_solve_options",
     "pose_error_norms",
-    "within_tolerance",
 ]
 
 
@@ -135,38 +133,6 @@ def pose_error_norms(current: pin.SE3, target: pin.SE3) -> tuple[float, float]:
     position = float(np.linalg.norm(target.translation - current.translation))
     angle = float(np.linalg.norm(pin.log3(target.rotation @ current.rotation.T)))
     return position, angle
-
-
-class SolveOptions(Protocol):
-    """The ``solve`` fields shared by the options of ``jpi``, ``qp``, ``ik-clo`` and ``pink``."""
-
-    position_tolerance_m: float
-    orientation_tolerance_rad: float
-    max_iterations: int
-
-
-def check_solve_options(options: SolveOptions) -> None:
-    """Raise ``ValueError`` unless the tolerances are > 0 and ``max_iterations`` >= 1.
-
-    ``solve_time_step_s`` [s] is checked to be > 0 when the options have it.
-    """
-    if not (options.position_tolerance_m > 0 and options.orientation_tolerance_rad > 0):
-        raise ValueError("tolerances must be > 0")
-    if options.max_iterations < 1:
-        raise ValueError(f"max_iterations must be >= 1, got {options.max_iterations}")
-    time_step_s = getattr(options, "solve_time_step_s", 1.0)
-    if not time_step_s > 0:
-        raise ValueError(f"solve_time_step_s must be > 0 [s], got {time_step_s}")
-
-
-def within_tolerance(
-    position_error_m: float, orientation_error_rad: float, options: SolveOptions
-) -> bool:
-    """Whether a pose error meets the ``solve`` tolerances of ``options`` (strictly below)."""
-    return (
-        position_error_m < options.position_tolerance_m
-        and orientation_error_rad < options.orientation_tolerance_rad
-    )
 
 
 def error_gain_per_s(kp_per_s: float, dt: float) -> float:

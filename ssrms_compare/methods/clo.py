@@ -46,12 +46,10 @@ import scipy.linalg
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.methods._differential import (
     ToolKinematics,
-    check_solve_options,
-    pose_error_norms,
     tracking_result,
-    within_tolerance,
     wrap_into_limits,
 )
+from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 
 __all__ = ["CloOptions", "ClosedLoopOptimalIK", "riccati_gain", "riccati_solution"]
@@ -211,21 +209,13 @@ class ClosedLoopOptimalIK(IKMethod):
         return tracking_result(q, error)
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
-        opts = self.options
-        q = q_seed
-        for iteration in range(opts.max_iterations + 1):
-            tool_pose, jacobian = self._kinematics.update(q)
-            position_error, orientation_error = pose_error_norms(tool_pose, target)
-            converged = within_tolerance(position_error, orientation_error, opts)
-            if converged or iteration == opts.max_iterations:
-                break
-            q = q + self._control(jacobian, pin.log6(tool_pose.actInv(target)).vector)
+        def advance(q: np.ndarray, tool_pose: pin.SE3, jacobian: np.ndarray) -> np.ndarray:
+            return q + self._control(jacobian, pin.log6(tool_pose.actInv(target)).vector)
+
+        done = iterate_to_tolerance(target, q_seed, self.options, self._kinematics.update, advance)
         return StepResult(
-            q=wrap_into_limits(q, self._lower, self._upper),
-            found=bool(converged),
-            iterations=iteration,
-            extras={
-                "position_error_m": position_error,
-                "orientation_error_rad": orientation_error,
-            },
+            q=wrap_into_limits(done.q, self._lower, self._upper),
+            found=done.converged,
+            iterations=done.iterations,
+            extras=done.error_extras(),
         )

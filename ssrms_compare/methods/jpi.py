@@ -43,13 +43,11 @@ from scipy.linalg.lapack import dgesdd as _gesdd
 from ssrms_compare.methods._differential import (
     ToolKinematics,
     TwistReference,
-    check_solve_options,
     error_gain_per_s,
-    pose_error_norms,
     tracking_result,
-    within_tolerance,
     wrap_into_limits,
 )
+from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 
 __all__ = ["JacobianPseudoInverse", "JpiOptions", "joint_limit_gradient"]
@@ -181,24 +179,17 @@ class JacobianPseudoInverse(IKMethod):
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
         opts = self.options
-        q = q_seed
-        for iteration in range(opts.max_iterations + 1):
-            tool_pose, jacobian = self._kinematics.update(q)
-            position_error, orientation_error = pose_error_norms(tool_pose, target)
-            converged = within_tolerance(position_error, orientation_error, opts)
-            if converged or iteration == opts.max_iterations:
-                break
+
+        def advance(q: np.ndarray, tool_pose: pin.SE3, jacobian: np.ndarray) -> np.ndarray:
             error = pin.log6(tool_pose.actInv(target)).vector
             fade = min(1.0, float(np.linalg.norm(error)) / opts.null_space_fade_error)
             # Kp dt = 1: the task term is the full error; dtheta_0 acts over solve_time_step_s.
-            velocity = self._velocity(jacobian, error, q, fade * opts.solve_time_step_s)
-            q = q + velocity
+            return q + self._velocity(jacobian, error, q, fade * opts.solve_time_step_s)
+
+        done = iterate_to_tolerance(target, q_seed, opts, self._kinematics.update, advance)
         return StepResult(
-            q=wrap_into_limits(q, self._lower, self._upper),
-            found=bool(converged),
-            iterations=iteration,
-            extras={
-                "position_error_m": position_error,
-                "orientation_error_rad": orientation_error,
-            },
+            q=wrap_into_limits(done.q, self._lower, self._upper),
+            found=done.converged,
+            iterations=done.iterations,
+            extras=done.error_extras(),
         )

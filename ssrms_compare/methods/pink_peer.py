@@ -28,7 +28,6 @@ Pink is optional: without it, building the method raises
 from __future__ import annotations
 
 import importlib
-import math
 import warnings
 from dataclasses import dataclass
 from typing import Any
@@ -37,11 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import SolverNotInstalledError
-from ssrms_compare.methods._differential import (
-    check_solve_options,
-    pose_error_norms,
-    within_tolerance,
-)
+from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
 from ssrms_compare.methods._qp_backends import QpSolverName, require_qp_solver, solver_settings
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 from ssrms_compare.model.collision import ClearanceQuery
@@ -218,27 +213,22 @@ class PinkPeer(IKMethod):
         self._posture_task.set_target(q_seed)
         data = self._configuration.data
         frame_id = self.robot.tool_frame_id
-        q = q_seed
-        reason = "iteration budget spent"
-        position_error = orientation_error = math.inf
+
+        def evaluate(q: np.ndarray) -> tuple[pin.SE3, None]:
+            pin.framesForwardKinematics(self._model, data, q)
+            return data.oMf[frame_id], None
+
+        def advance(q: np.ndarray, tool_pose: pin.SE3, context: None) -> np.ndarray | str:
+            del tool_pose, context  # Unused: Pink reads its own configuration.
+            q_next, failure = self._pink_step(q, target, opts.solve_time_step_s)
+            return failure if failure else q_next
+
         try:
-            for iteration in range(opts.max_iterations + 1):
-                pin.framesForwardKinematics(self._model, data, q)
-                position_error, orientation_error = pose_error_norms(data.oMf[frame_id], target)
-                converged = within_tolerance(position_error, orientation_error, opts)
-                if converged or iteration == opts.max_iterations:
-                    break
-                q, failure = self._pink_step(q, target, opts.solve_time_step_s)
-                if failure:
-                    reason = failure
-                    break
+            done = iterate_to_tolerance(target, q_seed, opts, evaluate, advance)
         finally:
             if previous_posture is not None:
                 self._posture_task.set_target(previous_posture)
-        extras: dict[str, Any] = {
-            "position_error_m": position_error,
-            "orientation_error_rad": orientation_error,
-        }
-        if not converged:
-            extras["reason"] = f"not converged: {reason}"
-        return StepResult(q=q, found=bool(converged), iterations=iteration, extras=extras)
+        extras: dict[str, Any] = done.error_extras()
+        if not done.converged:
+            extras["reason"] = f"not converged: {done.failure or 'iteration budget spent'}"
+        return StepResult(q=done.q, found=done.converged, iterations=done.iterations, extras=extras)

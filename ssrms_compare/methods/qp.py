@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -44,11 +45,9 @@ import scipy.sparse as sparse
 from ssrms_compare.methods._differential import (
     ToolKinematics,
     TwistReference,
-    check_solve_options,
     error_gain_per_s,
-    pose_error_norms,
-    within_tolerance,
 )
+from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
 from ssrms_compare.methods._qp_backends import (
     QpSolverName,
     require_qp_solver,
@@ -243,8 +242,7 @@ class QuadraticProgramIK(IKMethod):
         )
 
     def _inequality_csc(self, collision_rows: int) -> sparse.csc_matrix:
-        """The sparse ``[I; -I; C]`` of OSQP for ``collision_rows`` rows in C (values of C
-        to be filled in)."""
+        """The sparse ``[I; -I; C]`` of OSQP for ``collision_rows`` rows in C (values to fill)."""
         matrix = self._inequality_by_rows.get(collision_rows)
         if matrix is None:
             n, m = self._n, collision_rows
@@ -305,7 +303,7 @@ class QuadraticProgramIK(IKMethod):
         feedforward, error = self._reference(tool_pose, target, dt)
         twist = feedforward + error_gain_per_s(self.options.kp_per_s, dt) * error
         qp = self._solve_qp(jacobian, twist, q_prev, dt, rows, bounds, start)
-        extras = {
+        extras: dict[str, Any] = {
             "qp_build_time_s": qp.build_time_s,
             "qp_solve_time_s": qp.solve_time_s,
             "collision_rows": qp.collision_rows,
@@ -318,33 +316,29 @@ class QuadraticProgramIK(IKMethod):
         )
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
-        opts = self.options
-        dt = opts.solve_time_step_s
-        q = q_seed
-        build_time = solve_time = 0.0
-        status = "iteration budget spent"
-        for iteration in range(opts.max_iterations + 1):
+        dt = self.options.solve_time_step_s
+        times = {"qp_build_time_s": 0.0, "qp_solve_time_s": 0.0}
+        Context = tuple[float, np.ndarray, np.ndarray, np.ndarray]
+
+        def evaluate(q: np.ndarray) -> tuple[pin.SE3, Context]:
             start = time.perf_counter()
             rows, bounds = self._collision_rows(q, dt)
             tool_pose, jacobian = self._kinematics.update(q)
-            position_error, orientation_error = pose_error_norms(tool_pose, target)
-            converged = within_tolerance(position_error, orientation_error, opts)
-            if converged or iteration == opts.max_iterations:
-                break
+            return tool_pose, (start, rows, bounds, jacobian)
+
+        def advance(q: np.ndarray, tool_pose: pin.SE3, context: Context) -> np.ndarray | str:
+            start, rows, bounds, jacobian = context
             twist = pin.log6(tool_pose.actInv(target)).vector / dt
             qp = self._solve_qp(jacobian, twist, q, dt, rows, bounds, start)
-            build_time += qp.build_time_s
-            solve_time += qp.solve_time_s
+            times["qp_build_time_s"] += qp.build_time_s
+            times["qp_solve_time_s"] += qp.solve_time_s
             if qp.velocity is None:
-                status = f"QP not solved: {qp.status}"
-                break
-            q = self._integrate(q, qp.velocity, dt)
-        extras = {
-            "qp_build_time_s": build_time,
-            "qp_solve_time_s": solve_time,
-            "position_error_m": position_error,
-            "orientation_error_rad": orientation_error,
-        }
-        if not converged:
+                return f"QP not solved: {qp.status}"
+            return self._integrate(q, qp.velocity, dt)
+
+        done = iterate_to_tolerance(target, q_seed, self.options, evaluate, advance)
+        extras: dict[str, Any] = {**times, **done.error_extras()}
+        if not done.converged:
+            status = done.failure or "iteration budget spent"
             extras.update(status=status, reason=f"not converged: {status}")
-        return StepResult(q=q, found=bool(converged), iterations=iteration, extras=extras)
+        return StepResult(q=done.q, found=done.converged, iterations=done.iterations, extras=extras)

@@ -171,6 +171,7 @@ class RbfNeuralNetworkIK(IKMethod):
 
     @classmethod
     def not_applicable_reason(cls, robot) -> str | None:
+        """The SSRMS-type arm only: the network is trained for its experiments."""
         if robot.is_ssrms:
             return None
         return (
