@@ -11,6 +11,8 @@ from scipy import stats
 from scipy.spatial.transform import Rotation, Slerp
 
 from ssrms_compare import InvalidInputError, pose_from_paper
+from ssrms_compare.experiment import load_config
+from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS as SHIPPED
 from ssrms_compare.experiment.trajectories import (
     CircleSegment,
     HoldSegment,
@@ -123,15 +125,27 @@ def test_dynamic_case_follows_eq_55_as_printed():
     assert np.all(np.diff(angles) < 0)
 
 
-def test_what_docs_say_about_eq_55():
-    """The printed circle (|a| = |b|: a circle) lies in a plane 11.4 deg off n^tc."""
-    a = np.array([-0.1760, 0.0, -0.0176])
-    b = np.array([0.0, -0.1769, 0.0])
-    plane_normal = np.cross(a, b) / np.linalg.norm(np.cross(a, b))
-    n = np.array(N_TC) / np.linalg.norm(N_TC)
-    angle_deg = math.degrees(math.acos(abs(plane_normal @ n)))
+def test_the_shipped_dynamic_case_is_what_docs_say_about_eq_55(ssrms):
+    """docs/experiments.md: the waypoints of the shipped case lie on a circle (radius 0.1769 m
+    to 1e-4) whose plane is 11.4 deg off the tool z axis n^tc the waypoints are given."""
+    config = load_config(SHIPPED / "dynamic_obstacles.toml")
+    assert config.start is not None and config.start.pose is not None
+    assert config.trajectory is not None
+    segments = [segment.build(base_axis(ssrms)) for segment in config.trajectory.segments]
+    x_ini = pose_from_paper(config.start.pose, normalize=True)
+    waypoints = sample_trajectory(segments, x_ini, config.trajectory.dt_s)
+    on_circle = [p for p, s in zip(waypoints.poses, waypoints.segment_index, strict=True) if s == 1]
+    points = np.array([p.translation for p in on_circle])
+    # The plane through the points, fitted by SVD (independent of the config's two axes).
+    centroid = points.mean(axis=0)
+    plane_normal = np.linalg.svd(points - centroid)[2][-1]
+    assert np.abs((points - centroid) @ plane_normal).max() < 1e-9  # planar
+    tool_z = on_circle[0].rotation[:, 2]
+    angle_deg = math.degrees(math.acos(abs(float(plane_normal @ tool_z))))
     assert angle_deg == pytest.approx(11.4, abs=0.05)
-    assert np.linalg.norm(a) == pytest.approx(0.1769, abs=1e-4)  # a circle: |a| = |b|
+    center = np.array(segments[1].center_m)
+    radii = np.linalg.norm(points - center, axis=1)
+    assert radii.max() - radii.min() < 1e-4 and radii.mean() == pytest.approx(0.1769, abs=1e-4)
 
 
 def test_junctions_and_times_are_checked():
