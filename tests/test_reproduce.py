@@ -24,7 +24,7 @@ from ssrms_compare.report.reproduce import (
 )
 from ssrms_compare.report.write import write_report
 
-HAS_RUNNER = importlib.util.find_spec("ssrms_compare.experiment.runner") is not None
+HAS_RUNNER = importlib.util.find_spec("ssrms_compare.experiment.execute") is not None
 
 
 @pytest.mark.skipif(not HAS_RUNNER, reason="runner not merged yet")
@@ -92,7 +92,7 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
 
     monkeypatch.setitem(
         sys.modules,
-        "ssrms_compare.experiment.runner",
+        "ssrms_compare.experiment.execute",
         types.SimpleNamespace(run_experiment=run_experiment),
     )
     cases = (module.ReproduceCase("free_motion", ""), module.ReproduceCase("dynamic_obstacles", ""))

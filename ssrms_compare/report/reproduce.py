@@ -189,9 +189,9 @@ def _config_path(case: ReproduceCase, directory: Path, quick: bool) -> Path:
 
 def _runner():
     try:
-        return importlib.import_module("ssrms_compare.experiment")
+        return importlib.import_module("ssrms_compare.experiment.execute")
     except ModuleNotFoundError as exc:
-        if exc.name != "ssrms_compare.experiment":
+        if exc.name != "ssrms_compare.experiment.execute":
             raise
         raise SsrmsCompareError(
             "reproduce needs ssrms_compare.experiment.runner, which is not installed in this checkout"
