@@ -33,10 +33,11 @@ from ssrms_compare import (
     pose_from_paper,
 )
 from ssrms_compare.experiment.machine import machine_line
+from ssrms_compare.model import paper
 
-X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]
+X_INI = list(paper.X_INI)
 X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
-THETA_INI = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
+THETA_INI = np.array(paper.THETA_INI)
 OBSTACLES = (
     SphereObstacle((-1.2297, 0.1267, -1.205), 0.1, "b1"),
     SphereObstacle((-1.5297, 0.1067, -1.505), 0.1, "b2"),

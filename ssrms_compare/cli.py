@@ -133,13 +133,13 @@ def _cmd_fk(args: argparse.Namespace) -> int:
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
-    from ssrms_compare.methods import make_method, method_names
+    from ssrms_compare.methods import make_method
     from ssrms_compare.model.poses import orientation_error, pose_from_paper, position_error
 
     robot = _robot(args.robot)
     method_name = args.method
     if method_name is None:
-        method_name = "ik-han" if "ik-han" in method_names() and robot.is_ssrms else "dls"
+        method_name = "ik-han" if robot.is_ssrms else "dls"
     target = pose_from_paper(args.pose, "--pose", normalize=True)
     default_seed = THETA_INI if robot.is_ssrms else PANDA_Q0
     seed = robot.check_q(np.array(args.seed_q or default_seed, dtype=float), "--seed-q")
@@ -322,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
         "list",
         help="list the IK methods and the experiments",
         description="Every registered IK method with its description, and the experiment "
-        "configs found in ./experiments and in the checkout.",
+        "configs found in ./experiments and shipped with the package.",
     )
     p_list.set_defaults(func=_cmd_list)
 
@@ -352,7 +352,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="target position [m] and quaternion (scalar first; normalised when within 1e-3)",
     )
     p_ik.add_argument(
-        "--method", metavar="NAME", help="method (default: ik-han when installed, else dls)"
+        "--method",
+        metavar="NAME",
+        help="method (default: ik-han on the SSRMS arm, dls on the Panda)",
     )
     p_ik.add_argument(
         "--seed-q",

@@ -14,11 +14,12 @@ import pytest
 
 from ssrms_compare import make_method, pose_from_paper
 from ssrms_compare.methods._differential import pose_error_norms
+from ssrms_compare.model import paper
 
 #: Section V: the start pose, its printed configuration and the free-motion target.
-X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]
+X_INI = list(paper.X_INI)
 X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
-THETA_INI = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
+THETA_INI = np.array(paper.THETA_INI)
 #: The two obstacles of the paper's static-obstacle case (radius chosen by the toolkit).
 OBSTACLE_CENTRES = ((-1.2297, 0.1267, -1.205), (-1.5297, 0.1067, -1.505))
 

@@ -25,6 +25,7 @@ from ssrms_compare import (
     method_names,
 )
 from ssrms_compare.methods._differential import pose_error_norms
+from ssrms_compare.model.paper import THETA_INI
 
 HAVE_PINK = importlib.util.find_spec("pink") is not None
 NO_PINK = "Pink (PyPI pin-pink) is not installed: pip install 'ssrms_compare[pink]'"
@@ -181,7 +182,7 @@ def test_position_level_solutions_come_back_within_limits(ssrms, rng, name):
     assert ssrms.within_limits(wrapped)
     np.testing.assert_allclose(ssrms.fk(wrapped).homogeneous, ssrms.fk(q).homogeneous, atol=1e-12)
     np.testing.assert_array_equal(wrapped[[1, 4, 5, 6]], q[[1, 4, 5, 6]])  # inside: untouched
-    seed = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
+    seed = np.array(THETA_INI)
     method = make_method(name, ssrms)
     for _ in range(30):
         result = method.solve(ssrms.fk(ssrms.random_q(rng)), seed)

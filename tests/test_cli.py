@@ -15,6 +15,7 @@ import pytest
 
 from ssrms_compare import pose_from_paper
 from ssrms_compare.cli import build_parser, main
+from ssrms_compare.model.paper import THETA_INI
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = REPO / "ssrms_compare" / "experiments" / "smoke.toml"
@@ -92,7 +93,7 @@ def test_list(capsys):
 
 
 def test_fk_matches_the_model(capsys, ssrms):
-    q = [0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45]
+    q = list(THETA_INI)
     code, out, _ = run_cli(capsys, "fk", *map(str, q), "--json")
     assert code == 0
     pose = json.loads(out)["pose"]

@@ -24,8 +24,8 @@ from ssrms_compare.experiment.trajectories import (
     sample_trajectory,
 )
 from ssrms_compare.model.dh import SSRMS_DH, dh_transform
+from ssrms_compare.model.paper import X_INI
 
-X_INI = [0.5969, 0.4214, -1.7, 0.0, 0.53, -0.848, 0.0]
 X_T = [0.625, 0.255, -3.422, 0.0, 0.5299, -0.848, 0.0]
 N_TC = [-0.0995, 0.0, -0.9950]
 

@@ -1,4 +1,12 @@
-"""IK methods, one module each, all behind :class:`~ssrms_compare.methods.base.IKMethod`."""
+"""IK methods, one module each, all behind :class:`~ssrms_compare.methods.base.IKMethod`.
+
+* :mod:`~.base`: the interface, :class:`StepResult`, the option checks and the registry
+  (every public module here registers its methods on the first lookup);
+* ``ik_han`` (the paper's method), ``jpi``, ``qp``, ``clo`` (ik-clo), ``rbf_nn``, ``dls``,
+  ``pink_peer`` (pink): one module per method;
+* ``_differential`` (the shared differential-IK step), ``_iterate`` (the one
+  iterate-to-tolerance loop of ``solve``), ``_qp_backends`` (qpsolvers settings).
+"""
 
 from ssrms_compare.methods.base import (
     IKMethod,
