@@ -51,8 +51,8 @@ class StartConfig:
     Attributes:
         pose: The start pose ``[x, y, z, eta0, etax, etay, etaz]`` (quaternion normalised);
             ``None`` when the start is ``q0`` alone (the pose is then FK(q0)).
-        q_ref: Reference configuration [rad]: without ``q0`` the start is the IK-HAN solution
-            of ``pose`` nearest to it (``nearest_configuration``).
+        q_ref: Reference configuration [rad]: without ``q0`` the start is the exact solution
+            of ``pose`` nearest to it (``model.analytic.nearest_configuration``).
         q0: Explicit start configuration [rad]; overrides the nearest solution.
         wrap_to_pi: Move every joint of the nearest solution by a multiple of 2 pi into
             (-pi, pi] (same pose, farthest from the +-270 deg limits); see docs/experiments.md.
@@ -203,7 +203,8 @@ class ExperimentConfig:
         mode: ``track`` (one ``step`` per waypoint) or ``solve`` (one ``solve`` per pose).
         methods: ``"all"`` (every registered method that applies) or the names to run.
         seed: Seed of the random poses and of every method with a ``seed`` option.
-        check_reachability: Check every waypoint with IK-HAN's ``unreachable_reason``.
+        check_reachability: Check every waypoint with
+            :func:`ssrms_compare.model.analytic.unreachable_reason` (the SSRMS closed form).
         start: ``[start]`` (track mode).
         trajectory: ``[trajectory]`` (track mode).
         poses: ``[poses]`` (solve mode).
