@@ -55,7 +55,8 @@ def compare(old: Path, new: Path) -> list[str]:
                 problems.append(f"{relative}: row {n + 1} differs in {diff[:5]}")
                 break
         else:
-            print(f"same: {relative} ({len(old_rows)} rows, {len(kept)} of {len(old_header)} columns)")
+            shown = f"{len(kept)} of {len(old_header)} columns"
+            print(f"same: {relative} ({len(old_rows)} rows, {shown})")
     return problems
 
 

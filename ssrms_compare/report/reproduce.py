@@ -4,7 +4,7 @@
 obstacles), the random-pose benchmark, the Panda case and the complexity study, then writes
 the report. Layout of ``out_dir``::
 
-    runs/<case>/...        one run directory per case (written by ssrms_compare.experiment.runner)
+    runs/<case>/...        one run directory per case (run_experiment)
     complexity/            the complexity study (ssrms_compare.study.complexity)
     report/report.md       the report, its figures and tables
     reproduce.json         wall time of every stage [s] (kept out of the report, so reports diff)
@@ -28,8 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ssrms_compare.errors import ConfigError
+from ssrms_compare.experiment import run_experiment
 from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
-from ssrms_compare.experiment.runner import run_experiment
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
 
