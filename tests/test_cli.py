@@ -42,32 +42,24 @@ def assert_one_line_error(code, err, *fragments):
 
 
 def test_run_then_table(capsys, tmp_path):
+    """``run`` prints the table that ``table`` prints (the report's, tests/test_cli_report.py)."""
     out_dir = tmp_path / "run"
     code, out, err = run_cli(
         capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(out_dir), "--seed", "3"
     )
     assert code == 0, err
     assert f"run directory: {out_dir}" in out
-    assert out.splitlines()[0].startswith("| method | found | pos err max [mm]")
+    printed_by_run = out.split("run directory:")[0].strip()
+    assert printed_by_run.splitlines()[0].startswith("| method | found | pos. max [mm]")
     assert json.loads((out_dir / "manifest.json").read_text())["seed"] == 3
-    with open(out_dir / "summary.csv", newline="") as stream:
-        (summary,) = list(csv.DictReader(stream))
-
-    code, out, _ = run_cli(capsys, "table", str(out_dir), "--format", "csv")
-    assert code == 0
-    (row,) = list(csv.DictReader(out.splitlines()))
-    assert row["method"] == "dls"
-    for key in ("pos_err_max_mm", "min_clearance_m", "collisions", "step_time_median_us"):
-        assert row[key] == summary[key]
 
     code, out, _ = run_cli(capsys, "table", str(out_dir))
+    assert code == 0 and out.strip() == printed_by_run
+    with open(out_dir / "summary.csv", newline="") as stream:
+        (summary,) = list(csv.DictReader(stream))
     lines = out.strip().splitlines()
-    assert lines[1].startswith("|---|---:|") and lines[2].startswith("| dls | 1.000 |")
+    assert lines[2].startswith("| dls | 100.0% |")
     assert f"| {int(summary['collisions'])} |" in lines[2]
-
-    code, out, _ = run_cli(capsys, "table", str(out_dir), "--format", "latex")
-    assert out.startswith(r"\begin{tabular}{l") and r"pos err max [mm]" in out
-    assert out.strip().endswith(r"\end{tabular}") and "dls &" in out
 
 
 def test_run_accepts_an_experiment_name(capsys, tmp_path, monkeypatch):
