@@ -1,0 +1,213 @@
+"""The compiled part of ``ik-locked``: the fitness of one locked angle from EAIK's solutions.
+
+EAIK returns, for one locked angle, the solutions of the 6R sub-arm as rows of a (n, 7) array
+(the locked joint at the value the robot was built with, 0). :func:`score_solutions` puts the
+locked angle in, takes every joint's representation (the continuity rule of IK-HAN, see
+:func:`representation`), computes the D-H frames, the branch 0..7 of IK-HAN's closed form
+(shoulder, elbow and wrist signs) and the tasks X1-X4 of :mod:`ssrms_compare.ik_han.tasks`,
+and returns the best admissible solution:
+
+* ``branch >= 0`` (the branch is kept): the solution on that branch nearest ``q_prev``
+  (largest joint change), since two solutions of one branch can exist at one locked angle
+  (the two elbow orientations the locked joint allows);
+* ``branch == -1`` (reconfiguration): the solution of smallest fitness on any branch.
+
+The frames are those of :func:`ssrms_compare.ik_han.closed_form.forward_frames`, so X2 uses
+the same link capsules (:func:`ssrms_compare.ik_han.tasks.exact_distances`) as ``ik-han``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ssrms_compare.ik_han._jit import jit
+from ssrms_compare.ik_han.closed_form import branch_of_frames, forward_frames
+from ssrms_compare.ik_han.tasks import (
+    exact_distances,
+    obstacle_penalty,
+    x3_singularity,
+    x4_manipulability,
+)
+
+__all__ = [
+    "STATUS_BRANCH",
+    "STATUS_COLLISION",
+    "STATUS_FEASIBLE",
+    "STATUS_LIMITS",
+    "STATUS_NO_SOLUTION",
+    "STATUS_SINGULAR",
+    "STATUS_TEXT",
+    "representation",
+    "score_solutions",
+]
+
+STATUS_FEASIBLE = 0
+#: EAIK found no exact solution of the 6R sub-arm at this locked angle.
+STATUS_NO_SOLUTION = 1
+#: Every exact solution has a joint outside its limits (or would jump by 2 pi in tracking).
+STATUS_LIMITS = 2
+#: No admissible solution on the kept branch.
+STATUS_BRANCH = 3
+#: Every admissible solution collides (X2: d <= xi_0).
+STATUS_COLLISION = 4
+#: Every admissible solution has e_o parallel to e_b or e_e (X3 infinite).
+STATUS_SINGULAR = 5
+
+STATUS_TEXT: dict[int, str] = {
+    STATUS_NO_SOLUTION: "no exact 6R solution",
+    STATUS_LIMITS: "a joint outside its limits",
+    STATUS_BRANCH: "not on the kept branch",
+    STATUS_COLLISION: "collision (X2: d <= xi_0)",
+    STATUS_SINGULAR: "e_o parallel to e_b or e_e",
+}
+
+# Slots of ``settings`` (one float array per method).
+S_WEIGHT = 0  # lambda1..4, zero for a task switched off
+S_X2_ON = 4  # 1.0 when X2 is a task
+S_XI0 = 5  # collision distance xi_0 [m]
+S_XI = 6  # safety margin xi [m]
+SETTINGS_COUNT = 7
+
+# Slots of ``out`` (the result of one locked angle).
+O_FITNESS = 0
+O_STATUS = 1
+O_BRANCH = 2
+O_X = 3  # X1..X4 at 3..6
+O_MIN_DISTANCE = 7  # smallest obstacle distance d_i [m] (inf: no obstacle)
+OUT_COUNT = 8
+
+
+@jit
+def representation(angle, reference, lower, upper, continuous):
+    """The value ``angle + 2 pi k`` a joint takes, or nan when none is allowed [rad].
+
+    The rule of ``ik-han``: in tracking (``continuous``) the representation nearest
+    ``reference`` (within pi of it), allowed only inside the limits; otherwise the
+    representation inside the limits nearest ``reference``.
+    """
+    two_pi = 2.0 * math.pi
+    nearest = angle + math.floor((reference - angle) / two_pi + 0.5) * two_pi
+    if continuous:
+        if lower <= nearest <= upper:
+            return nearest
+        return math.nan
+    best = math.inf
+    value = math.nan
+    for dk in range(-4, 5):
+        candidate = nearest + dk * two_pi
+        if lower <= candidate <= upper and abs(candidate - reference) < best:
+            best = abs(candidate - reference)
+            value = candidate
+    return value
+
+
+@jit(allocates=True)
+def score_solutions(
+    solutions, exact, locked_joint, locked_angle, delta, q_prev, continuous, branch, fixed,
+    offsets, c, lower, upper, capsules, obstacles, settings, frames, origins, segments,
+    distances, candidate, out_q, out,
+):  # fmt: skip
+    """Score EAIK's solutions at one locked angle; the chosen one goes to ``out_q``.
+
+    Args:
+        solutions: (n, 7) EAIK's solutions (locked joint at 0) [rad].
+        exact: (n,) True for an exact solution (EAIK's ``is_LS`` is False).
+        locked_joint: Index of the locked joint (0 or 6).
+        locked_angle: Its value [rad] (already the continuous representation).
+        delta: Its change from the reference, in [-pi, pi) [rad] (X1 = delta^2).
+        q_prev: Previous configuration (tracking) or seed [rad].
+        continuous: The continuity rule of tracking.
+        branch: The kept branch 0..7, or -1: any branch, the smallest fitness.
+        fixed: (7, 3, 3) fixed rotations of the closed form's D-H chain.
+        offsets: (7, 3) frame origins of the D-H chain [m].
+        c: c0..c8 of Table 1 [m].
+        lower: Lower joint limits [rad].
+        upper: Upper joint limits [rad].
+        capsules: (n, 7) link capsules (:func:`~ssrms_compare.ik_han.tasks.capsule_array`).
+        obstacles: (m, 4) sphere obstacles: centre and radius [m].
+        settings: Weights and X2 constants (slots ``S_*``).
+        frames: Scratch (8, 3, 3).
+        origins: Scratch (8, 3).
+        segments: Scratch (n, 6).
+        distances: Scratch (>= m).
+        candidate: Scratch (7).
+        out_q: Output configuration [rad].
+        out: Output (slots ``O_*``).
+
+    Returns:
+        The fitness (inf when nothing is admissible; ``out[O_STATUS]`` says why).
+    """
+    out[O_FITNESS] = math.inf
+    out[O_STATUS] = STATUS_NO_SOLUTION
+    out[O_BRANCH] = -1.0
+    best_key = math.inf
+    status = STATUS_NO_SOLUTION
+    xi0 = settings[S_XI0]
+    xi = settings[S_XI]
+    for s in range(solutions.shape[0]):
+        if not exact[s]:
+            continue
+        if status == STATUS_NO_SOLUTION:
+            status = STATUS_LIMITS
+        ok = True
+        for i in range(7):
+            raw = locked_angle if i == locked_joint else solutions[s, i]
+            value = representation(raw, q_prev[i], lower[i], upper[i], continuous)
+            if value != value:
+                ok = False
+                break
+            candidate[i] = value
+        if not ok:
+            continue
+        forward_frames(candidate, fixed, offsets, frames, origins)
+        b = branch_of_frames(frames, origins, c)
+        if branch >= 0 and b != branch:
+            if status == STATUS_LIMITS:
+                status = STATUS_BRANCH
+            continue
+        e_o = frames[4, :, 2]
+        e_e = frames[7, :, 2]
+        x3 = x3_singularity(e_o, e_e)
+        if x3 == math.inf:
+            if status == STATUS_LIMITS or status == STATUS_BRANCH:  # noqa: SIM109 - numba
+                status = STATUS_SINGULAR
+            continue
+        x2 = 0.0
+        min_distance = math.inf
+        if obstacles.shape[0] > 0:
+            exact_distances(frames, origins, capsules, obstacles, segments, distances)
+            for k in range(obstacles.shape[0]):
+                min_distance = min(min_distance, distances[k])
+                x2 += obstacle_penalty(distances[k], xi0, xi)
+        if settings[S_X2_ON] != 0.0 and x2 == math.inf:
+            if status != STATUS_FEASIBLE:
+                status = STATUS_COLLISION
+            continue
+        x1 = delta * delta
+        x4 = x4_manipulability(e_o, e_e)
+        fitness = (
+            settings[S_WEIGHT] * x1
+            + settings[S_WEIGHT + 1] * (x2 if settings[S_X2_ON] != 0.0 else 0.0)
+            + settings[S_WEIGHT + 2] * x3
+            + settings[S_WEIGHT + 3] * x4
+        )
+        status = STATUS_FEASIBLE
+        if branch >= 0:
+            key = 0.0
+            for i in range(7):
+                key = max(key, abs(candidate[i] - q_prev[i]))
+        else:
+            key = fitness
+        if key < best_key:
+            best_key = key
+            for i in range(7):
+                out_q[i] = candidate[i]
+            out[O_FITNESS] = fitness
+            out[O_BRANCH] = b
+            out[O_X] = x1
+            out[O_X + 1] = x2
+            out[O_X + 2] = x3
+            out[O_X + 3] = x4
+            out[O_MIN_DISTANCE] = min_distance
+    out[O_STATUS] = status
+    return out[O_FITNESS]

@@ -1,0 +1,477 @@
+"""The SSRMS literature's classic IK, one joint locked, as an outside analytical peer of IK-HAN.
+
+* ``ik-locked``: shoulder roll q1 (or wrist roll q7, option ``locked_joint``) is the free
+  parameter of the redundancy; the remaining 6R arm (EAIK's class ``6R-THREE_INNER_PARALLEL``)
+  is solved in closed form by EAIK (``pip install 'ssrms_compare[eaik]'``), and the locked
+  angle is chosen by IK-HAN's PSO with IK-HAN's fitness.
+* ``ik-locked-grid``: the same fitness on a dense grid of the locked angle refined by golden
+  section: the deterministic optimum.
+
+The two parametrisations of the redundancy (the elbow orientation's azimuth for ``ik-han``, a
+joint angle here) are compared on the same tasks and weights (:mod:`ssrms_compare.ik_han.tasks`:
+X1 = the squared change of the locked angle, X2-X4 on the resulting configuration), the same
+swarm (:mod:`ssrms_compare.ik_han.pso`: particles, iterations, w, h1, h2 and random stream), the
+same hard joint limits and the same continuity rules:
+
+* the search variable is the change delta of the locked angle from the previous configuration's
+  (tracking) or the seed's (``solve``), in [-pi, pi); the locked angle is ``q_prev + delta``;
+* in tracking every joint takes the representation nearest its previous value (within pi) and
+  must be within the limits; in ``solve`` the representation within the limits nearest the seed;
+* the branch (IK-HAN's 8 branches: shoulder, elbow and wrist signs) of the previous
+  configuration is kept, and on it the solution nearest the previous configuration; when the
+  branch has no admissible locked angle (PSO, then the grid), the step reconfigures: any
+  branch and representation, the smallest fitness (``extras["reconfigured"]``,
+  ``extras["branch_switch"]``).
+
+EAIK's robot is built once with the locked joint at 0; the locked joint's rotation is absorbed
+into the target (for q1: ``T' = exp(-S1 t) T``; for q7: ``T' = T M^-1 exp(-S7 t) M``, M the tool
+at q = 0, S_i the joint's screw at q = 0). EAIK pads its output with least-squares solutions
+(``is_LS``); only exact ones are kept. X2 uses the ``exact`` capsule model only.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.errors import SolverNotInstalledError
+from ssrms_compare.ik_han.closed_form import (
+    branch_of_frames,
+    forward_frames,
+    kinematic_constants,
+)
+from ssrms_compare.ik_han.pso import RandomStream, random_count, swarm_velocity, wrap_to_window
+from ssrms_compare.ik_han.tasks import PAPER_WEIGHTS, TASK_NAMES, capsule_array, obstacle_array
+from ssrms_compare.methods import _locked_kernel as kernel
+from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.collision import SphereObstacle
+from ssrms_compare.model.dh import BOOM_RADIUS_M
+from ssrms_compare.model.robot import Robot
+
+__all__ = ["IkLocked", "IkLockedGrid", "IkLockedGridOptions", "IkLockedOptions", "import_eaik"]
+
+_TWO_PI = 2.0 * math.pi
+_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+_REFINE_BUDGET = 200
+#: Grid of the PSO's fallback search (as ``ik-han``).
+FALLBACK_GRID_POINTS = 720
+
+
+def import_eaik() -> Any:
+    """Import EAIK's ``HomogeneousRobot``, or raise :class:`SolverNotInstalledError`."""
+    try:
+        return importlib.import_module("eaik.IK_Homogeneous").HomogeneousRobot
+    except ImportError as exc:
+        raise SolverNotInstalledError(
+            "ik-locked: EAIK is not installed (cannot import 'eaik'); install it with: "
+            "pip install 'ssrms_compare[eaik]'"
+        ) from exc
+
+
+@dataclass(frozen=True)
+class IkLockedOptions:
+    """Options of ``ik-locked`` (those of ``ik-han`` with the same defaults, plus the lock).
+
+    Attributes:
+        locked_joint: The locked joint, 1 (shoulder roll) or 7 (wrist roll).
+        particles: Swarm size.
+        iterations: Generations after the initial swarm.
+        inertia: Inertia weight w of eq. (39).
+        cognitive: Acceleration h1.
+        social: Acceleration h2.
+        weights: lambda1..lambda4 of eq. (41).
+        tasks: The tasks switched on, a subset of X1, X2, X3, X4.
+        obstacle_model: X2 distance model; only ``"exact"`` (link capsules).
+        collision_distance_m: xi_0 [m] from a link axis.
+        safety_margin_m: xi [m].
+        seed: Seed of the PSO's random numbers.
+    """
+
+    locked_joint: int = 1
+    particles: int = 15
+    iterations: int = 15
+    inertia: float = 0.79
+    cognitive: float = 1.532
+    social: float = 1.49
+    weights: tuple[float, ...] = PAPER_WEIGHTS
+    tasks: tuple[str, ...] = ("X1", "X3", "X4")
+    obstacle_model: Literal["exact"] = "exact"
+    collision_distance_m: float = BOOM_RADIUS_M
+    safety_margin_m: float = 0.05
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.locked_joint not in (1, 7):
+            raise ValueError(f"locked_joint must be 1 or 7, got {self.locked_joint!r}")
+        if self.particles < 1 or self.iterations < 0:
+            raise ValueError("particles must be >= 1 and iterations >= 0")
+        for name in (
+            "inertia", "cognitive", "social", "collision_distance_m", "safety_margin_m"
+        ):  # fmt: skip
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        if len(self.weights) != 4 or not all(math.isfinite(w) and w >= 0.0 for w in self.weights):
+            raise ValueError(f"weights must be 4 finite numbers >= 0, got {self.weights!r}")
+        unknown = [t for t in self.tasks if t not in TASK_NAMES]
+        if unknown or not self.tasks or len(set(self.tasks)) != len(self.tasks):
+            raise ValueError(f"tasks must be distinct names of {list(TASK_NAMES)}: {self.tasks}")
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed}")
+
+
+@dataclass(frozen=True)
+class IkLockedGridOptions(IkLockedOptions):
+    """Options of ``ik-locked-grid``: those of ``ik-locked`` plus the grid.
+
+    Attributes:
+        grid_points: Samples of the locked angle over the full turn.
+        refine_tolerance_rad: Golden-section refinement stops at this bracket width [rad].
+    """
+
+    grid_points: int = 720
+    refine_tolerance_rad: float = 1e-9
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.grid_points < 8:
+            raise ValueError(f"grid_points must be >= 8, got {self.grid_points}")
+        if not (math.isfinite(self.refine_tolerance_rad) and self.refine_tolerance_rad > 0.0):
+            raise ValueError(f"refine_tolerance_rad must be > 0, got {self.refine_tolerance_rad}")
+
+
+class Locked6R:
+    """EAIK's closed form of the 6R sub-arm, built once with the locked joint at 0.
+
+    Args:
+        robot: The 7-DOF arm.
+        locked_index: Index 0 (q1) or 6 (q7) of the locked joint.
+    """
+
+    def __init__(self, robot: Robot, locked_index: int) -> None:
+        homogeneous_robot = import_eaik()
+        frames = robot.joint_frames(np.zeros(robot.nq))
+        stack = np.array([f.homogeneous for f in frames])
+        self.locked_index = locked_index
+        self.eaik = homogeneous_robot(stack, fixed_axes=[(locked_index, 0.0)])
+        self.family = str(self.eaik.getKinematicFamily())
+        axis = stack[locked_index]  # the locked joint turns about z of its frame at q = 0
+        if locked_index == 0:
+            self._left, self._right = axis, np.linalg.inv(axis)
+        else:
+            tool = stack[-1]
+            self._left = np.linalg.inv(tool) @ axis
+            self._right = np.linalg.inv(axis) @ tool
+        self._rot = np.eye(4)
+
+    def target(self, H: np.ndarray, angle_rad: float) -> np.ndarray:
+        """The 6R target of pose ``H`` with the locked joint at ``angle_rad`` [rad]."""
+        c, s = math.cos(angle_rad), math.sin(angle_rad)
+        rot = self._rot
+        rot[0, 0] = c
+        rot[0, 1] = s
+        rot[1, 0] = -s
+        rot[1, 1] = c  # RotZ(-angle)
+        if self.locked_index == 0:
+            return self._left @ rot @ self._right @ H
+        return H @ self._left @ rot @ self._right
+
+    def solve(self, H: np.ndarray, angle_rad: float) -> tuple[np.ndarray, np.ndarray]:
+        """EAIK's solutions (n, 7) (locked joint 0) and which are exact (not ``is_LS``)."""
+        solution = self.eaik.IK(self.target(H, angle_rad))
+        q = np.ascontiguousarray(solution.Q, dtype=float).reshape(-1, 7)
+        exact = np.ascontiguousarray(~np.asarray(solution.is_LS, dtype=bool)).reshape(-1)
+        return q, exact
+
+
+class _IkLockedBase(IKMethod):
+    """What ``ik-locked`` and ``ik-locked-grid`` share (see the module docstring)."""
+
+    grid_mode: ClassVar[bool] = False
+
+    def __init__(
+        self, robot: Robot, obstacles: Iterable[SphereObstacle] = (), **options: Any
+    ) -> None:
+        super().__init__(robot, obstacles, **options)
+        opts = self.options
+        self._lock = 0 if opts.locked_joint == 1 else 6
+        self._arm = Locked6R(robot, self._lock)
+        k = kinematic_constants(robot)
+        self._k = k
+        settings = np.zeros(kernel.SETTINGS_COUNT)
+        for i, task in enumerate(TASK_NAMES):
+            settings[kernel.S_WEIGHT + i] = opts.weights[i] if task in opts.tasks else 0.0
+        settings[kernel.S_X2_ON] = 1.0 if "X2" in opts.tasks else 0.0
+        settings[kernel.S_XI0] = opts.collision_distance_m
+        settings[kernel.S_XI] = opts.safety_margin_m
+        capsules = np.ascontiguousarray(capsule_array(robot))
+        obstacle_rows = np.ascontiguousarray(obstacle_array(self.obstacles))
+        self._static = (k.fixed, k.offsets, k.c, k.lower, k.upper, capsules, obstacle_rows)
+        self._settings = settings
+        self._scratch = (
+            np.empty((8, 3, 3)),
+            np.empty((8, 3)),
+            np.empty((capsules.shape[0], 6)),
+            np.empty(max(obstacle_rows.shape[0], 1)),
+            np.empty(7),
+        )
+        self._out_q = np.empty(7)
+        self._out = np.empty(kernel.OUT_COUNT)
+        count = random_count(opts.particles, opts.iterations)
+        self._stream = RandomStream(opts.seed, count)
+        self._solve_rand = RandomStream(opts.seed, count).next().copy()
+        grid = opts.grid_points if isinstance(opts, IkLockedGridOptions) else FALLBACK_GRID_POINTS
+        self._grid_points = grid
+        tolerance = opts.refine_tolerance_rad if isinstance(opts, IkLockedGridOptions) else 1e-9
+        self._tolerance = tolerance
+        self._evaluations = 0
+        q_warm = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])  # compile outside the clocks
+        self._evaluate(robot.fk(q_warm).homogeneous, q_warm, 0.0, True, 0)
+        wrap_to_window(swarm_velocity(0.0, 0.0, 0.0, 0.0, 0.5, 0.5, 0.7, 1.5, 1.5, 6.0), -3.0, 6.0)
+
+    @classmethod
+    def not_applicable_reason(cls, robot: Robot) -> str | None:
+        """The tasks X3, X4 and the branches are those of the SSRMS-type arm."""
+        if robot.is_ssrms:
+            return None
+        return f"ik-locked uses IK-HAN's SSRMS tasks and branches; {robot.name!r} is not SSRMS-type"
+
+    # ------------------------------------------------------------------ one locked angle
+    def _evaluate(
+        self, H: np.ndarray, q_prev: np.ndarray, delta: float, continuous: bool, branch: int
+    ) -> float:
+        """Fitness of the locked angle ``q_prev[lock] + delta`` (fills ``_out``, ``_out_q``)."""
+        self._evaluations += 1
+        angle = q_prev[self._lock] + delta
+        solutions, exact = self._arm.solve(H, angle)
+        return float(
+            kernel.score_solutions(
+                solutions, exact, self._lock, angle, delta, q_prev, continuous, branch,
+                *self._static, self._settings, *self._scratch, self._out_q, self._out,
+            )
+        )  # fmt: skip
+
+    def _pso(self, ctx: tuple, rand: np.ndarray, history: np.ndarray) -> tuple[float, float]:
+        opts = self.options
+        n = opts.particles
+        x = np.empty(n)
+        v = np.zeros(n)
+        own = np.empty(n)
+        own_f = np.empty(n)
+        best, best_f = 0.0, math.inf
+        for p in range(n):
+            x[p] = -math.pi + _TWO_PI * rand[p]
+            f = self._evaluate(ctx[0], ctx[1], x[p], ctx[2], ctx[3])
+            own[p], own_f[p] = x[p], f
+            if f < best_f:
+                best, best_f = x[p], f
+        history[0] = best_f
+        k = n
+        for g in range(opts.iterations):
+            swarm_best = best  # synchronous, as ik-han
+            for p in range(n):
+                v[p] = swarm_velocity(
+                    v[p], x[p], own[p], swarm_best, rand[k], rand[k + 1], opts.inertia,
+                    opts.cognitive, opts.social, _TWO_PI,
+                )  # fmt: skip
+                k += 2
+                x[p] = wrap_to_window(x[p] + v[p], -math.pi, _TWO_PI)
+                f = self._evaluate(ctx[0], ctx[1], x[p], ctx[2], ctx[3])
+                if f < own_f[p]:
+                    own[p], own_f[p] = x[p], f
+                if f < best_f:
+                    best, best_f = x[p], f
+            history[g + 1] = best_f
+        return best, best_f
+
+    def _golden(self, ctx: tuple, a: float, b: float) -> tuple[float, float]:
+        c1 = b - _GOLDEN * (b - a)
+        c2 = a + _GOLDEN * (b - a)
+        f1 = self._evaluate(ctx[0], ctx[1], c1, ctx[2], ctx[3])
+        f2 = self._evaluate(ctx[0], ctx[1], c2, ctx[2], ctx[3])
+        used = 2
+        while b - a > self._tolerance and used < _REFINE_BUDGET:
+            if f1 <= f2:
+                b, c2, f2 = c2, c1, f1
+                c1 = b - _GOLDEN * (b - a)
+                f1 = self._evaluate(ctx[0], ctx[1], c1, ctx[2], ctx[3])
+            else:
+                a, c1, f1 = c1, c2, f2
+                c2 = a + _GOLDEN * (b - a)
+                f2 = self._evaluate(ctx[0], ctx[1], c2, ctx[2], ctx[3])
+            used += 1
+        return (c1, f1) if f1 <= f2 else (c2, f2)
+
+    def _scan(self, ctx: tuple, counts: np.ndarray) -> tuple[float, float, float]:
+        """Grid over delta in [-pi, pi), golden section around every local minimum."""
+        points = self._grid_points
+        step = _TWO_PI / points
+        values = np.empty(points)
+        best, best_f = 0.0, math.inf
+        for j in range(points):
+            delta = -math.pi + j * step
+            values[j] = f = self._evaluate(ctx[0], ctx[1], delta, ctx[2], ctx[3])
+            counts[int(self._out[kernel.O_STATUS])] += 1
+            if f < best_f:
+                best, best_f = delta, f
+        grid_f = best_f
+        if best_f == math.inf:
+            return best, best_f, grid_f
+        for j in range(points):
+            f = values[j]
+            if f == math.inf or f > values[j - 1] or f > values[(j + 1) % points]:
+                continue
+            delta = -math.pi + j * step
+            x, fx = self._golden(ctx, delta - step, delta + step)
+            if fx < best_f:
+                best, best_f = x, fx
+        return wrap_to_window(best, -math.pi, _TWO_PI), best_f, grid_f
+
+    # ------------------------------------------------------------------ one step
+    def _branch_of(self, q: np.ndarray) -> int:
+        frames, origins = self._scratch[0], self._scratch[1]
+        forward_frames(q, self._k.fixed, self._k.offsets, frames, origins)
+        return int(branch_of_frames(frames, origins, self._k.c))
+
+    def _solve_one(
+        self, target: pin.SE3, q_prev: np.ndarray, continuous: bool, rand: np.ndarray
+    ) -> StepResult:
+        H = np.ascontiguousarray(target.homogeneous)
+        self._evaluations = 0
+        branch_prev = self._branch_of(q_prev)
+        opts = self.options
+        history = np.full(opts.iterations + 1 if not self.grid_mode else 2, math.nan)
+        counts = np.zeros(8)
+        ctx = (H, q_prev, continuous, branch_prev)
+        grid_fallback = reconfigured = False
+        best, best_f = 0.0, math.inf
+        if not self.grid_mode:
+            best, best_f = self._pso(ctx, rand, history)
+        if best_f == math.inf:
+            grid_fallback = not self.grid_mode
+            best, best_f, grid_f = self._scan(ctx, counts)
+            if self.grid_mode:
+                history[:] = (grid_f, best_f)
+        branch = branch_prev
+        if best_f == math.inf:  # reconfigure: any branch and representation
+            reconfigured = True
+            ctx = (H, q_prev, False, -1)
+            best, best_f, _ = self._scan(ctx, counts)
+        evaluations = self._evaluations
+        iterations = opts.iterations if not self.grid_mode else evaluations
+        if best_f == math.inf:
+            return StepResult(
+                q=q_prev.copy(),
+                found=False,
+                iterations=iterations,
+                extras=self._failed_extras(q_prev, history, grid_fallback, counts, evaluations),
+            )
+        # x2_active as ik-han: the arm keeping its locked angle (delta = 0) would be inside d_s.
+        safety = opts.collision_distance_m + opts.safety_margin_m
+        kept_inside = False
+        x2_on = "X2" in opts.tasks and len(self.obstacles) > 0
+        if x2_on:
+            self._evaluate(H, q_prev, 0.0, continuous, branch_prev)
+            status = int(self._out[kernel.O_STATUS])
+            kept_inside = status == kernel.STATUS_COLLISION or (
+                status == kernel.STATUS_FEASIBLE and self._out[kernel.O_MIN_DISTANCE] < safety
+            )
+        fitness = self._evaluate(ctx[0], ctx[1], best, ctx[2], ctx[3])
+        out = self._out.tolist()
+        branch = int(out[kernel.O_BRANCH])
+        q = self._out_q.copy()
+        extras: dict[str, Any] = {
+            "locked_joint": opts.locked_joint,
+            "locked_angle_rad": float(q[self._lock]),
+            "branch": branch,
+            "branch_switch": branch != branch_prev,
+            "x2_active": x2_on and (kept_inside or out[kernel.O_MIN_DISTANCE] < safety),
+            "X1": out[kernel.O_X],
+            "X2": out[kernel.O_X + 1],
+            "X3": out[kernel.O_X + 2],
+            "X4": out[kernel.O_X + 3],
+            "fitness": fitness,
+            "fitness_history": history,
+            "grid_fallback": grid_fallback,
+            "reconfigured": reconfigured,
+            "evaluations": evaluations,
+        }
+        return StepResult(q=q, found=True, iterations=iterations, extras=extras)
+
+    def _failed_extras(
+        self,
+        q_prev: np.ndarray,
+        history: np.ndarray,
+        grid_fallback: bool,
+        counts: np.ndarray,
+        evaluations: int,
+    ) -> dict[str, Any]:
+        nan = math.nan
+        parts = [
+            f"{int(n)} {kernel.STATUS_TEXT[s]}" for s, n in enumerate(counts) if n > 0 and s != 0
+        ]
+        reason = (
+            f"no admissible value of the locked joint q{self.options.locked_joint} on any "
+            f"branch: of {int(counts.sum())} samples, " + ", ".join(parts)
+        )
+        return {
+            "locked_joint": self.options.locked_joint,
+            "locked_angle_rad": nan,
+            "branch": -1,
+            "branch_switch": False,
+            "x2_active": False,
+            "X1": nan,
+            "X2": nan,
+            "X3": nan,
+            "X4": nan,
+            "fitness": nan,
+            "fitness_history": history,
+            "grid_fallback": grid_fallback,
+            "reconfigured": True,
+            "evaluations": evaluations,
+            "reason": reason,
+        }
+
+    # ------------------------------------------------------------------ IKMethod hooks
+    def _reset(self, q0: np.ndarray) -> None:
+        self._stream.reset()
+
+    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
+        del dt  # Unused: position-level.
+        rand = self._solve_rand if self.grid_mode else self._stream.next()
+        return self._solve_one(target, q_prev, True, rand)
+
+    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        return self._solve_one(target, q_seed, False, self._solve_rand)
+
+
+@register
+class IkLocked(_IkLockedBase):
+    """One joint locked (q1 or q7), the 6R rest in closed form by EAIK, PSO on the lock."""
+
+    name = "ik-locked"
+    description = (
+        "classic SSRMS IK: q1 (or q7) locked, 6R closed form by EAIK, IK-HAN's PSO and "
+        "tasks on the locked angle (needs eaik)"
+    )
+    Options = IkLockedOptions
+    grid_mode = False
+
+
+@register
+class IkLockedGrid(_IkLockedBase):
+    """``ik-locked`` with a dense grid + golden section: the deterministic optimum."""
+
+    name = "ik-locked-grid"
+    description = (
+        "ik-locked's fitness on a dense grid of the locked angle refined by golden section "
+        "(deterministic reference; needs eaik)"
+    )
+    Options = IkLockedGridOptions
+    grid_mode = True
