@@ -1,0 +1,56 @@
+"""The animated GIF of a run: frame count, size bound, motion, bad input (on a tiny run)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rundir_fixture import write_tiny_run, write_tiny_solve_run
+
+from ssrms_compare import InvalidInputError
+from ssrms_compare.report.animation import arm_segments, write_animation
+
+Image = pytest.importorskip(
+    "PIL.Image", reason="Pillow is not installed: pip install 'ssrms_compare[gif]'"
+)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    return write_tiny_run(tmp_path_factory.mktemp("anim") / "dyn", n_steps=45)
+
+
+@pytest.mark.slow
+def test_gif_has_the_frames_asked_for_under_3_mb_and_the_arm_moves(tiny_run, tmp_path):
+    out = write_animation(tiny_run, tmp_path / "dyn.gif", methods=("ik-han", "dls"), frames=40)
+    assert out.stat().st_size < 3_000_000
+    with Image.open(out) as gif:
+        assert gif.n_frames == 40
+        gif.seek(0)
+        first = np.asarray(gif.convert("L"), dtype=float)
+        gif.seek(39)
+        last = np.asarray(gif.convert("L"), dtype=float)
+    assert first.shape == last.shape and first.shape[1] > first.shape[0]  # two panels side by side
+    assert np.mean(np.abs(first - last) > 30) > 0.002  # the arm and the time stamp moved
+    assert not list(tmp_path.glob("*.partial*"))
+
+
+def test_capsules_are_the_collision_model_at_q(ssrms):
+    q = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
+    segments = arm_segments(ssrms, q)
+    assert len(segments) == len(ssrms.collision_model.geometryObjects)
+    # The wrist capsule ends near the tool: its far end is within one capsule length of FK.
+    tool = ssrms.fk(q).translation
+    nearest = min(min(np.linalg.norm(s - tool), np.linalg.norm(e - tool)) for s, e, _ in segments)
+    assert nearest < 0.7
+    assert all(abs(r - 0.11325) < 1e-12 for _, _, r in segments)
+
+
+def test_bad_input_is_refused_and_nothing_is_written(tiny_run, tmp_path):
+    with pytest.raises(InvalidInputError, match=r"no steps of method\(s\) \['nope'\]"):
+        write_animation(tiny_run, tmp_path / "a.gif", methods=("nope",))
+    solve = write_tiny_solve_run(tmp_path / "solve")
+    with pytest.raises(InvalidInputError, match="only tracking runs"):
+        write_animation(solve, tmp_path / "b.gif")
+    with pytest.raises(InvalidInputError, match="does not exist"):
+        write_animation(tmp_path / "missing", tmp_path / "c.gif")
+    assert not list(tmp_path.glob("*.gif"))
