@@ -1,0 +1,225 @@
+"""A run in 3-D in the browser: meshcat through Pinocchio's ``MeshcatVisualizer``.
+
+:func:`view` loads the robot's collision capsules (the geometry coal measures the clearance
+on), the obstacles (a sphere of the obstacle's radius, at least 2 cm so that a point obstacle
+shows, and a transparent sphere of radius r + xi, the safety margin), the desired tool path
+(a grey line) and the tool path the method took (orange), and sets a meshcat animation of the
+method's joint trajectory: one keyframe per step (at most ``max_frames``, evenly spaced), the
+capsule placements of :meth:`MeshcatVisualizer.display` recorded into
+``meshcat.animation.Animation`` frame by frame.
+
+* Live (default): a meshcat server (started as a subprocess, or ``zmq_url``); the browser at
+  its URL shows the scene and plays the animation (meshcat's Animations panel replays it).
+* ``html=FILE``: one self-contained HTML file that opens in any browser without a server. The
+  scene commands are recorded by a window object that stands in for meshcat's ZMQ connection
+  (:class:`RecordingWindow`) and embedded, as meshcat's own static export does (the server's
+  ``get_scene``), beside the viewer's bundled JavaScript (``main.min.js``). Meshcat's
+  ``vis.static_html()`` of a live server carries the ``set_animation`` command too (checked by
+  ``tests/test_viewer.py``); the recorder gives the same file without a server or a port.
+
+meshcat is optional (``pip install 'ssrms_compare[viewer]'``).
+"""
+
+from __future__ import annotations
+
+import base64
+import importlib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.errors import InvalidInputError, SolverNotInstalledError
+from ssrms_compare.report.write import RunData, load_run
+
+__all__ = ["RecordingWindow", "import_meshcat", "scene_html", "view"]
+
+_INSTALL = "pip install 'ssrms_compare[viewer]'"
+
+
+def import_meshcat() -> Any:
+    """Import meshcat, or raise :class:`SolverNotInstalledError` naming the pip extra."""
+    try:
+        return importlib.import_module("meshcat")
+    except ImportError as exc:
+        raise SolverNotInstalledError(
+            f"view: meshcat is not installed (cannot import 'meshcat'); install it with: {_INSTALL}"
+        ) from exc
+
+
+class RecordingWindow:
+    """Stands in for meshcat's ``ViewerWindow``: keeps every command as the server gets it."""
+
+    web_url: str | None = None
+
+    def __init__(self) -> None:
+        self.commands: list[bytes] = []
+
+    def send(self, command: Any) -> None:
+        """Record one meshcat command (its msgpack bytes, as ``ViewerWindow.send`` sends them)."""
+        import umsgpack
+
+        self.commands.append(umsgpack.packb(command.lower()))
+
+    def open(self) -> None:
+        """Nothing to open: there is no server."""
+
+    def get_image(self, *args: Any, **kwargs: Any) -> None:
+        """No images without a browser."""
+        raise InvalidInputError("view: a recorded scene has no image")
+
+
+def scene_html(commands: list[bytes]) -> str:
+    """The self-contained HTML of meshcat's static export for recorded ``commands``."""
+    from meshcat.servers.zmqserver import VIEWER_ROOT
+
+    script = (Path(VIEWER_ROOT) / "main.min.js").read_text(encoding="utf-8")
+    # fetch() is asynchronous: one promise chain keeps the commands in order (the objects
+    # before the animation that moves them).
+    calls = "".join(
+        'chain = chain.then(() => fetch("data:application/octet-binary;base64,'
+        + base64.b64encode(data).decode("ascii")
+        + '").then(res => res.arrayBuffer())'
+        ".then(buffer => viewer.handle_command_bytearray(new Uint8Array(buffer))));\n"
+        for data in commands
+    )
+    return (
+        "<!DOCTYPE html>\n<html>\n<head><meta charset=utf-8><title>ssrms_compare: meshcat</title>"
+        "<style>body {margin: 0;} #meshcat-pane {width: 100vw; height: 100vh; "
+        'overflow: hidden;}</style></head>\n<body>\n<div id="meshcat-pane"></div>\n'
+        f"<script>\n{script}\n</script>\n<script>\n"
+        'var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));\n'
+        "var chain = Promise.resolve();\n"
+        f"{calls}</script>\n</body>\n</html>\n"
+    )
+
+
+def _robot_for(run: RunData):
+    from ssrms_compare.model.robot import load_panda, load_ssrms
+
+    return load_panda() if run.robot == "panda" else load_ssrms()
+
+
+def _trajectory(run: RunData, method: str | None) -> tuple[str, np.ndarray, np.ndarray]:
+    if not run.steps:
+        raise InvalidInputError(f"{run.path}: the run has no steps/<method>.csv to play")
+    if method is None:
+        method = "ik-han" if "ik-han" in run.steps else next(iter(run.steps))
+    if method not in run.steps:
+        raise InvalidInputError(
+            f"{run.path}: no steps of method {method!r} in this run; it has {sorted(run.steps)}"
+        )
+    columns = run.steps[method]
+    names = sorted(
+        (c for c in columns if c[:1] == "q" and c[1:].isdigit()), key=lambda c: int(c[1:])
+    )
+    return (
+        method,
+        np.asarray(columns["t"], dtype=float),
+        np.column_stack([columns[c] for c in names]),
+    )
+
+
+def _load_scene(vis: Any, run: RunData, method: str | None, max_frames: int, fps: int) -> dict:
+    """Load the model, obstacles and paths into ``vis`` and set the animation."""
+    import meshcat.geometry as g
+    from meshcat.animation import Animation
+    from pinocchio.visualize import MeshcatVisualizer
+
+    robot = _robot_for(run)
+    method, times, qs = _trajectory(run, method)
+    viz = MeshcatVisualizer(robot.model, robot.collision_model, pin.GeometryModel())
+    viz.initViewer(viewer=vis, loadModel=False)
+    viz.loadViewerModel(rootNodeName=robot.name, collision_color=[0.15, 0.45, 0.8, 1.0])
+    viz.displayVisuals(False)
+    viz.displayCollisions(True)
+    margin = float((run.manifest.get("safety") or {}).get("safety_margin_m", 0.0))
+    for ob in run.manifest.get("obstacles") or []:
+        centre = np.asarray(ob["center_m"], dtype=float)
+        radius = float(ob.get("radius_m", 0.0))
+        node = vis["obstacles"][str(ob.get("name", "obstacle"))]
+        node["body"].set_object(g.Sphere(max(radius, 0.02)), g.MeshLambertMaterial(color=0x333333))
+        node["safety"].set_object(
+            g.Sphere(radius + margin),
+            g.MeshLambertMaterial(color=0xFF3030, opacity=0.3, transparent=True),
+        )
+        node.set_transform(pin.SE3(np.eye(3), centre).homogeneous)
+    path = np.column_stack([run.waypoints[k] for k in ("x", "y", "z")]).T.astype(np.float32)
+    vis["paths"]["desired"].set_object(
+        g.Line(g.PointsGeometry(path), g.LineBasicMaterial(color=0x777777, linewidth=3))
+    )
+    tool = np.array([robot.fk(q).translation for q in qs]).T.astype(np.float32)
+    vis["paths"][method].set_object(
+        g.Line(g.PointsGeometry(tool), g.LineBasicMaterial(color=0xFF8C00, linewidth=2))
+    )
+    picks = np.unique(np.linspace(0, len(qs) - 1, min(max_frames, len(qs))).round().astype(int))
+    viz.display(qs[0])
+    animation = Animation(default_framerate=fps)
+    live = viz.viewer
+    try:
+        for frame, step in enumerate(picks):
+            with animation.at_frame(live, int(frame)) as recorder:
+                viz.viewer = recorder  # display() writes the placements into the keyframe
+                viz.display(qs[step])
+    finally:
+        viz.viewer = live
+    vis.set_animation(animation, play=True, repetitions=0)
+    return {"method": method, "frames": len(picks), "t_end_s": float(times[picks[-1]])}
+
+
+def view(
+    run_dir: str | Path,
+    method: str | None = None,
+    html: str | Path | None = None,
+    *,
+    zmq_url: str | None = None,
+    max_frames: int = 500,
+    fps: int = 25,
+    open_browser: bool = False,
+) -> dict[str, Any]:
+    """Show a run in meshcat, live or as one self-contained HTML file.
+
+    Args:
+        run_dir: The run directory (a tracking run).
+        method: The method whose joint trajectory is played (default ``ik-han``, else the
+            first method of the run).
+        html: Write this HTML file instead of starting a live viewer (written to a temporary
+            name, then moved).
+        zmq_url: Connect to this running meshcat server (live only); default: start one.
+        max_frames: At most this many keyframes (steps evenly spaced).
+        fps: Keyframes per second of the animation.
+        open_browser: Live only: open the viewer's URL in the browser.
+
+    Returns:
+        ``method``, ``frames`` (keyframes), ``t_end_s``, and ``path`` (the HTML) or ``url``
+        and ``visualizer`` (the live ``meshcat.Visualizer``; keep the process alive while
+        you watch: the server is its subprocess).
+
+    Raises:
+        SolverNotInstalledError: meshcat is not installed (the message says what to install).
+        InvalidInputError: a missing run directory, an unknown method, or a solve run.
+    """
+    run = load_run(run_dir)
+    if run.mode != "track":
+        raise InvalidInputError(f"{run.path}: only tracking runs can be played, not {run.mode!r}")
+    if max_frames < 2 or fps < 1:
+        raise InvalidInputError(f"max_frames must be >= 2 and fps >= 1, got {max_frames}, {fps}")
+    meshcat = import_meshcat()
+    if html is not None:
+        window = RecordingWindow()
+        info = _load_scene(meshcat.Visualizer(window=window), run, method, max_frames, fps)
+        out = Path(html)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        partial = out.with_name(out.name + ".partial")
+        try:
+            partial.write_text(scene_html(window.commands), encoding="utf-8")
+            partial.replace(out)
+        finally:
+            partial.unlink(missing_ok=True)
+        return {**info, "path": out}
+    vis = meshcat.Visualizer(zmq_url=zmq_url)
+    info = _load_scene(vis, run, method, max_frames, fps)
+    if open_browser:
+        vis.open()
+    return {**info, "url": vis.url(), "visualizer": vis}
