@@ -14,7 +14,7 @@ import sys
 import tomllib
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -225,6 +225,46 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------- view (meshcat)
+def _cmd_view(args: argparse.Namespace) -> int:
+    import time
+
+    from ssrms_compare.report.viewer import view
+
+    if not Path(args.run).is_dir():
+        raise InvalidInputError(f"run directory not found: {args.run!r}")
+    if args.html is not None:
+        info = view(args.run, method=args.method, html=Path(args.html))
+        print(f"{info['path']}: {info['method']}, {info['frames']} frames")
+        return 0
+    info = view(args.run, method=args.method, open_browser=args.open)
+    print(f"meshcat: {info['url']}  ({info['method']}, {info['frames']} frames; Ctrl-C to stop)")
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        return 0
+
+
+def _add_view_parser(sub: Any) -> None:
+    p_view = sub.add_parser(
+        "view",
+        help="show a run in 3-D (meshcat), live or as one HTML file",
+        description=(
+            "Play a method's joint trajectory of a tracking run in meshcat: the arm's collision "
+            "capsules, the obstacles with their safety margin and the tool path. Needs "
+            "pip install 'ssrms_compare[viewer]'."
+        ),
+    )
+    p_view.add_argument("run", metavar="RUN", help="run directory")
+    p_view.add_argument("--method", metavar="M", help="method to play (default: ik-han)")
+    p_view.add_argument(
+        "--html", metavar="FILE", help="write one self-contained HTML file instead of serving"
+    )
+    p_view.add_argument("--open", action="store_true", help="open the live viewer's browser tab")
+    p_view.set_defaults(func=_cmd_view)
+
+
 # ---------------------------------------------------------------------- the parser
 def _positive_int(text: str) -> int:
     try:
@@ -385,6 +425,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_reproduce.add_argument("--quick", action="store_true", help="short versions of the runs")
     _add_progress_options(p_reproduce)
     p_reproduce.set_defaults(func=_cmd_reproduce)
+    _add_view_parser(sub)
     return parser
 
 

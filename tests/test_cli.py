@@ -187,7 +187,7 @@ def test_report_and_reproduce_call_their_modules(capsys, tmp_path, monkeypatch):
 def test_every_subcommand_has_help(capsys):
     parser = build_parser()
     commands = parser._subparsers._group_actions[0].choices  # the subcommands argparse knows
-    assert set(commands) == {"run", "table", "list", "fk", "ik", "report", "reproduce"}
+    assert set(commands) == {"run", "table", "list", "fk", "ik", "report", "reproduce", "view"}
     for name in commands:
         code, out, _ = run_cli(capsys, name, "--help")
         assert code == 0 and out.startswith(f"usage: ssrms-compare {name}")

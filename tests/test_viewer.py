@@ -133,3 +133,19 @@ def test_live_viewer_starts_and_the_server_receives_the_model(tiny_run, tmp_path
     html = out.read_text()
     commands = [c for c in _commands(html) if c["type"] != "delete"]
     _check_scene(commands, ssrms, tiny_run, 30)
+
+
+def test_cli_view_writes_the_html_and_refuses_bad_input_in_one_line(tiny_run, tmp_path, capsys):
+    from ssrms_compare.cli import main
+
+    out = tmp_path / "cli.html"
+    assert main(["view", str(tiny_run), "--html", str(out)]) == 0
+    assert "30 frames" in capsys.readouterr().out
+    assert len([c for c in _commands(out.read_text()) if c["type"] == "set_animation"]) == 1
+    for argv, text in (
+        (["view", str(tmp_path / "missing"), "--html", str(out)], "run directory not found"),
+        (["view", str(tiny_run), "--method", "nope", "--html", str(out)], "no steps of method"),
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and text in err
