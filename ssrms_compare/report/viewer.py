@@ -36,6 +36,8 @@ from ssrms_compare.report.write import RunData, load_run
 __all__ = ["RecordingWindow", "import_meshcat", "scene_html", "view"]
 
 _INSTALL = "pip install 'ssrms_compare[viewer]'"
+#: Times the animation loops in the browser (meshcat's Animations panel replays it anyway).
+_REPETITIONS = 1000
 
 
 def import_meshcat() -> Any:
@@ -121,6 +123,23 @@ def _trajectory(run: RunData, method: str | None) -> tuple[str, np.ndarray, np.n
     )
 
 
+def _set_camera(vis: Any, points: np.ndarray) -> None:
+    """Show the arm and the paths: the scene is shifted so that its centre is at the orbit centre.
+
+    Meshcat's orbit controls turn about the world origin and its camera is
+    ``/Cameras/default/rotated/<object>`` (three.js axes, y up); the scene root ``/meshcat``
+    is translated instead (every placement inside it stays in world coordinates).
+    """
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    centre[2] *= 0.5  # between the path and the base at the origin
+    distance = 2.5 + 1.5 * float(np.max(points.max(axis=0) - points.min(axis=0)))
+    offset = distance * np.array([0.55, -0.75, 0.35])  # world x, y, z
+    vis.set_transform(pin.SE3(np.eye(3), -centre).homogeneous)
+    vis["/Cameras/default/rotated/<object>"].set_property(
+        "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
+    )
+
+
 def _load_scene(vis: Any, run: RunData, method: str | None, max_frames: int, fps: int) -> dict:
     """Load the model, obstacles and paths into ``vis`` and set the animation."""
     import meshcat.geometry as g
@@ -164,7 +183,8 @@ def _load_scene(vis: Any, run: RunData, method: str | None, max_frames: int, fps
                 viz.display(qs[step])
     finally:
         viz.viewer = live
-    vis.set_animation(animation, play=True, repetitions=0)
+    vis.set_animation(animation, play=True, repetitions=_REPETITIONS)
+    _set_camera(vis, np.vstack([path.T, tool.T, [robot.fk(q).translation for q in qs[:1]]]))
     return {"method": method, "frames": len(picks), "t_end_s": float(times[picks[-1]])}
 
 
