@@ -25,9 +25,9 @@ What is measured (both parametrisations of the redundancy with the same fitness,
 from __future__ import annotations
 
 import argparse
-from importlib import metadata
 import math
 import time
+from importlib import metadata
 
 import numpy as np
 import pinocchio as pin
