@@ -186,3 +186,81 @@ def test_without_eaik_the_method_says_what_to_install(ssrms, monkeypatch):
     for name in NAMES:
         with pytest.raises(SolverNotInstalledError, match=r"pip install 'ssrms_compare\[eaik\]'"):
             make_method(name, ssrms)
+
+
+def _branches_over_the_turn(robot, arm, target, points):
+    """Python scan: the branches with an exact solution at some value of the locked joint."""
+    H = np.ascontiguousarray(target.homogeneous)
+    found: dict[int, int] = {}
+    for t in np.linspace(-math.pi, math.pi, points, endpoint=False):
+        solutions, exact = arm.solve(H, t)
+        for q in solutions[exact]:
+            q = q.copy()
+            q[arm.locked_index] = t
+            b = branch_of(robot, q)
+            found[b] = found.get(b, 0) + 1
+    return found
+
+
+@requires_eaik
+def test_a_needed_branch_switch_is_reported(ssrms):
+    from ssrms_compare.methods.ik_locked import Locked6R
+
+    rng = np.random.default_rng(47)
+    arm = Locked6R(ssrms, 0)
+    method = make_method("ik-locked", ssrms)
+    switched = kept = 0
+    for _ in range(40):
+        target = ssrms.fk(ssrms.random_q(rng))
+        present = _branches_over_the_turn(ssrms, arm, target, 90)
+        missing = sorted(set(range(8)) - set(present))
+        if not missing and kept >= 2:
+            continue
+        wanted = missing[0] if missing else max(present, key=present.get)
+        seed = ssrms.random_q(rng)
+        while branch_of(ssrms, seed) != wanted:
+            seed = ssrms.random_q(rng)
+        result = method.solve(target, seed)
+        assert result.found
+        if result.extras["branch_switch"]:
+            assert result.extras["reconfigured"] and result.extras["branch"] != wanted
+            # Independently: no value of q1 on a 3,600-point turn has a solution on that branch.
+            assert wanted not in _branches_over_the_turn(ssrms, arm, target, 3600)
+            switched += 1
+        else:
+            assert result.extras["branch"] == wanted
+            kept += 1
+        if switched >= 2 and kept >= 2:
+            break
+    assert switched >= 2 and kept >= 2
+
+
+@requires_eaik
+def test_x2_keeps_the_capsules_out_of_the_safety_margin(ssrms):
+    from ssrms_compare import ClearanceQuery, SphereObstacle
+
+    q0 = start_configuration(ssrms)
+    # An obstacle 0.08 m from the arm's surface at the start, beside the elbow.
+    elbow = ssrms.joint_frames(q0)[3].translation
+    direction = np.cross(ssrms.elbow_orientation(q0), [0.0, 0.0, 1.0])
+    centre = elbow + (0.11325 + 0.12) * direction / np.linalg.norm(direction)
+    sphere = SphereObstacle(tuple(centre), 0.04, "near_elbow")
+    query = ClearanceQuery(ssrms, [sphere])  # coal: capsule surface to sphere surface
+    assert 0.0 < query.min_distance(q0) < 0.1
+    clearances = {}
+    for tasks in (("X1", "X3", "X4"), ("X1", "X2", "X3", "X4")):
+        method = make_method(
+            "ik-locked-grid", ssrms, obstacles=[sphere], tasks=list(tasks), safety_margin_m=0.1
+        )
+        method.reset(q0)
+        clearances[len(tasks)] = []
+        for target in paper_segment(10):
+            result = method.step(target, 0.1)
+            assert result.found
+            clearance = query.min_distance(result.q)
+            clearances[len(tasks)].append(clearance)
+            # X2 of eqs. (45-47) from coal's clearance (d - xi_0 = clearance), whatever the tasks.
+            expected = 0.0 if clearance >= 0.1 else 1.0 / clearance**2 - 1.0 / 0.1**2
+            assert result.extras["X2"] == pytest.approx(expected, rel=1e-6, abs=1e-6)
+    assert min(clearances[3]) < 0.1 - 1e-3  # without X2 the arm enters the margin
+    assert min(clearances[4]) > 0.1 - 1e-6  # with X2 it stays out (the optimum sits on it)
