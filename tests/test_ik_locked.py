@@ -203,6 +203,7 @@ def _branches_over_the_turn(robot, arm, target, points):
 
 
 @requires_eaik
+@pytest.mark.slow
 def test_a_needed_branch_switch_is_reported(ssrms):
     from ssrms_compare.methods.ik_locked import Locked6R
 
