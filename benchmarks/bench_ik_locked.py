@@ -35,8 +35,8 @@ import pinocchio as pin
 from ssrms_compare import load_ssrms, make_method, pose_from_paper
 from ssrms_compare.experiment.machine import machine_line
 from ssrms_compare.experiment.trajectories import interpolate_pose
-from ssrms_compare.ik_han.closed_form import branch_of, elbow_circle, solve_branch
-from ssrms_compare.methods.ik_han import nearest_configuration
+from ssrms_compare.ik_han.geometry import branch_of, elbow_circle, solve_branch
+from ssrms_compare.model.analytic import nearest_configuration
 from ssrms_compare.methods.ik_locked import Locked6R
 
 X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 from ssrms_compare.ik_han._jit import jit
-from ssrms_compare.ik_han.closed_form import branch_of_frames, forward_frames
+from ssrms_compare.ik_han.forward import branch_of_frames, forward_frames
 from ssrms_compare.ik_han.tasks import (
     exact_distances,
     obstacle_penalty,

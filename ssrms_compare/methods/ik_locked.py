@@ -41,11 +41,8 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import SolverNotInstalledError
-from ssrms_compare.ik_han.closed_form import (
-    branch_of_frames,
-    forward_frames,
-    kinematic_constants,
-)
+from ssrms_compare.ik_han.forward import branch_of_frames, forward_frames
+from ssrms_compare.ik_han.geometry import kinematic_constants
 from ssrms_compare.ik_han.pso import RandomStream, random_count, swarm_velocity, wrap_to_window
 from ssrms_compare.ik_han.tasks import PAPER_WEIGHTS, TASK_NAMES, capsule_array, obstacle_array
 from ssrms_compare.methods import _locked_kernel as kernel

@@ -26,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import InvalidInputError
-from ssrms_compare.report.write import RunData, load_run
+from ssrms_compare.rundir.read import RunData, load_run
 
 __all__ = ["DEFAULT_METHODS", "arm_segments", "write_animation"]
 

@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import InvalidInputError, SolverNotInstalledError
-from ssrms_compare.report.write import RunData, load_run
+from ssrms_compare.rundir.read import RunData, load_run
 
 __all__ = ["RecordingWindow", "import_meshcat", "scene_html", "view"]
 
