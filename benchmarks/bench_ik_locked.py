@@ -36,12 +36,11 @@ from ssrms_compare import load_ssrms, make_method, pose_from_paper
 from ssrms_compare.experiment.machine import machine_line
 from ssrms_compare.experiment.trajectories import interpolate_pose
 from ssrms_compare.ik_han.geometry import branch_of, elbow_circle, solve_branch
-from ssrms_compare.model.analytic import nearest_configuration
 from ssrms_compare.methods.ik_locked import Locked6R
+from ssrms_compare.model.analytic import nearest_configuration
+from ssrms_compare.model.paper import THETA_INI, X_INI
 
-X_INI = [0.5969, 0.4214, -1.7, 0, 0.53, -0.848, 0]
 X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
-THETA_INI = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
 DT_S = 0.1
 TWO_PI = 2.0 * math.pi
 VARIANTS = (
@@ -69,7 +68,7 @@ def free_motion(robot, methods) -> None:
     end = pose_from_paper(X_TARGET, normalize=True)
     n = round(35.0 / DT_S)
     path = [interpolate_pose(start, end, k / n) for k in range(1, n + 1)]
-    q0 = wrapped(nearest_configuration(robot, start, THETA_INI))
+    q0 = wrapped(nearest_configuration(robot, start, np.array(THETA_INI)))
     print(f"\nFree-motion path: {len(path)} waypoints, dt = {DT_S} s (one timed pass)")
     print(
         f"{'variant':20s} {'found':>6s} {'median us':>10s} {'p95 us':>9s} {'step() us':>10s} "
