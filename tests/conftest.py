@@ -20,6 +20,20 @@ def ssrms():
 
 
 @pytest.fixture(scope="session")
+def ssrms_table1():
+    """The literal reading of Table 1 (world = frame 0, c8 = 0.6245 m)."""
+    from ssrms_compare.model.robot import load_ssrms_table1
+
+    return load_ssrms_table1()
+
+
+@pytest.fixture(scope="session", params=["ssrms", "ssrms-table1"])
+def ssrms_any(request, ssrms, ssrms_table1):
+    """Both readings of the SSRMS arm (paper frame, literal Table 1)."""
+    return ssrms if request.param == "ssrms" else ssrms_table1
+
+
+@pytest.fixture(scope="session")
 def panda():
     from ssrms_compare import load_panda
 

@@ -19,7 +19,6 @@ from ssrms_compare.ik_han import closed_form as cf
 from ssrms_compare.ik_han import forward, limits
 from ssrms_compare.ik_han import geometry as geo
 from ssrms_compare.model import analytic
-from ssrms_compare.model.dh import SSRMS_PARAMS_M
 
 TWO_PI = 2.0 * math.pi
 
@@ -32,8 +31,12 @@ def wrapped_gap(a: np.ndarray, b: np.ndarray) -> float:
 def all_branches(
     constants, target: pin.SE3, e_o: np.ndarray
 ) -> list[tuple[np.ndarray | None, int]]:
-    """The 8 branches through the compiled functions, the constants built once (fast loop)."""
-    H = np.ascontiguousarray(target.homogeneous)
+    """The 8 branches through the compiled functions, the constants built once (fast loop).
+
+    The kernels work in D-H frame 0: the world target and e_o are turned into it (``B^T``).
+    """
+    H = constants.to_frame0(target.homogeneous)
+    e_o = np.ascontiguousarray(constants.base.T @ e_o)
     frames, origins, plane = np.empty((8, 3, 3)), np.empty((8, 3)), np.empty(17)
     cf.prepare_frames(H, constants.c, frames, origins)
     out = []
@@ -53,6 +56,19 @@ def pose_error(robot, q: np.ndarray, target: pin.SE3) -> tuple[float, float]:
     position = float(np.linalg.norm(reached.translation - target.translation))
     rotation = float(np.linalg.norm(pin.log3(reached.rotation.T @ target.rotation)))
     return position, rotation
+
+
+@pytest.fixture(scope="module", params=["ssrms", "ssrms-table1"])
+def ssrms(request):
+    """Both readings of Table 1: every test of this module runs on each."""
+    from ssrms_compare.model.robot import load_ssrms, load_ssrms_table1
+
+    return load_ssrms() if request.param == "ssrms" else load_ssrms_table1()
+
+
+def params(robot) -> dict[str, float]:
+    """c0..c8 of the robot [m]."""
+    return {f"c{i}": robot.ssrms.c(i) for i in range(9)}
 
 
 @pytest.fixture(scope="module")
@@ -104,16 +120,18 @@ def test_every_feasible_branch_and_azimuth_is_exact(ssrms, constants):
 
 def test_circle_satisfies_eq_31_and_the_paper_reference(ssrms):
     """Every e_o(phi) is unit with (O6 - O1) . e_o = c2 + c4 + c6 (numpy rebuild of O6)."""
-    c = SSRMS_PARAMS_M
+    c = params(ssrms)
+    B = ssrms.ssrms.base_rotation
     rng = np.random.default_rng(5)
     for _ in range(50):
         target = ssrms.fk(ssrms.random_q(rng))
         o6 = target.translation - c["c8"] * target.rotation[:, 2]
-        p16 = o6 - np.array([0.0, c["c0"], 0.0])
+        p16 = o6 - c["c0"] * ssrms.ssrms.base_axis
         circle = geo.elbow_circle(ssrms, target)
         assert circle.wrist_distance_m == pytest.approx(np.linalg.norm(p16), abs=1e-14)
-        # the paper's reference [p_y, -p_x, 0] (normalised), perpendicular to the axis
-        expected_reference = np.array([p16[1], -p16[0], 0.0]) / np.hypot(p16[0], p16[1])
+        # the paper's reference [p_y, -p_x, 0] (normalised) in frame 0, perpendicular to the axis
+        p0 = B.T @ p16
+        expected_reference = B @ np.array([p0[1], -p0[0], 0.0]) / np.hypot(p0[0], p0[1])
         np.testing.assert_allclose(circle.reference, expected_reference, atol=1e-14)
         for phi in rng.uniform(0, TWO_PI, 10):
             e_o = circle.orientation(phi)
@@ -125,12 +143,13 @@ def test_circle_satisfies_eq_31_and_the_paper_reference(ssrms):
 def test_forward_frames_equal_pinocchio(ssrms, constants):
     rng = np.random.default_rng(6)
     frames, origins = np.empty((8, 3, 3)), np.empty((8, 3))
+    B = constants.base  # the kernels' frames are in D-H frame 0
     for _ in range(100):
         q = ssrms.random_q(rng)
         forward.forward_frames(q, constants.fixed, constants.offsets, frames, origins)
         for i, pose in enumerate(ssrms.joint_frames(q)[:7], start=1):
-            np.testing.assert_allclose(frames[i], pose.rotation, atol=1e-14)
-            np.testing.assert_allclose(origins[i], pose.translation, atol=1e-14)
+            np.testing.assert_allclose(B @ frames[i], pose.rotation, atol=1e-14)
+            np.testing.assert_allclose(B @ origins[i], pose.translation, atol=1e-14)
 
 
 @pytest.mark.parametrize(
@@ -149,7 +168,7 @@ def test_singular_orientation_is_a_status_and_its_neighbours_are_exact(
     q[joint] = value
     target = ssrms.fk(q)
     e_o = ssrms.elbow_orientation(q)
-    e_b = np.array([0.0, 1.0, 0.0])
+    e_b = ssrms.ssrms.base_axis
     axis = e_b if status == cf.STATUS_SHOULDER_SINGULAR else target.rotation[:, 2]
     assert abs(abs(e_o @ axis) - 1.0) < 1e-12
     for solution, got in geo.solve_all_branches(ssrms, target, e_o):
@@ -173,9 +192,10 @@ def test_singular_orientation_is_a_status_and_its_neighbours_are_exact(
 
 
 def test_no_circle_and_open_triangle_are_reported_not_nan(ssrms, constants):
-    c = SSRMS_PARAMS_M
+    c = params(ssrms)
     # wrist point O6 on the shoulder point O1: no elbow orientation satisfies eq. (31)
-    at_shoulder = pin.SE3(np.eye(3), np.array([0.0, c["c0"], c["c8"]]))
+    o1 = c["c0"] * ssrms.ssrms.base_axis
+    at_shoulder = pin.SE3(np.eye(3), o1 + np.array([0.0, 0.0, c["c8"]]))
     assert geo.elbow_circle(ssrms, at_shoulder) is None
     # 10 m away: a circle, but the elbow triangle never closes
     far = pin.SE3(np.eye(3), np.array([10.0, 0.0, 0.0]))

@@ -89,6 +89,12 @@ def paper_start(ssrms):
     return nearest_configuration(ssrms, pose_from_paper(X_INI, normalize=True), THETA_INI)
 
 
+@pytest.fixture(scope="module")
+def literal_start(ssrms_table1):
+    """The start the literal reading needed: the x_ini solution nearest theta_ini."""
+    return nearest_configuration(ssrms_table1, pose_from_paper(X_INI, normalize=True), THETA_INI)
+
+
 def track(method, q0, waypoints):
     method.reset(q0)
     results = []
@@ -103,8 +109,10 @@ def test_nearest_configuration_is_exact_within_limits_and_nearest(ssrms, paper_s
     position, rotation = pose_error(ssrms, paper_start, x_ini)
     assert position < 1e-9 and rotation < 1e-9
     assert ssrms.within_limits(paper_start)
-    # the paper's theta_ini does not map to x_ini under Table 1 (issue 2)
-    assert np.linalg.norm(ssrms.fk(THETA_INI).translation - x_ini.translation) > 2.0
+    # in the paper frame theta_ini is x_ini to 0.9 mm, and the nearest exact solution is
+    # theta_ini to its rounding (2 decimals); under the literal reading it is 2.9 m away
+    assert np.linalg.norm(ssrms.fk(THETA_INI).translation - x_ini.translation) < 2e-3
+    assert np.max(np.abs(paper_start - THETA_INI)) < 5e-3
     best = np.linalg.norm(paper_start - THETA_INI)
     circle = geo.elbow_circle(ssrms, x_ini)
     lower, upper = ssrms.lower_rad, ssrms.upper_rad
@@ -141,12 +149,14 @@ def test_free_motion_path_keeps_the_branch_and_is_exact(ssrms, paper_start, path
 
 
 def test_from_the_contract_start_the_limits_force_one_reported_reconfiguration(
-    ssrms, paper_start, path
+    ssrms_table1, literal_start, path
 ):
-    """nearest_configuration(x_ini, theta_ini) has joint 4 at -4.11 rad: along the path joints
-    3 and 4 reach +-270 deg, and the branch switch is reported where it is needed."""
-    results = track(make_method("ik-han", ssrms), paper_start, path)
-    q_prev = paper_start
+    """Literal reading: nearest_configuration(x_ini, theta_ini) has joint 4 at -4.11 rad:
+    along the path joints 3 and 4 reach +-270 deg, and the branch switch is reported where it
+    is needed."""
+    ssrms = ssrms_table1
+    results = track(make_method("ik-han", ssrms), literal_start, path)
+    q_prev = literal_start
     reconfigured = []
     for k, (target, result) in enumerate(zip(path, results, strict=True)):
         assert result.found
@@ -351,7 +361,9 @@ def test_a_needed_branch_switch_is_reported(ssrms):
 # ---------------------------------------------------------------------------- unreachable
 def test_unreachable_targets_fail_with_a_reason_and_no_nan(ssrms):
     q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
-    at_shoulder = pin.SE3(np.eye(3), np.array([0.0, 0.21, 0.6245]))
+    # O6 = O7 - c8 e_e on O1 = c0 e_b (e_e = z of the identity rotation)
+    o1 = ssrms.ssrms.c(0) * ssrms.ssrms.base_axis
+    at_shoulder = pin.SE3(np.eye(3), o1 + np.array([0.0, 0.0, ssrms.ssrms.c(8)]))
     far = pin.SE3(np.eye(3), np.array([10.0, 0.0, 0.0]))
     for name in ("ik-han", "ik-han-grid"):
         method = make_method(name, ssrms)

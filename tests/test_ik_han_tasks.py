@@ -21,10 +21,12 @@ XI = 0.05
 
 
 def frames_of(ssrms, q):
+    """The kernel's D-H frames of q (in frame 0), turned into the world (``B``)."""
     constants = geo.kinematic_constants(ssrms)
     frames, origins = np.empty((8, 3, 3)), np.empty((8, 3))
     forward.forward_frames(q, constants.fixed, constants.offsets, frames, origins)
-    return frames, origins
+    B = constants.base
+    return np.ascontiguousarray(B @ frames), np.ascontiguousarray(origins @ B.T)
 
 
 def random_obstacles(rng, n):
@@ -105,11 +107,14 @@ def test_paper_model_is_the_distance_to_the_arm_plane_box(ssrms):
         q = ssrms.random_q(rng)
         target = ssrms.fk(q)
         frames, origins, plane = np.empty((8, 3, 3)), np.empty((8, 3)), np.empty(17)
-        H = np.ascontiguousarray(target.homogeneous)
+        H = constants.to_frame0(target.homogeneous)  # the kernels work in frame 0
         cf.prepare_frames(H, constants.c, frames, origins)
         e_o = ssrms.elbow_orientation(q)
+        e_o0 = np.ascontiguousarray(constants.base.T @ e_o)
         branch = geo.branch_of(ssrms, q)
-        assert cf.branch_frames(e_o, branch, H, constants.c, frames, origins, plane) == 0
+        assert cf.branch_frames(e_o0, branch, H, constants.c, frames, origins, plane) == 0
+        plane[0:3] = constants.base @ plane[0:3]  # w_hat, m_hat into the world
+        plane[3:6] = constants.base @ plane[3:6]
         # the triangle O3 - O4' - O5' from Pinocchio's frames, independently
         poses = ssrms.joint_frames(q)
         o3 = poses[2].translation
@@ -176,7 +181,7 @@ def test_capsules_come_from_the_dh_capsules(ssrms):
     segments = np.empty((9, 6))
     capsules = tasks.capsule_array(ssrms)
     tasks.capsule_segments(frames, origins, capsules, segments)
-    poses = [pin.SE3.Identity(), *ssrms.joint_frames(q)]
+    poses = [pin.SE3(ssrms.ssrms.base_rotation, np.zeros(3)), *ssrms.joint_frames(q)]
     for k, cap in enumerate(ssrms_capsules()):
         start = poses[cap.frame_index].act(np.array(cap.start_m))
         end = poses[cap.frame_index].act(np.array(cap.end_m))

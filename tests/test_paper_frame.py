@@ -10,10 +10,9 @@ joint 5's home angle is -90 deg (Table 1 prints +90) and joint 7's is 180 deg (T
 roll of the tool). The paper's world is D-H frame 0 turned by 180 deg about (1, -1, 0)/sqrt 2:
 ``(x, y, z)_world = (-y, -x, -z)_frame0``, so the joint-1 axis e_b is -x in the world.
 
-Today's ``load_ssrms()`` is the literal Table 1 arm (world = frame 0, home angles as printed):
-the paper-frame arm is emulated with ``q_today = q_paper + (0, 0, 0, 0, pi, 0, pi)`` and the
-rotation W of the world. See :func:`paper_frame_fk` for the one-line switch to the future
-paper-frame ``load_ssrms()``.
+``load_ssrms()`` is this paper-frame arm (its world is the paper's, c8 = 0.40 m); the test
+was first written against the literal arm (``ssrms-table1``) with ``q = q_paper + (0, 0, 0,
+0, pi, 0, pi)`` and the rotation W (the one-line switch in :func:`paper_frame_fk`).
 """
 
 from __future__ import annotations
@@ -24,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ssrms_compare.model.robot import load_ssrms
+from ssrms_compare.model.robot import load_ssrms, load_ssrms_table1
 
 # ----------------------------------------------------------------------------- the paper
 #: Section V: c0..c7 as printed; c8 is the issue-9 decision (the paper prints "c_7 = 0.6245"
@@ -45,6 +44,7 @@ W = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 HOME_SHIFT = np.array([0.0, 0.0, 0.0, 0.0, math.pi, 0.0, math.pi])
 
 _ROBOT = load_ssrms()
+_LITERAL = load_ssrms_table1()
 
 
 def links(c8: float) -> np.ndarray:
@@ -74,10 +74,9 @@ def paper_frame_fk(
     Returns:
         (origins O1..O7 [m], rotation of frame 7, e_o), all in the paper's world.
     """
-    # ONE-LINE SWITCH: when load_ssrms() is the paper-frame arm (its world is the paper's,
-    # its home angles -90 / 180 deg on joints 5 / 7), replace the next line by
-    # `q_model, to_world = q_paper, np.eye(3)`.
-    q_model, to_world = q_paper + HOME_SHIFT, W
+    # The switch (flipped): load_ssrms() is the paper-frame arm. On the literal arm
+    # (load_ssrms_table1()) this line was `q_model, to_world = q_paper + HOME_SHIFT, W`.
+    q_model, to_world = q_paper, np.eye(3)
     frames = _ROBOT.joint_frames(q_model)[:7]
     assert _ROBOT.ssrms is not None
     model_c8 = _ROBOT.ssrms.c(8)
@@ -236,7 +235,7 @@ def test_fk_of_theta_ini_is_x_ini_in_the_paper_frame():
     assert np.hypot(error_printed[0], error_printed[1]) < 2e-3
     assert error_printed[2] == pytest.approx(-0.2242, abs=2e-3)  # measured -0.2242 m
     # The literal reading (Table 1 as printed, world = frame 0) is metres away.
-    literal = _ROBOT.fk(THETA_INI).translation
+    literal = _LITERAL.fk(THETA_INI).translation
     assert np.linalg.norm(literal - target[:3, 3]) > 2.5  # measured 2.9 m
 
 
@@ -323,6 +322,15 @@ def test_paper_closed_form_returns_theta_ini_from_x_ini():
     assert min(gaps) < 2e-3
     # Literal reading: x_ini in frame 0 as printed, e_o of the literal FK(theta_ini).
     T_literal = pose_world(X_INI)
-    e_o_literal = _ROBOT.joint_frames(THETA_INI)[3].rotation[:, 2]
+    e_o_literal = _LITERAL.joint_frames(THETA_INI)[3].rotation[:, 2]
     p16 = T_literal[:3, 3] - C8_PRINTED * T_literal[:3, 2] - [0.0, c[0], 0.0]
     assert float(p16 @ e_o_literal) == pytest.approx(-0.826, abs=2e-3)
+
+
+def test_the_default_model_is_the_paper_frame_arm():
+    # The switch of paper_frame_fk is flipped: the model's own c8 and world are the test's.
+    assert _ROBOT.ssrms is not None
+    assert _ROBOT.ssrms.c(8) == C8_RECOMMENDED
+    np.testing.assert_array_equal(_ROBOT.ssrms.base_rotation, W)
+    e_b = _ROBOT.joint_frames(np.zeros(7))[0].rotation[:, 2]
+    np.testing.assert_allclose(e_b, [-1.0, 0.0, 0.0], atol=1e-15)

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pinocchio as pin
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from ssrms_compare import load_ssrms, make_method, pose_from_paper, pose_to_paper
@@ -32,7 +32,13 @@ def test_paper_pose_round_trip(quaternion, x, y):
 @given(joint_angles, joint_angles)
 @settings(max_examples=60, deadline=None)
 def test_ik_han_grid_reaches_any_reachable_pose_exactly(q, seed):
-    """FK of any q within the limits is solved to rounding from any seed within the limits."""
+    """FK of any q within the limits is solved to rounding from any seed within the limits.
+
+    Except the stretched elbow q4 = 0 (mod 2 pi): |w| = c3 + c5 there, a documented singularity
+    (closed_form: "|w| >= c3 + c5" is infeasible) whose side is decided by rounding; in the paper
+    frame q = 0 rounds to |w| > c3 + c5 (literal reading: just below).
+    """
+    assume(abs((q[3] + math.pi) % (2.0 * math.pi) - math.pi) > 1e-6)
     method = make_method("ik-han-grid", ROBOT)
     target = ROBOT.fk(q)
     result = method.solve(target, seed)

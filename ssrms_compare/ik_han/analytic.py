@@ -107,8 +107,8 @@ def nearest_configuration(robot: Robot, target: pin.SE3, q_ref: np.ndarray) -> n
     Searches every azimuth and all 8 branches (a grid of :data:`NEAREST_GRID_POINTS` azimuths
     per branch, refined by golden section) for the smallest Euclidean distance
     ``|q - q_ref|``, each angle taken in its representation nearest ``q_ref`` within limits.
-    This is how experiments pick their start: the paper's theta_ini does not map to its
-    x_ini under Table 1, so ``nearest_configuration(robot, x_ini, theta_ini)`` does.
+    Experiments can pick their start this way (``start.q_ref``); the paper's cases start at
+    theta_ini itself (``start.q0``), which is x_ini to 0.9 mm in the paper frame.
 
     Args:
         robot: The SSRMS-type robot.
@@ -129,7 +129,7 @@ def nearest_configuration(robot: Robot, target: pin.SE3, q_ref: np.ndarray) -> n
     constants, k = _search_constants(robot, NEAREST_GRID_POINTS, 1e-12)
     out_q = np.empty(7)
     counts = np.zeros(8)
-    H = np.ascontiguousarray(target.homogeneous)
+    H = k.to_frame0(target.homogeneous)
     cost = solver.nearest_solution(
         H, q_ref, constants, k.fixed, k.offsets, k.lower, k.upper, out_q, counts
     )
@@ -153,7 +153,7 @@ def unreachable_reason(robot: Robot, target: pin.SE3) -> str | None:
     check_pose(target)
     constants, k = _search_constants(robot, FALLBACK_GRID_POINTS, 1e-9)
     counts = np.zeros(8)
-    H = np.ascontiguousarray(target.homogeneous)
+    H = k.to_frame0(target.homogeneous)
     has_circle = solver.feasibility_scan(H, constants, k.fixed, k.offsets, k.lower, k.upper, counts)
     info = np.full(layout.INFO_COUNT, np.nan)
     if not has_circle:

@@ -65,6 +65,7 @@ class KinematicConstants:
         offsets: (7, 3) origin of frame i in frame i-1 [m].
         lower: Lower joint limits [rad].
         upper: Upper joint limits [rad].
+        base: (3, 3) world <- D-H frame 0 (the compiled code works in frame 0).
     """
 
     c: np.ndarray
@@ -72,6 +73,17 @@ class KinematicConstants:
     offsets: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    base: np.ndarray
+
+    def to_frame0(self, H_world: np.ndarray) -> np.ndarray:
+        """A 4x4 world pose in D-H frame 0 (``B^T H``), C-contiguous."""
+        H = np.array(H_world, dtype=float)
+        H[:3, :] = self.base.T @ H[:3, :]
+        return np.ascontiguousarray(H)
+
+    def points_to_frame0(self, points_world: np.ndarray) -> np.ndarray:
+        """(N, 3) world points in D-H frame 0."""
+        return np.ascontiguousarray(np.asarray(points_world, dtype=float) @ self.base)
 
     @property
     def limits_cover_atan2_range(self) -> bool:
@@ -79,8 +91,10 @@ class KinematicConstants:
         return bool(np.all(self.lower <= -math.pi) and np.all(self.upper >= math.pi))
 
 
-#: The alpha_{i-1} and home angles the closed form assumes (Table 1) [rad].
-_LAYOUT = tuple((row.alpha_rad, row.theta_home_rad) for row in SSRMS_DH)
+#: The twists alpha_{i-1} the closed form assumes (Table 1) [rad]. The home angles are free:
+#: they enter only through ``fixed`` (the angle is measured from the turned frame), so both
+#: readings (joint 5 at +-90 deg, joint 7 at 0 or 180 deg) use the same kernels.
+_TWISTS = tuple(row.alpha_rad for row in SSRMS_DH)
 
 
 def kinematic_constants(robot: Robot) -> KinematicConstants:
@@ -88,14 +102,15 @@ def kinematic_constants(robot: Robot) -> KinematicConstants:
 
     Raises:
         ModelError: the robot is not SSRMS-type or its D-H table is not laid out as Table 1
-            (the closed form depends on the twists and home angles, not on the lengths).
+            (the closed form depends on the twists and on which a are zero; lengths, home
+            angles and the base rotation are taken from the model).
     """
     if not robot.is_ssrms or robot.ssrms is None:
         raise ModelError(f"robot {robot.name!r} is not SSRMS-type: no elbow-orientation solver")
     table = robot.ssrms.table
-    layout = tuple((row.alpha_rad, row.theta_home_rad) for row in table)
+    twists = tuple(row.alpha_rad for row in table)
     a_ok = all(row.a_m == 0.0 for k, row in enumerate(table) if k not in (3, 4))
-    if len(table) != 7 or not np.allclose(layout, _LAYOUT, atol=1e-12) or not a_ok:
+    if len(table) != 7 or not np.allclose(twists, _TWISTS, atol=1e-12) or not a_ok:
         raise ModelError(
             f"robot {robot.name!r}: the D-H table is not laid out as Table 1 of the paper"
         )
@@ -115,6 +130,7 @@ def kinematic_constants(robot: Robot) -> KinematicConstants:
         offsets=offsets,
         lower=robot.lower_rad.astype(float),
         upper=robot.upper_rad.astype(float),
+        base=np.array(robot.ssrms.base_rotation, dtype=float),
     )
 
 
@@ -152,23 +168,27 @@ class ElbowCircle:
 def elbow_circle(robot: Robot, target: pin.SE3) -> ElbowCircle | None:
     """The elbow-orientation circle of ``target`` with the paper's azimuth reference.
 
+    Axis, reference and binormal are in the world; the azimuth reference e_r0 = [p_y, -p_x, 0]
+    of eq. (35) is taken in D-H frame 0 (it only shifts the reported azimuth).
+
     Returns:
         ``None`` when the target has no circle (|O6 - O1| <= c2 + c4 + c6).
     """
     constants = kinematic_constants(robot)
-    H = np.ascontiguousarray(check_pose(target).homogeneous)
+    H = constants.to_frame0(check_pose(target).homogeneous)
     circle = np.empty(6)
     if not target_circle(H, constants.c, circle):
         return None
     basis = np.empty(6)
     paper_basis(circle, basis)
+    B = constants.base
     return ElbowCircle(
-        axis=circle[:3].copy(),
+        axis=B @ circle[:3],
         d=float(circle[3]),
         radius=float(circle[4]),
         wrist_distance_m=float(circle[5]),
-        reference=basis[:3].copy(),
-        binormal=basis[3:].copy(),
+        reference=B @ basis[:3],
+        binormal=B @ basis[3:],
     )
 
 
@@ -187,7 +207,8 @@ def solve_branch(
     Args:
         robot: An SSRMS-type robot.
         target: Tool pose.
-        e_o: Elbow orientation; must satisfy eq. (31) for the target (see :func:`elbow_circle`).
+        e_o: Elbow orientation in the world; must satisfy eq. (31) for the target (see
+            :func:`elbow_circle`).
         branch: 0..7.
 
     Returns:
@@ -195,10 +216,11 @@ def solve_branch(
     """
     branch_signs(branch)
     constants = kinematic_constants(robot)
-    H = np.ascontiguousarray(check_pose(target).homogeneous)
+    H = constants.to_frame0(check_pose(target).homogeneous)
     e_o = np.asarray(e_o, dtype=float).reshape(3)
     if not np.all(np.isfinite(e_o)) or abs(np.linalg.norm(e_o) - 1.0) > 1e-9:
         raise InvalidInputError(f"e_o must be a finite unit 3-vector, got {e_o.tolist()}")
+    e_o = np.ascontiguousarray(constants.base.T @ e_o)
     frames = np.empty((8, 3, 3))
     origins = np.empty((8, 3))
     plane = np.empty(17)

@@ -189,7 +189,7 @@ def _problem(
         kinematics=kinematics,
         constants=constants,
         capsules=np.ascontiguousarray(capsule_array(robot)),
-        obstacles=np.ascontiguousarray(obstacle_array(obstacles)),
+        obstacles=np.ascontiguousarray(obstacle_array(obstacles, kinematics.base)),
         particles=options.particles,
         iterations=options.iterations,
     )
@@ -229,7 +229,7 @@ class _IkHanBase(IKMethod):
 
     # ------------------------------------------------------------------ the compiled call
     def _run(self, target: pin.SE3, q_prev: np.ndarray, rand: np.ndarray, continuous: bool) -> None:
-        H = np.ascontiguousarray(target.homogeneous)
+        H = self._problem.kinematics.to_frame0(target.homogeneous)
         solver.solve_pose(
             H, q_prev, self.mode, continuous, *self._static, rand, self._out_q, self._info,
             self._history,
@@ -419,6 +419,7 @@ def solve_batch(
     seeds = np.array(seeds, dtype=float, order="C")  # writable: one compiled signature
     problem = _problem(robot, obstacle_tuple, opts)
     k = problem.kinematics
+    Hs = np.ascontiguousarray([k.to_frame0(H) for H in Hs], dtype=float).reshape(-1, 4, 4)
     rands = np.random.default_rng(opts.seed).random((n, problem.random_count))
     out_q = np.empty((n, 7))
     info = np.empty((n, layout.INFO_COUNT))

@@ -1,18 +1,32 @@
 """Table 1 of the paper (modified D-H parameters) and the URDF generator.
 
-The SSRMS-type arm of the paper is described by one table, :data:`SSRMS_DH`, built from the
-link parameters c0..c8 of Section V (:data:`SSRMS_PARAMS_M`). Everything else derives from it:
-the URDF committed as ``robots/ssrms.urdf`` (:func:`ssrms_urdf`), the capsules of the collision
-model (:func:`ssrms_capsules`) and the constants used by IK-HAN.
+The SSRMS-type arm of the paper is described by one table and one base rotation. Two readings
+of Table 1 are kept (docs/model.md):
+
+* **the paper frame** (the default, :data:`SSRMS_DH` with :data:`BASE_ROTATION`): Table 1's a,
+  alpha, d and home angles, except joint 5's home angle -90 deg (printed +90) and joint 7's
+  180 deg (printed 0); the world is D-H frame 0 turned by 180 deg about (1, -1, 0)/sqrt 2,
+  ``(x, y, z)_world = (-y, -x, -z)_frame0``, so e_b (joint 1) is -x of the world; c8 = 0.40 m
+  (:data:`SSRMS_PARAMS_M`). Under this reading FK(theta_ini) is x_ini to 0.9 mm / 0.25 deg
+  and the obstacles b1, b2 sit at round offsets from O4(theta_ini);
+* **the literal reading** (:data:`SSRMS_DH_TABLE1`, world = frame 0, home angles as printed,
+  c8 = 0.6245 m: :data:`SSRMS_PARAMS_TABLE1_M`), the robot ``ssrms-table1``.
+
+Everything else derives from a table: the URDFs committed as ``robots/ssrms.urdf`` and
+``robots/ssrms_table1.urdf`` (:func:`ssrms_urdf`), the capsules of the collision model
+(:func:`ssrms_capsules`) and the constants used by IK-HAN.
 
 Interpretations of the paper, written down here once:
 
 * Section V prints ``c_7 = 0.2515, c_7 = 0.6245``; the second value is c8 (the last row of
-  Table 1 uses c8 and ``c_7`` is already given), so ``c8 = 0.6245`` [m].
+  Table 1 uses c8 and ``c_7`` is already given). The literal reading takes 0.6245 m; the paper
+  frame takes c8 = 0.40 m, the value that makes FK(theta_ini) = x_ini (0.6245 leaves z 224 mm
+  short, all along the tool axis; the rounding of theta_ini allows [0.391, 0.409] m).
 * The modified (Craig) convention of eq. (13):
   ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)``.
-  The home angles theta_i of Table 1 (-90 deg on joint 3, +90 deg on joint 5) are folded into
-  the fixed origins of the URDF joints, so ``q = 0`` is the paper's home configuration.
+  The home angles theta_i are folded into the fixed origins of the URDF joints, so ``q = 0``
+  is the home configuration. The base rotation is a fixed joint from ``world`` to
+  ``base_link`` (frame 0).
 * Joint limits: +-270 deg on every joint, the range of the flight SSRMS joints.
 * Velocity limits: 0.35 rad/s (about 20 deg/s) on every joint. This is a value of the toolkit,
   not of the flight arm (whose rated joint rates are a few deg/s): it is chosen so that the
@@ -34,21 +48,30 @@ from pathlib import Path
 import numpy as np
 
 __all__ = [
+    "BASE_ROTATION",
     "BOOM_RADIUS_M",
+    "C8_TABLE1_M",
     "JOINT_LIMIT_RAD",
     "SSRMS_DH",
+    "SSRMS_DH_TABLE1",
     "SSRMS_PARAMS_M",
+    "SSRMS_PARAMS_TABLE1_M",
     "VELOCITY_LIMIT_RAD_S",
     "CapsuleSpec",
     "DHRow",
+    "dh_table",
     "dh_transform",
     "ssrms_capsules",
     "ssrms_urdf",
+    "table1_urdf",
     "write_ssrms_urdf",
 ]
 
-#: Link parameters of Section V [m]; the paper's second ``c_7`` is c8.
-SSRMS_PARAMS_M: dict[str, float] = {
+#: c8 as Section V prints it (its second ``c_7``) [m]: the literal reading.
+C8_TABLE1_M: float = 0.6245
+
+#: Link parameters of Section V, literal reading [m]; the paper's second ``c_7`` is c8.
+SSRMS_PARAMS_TABLE1_M: dict[str, float] = {
     "c0": 0.21,
     "c1": 0.2515,
     "c2": 0.24,
@@ -57,8 +80,16 @@ SSRMS_PARAMS_M: dict[str, float] = {
     "c5": 1.5,
     "c6": 0.24,
     "c7": 0.2515,
-    "c8": 0.6245,
+    "c8": C8_TABLE1_M,
 }
+
+#: Link parameters of the paper frame [m]: Section V's, c8 = 0.40 (FK(theta_ini) = x_ini).
+SSRMS_PARAMS_M: dict[str, float] = {**SSRMS_PARAMS_TABLE1_M, "c8": 0.40}
+
+#: World <- frame 0 of the paper frame: 180 deg about (1, -1, 0)/sqrt 2 (symmetric, its own
+#: inverse); ``(x, y, z)_world = (-y, -x, -z)_frame0``.
+BASE_ROTATION: np.ndarray = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+BASE_ROTATION.setflags(write=False)
 
 #: Joint position limit, symmetric, every joint [rad] (+-270 deg).
 JOINT_LIMIT_RAD: float = math.radians(270.0)
@@ -87,22 +118,35 @@ class DHRow:
     theta_home_rad: float
 
 
-def _table(params: dict[str, float]) -> tuple[DHRow, ...]:
+def dh_table(params: dict[str, float], paper_frame: bool = True) -> tuple[DHRow, ...]:
+    """Table 1 for link parameters c0..c8 [m].
+
+    Args:
+        params: The link parameters c0..c8 [m].
+        paper_frame: ``True``: home angles -90 deg on joint 5 and 180 deg on joint 7 (the
+            paper frame); ``False``: as printed (+90 deg on joint 5, 0 on joint 7).
+
+    Returns:
+        Rows i = 1..7.
+    """
     c = params
     deg = math.radians
+    home5, home7 = (deg(-90.0), math.pi) if paper_frame else (deg(90.0), 0.0)
     return (
         DHRow(0.0, deg(-90.0), c["c0"], 0.0),
         DHRow(0.0, deg(90.0), c["c1"], 0.0),
         DHRow(0.0, deg(-90.0), c["c2"], deg(-90.0)),
         DHRow(c["c3"], 0.0, c["c4"], 0.0),
-        DHRow(c["c5"], 0.0, c["c6"], deg(90.0)),
+        DHRow(c["c5"], 0.0, c["c6"], home5),
         DHRow(0.0, deg(-90.0), c["c7"], 0.0),
-        DHRow(0.0, deg(90.0), c["c8"], 0.0),
+        DHRow(0.0, deg(90.0), c["c8"], home7),
     )
 
 
-#: Table 1 with the Section V parameters, rows i = 1..7.
-SSRMS_DH: tuple[DHRow, ...] = _table(SSRMS_PARAMS_M)
+#: Table 1 in the paper frame, rows i = 1..7 (with :data:`BASE_ROTATION`).
+SSRMS_DH: tuple[DHRow, ...] = dh_table(SSRMS_PARAMS_M)
+#: Table 1 as printed (world = frame 0), c8 = 0.6245 m: the robot ``ssrms-table1``.
+SSRMS_DH_TABLE1: tuple[DHRow, ...] = dh_table(SSRMS_PARAMS_TABLE1_M, paper_frame=False)
 
 
 def dh_transform(row: DHRow, q_rad: float = 0.0) -> np.ndarray:
@@ -222,11 +266,15 @@ def ssrms_urdf(
     radius_m: float = BOOM_RADIUS_M,
     joint_limit_rad: float = JOINT_LIMIT_RAD,
     velocity_limit_rad_s: float = VELOCITY_LIMIT_RAD_S,
+    base_rotation: np.ndarray | None = BASE_ROTATION,
+    name: str = "ssrms",
 ) -> str:
     """The URDF of the arm, generated from the D-H table.
 
-    Joint i has the fixed origin ``RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i^home)
-    TransZ(d_i)`` and rotates about its z axis (TransZ and RotZ commute, so the joint angle can
+    With a base rotation, a root link ``world`` carries ``base_link`` (frame 0) through the
+    fixed joint ``base_joint``, so every frame of the model is in the paper's world. Joint i
+    has the fixed origin ``RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i^home) TransZ(d_i)``
+    and rotates about its z axis (TransZ and RotZ commute, so the joint angle can
     follow the fixed part). A fixed joint adds the ``tool`` frame on frame 7.
 
     Capsules are written as cylinders plus a ``<collision_checking><capsule/>`` tag, which
@@ -237,18 +285,32 @@ def ssrms_urdf(
         radius_m: Capsule radius [m].
         joint_limit_rad: Symmetric joint position limit [rad].
         velocity_limit_rad_s: Joint velocity limit [rad/s].
+        base_rotation: World <- frame 0 (3x3); ``None``: the world is frame 0.
+        name: The robot name written in the URDF.
 
     Returns:
         The URDF document as a string (deterministic: the same input gives the same bytes).
     """
     capsules = ssrms_capsules(table, radius_m)
+    c8 = table[6].d_m
+    reading = "paper frame" if base_rotation is not None else "literal reading"
     lines = [
         '<?xml version="1.0"?>',
         "<!-- Generated by ssrms_compare.model.dh.ssrms_urdf() from Table 1 of the IK-HAN paper",
-        "     (modified D-H, Section V parameters, c8 = 0.6245 m). Do not edit by hand:",
-        "     run `python -m ssrms_compare.model.dh robots/ssrms.urdf`. -->",
-        '<robot name="ssrms">',
+        f"     (modified D-H, {reading}, Section V parameters, c8 = {c8!r} m). Do not edit",
+        "     by hand: run `python -m ssrms_compare.model.dh robots/`. -->",
+        f'<robot name="{name}">',
     ]
+    if base_rotation is not None:
+        rpy = _rpy_from_matrix(np.asarray(base_rotation, dtype=float))
+        lines += [
+            '  <link name="world"/>',
+            '  <joint name="base_joint" type="fixed">',
+            '    <parent link="world"/>',
+            '    <child link="base_link"/>',
+            f'    <origin xyz="0 0 0" rpy="{_fmt(rpy)}"/>',
+            "  </joint>",
+        ]
     for i in range(len(table) + 1):
         link = _link_name(i)
         own = [c for c in capsules if c.link == link]
@@ -299,18 +361,24 @@ def ssrms_urdf(
     return "\n".join(lines)
 
 
-def write_ssrms_urdf(path: str | Path) -> Path:
-    """Write :func:`ssrms_urdf` to ``path`` atomically and return the path."""
+def table1_urdf() -> str:
+    """The URDF of the literal reading (``robots/ssrms_table1.urdf``, robot ``ssrms-table1``)."""
+    return ssrms_urdf(SSRMS_DH_TABLE1, base_rotation=None, name="ssrms-table1")
+
+
+def write_ssrms_urdf(path: str | Path, table1: bool = False) -> Path:
+    """Write :func:`ssrms_urdf` (or :func:`table1_urdf`) to ``path`` atomically."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(ssrms_urdf(), encoding="utf-8")
+    tmp.write_text(table1_urdf() if table1 else ssrms_urdf(), encoding="utf-8")
     tmp.replace(path)
     return path
 
 
-if __name__ == "__main__":  # python -m ssrms_compare.model.dh robots/ssrms.urdf
+if __name__ == "__main__":  # python -m ssrms_compare.model.dh robots/
     import sys
 
-    target = sys.argv[1] if len(sys.argv) > 1 else "robots/ssrms.urdf"
-    print(write_ssrms_urdf(target))
+    folder = Path(sys.argv[1] if len(sys.argv) > 1 else "robots")
+    print(write_ssrms_urdf(folder / "ssrms.urdf"))
+    print(write_ssrms_urdf(folder / "ssrms_table1.urdf", table1=True))

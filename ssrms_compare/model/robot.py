@@ -11,16 +11,37 @@ own scratch space call :meth:`Robot.new_data`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import InvalidInputError, ModelError
-from ssrms_compare.model.dh import SSRMS_DH, SSRMS_PARAMS_M, DHRow, ssrms_capsules, ssrms_urdf
+from ssrms_compare.model.dh import (
+    BASE_ROTATION,
+    SSRMS_DH,
+    SSRMS_PARAMS_M,
+    SSRMS_PARAMS_TABLE1_M,
+    DHRow,
+    dh_table,
+    ssrms_capsules,
+    ssrms_urdf,
+    table1_urdf,
+)
 
-__all__ = ["Robot", "SsrmsGeometry", "load_example_robot", "load_panda", "load_ssrms", "load_urdf"]
+__all__ = [
+    "Robot",
+    "SsrmsGeometry",
+    "load_example_robot",
+    "load_panda",
+    "load_ssrms",
+    "load_ssrms_table1",
+    "load_urdf",
+]
+
+_IDENTITY = np.eye(3)
+_IDENTITY.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -28,17 +49,27 @@ class SsrmsGeometry:
     """Constants of the SSRMS layout used by the closed-form solver and the X2 models.
 
     Attributes:
-        table: The D-H table, rows 1..7.
+        table: The D-H table, rows 1..7 (its rows carry the twists, lengths and home angles).
         params_m: The link parameters c0..c8 [m].
+        base_rotation: World <- D-H frame 0 (3x3); the closed form works in frame 0, targets
+            and obstacles are turned into it (``B^T``) and e_o back (``B``).
     """
 
     table: tuple[DHRow, ...] = SSRMS_DH
     params_m: dict[str, float] | None = None
+    base_rotation: np.ndarray = field(default_factory=lambda: BASE_ROTATION)
 
     def c(self, i: int) -> float:
         """Link parameter c_i [m]."""
         params = self.params_m if self.params_m is not None else SSRMS_PARAMS_M
         return params[f"c{i}"]
+
+    @property
+    def base_axis(self) -> np.ndarray:
+        """e_b, the axis of joint 1 (z of D-H frame 1, independent of q) in the world, unit."""
+        alpha = self.table[0].alpha_rad
+        z1 = np.array([0.0, -math.sin(alpha), math.cos(alpha)])
+        return np.asarray(self.base_rotation, dtype=float) @ z1
 
     @property
     def elbow_offset_sum_m(self) -> float:
@@ -230,32 +261,65 @@ def _build_from_xml(xml: str, name: str) -> tuple[pin.Model, pin.GeometryModel]:
     return model, collision
 
 
-def load_ssrms(urdf_path: str | Path | None = None) -> Robot:
-    """The paper's SSRMS-type arm.
+def load_ssrms(urdf_path: str | Path | None = None, c8_m: float | None = None) -> Robot:
+    """The paper's SSRMS-type arm in the paper frame (docs/model.md).
 
     Args:
         urdf_path: A URDF file to read; ``None`` (the default) builds it from the D-H table
             with :func:`ssrms_compare.model.dh.ssrms_urdf`, byte-identical to ``robots/ssrms.urdf``.
+        c8_m: Tool length c8 [m]; ``None``: 0.40 (the paper frame's value); 0.6245 is the
+            value Section V prints. Only with ``urdf_path=None``.
 
     Returns:
-        The robot, tool frame ``tool`` (= frame 7 of the paper).
+        The robot, tool frame ``tool`` (= frame 7 of the paper), world = the paper's world.
 
     Raises:
         ModelError: the URDF file does not exist or cannot be parsed.
+        InvalidInputError: ``c8_m`` not finite and > 0, or given with ``urdf_path``.
     """
-    if urdf_path is None:
-        xml = ssrms_urdf()
-    else:
+    params = SSRMS_PARAMS_M
+    if c8_m is not None:
+        if urdf_path is not None:
+            raise InvalidInputError("load_ssrms: give c8_m or urdf_path, not both")
+        if not (math.isfinite(c8_m) and c8_m > 0.0):
+            raise InvalidInputError(f"load_ssrms: c8_m must be finite and > 0, got {c8_m!r}")
+        params = {**SSRMS_PARAMS_M, "c8": float(c8_m)}
+    table = dh_table(params)
+    geometry = SsrmsGeometry(table=table, params_m=params, base_rotation=BASE_ROTATION)
+    xml = ssrms_urdf(table) if urdf_path is None else None
+    return _load_ssrms_xml(xml, urdf_path, "ssrms", geometry)
+
+
+def load_ssrms_table1(urdf_path: str | Path | None = None) -> Robot:
+    """The literal reading of Table 1 (world = frame 0, c8 = 0.6245 m), robot ``ssrms-table1``.
+
+    Args:
+        urdf_path: A URDF file; ``None`` builds it (byte-identical to ``robots/ssrms_table1.urdf``).
+    """
+    geometry = SsrmsGeometry(
+        table=dh_table(SSRMS_PARAMS_TABLE1_M, paper_frame=False),
+        params_m=SSRMS_PARAMS_TABLE1_M,
+        base_rotation=_IDENTITY,
+    )
+    xml = table1_urdf() if urdf_path is None else None
+    return _load_ssrms_xml(xml, urdf_path, "ssrms-table1", geometry)
+
+
+def _load_ssrms_xml(
+    xml: str | None, urdf_path: str | Path | None, name: str, geometry: SsrmsGeometry
+) -> Robot:
+    if xml is None:
+        assert urdf_path is not None
         path = Path(urdf_path)
         if not path.is_file():
             raise ModelError(f"URDF file not found: {str(path)!r}")
         xml = path.read_text(encoding="utf-8")
     try:
-        model, collision = _build_from_xml(xml, "ssrms")
+        model, collision = _build_from_xml(xml, name)
     except (RuntimeError, ValueError) as exc:
         raise ModelError(f"cannot parse the SSRMS URDF {str(urdf_path)!r}: {exc}") from exc
     _name_capsules(collision)
-    return Robot(model, collision, "tool", "ssrms", ssrms=SsrmsGeometry())
+    return Robot(model, collision, "tool", name, ssrms=geometry)
 
 
 def _name_capsules(collision: pin.GeometryModel) -> None:
