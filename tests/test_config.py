@@ -34,12 +34,10 @@ def test_free_motion_config():
     line, hold = config.trajectory.segments
     assert isinstance(line, LineConfig) and line.end_s == 35.0
     assert isinstance(hold, HoldConfig) and hold.end_s == 100.0
-    assert config.start.q_ref == THETA_INI and config.start.q0 is None
+    # The paper's start: theta_ini itself (the start pose is FK(theta_ini), 0.9 mm from x_ini).
+    assert config.start.q0 == THETA_INI and config.start.pose is None
     # The printed quaternions are normalised: the same rotation, norm 1 to rounding.
-    for printed, stored in (
-        ([0.5969, 0.4214, -1.7, 0.0, 0.53, -0.848, 0.0], config.start.pose),
-        ([0.625, 0.255, -3.422, 0.0, 0.5299, -0.848, 0.0], line.to),
-    ):
+    for printed, stored in (([0.625, 0.255, -3.422, 0.0, 0.5299, -0.848, 0.0], line.to),):
         assert np.linalg.norm(stored[3:]) == pytest.approx(1.0, abs=1e-15)
         np.testing.assert_allclose(stored[:3], printed[:3], rtol=0, atol=0)
         np.testing.assert_allclose(
@@ -48,7 +46,12 @@ def test_free_motion_config():
             atol=1e-15,
         )
     assert config.obstacles == ()
-    assert config.options_for("ik-han") == {"tasks": ["X1", "X3", "X4"]}
+    # The paper's counts for this case: 5 particles x 10 generations (docs/experiments.md).
+    assert config.options_for("ik-han") == {
+        "tasks": ["X1", "X3", "X4"],
+        "particles": 5,
+        "iterations": 9,
+    }
 
 
 def test_dynamic_obstacles_config():
@@ -222,7 +225,7 @@ def test_minimal_config_and_its_defaults(tmp_path):
         ),
         (
             ('methods = ["dls"]', 'methods = ["dls"]\nrobot = "ur5"'),
-            r"key 'experiment\.robot' must be one of ssrms, panda, got \"ur5\"",
+            r"key 'experiment\.robot' must be one of ssrms, ssrms-table1, panda, got \"ur5\"",
         ),
         (
             ("end_s = 1.0", "end_s = 1.05"),

@@ -36,7 +36,7 @@ from ssrms_compare.experiment import load_config, plan_experiment, run_experimen
 from ssrms_compare.experiment.schema import StartConfig
 from ssrms_compare.methods import base as method_module
 from ssrms_compare.model.collision import capsule_sphere_distance
-from ssrms_compare.model.dh import SSRMS_DH, dh_transform, ssrms_capsules
+from ssrms_compare.model.dh import BASE_ROTATION, SSRMS_DH, dh_transform, ssrms_capsules
 from ssrms_compare.model.paper import THETA_INI, X_INI
 from ssrms_compare.rundir.format import SUMMARY_COLUMNS, steps_columns
 
@@ -48,8 +48,9 @@ LIMIT = math.radians(270.0)
 
 # ---------------------------------------------------------------------- helpers
 def dh_frames(q):
-    """Frames 1..7 of Table 1 by the modified D-H chain (independent of the URDF)."""
+    """Frames 1..7 of Table 1 by the modified D-H chain (independent of the URDF), in the world."""
     T = np.eye(4)
+    T[:3, :3] = BASE_ROTATION  # the paper frame: world = W frame 0
     frames = []
     for row, qi in zip(SSRMS_DH, q, strict=True):
         T = T @ dh_transform(row, qi)
@@ -153,7 +154,7 @@ def test_run_directory_follows_the_contract(tmp_path):
     assert manifest["methods"] == ["dls"] and manifest["mode"] == "track"
     assert manifest["method_options"]["dls"]["step_iterations"] == 10
     assert manifest["obstacles"] == [
-        {"name": "s1", "center_m": [-0.541, 0.688, -1.36], "radius_m": 0.1}
+        {"name": "s1", "center_m": [-0.714, 0.129, -1.725], "radius_m": 0.1}
     ]
     assert manifest["machine"]["cores"] >= 1 and "pinocchio" in manifest["versions"]
 
@@ -431,10 +432,10 @@ def test_solve_mode(tmp_path, ssrms):
 
 # ---------------------------------------------------------------------- failures
 def test_nothing_is_written_when_validation_fails(tmp_path):
-    bad_q0 = quick_config(tmp_path, [("-0.543506316171", "-0.443506316171")])
+    bad_q0 = quick_config(tmp_path, [("-1.341008112542", "-1.241008112542")])
     with pytest.raises(ConfigError, match=r"key 'start\.q0' does not reach start\.pose"):
         run_experiment(bad_q0, tmp_path / "run")
-    outside = quick_config(tmp_path, [("2.073489358900", "5.073489358900")])
+    outside = quick_config(tmp_path, [("1.570887965509", "5.070887965509")])
     with pytest.raises(ConfigError, match=r"key 'start\.q0' is outside the joint limits"):
         run_experiment(outside, tmp_path / "run")
     with pytest.raises(UnknownMethodError, match="--methods: unknown method 'nope'"):
@@ -481,35 +482,41 @@ def test_a_method_error_names_the_method_and_step(tmp_path, monkeypatch, recorde
 
 # ---------------------------------------------------------------------- the paper cases
 def test_the_start_of_the_paper_cases(ssrms):
-    """The explicit q0 of the quick case: FK(q0) = x_ini, and the nearest solution to theta_ini.
+    """The explicit q0 of the smoke case: FK(q0) = x_ini, and the nearest solution to theta_ini.
 
-    q0 with q4 moved by -2 pi is a stationary point of |q - theta_ini|^2 on the self-motion
-    manifold of x_ini (the gradient q - theta_ini has no component along the null space of the
-    Jacobian): the first-order condition of the nearest solution.
+    q0 is a stationary point of |q - theta_ini|^2 on the self-motion manifold of x_ini (the
+    gradient q - theta_ini has no component along the null space of the Jacobian): the
+    first-order condition of the nearest solution. In the paper frame it is theta_ini to its
+    rounding (4.4e-3 rad), so the paper cases start at theta_ini itself.
     """
     q0 = np.array(load_config(SMOKE).start.q0)
     x_ini = pose_from_paper(X_INI, normalize=True)
     reached = ssrms.fk(q0)
     assert np.linalg.norm(reached.translation - x_ini.translation) < 1e-9
     assert np.linalg.norm(pin.log3(reached.rotation.T @ x_ini.rotation)) < 1e-9
-    assert np.all(np.abs(q0) <= math.pi)
-    unwrapped = q0.copy()
-    unwrapped[3] -= 2 * math.pi
-    null = np.linalg.svd(ssrms.jacobian(unwrapped))[2][-1]
-    gradient = unwrapped - np.array(THETA_INI)
+    null = np.linalg.svd(ssrms.jacobian(q0))[2][-1]
+    gradient = q0 - np.array(THETA_INI)
     assert abs(null @ gradient) < 1e-6 * np.linalg.norm(gradient)
-    assert np.linalg.norm(gradient) == pytest.approx(2.7657, abs=1e-4)
+    assert np.linalg.norm(gradient) == pytest.approx(0.00436, abs=1e-5)
+    assert load_config(EXPERIMENTS / "free_motion.toml").start.q0 == THETA_INI
+
+
+#: The literal reading's start (robot ssrms-table1): the x_ini solution nearest theta_ini,
+#: wrapped into [-pi, pi) (the paper cases' start before issue 9).
+LITERAL_Q0 = (-1.354663861070, 2.073489358900, 1.669355089743, 2.173115884125,
+              -0.273274507401, -0.543506316171, 0.081694318235)  # fmt: skip
 
 
 def test_the_unwrapped_nearest_start_cannot_reach_x_t(tmp_path):
-    """Why the start is wrapped into [-pi, pi): from q4 = -4.11 rad the elbow must straighten
-    past the -270 deg limit to reach x_t; from the same configuration with q4 = +2.17 rad a
-    method without any limit handling (dls) tracks the whole free motion."""
-    config = load_config(EXPERIMENTS / "free_motion.toml")
-    q0 = load_config(SMOKE).start.q0
+    """Literal reading: why its start was wrapped into [-pi, pi): from q4 = -4.11 rad the elbow
+    must straighten past the -270 deg limit to reach x_t; from the same configuration with
+    q4 = +2.17 rad a method without any limit handling (dls) tracks the whole free motion."""
+    config = load_config(EXPERIMENTS / "free_motion.toml").replace(robot="ssrms-table1")
+    q0 = LITERAL_Q0
     unwrapped = (*q0[:3], q0[3] - 2 * math.pi, *q0[4:])
+    x_ini = load_config(SMOKE).start.pose  # x_ini, normalised
     for q, expect_tracked in ((q0, True), (unwrapped, False)):
-        start = StartConfig(pose=config.start.pose, q0=q)
+        start = StartConfig(pose=x_ini, q0=q)
         case = config.replace(start=start, check_reachability=False, methods=("dls",))
         run = run_experiment(case, tmp_path / f"run{expect_tracked}")
         _, (summary,) = read_rows(run / "summary.csv")
@@ -535,7 +542,7 @@ def test_static_case_a_method_without_collision_term_collides(tmp_path):
     assert int(summary["collisions"]) > 100
     _, steps = read_rows(run / "steps" / "dls.csv")
     clearance = floats(steps, "min_clearance_m")
-    assert clearance[0] > 0.4  # it starts well clear of it
+    assert clearance[0] > 0.05  # it starts clear of it, outside the safety distance (0.076 m)
 
 
 def test_static_case_is_avoidable(ssrms):
@@ -544,7 +551,7 @@ def test_static_case_is_avoidable(ssrms):
     from ssrms_compare.experiment.trajectories import base_axis, sample_trajectory
 
     config = static_case()
-    x_ini = pose_from_paper(config.start.pose)
+    x_ini = ssrms.fk(np.array(config.start.q0))
     segments = [s.build(base_axis(ssrms)) for s in config.trajectory.segments]
     waypoints = sample_trajectory(segments, x_ini, 0.1)
     query = ClearanceQuery(ssrms, config.obstacles)
@@ -578,6 +585,13 @@ def test_static_case_is_avoidable(ssrms):
 
 def test_paper_start_resolves_to_the_wrapped_nearest_solution():
     plan = plan_experiment(EXPERIMENTS / "free_motion.toml", methods=["dls"])
+    np.testing.assert_allclose(plan.tasks[0].q_start, THETA_INI, atol=0)  # the paper's start
+    assert plan.start["source"] == "start.q0" and plan.start["q0"] == list(THETA_INI)
+    # the nearest-solution start stays available: x_ini + theta_ini give the smoke case's q0
+    config = load_config(EXPERIMENTS / "free_motion.toml")
+    x_ini = load_config(SMOKE).start.pose
+    nearest = config.replace(start=StartConfig(pose=x_ini, q_ref=THETA_INI))
+    plan = plan_experiment(nearest, methods=["dls"])
     np.testing.assert_allclose(plan.tasks[0].q_start, load_config(SMOKE).start.q0, atol=1e-9)
     assert plan.start["source"].startswith("nearest_configuration")
 

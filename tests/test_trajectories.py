@@ -23,7 +23,7 @@ from ssrms_compare.experiment.trajectories import (
     random_configurations,
     sample_trajectory,
 )
-from ssrms_compare.model.dh import SSRMS_DH, dh_transform
+from ssrms_compare.model.dh import BASE_ROTATION, SSRMS_DH, dh_transform
 from ssrms_compare.model.paper import X_INI
 
 X_T = [0.625, 0.255, -3.422, 0.0, 0.5299, -0.848, 0.0]
@@ -80,10 +80,11 @@ def test_normal_orientation_is_the_papers_dcm():
 
 
 def test_base_axis_is_z1_from_table_1(ssrms, rng):
-    """e_b = z axis of frame 1 by Table 1 (independent of the URDF), whatever q1 is."""
-    z1 = dh_transform(SSRMS_DH[0], 0.0)[:3, 2]
+    """e_b = z axis of frame 1 by Table 1 (independent of the URDF), whatever q1 is: +y of
+    frame 0, -x of the paper's world (world = W frame 0)."""
+    z1 = BASE_ROTATION @ dh_transform(SSRMS_DH[0], 0.0)[:3, 2]
     np.testing.assert_allclose(base_axis(ssrms), z1, atol=1e-15)
-    np.testing.assert_allclose(z1, [0.0, 1.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(z1, [-1.0, 0.0, 0.0], atol=1e-15)
     for _ in range(5):
         frame1 = ssrms.joint_frames(ssrms.random_q(rng))[0]
         np.testing.assert_allclose(frame1.rotation[:, 2], z1, atol=1e-12)
@@ -129,10 +130,10 @@ def test_the_shipped_dynamic_case_is_what_docs_say_about_eq_55(ssrms):
     """docs/experiments.md: the waypoints of the shipped case lie on a circle (radius 0.1769 m
     to 1e-4) whose plane is 11.4 deg off the tool z axis n^tc the waypoints are given."""
     config = load_config(SHIPPED / "dynamic_obstacles.toml")
-    assert config.start is not None and config.start.pose is not None
+    assert config.start is not None and config.start.q0 is not None
     assert config.trajectory is not None
     segments = [segment.build(base_axis(ssrms)) for segment in config.trajectory.segments]
-    x_ini = pose_from_paper(config.start.pose, normalize=True)
+    x_ini = ssrms.fk(np.array(config.start.q0))  # the start pose: FK(theta_ini)
     waypoints = sample_trajectory(segments, x_ini, config.trajectory.dt_s)
     on_circle = [p for p, s in zip(waypoints.poses, waypoints.segment_index, strict=True) if s == 1]
     points = np.array([p.translation for p in on_circle])
