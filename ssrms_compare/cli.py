@@ -330,7 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_list.set_defaults(func=_cmd_list)
 
-    robots = ("ssrms", "panda")
+    robots = ("ssrms", "ssrms-table1", "panda")
     p_fk = sub.add_parser(
         "fk",
         help="forward kinematics of the tool",

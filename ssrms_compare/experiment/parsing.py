@@ -350,7 +350,7 @@ def parse_config(data: dict[str, Any], where: str, stem: str = "experiment") -> 
         "check_reachability": experiment.get("check_reachability", boolean, "true or false", False),
     }
     experiment.finish()
-    if config_fields["check_reachability"] and robot != "ssrms":
+    if config_fields["check_reachability"] and not robot.startswith("ssrms"):
         raise experiment.error(
             "must be false for robot "
             f"{robot!r}: the reachability check is IK-HAN's (SSRMS arm only), got true",

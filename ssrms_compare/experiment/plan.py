@@ -70,11 +70,11 @@ def load_robot(name: str) -> Robot:
     cache: dict[str, Robot] = getattr(_ROBOTS, "cache", None) or {}
     _ROBOTS.cache = cache
     if name not in cache:
-        from ssrms_compare.model.robot import load_panda, load_ssrms
+        from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
 
-        loaders = {"ssrms": load_ssrms, "panda": load_panda}
+        loaders = {"ssrms": load_ssrms, "ssrms-table1": load_ssrms_table1, "panda": load_panda}
         if name not in loaders:
-            raise InvalidInputError(f"unknown robot {name!r}; known robots: ssrms, panda")
+            raise InvalidInputError(f"unknown robot {name!r}; known robots: {', '.join(loaders)}")
         cache[name] = loaders[name]()
     return cache[name]
 

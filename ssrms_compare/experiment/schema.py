@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 #: Robots a config can name, with their number of joints.
-ROBOTS: dict[str, int] = {"ssrms": 7, "panda": 7}
+ROBOTS: dict[str, int] = {"ssrms": 7, "ssrms-table1": 7, "panda": 7}
 
 
 # ---------------------------------------------------------------------- the dataclasses
@@ -216,7 +216,7 @@ class ExperimentConfig:
 
     name: str
     description: str = ""
-    robot: Literal["ssrms", "panda"] = "ssrms"
+    robot: Literal["ssrms", "ssrms-table1", "panda"] = "ssrms"
     mode: Literal["track", "solve"] = "track"
     methods: Literal["all"] | tuple[str, ...] = "all"
     seed: int = 0

@@ -28,9 +28,9 @@ from ssrms_compare.rundir.read import RunData
 
 
 def _load_robot(name: str):
-    from ssrms_compare.model.robot import load_panda, load_ssrms
+    from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
 
-    loaders = {"ssrms": load_ssrms, "panda": load_panda}
+    loaders = {"ssrms": load_ssrms, "ssrms-table1": load_ssrms_table1, "panda": load_panda}
     return loaders[name]() if name in loaders else None
 
 
