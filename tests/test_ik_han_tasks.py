@@ -157,18 +157,29 @@ def test_x3_and_x4_formulas():
         e_o /= np.linalg.norm(e_o)
         e_e = rng.normal(size=3)
         e_e /= np.linalg.norm(e_e)
-        x3 = tasks.x3_singularity(e_o, e_e)
+        # eq. (49) as printed: the default
+        printed = 1 / np.linalg.norm(e_b - e_o) + 1 / np.linalg.norm(e_e - e_o)
+        assert tasks.x3_singularity(e_o, e_e) == pytest.approx(printed, rel=1e-14)
+        assert tasks.x3_singularity(e_o, e_e, False) == pytest.approx(printed, rel=1e-14)
+        # x3 = "abs": each term with the nearer of +-e_o
+        x3 = tasks.x3_singularity(e_o, e_e, True)
         expected = 1 / min(np.linalg.norm(e_b - e_o), np.linalg.norm(e_b + e_o)) + 1 / min(
             np.linalg.norm(e_e - e_o), np.linalg.norm(e_e + e_o)
         )
         assert x3 == pytest.approx(expected, rel=1e-14)
-        assert tasks.x3_singularity(-e_o, e_e) == pytest.approx(x3, rel=1e-14)
-        if e_o @ e_b >= 0 and e_o @ e_e >= 0:  # eq. (49) as printed
-            printed = 1 / np.linalg.norm(e_b - e_o) + 1 / np.linalg.norm(e_e - e_o)
+        assert tasks.x3_singularity(-e_o, e_e, True) == pytest.approx(x3, rel=1e-14)
+        if e_o @ e_b >= 0 and e_o @ e_e >= 0:  # the two forms agree
             assert x3 == pytest.approx(printed, rel=1e-14)
+        else:  # the printed one is smaller: it does not see the anti-parallel singularity
+            assert printed < x3
         x4 = tasks.x4_manipulability(e_o, e_e)
         assert x4 == pytest.approx(((e_b + e_e) @ e_o) ** 2, rel=1e-13, abs=1e-15)
     assert tasks.x3_singularity(e_b, np.array([1.0, 0.0, 0.0])) == math.inf
+    # anti-parallel: infinite only for "abs"; as printed the term is 1/2
+    assert tasks.x3_singularity(-e_b, np.array([1.0, 0.0, 0.0]), True) == math.inf
+    assert tasks.x3_singularity(-e_b, np.array([1.0, 0.0, 0.0])) == pytest.approx(
+        0.5 + 1 / math.sqrt(2), rel=1e-14
+    )
 
 
 def test_capsules_come_from_the_dh_capsules(ssrms):

@@ -37,6 +37,7 @@ from ssrms_compare.ik_han.layout import (
     K_EXACT,
     K_TASK_ON,
     K_WEIGHT,
+    K_X3_BOTH_SIGNS,
     K_XI,
     K_XI0,
     KIND_NEAREST,
@@ -128,7 +129,7 @@ def candidate(kind, delta, branch, report, target, problem, work):
     fitness = constants[K_WEIGHT] * x1
     x3 = 0.0
     if report or constants[K_TASK_ON + 2] != 0.0:
-        x3 = x3_singularity(e_o, e_e)
+        x3 = x3_singularity(e_o, e_e, constants[K_X3_BOTH_SIGNS] != 0.0)
         fitness += constants[K_WEIGHT + 2] * x3
     x4 = 0.0
     if report or constants[K_TASK_ON + 3] != 0.0:

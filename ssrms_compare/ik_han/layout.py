@@ -47,7 +47,8 @@ K_PARTICLES = 23
 K_ITERATIONS = 24
 K_GRID = 25  # grid points over the window
 K_REFINE_TOL = 26  # golden-section bracket width to stop at [rad]
-CONSTANT_COUNT = 27
+K_X3_BOTH_SIGNS = 27  # 1.0: X3 "abs" (both signs of e_o), 0.0: X3 as printed (eq. 49)
+CONSTANT_COUNT = 28
 
 # ---------------------------------------------------------------- layout of ``info``
 I_RESULT = 0
@@ -107,6 +108,7 @@ def solver_constants(
     iterations: int = 0,
     grid_points: int = 0,
     refine_tolerance_rad: float = 0.0,
+    x3_both_signs: bool = False,
 ) -> np.ndarray:
     """The ``constants`` array (:data:`CONSTANT_COUNT` floats) of the compiled search.
 
@@ -124,6 +126,7 @@ def solver_constants(
         iterations: Generations after the initial swarm.
         grid_points: Azimuth samples per branch of the grid.
         refine_tolerance_rad: Golden-section bracket width to stop at [rad].
+        x3_both_signs: X3 with both signs of e_o (option ``x3 = "abs"``); ``False``: eq. (49).
     """
     constants = np.zeros(CONSTANT_COUNT)
     constants[K_C : K_C + 9] = c
@@ -140,4 +143,5 @@ def solver_constants(
     constants[K_ITERATIONS] = iterations
     constants[K_GRID] = grid_points
     constants[K_REFINE_TOL] = refine_tolerance_rad
+    constants[K_X3_BOTH_SIGNS] = 1.0 if x3_both_signs else 0.0
     return constants

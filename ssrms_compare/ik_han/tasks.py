@@ -28,12 +28,18 @@ the tasks switched on, is :mod:`ssrms_compare.ik_han.fitness`. The tasks:
 
   The obstacle radius r_i is a configuration value (the paper's sphere radius Upsilon of
   eq. 42 is never given).
-* **X3** (eq. 49) ``1/|e_b - e_o| + 1/|e_e - e_o|`` keeps e_o away from e_b and e_e. The
-  singularity is e_o *parallel* to either axis (the text: "when e_o is parallel with e_b or
-  e_e"), and the printed form ignores the anti-parallel case; here each term is
-  ``1 / min(|e_b - e_o|, |e_b + e_o|)`` (likewise for e_e), equal to eq. (49) whenever
-  ``e_o . e_b >= 0`` and ``e_o . e_e >= 0``.
+* **X3** (eq. 49) ``1/|e_b - e_o| + 1/|e_e - e_o| = 1/sqrt(2 - 2 e_b.e_o) +
+  1/sqrt(2 - 2 e_e.e_o)``, as printed, by default (option ``x3 = "printed"``). It keeps e_o
+  away from e_b and e_e, but not from -e_b and -e_e: a term is finite (1/2) and *minimal* at
+  the anti-parallel singularity, so where a dot product is negative eq. (49) pushes e_o toward
+  it. Option ``x3 = "abs"`` (the toolkit's variant before issue 9): each term
+  ``1 / min(|e_b - e_o|, |e_b + e_o|) = 1/sqrt(2 - 2 |e_b.e_o|)`` (likewise for e_e), which
+  keeps e_o away from both signs (the text: "when e_o is parallel with e_b or e_e"); equal to
+  eq. (49) whenever ``e_o . e_b >= 0`` and ``e_o . e_e >= 0``.
 * **X4** (eq. 50) ``((e_b + e_e) . e_o)^2``, as printed.
+
+Every task is evaluated in D-H frame 0, where e_b = z1 = (0, 1, 0) (rotation-invariant: the
+same value as in the world); the caller turns targets and obstacles into frame 0.
 """
 
 from __future__ import annotations
@@ -52,6 +58,7 @@ __all__ = [
     "OBSTACLE_MODELS",
     "PAPER_WEIGHTS",
     "TASK_NAMES",
+    "X3_FORMS",
     "capsule_array",
     "capsule_segments",
     "exact_distances",
@@ -71,6 +78,8 @@ TASK_NAMES: tuple[str, ...] = ("X1", "X2", "X3", "X4")
 PAPER_WEIGHTS: tuple[float, float, float, float] = (0.09, 0.89, 0.01, 0.009)
 #: X2 distance models.
 OBSTACLE_MODELS: tuple[str, ...] = ("paper", "exact")
+#: The forms of X3: ``"printed"`` (eq. 49 as printed, the default), ``"abs"`` (both signs).
+X3_FORMS: tuple[str, ...] = ("printed", "abs")
 
 
 @jit
@@ -80,14 +89,22 @@ def x1_smoothness(delta_rad):
 
 
 @jit
-def x3_singularity(e_o, e_e):
-    """X3: ``1/min|e_b -+ e_o| + 1/min|e_e -+ e_o|`` (eq. 49, both signs); inf when parallel."""
-    minus_b = math.sqrt(e_o[0] ** 2 + (1.0 - e_o[1]) ** 2 + e_o[2] ** 2)
-    plus_b = math.sqrt(e_o[0] ** 2 + (1.0 + e_o[1]) ** 2 + e_o[2] ** 2)
-    minus_e = math.sqrt((e_e[0] - e_o[0]) ** 2 + (e_e[1] - e_o[1]) ** 2 + (e_e[2] - e_o[2]) ** 2)
-    plus_e = math.sqrt((e_e[0] + e_o[0]) ** 2 + (e_e[1] + e_o[1]) ** 2 + (e_e[2] + e_o[2]) ** 2)
-    near_b = min(minus_b, plus_b)
-    near_e = min(minus_e, plus_e)
+def x3_singularity(e_o, e_e, both_signs=False):
+    """X3 of eq. (49), e_b = (0, 1, 0) (frame 0); inf when parallel.
+
+    Args:
+        e_o: Unit elbow orientation.
+        e_e: Unit tool axis.
+        both_signs: ``False``: as printed, ``1/|e_b - e_o| + 1/|e_e - e_o|``; ``True``: the
+            variant ``1/min|e_b -+ e_o| + 1/min|e_e -+ e_o|`` (option ``x3 = "abs"``).
+    """
+    near_b = math.sqrt(e_o[0] ** 2 + (1.0 - e_o[1]) ** 2 + e_o[2] ** 2)
+    near_e = math.sqrt((e_e[0] - e_o[0]) ** 2 + (e_e[1] - e_o[1]) ** 2 + (e_e[2] - e_o[2]) ** 2)
+    if both_signs:
+        plus_b = math.sqrt(e_o[0] ** 2 + (1.0 + e_o[1]) ** 2 + e_o[2] ** 2)
+        plus_e = math.sqrt((e_e[0] + e_o[0]) ** 2 + (e_e[1] + e_o[1]) ** 2 + (e_e[2] + e_o[2]) ** 2)
+        near_b = min(near_b, plus_b)
+        near_e = min(near_e, plus_e)
     if near_b <= 0.0 or near_e <= 0.0:
         return math.inf
     return 1.0 / near_b + 1.0 / near_e
@@ -95,7 +112,7 @@ def x3_singularity(e_o, e_e):
 
 @jit
 def x4_manipulability(e_o, e_e):
-    """X4 = ((e_b + e_e) . e_o)^2 (eq. 50), e_b = (0, 1, 0)."""
+    """X4 = ((e_b + e_e) . e_o)^2 (eq. 50), e_b = (0, 1, 0) (frame 0)."""
     k = e_e[0] * e_o[0] + (1.0 + e_e[1]) * e_o[1] + e_e[2] * e_o[2]
     return k * k
 

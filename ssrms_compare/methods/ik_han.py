@@ -40,6 +40,7 @@ from ssrms_compare.ik_han.tasks import (
     OBSTACLE_MODELS,
     PAPER_WEIGHTS,
     TASK_NAMES,
+    X3_FORMS,
     capsule_array,
     obstacle_array,
 )
@@ -77,6 +78,9 @@ class IkHanOptions:
             arm-plane box (``paper``); the default c4/2 is the capsule radius.
         safety_margin_m: xi [m]; X2 acts below d_s = xi_0 + xi (0: X2 is only the
             collision rule).
+        x3: The form of X3: ``"printed"`` (eq. 49 as printed) or ``"abs"`` (each term with
+            the nearer of +-e_o, the toolkit's form before issue 9); see
+            :mod:`ssrms_compare.ik_han.tasks`.
         seed: Seed of the PSO's random numbers.
     """
 
@@ -90,6 +94,7 @@ class IkHanOptions:
     obstacle_model: Literal["paper", "exact"] = "exact"
     collision_distance_m: float = BOOM_RADIUS_M
     safety_margin_m: float = 0.05
+    x3: Literal["printed", "abs"] = "printed"
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -119,6 +124,8 @@ class IkHanOptions:
                 f"obstacle_model must be one of {list(OBSTACLE_MODELS)}, "
                 f"got {self.obstacle_model!r}"
             )
+        if self.x3 not in X3_FORMS:
+            raise ValueError(f"x3 must be one of {list(X3_FORMS)}, got {self.x3!r}")
         if self.seed < 0:
             raise ValueError(f"seed must be >= 0, got {self.seed}")
 
@@ -184,6 +191,7 @@ def _problem(
         iterations=options.iterations,
         grid_points=grid_points,
         refine_tolerance_rad=tolerance_rad,
+        x3_both_signs=options.x3 == "abs",
     )
     return _Problem(
         kinematics=kinematics,
