@@ -199,3 +199,36 @@ def test_capsules_come_from_the_dh_capsules(ssrms):
         np.testing.assert_allclose(segments[k, :3], start, atol=1e-14)
         np.testing.assert_allclose(segments[k, 3:], end - start, atol=1e-14)
         assert capsules[k, 6] == pytest.approx(1 / cap.length_m**2)
+
+
+def test_x2_counterfactual_is_the_x2_free_run_inside_the_safety_distance(ssrms):
+    """x2_binding of a step: the same step without X2 (same q_prev, same random numbers: the
+    first block after a reset) ends inside d_s, by coal's clearance of that solution (< xi).
+    The option does not change the X2 run itself."""
+    q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
+    o5 = ssrms.joint_frames(q0)[4]  # near O5: the X2-free optimum passes on both sides
+    centre = tuple(o5.translation + 0.1 * o5.rotation[:, 2])
+    obstacles = (SphereObstacle(centre, 0.0, "b1"),)
+    options = {"particles": 6, "iterations": 4}
+    x2 = ("X1", "X2", "X3", "X4")
+    with_cf = make_method(
+        "ik-han", ssrms, obstacles=obstacles, tasks=x2, x2_counterfactual=True, **options
+    )
+    plain = make_method("ik-han", ssrms, obstacles=obstacles, tasks=x2, **options)
+    free = make_method("ik-han", ssrms, obstacles=obstacles, tasks=("X1", "X3", "X4"), **options)
+    query = ClearanceQuery(ssrms, obstacles)
+    rng = np.random.default_rng(16)
+    binding = 0
+    for _ in range(25):
+        q_prev = q0 + rng.normal(0, 0.03, 7)
+        target = ssrms.fk(q_prev + rng.normal(0, 0.03, 7))
+        for method in (with_cf, plain, free):
+            method.reset(q_prev)
+        result, reference, alone = (m.step(target, 0.1) for m in (with_cf, plain, free))
+        np.testing.assert_array_equal(result.q, reference.q)
+        assert "x2_binding" not in reference.extras
+        clearance = query.min_distance(alone.q)  # coal: capsule surface to the point
+        assert result.extras["x2_free_distance_m"] == pytest.approx(clearance + XI0, abs=1e-9)
+        assert result.extras["x2_binding"] == (clearance < XI)
+        binding += result.extras["x2_binding"]
+    assert 0 < binding < 25

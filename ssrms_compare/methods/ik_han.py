@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -33,6 +33,7 @@ import pinocchio as pin
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.ik_han import layout, solver
 from ssrms_compare.ik_han.analytic import check_robot, failure_reason
+from ssrms_compare.ik_han.counterfactual import X2Counterfactual
 from ssrms_compare.ik_han.geometry import KinematicConstants, kinematic_constants, not_ssrms_reason
 from ssrms_compare.ik_han.pso import RandomStream, random_count
 from ssrms_compare.ik_han.search import FALLBACK_GRID_POINTS
@@ -81,6 +82,9 @@ class IkHanOptions:
         x3: The form of X3: ``"printed"`` (eq. 49 as printed) or ``"abs"`` (each term with
             the nearer of +-e_o, the toolkit's form before issue 9); see
             :mod:`ssrms_compare.ik_han.tasks`.
+        x2_counterfactual: Also solve every step without X2 and report ``x2_binding`` (the
+            X2-free optimum is inside d_s) and ``x2_free_distance_m``
+            (:mod:`ssrms_compare.ik_han.counterfactual`); doubles the step time.
         seed: Seed of the PSO's random numbers.
     """
 
@@ -95,6 +99,7 @@ class IkHanOptions:
     collision_distance_m: float = BOOM_RADIUS_M
     safety_margin_m: float = 0.05
     x3: Literal["printed", "abs"] = "printed"
+    x2_counterfactual: bool = False
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -203,6 +208,24 @@ def _problem(
     )
 
 
+#: The counterfactual extras of a step that did not measure them (``solve``).
+_NO_COUNTERFACTUAL: dict[str, Any] = {"x2_binding": False, "x2_free_distance_m": math.nan}
+
+
+def _counterfactual(
+    robot: Robot, obstacles: tuple[SphereObstacle, ...], options: IkHanOptions
+) -> X2Counterfactual | None:
+    """The X2-free re-solve of option ``x2_counterfactual`` (``None``: off or no X2)."""
+    if not (options.x2_counterfactual and "X2" in options.tasks and obstacles):
+        return None
+    free = replace(options, tasks=tuple(t for t in options.tasks if t != "X2"))
+    p = _problem(robot, obstacles, free)
+    k = p.kinematics
+    static = (p.constants, k.fixed, k.offsets, k.lower, k.upper, p.capsules, p.obstacles)
+    safety = options.collision_distance_m + options.safety_margin_m
+    return X2Counterfactual(static, safety, max(options.iterations + 1, 2))
+
+
 class _IkHanBase(IKMethod):
     """The parts ``ik-han`` and ``ik-han-grid`` share (see the module docstring)."""
 
@@ -225,6 +248,11 @@ class _IkHanBase(IKMethod):
         self._info = np.empty(layout.INFO_COUNT)
         self._history = np.empty(max(self.options.iterations + 1, 2))
         self._azimuth = math.nan
+        self._counterfactual = _counterfactual(robot, self.obstacles, self.options)
+        self._free_stream = RandomStream(self.options.seed, p.random_count)
+        self._free_extras: dict[str, Any] = (
+            {} if self._counterfactual is None else _NO_COUNTERFACTUAL
+        )
         # Compile (or load from the cache) outside every clock.
         q_warm = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
         self._run(robot.fk(q_warm), q_warm, self._solve_rand, True)
@@ -267,6 +295,7 @@ class _IkHanBase(IKMethod):
                 "reconfigured": info[layout.I_RECONFIGURED] == 1.0,
                 "evaluations": evaluations,
                 "reason": failure_reason(self._info, self._problem.constants),
+                **self._free_extras,
             }
             return StepResult(
                 q=q_prev.copy(), found=False, iterations=iterations, extras=extras_failed
@@ -286,6 +315,7 @@ class _IkHanBase(IKMethod):
             "grid_fallback": pso and info[layout.I_GRID_FALLBACK] != 0.0,
             "reconfigured": info[layout.I_RECONFIGURED] != 0.0,
             "evaluations": evaluations,
+            **self._free_extras,
         }
         return StepResult(q=self._out_q.copy(), found=True, iterations=iterations, extras=extras)
 
@@ -297,10 +327,16 @@ class _IkHanBase(IKMethod):
         )
         self._azimuth = azimuth if math.isfinite(azimuth) else 0.0
         self._stream.reset()
+        self._free_stream.reset()
 
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
         del dt  # Unused: IK-HAN is position-level.
         rand = self._stream.next() if self.mode == layout.MODE_PSO else self._solve_rand
+        if self._counterfactual is not None:  # the same target, q_prev and random numbers
+            free_rand = self._free_stream.next() if self.mode == layout.MODE_PSO else rand
+            H = self._problem.kinematics.to_frame0(target.homogeneous)
+            inside, distance = self._counterfactual.measure(H, q_prev, self.mode, free_rand)
+            self._free_extras = {"x2_binding": inside, "x2_free_distance_m": distance}
         self._run(target, q_prev, rand, True)
         result = self._result(q_prev, self._azimuth)
         if result.found:
@@ -309,6 +345,8 @@ class _IkHanBase(IKMethod):
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
         self._run(target, q_seed, self._solve_rand, False)
+        if self._counterfactual is not None:
+            self._free_extras = _NO_COUNTERFACTUAL  # measured in tracking steps only
         azimuth = float(self._info[layout.I_PREV_AZIMUTH])
         return self._result(q_seed, azimuth if math.isfinite(azimuth) else 0.0)
 
