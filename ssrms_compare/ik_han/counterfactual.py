@@ -11,7 +11,8 @@ same search **without X2** (the same target, the same previous configuration, th
 numbers) is inside d_s of an obstacle, i.e. when X2 changed the solution. Distances are the
 ``exact`` model (link axes, :func:`~ssrms_compare.ik_han.tasks.exact_distances`) in D-H frame 0.
 It costs a second search per step (about the time of the step again), so it is an option of
-``ik-han`` (``x2_counterfactual = true``), off by default.
+``ik-han`` (``x2_counterfactual = true``), off by default and on in the paper's dynamic case;
+the step's reported time leaves the re-solve out.
 """
 
 from __future__ import annotations

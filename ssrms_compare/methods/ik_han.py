@@ -84,7 +84,8 @@ class IkHanOptions:
             :mod:`ssrms_compare.ik_han.tasks`.
         x2_counterfactual: Also solve every step without X2 and report ``x2_binding`` (the
             X2-free optimum is inside d_s) and ``x2_free_distance_m``
-            (:mod:`ssrms_compare.ik_han.counterfactual`); doubles the step time.
+            (:mod:`ssrms_compare.ik_han.counterfactual`); the re-solve is left out of the
+            step's time.
         seed: Seed of the PSO's random numbers.
     """
 
@@ -337,8 +338,11 @@ class _IkHanBase(IKMethod):
             H = self._problem.kinematics.to_frame0(target.homogeneous)
             inside, distance = self._counterfactual.measure(H, q_prev, self.mode, free_rand)
             self._free_extras = {"x2_binding": inside, "x2_free_distance_m": distance}
+            start = time.perf_counter()  # the step's time leaves the re-solve out
         self._run(target, q_prev, rand, True)
         result = self._result(q_prev, self._azimuth)
+        if self._counterfactual is not None:
+            result = replace(result, solve_time_s=time.perf_counter() - start)
         if result.found:
             self._azimuth = result.extras["azimuth_rad"]
         return result

@@ -167,18 +167,21 @@ def ik_han_figures(w: Document, run: RunData, label: str) -> None:
         ci = convergence_index(run.traces[method])
         groups: dict[str, np.ndarray] = {}
         split = ""
-        if run.has(method, "extra_x2_active"):
+        # c_oa: the steps where X2 shaped the solution: x2_binding when recorded (the X2-free
+        # optimum is inside d_s), else x2_active (which rarely fires: docs/ik_han.md)
+        flag = next((c for c in ("x2_binding", "x2_active") if run.has(method, f"extra_{c}")), "")
+        if flag:
             steps = run.steps[method]
             active_by_step = dict(
-                zip(steps["step"].astype(int), steps["extra_x2_active"], strict=True)
+                zip(steps["step"].astype(int), steps[f"extra_{flag}"], strict=True)
             )
             active = np.array([active_by_step.get(int(s), np.nan) == 1 for s in ci.steps])
             if active.any() and (~active).any():
                 groups = {
                     "c_fm (free motion)": ci.index[~active],
-                    "c_oa (X2 active, avoiding obstacles)": ci.index[active],
+                    f"c_oa (avoiding obstacles: {flag})": ci.index[active],
                 }
-                split = " split by whether X2 was active"
+                split = f" split by {flag} (c_oa) or not (c_fm)"
         if not groups:
             groups = {"every step": ci.index}
         fig = figures.convergence_figure(groups, method=method_title(run, method))
@@ -207,12 +210,21 @@ def ik_han_figures(w: Document, run: RunData, label: str) -> None:
     else:
         steps = run.steps[method]
         active = steps["extra_x2_active"]
-        fig = figures.x2_active_figure(steps["t"], active, method=method_title(run, method))
+        binding = steps["extra_x2_binding"] if run.has(method, "extra_x2_binding") else None
+        fig = figures.x2_active_figure(
+            steps["t"], active, binding=binding, method=method_title(run, method)
+        )
         caption = (
             f"{label}, {method_title(run, method)}: steps in which the obstacle task X2 was "
-            f"active: {int(np.nansum(active))} of {len(active)}"
+            f"active (x2_active: the arm keeping its elbow orientation, or the solution, is "
+            f"inside d_s): {int(np.nansum(active))} of {len(active)}"
             f"{paper_tag(run, 'x2_active')}."
         )
+        if binding is not None:
+            caption += (
+                f" X2 binding (x2_binding: the same step without X2 would end inside d_s, "
+                f"so X2 changed the solution): {int(np.nansum(binding))} of {len(binding)}."
+            )
         paper = PAPER_CASE_NUMBERS.get(run.experiment, {})
         if "x2_active_steps" in paper:
             caption += (

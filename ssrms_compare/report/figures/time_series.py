@@ -117,24 +117,47 @@ def error_histograms_figure(
     return fig
 
 
-def x2_active_figure(t_s: np.ndarray, active: np.ndarray, *, method: str = "", ax=None) -> Figure:
+def x2_active_figure(
+    t_s: np.ndarray,
+    active: np.ndarray,
+    *,
+    binding: np.ndarray | None = None,
+    method: str = "",
+    ax=None,
+) -> Figure:
     """When the obstacle task X2 is active (Fig. 18a); 1 = active, 0 = free motion.
 
     The paper's Fig. 18a prints the opposite coding ("0" avoidance, "1" free motion); this
     figure uses 1 for "X2 active" and says so on the axis.
+
+    Args:
+        t_s: Step times [s].
+        active: ``x2_active`` per step (0/1): the arm keeping its elbow orientation, or the
+            solution, is inside d_s.
+        binding: ``x2_binding`` per step (0/1), when recorded: the X2-free optimum of the same
+            step is inside d_s (X2 changed the solution); drawn 1.2 above ``active``.
+        method: Method name for the title.
+        ax: An axes to draw on.
     """
     (ax,) = axes_row(None if ax is None else [ax], 1, 7.0, 3.2)
     active = np.asarray(active, dtype=float)
-    ax.step(t_s, active, where="post", color="tab:red", lw=1.2)
+    ax.step(t_s, active, where="post", color="tab:red", lw=1.2, label="x2_active")
     ax.fill_between(t_s, 0, active, step="post", color="tab:red", alpha=0.2)
-    ax.set_yticks([0, 1], ["0: free motion", "1: X2 active"])
-    ax.set_ylim(-0.1, 1.1)
-    ax.set_xlabel("t [s]")
+    ticks: list[float] = [0.0, 1.0]
+    names = ["0: free motion", "1: X2 active"]
     count = int(np.nansum(active))
-    ax.set_title(
-        f"{method + ': ' if method else ''}obstacle task X2 active in {count} of "
-        f"{len(active)} steps"
-    )
+    title = f"X2 active in {count} of {len(active)} steps"
+    if binding is not None:
+        binding = np.asarray(binding, dtype=float)
+        ax.step(t_s, 1.2 + binding, where="post", color="tab:blue", lw=1.2, label="x2_binding")
+        ax.fill_between(t_s, 1.2, 1.2 + binding, step="post", color="tab:blue", alpha=0.2)
+        ticks, names = [*ticks, 1.2, 2.2], [*names, "0: X2 not binding", "1: X2 binding"]
+        title = f"x2_active {count}, x2_binding {int(np.nansum(binding))} of {len(active)} steps"
+        ax.legend(fontsize="small", loc="center right")
+    ax.set_yticks(ticks, names)
+    ax.set_ylim(-0.1, 1.1 if binding is None else 2.3)
+    ax.set_xlabel("t [s]")
+    ax.set_title(f"{method + ': ' if method else ''}{title}")
     ax.grid(alpha=0.3)
     return figure_of(ax)
 
