@@ -142,6 +142,17 @@ def test_tables_are_the_summary_numbers_in_a_fixed_format(report, runs):
     )
     assert table2["IK-JPI (jpi)"]["position [mm] measured"] == "not run"
     assert table2["dls"]["complexity measured"].startswith("n^")
+    # The paper's sources: own experiment vs quoted from refs. [11], [3], [10]; ik-clo
+    # implements ref. [1], whose quoted figures (25 mm) sit in their own row.
+    assert table2["IK-HAN (ik-han)"]["paper's source"].startswith("own experiment")
+    assert "ref. [11]" in table2["IK-JPI (jpi)"]["paper's source"]
+    assert "ref. [10]" in table2["RBF-NN (rbf-nn)"]["paper's source"]
+    assert table2["IK-CLO"]["position [mm] measured"] == "not implemented"
+    assert "ref. [3]" in table2["IK-CLO"]["paper's source"]
+    clo1 = next(row for name, row in table2.items() if name.startswith("IK-CLO of ref. [1]"))
+    assert clo1["position [mm] paper"] == "25" and "75 %" in clo1["time/step [ms] paper"]
+    text = report.read_text()
+    assert "case dynamic_obstacles, seed " in text and " cores)" in text
 
 
 @pytest.mark.slow
@@ -164,7 +175,7 @@ def test_a_number_changed_in_summary_csv_changes_the_tables(runs, tmp_path):
     assert summary["dls"]["pos. max [mm]"] == "123.5"
     assert summary["ik-han"]["time median [us]"] == "98765.4"
     text = report.read_text()
-    assert "| dls | – | 123.5 |" in text
+    assert "| dls | – | – | 123.5 |" in text  # no paper source, no paper value
     assert "123.5" in (report.parent / "table2.tex").read_text()
 
 

@@ -192,9 +192,7 @@ def table2_section(
         "printed: compare the paper's 0.059 deg with half the measured value.",
         "Time per step is the method's own work between adjacent waypoints (the paper's "
         "'efficiency'): the mean (the paper reports an average) and the median.",
-        "The paper's IK-JPI, IK-CLO and RBF-NN values are quoted from refs. [11], [3] and [10], "
-        "measured on other trajectories and machines; only the IK-HAN row is the same "
-        "experiment. The paper's machine: Intel Core i5-6300HQ 2.30 GHz, 4 cores, VS2010.",
+        "The paper's machine: Intel Core i5-6300HQ 2.30 GHz, 4 cores, VS2010.",
     ]
     if complexity is not None:
         notes.append(
@@ -202,4 +200,13 @@ def table2_section(
             "(IK-HAN against particles x iterations; the others against DOF on "
             "synthetic chains); see the complexity section."
         )
-    w.table(table2(measured, run_label, notes))
+    w.table(
+        table2(measured, run_label, notes, _measured_on(runs[index]) if index is not None else "")
+    )
+
+
+def _measured_on(run: RunData) -> str:
+    """Case, seed and machine of the run Table 2 is measured on."""
+    machine = run.manifest.get("machine") or {}
+    cpu, cores = machine.get("cpu", "unknown CPU"), machine.get("cores", "?")
+    return f"case {run.experiment}, seed {run.manifest.get('seed', '?')}, {cpu}, {cores} cores"

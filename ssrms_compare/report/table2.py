@@ -1,8 +1,19 @@
 """Table 2 of the paper ("Computational performance"): the printed rows beside the measured.
 
 The only literal numbers of the report's tables are here: the paper's printed values
-(:data:`PAPER_TABLE2`). The measured values come from a run's ``summary.csv`` and steps files
-(:class:`MeasuredMethod`, filled by :mod:`ssrms_compare.report.sections_header`).
+(:data:`PAPER_TABLE2`) and the one figure its text quotes for the method ``ik-clo`` implements
+(:data:`PAPER_TEXT_ROWS`). The measured values come from a run's ``summary.csv`` and steps
+files (:class:`MeasuredMethod`, filled by :mod:`ssrms_compare.report.sections_header`).
+
+What the paper's rows are (Section V-C-1, issue 9): only the IK-HAN row is the paper's own
+experiment (its dynamic-obstacles case, Fig. 19). The IK-JPI, IK-CLO and RBF-NN rows are
+quoted from its refs. [11], [3] and [10], measured on other robots, paths and machines. The
+toolkit's ``ik-clo`` implements ref. [1] (eq. 58, Patchaikani's SNAC), not ref. [3]: beside it
+the table puts [1]'s own figures as the paper's text quotes them ("the efficiency can be raised
+up to 75 % of IK-JPI and the accuracy is 25 mm"; read as 0.75 x 3.6 ms = 2.7 ms, the text may
+also mean 75 % faster). The paper's attributions are themselves inconsistent: its categories
+are "IK-AI [10], IK-CLO [1], [11], [12], IK-JPI [3], [37]", its numbers give IK-JPI to [11]
+and IK-CLO to [3].
 """
 
 from __future__ import annotations
@@ -12,7 +23,15 @@ from dataclasses import dataclass
 
 from ssrms_compare.report.tables import Cell, Table, number_cell
 
-__all__ = ["PAPER_TABLE2", "TABLE2_HEADER", "MeasuredMethod", "PaperRow", "table2"]
+__all__ = [
+    "PAPER_TABLE2",
+    "PAPER_TEXT_ROWS",
+    "TABLE2_HEADER",
+    "TABLE2_NOTES",
+    "MeasuredMethod",
+    "PaperRow",
+    "table2",
+]
 
 
 @dataclass(frozen=True)
@@ -28,6 +47,8 @@ class PaperRow:
         complexity: Printed complexity, plain text.
         complexity_latex: The same in LaTeX.
         source: Where the paper took the value from.
+        measured: Whether the toolkit's ``method`` implements this row (its measured values
+            go beside it); ``False``: the row is only quoted.
     """
 
     label: str
@@ -38,6 +59,7 @@ class PaperRow:
     complexity: str
     complexity_latex: str
     source: str
+    measured: bool = True
 
 
 #: Table 2 of the paper, "Computational performance", as printed.
@@ -50,10 +72,17 @@ PAPER_TABLE2: tuple[PaperRow, ...] = (
         "2.917",
         "o(n_H)",
         "$o(n_H)$",
-        "the paper's own dynamic-obstacles case (Section V-B, Fig. 19)",
+        "own experiment: dynamic obstacles (V-B, Fig. 19)",
     ),
-    PaperRow("IK-JPI", "jpi", "29", "", "3.6", "o(n^3)", "$o(n^3)$", "ref. [11]"),
-    PaperRow("IK-CLO", "ik-clo", "1", "", ">30", "o(n^2)", "$o(n^2)$", "ref. [3]"),
+    PaperRow(
+        "IK-JPI", "jpi", "29", "", "3.6", "o(n^3)", "$o(n^3)$",
+        "quoted: ref. [11], other robot and path",
+    ),
+    PaperRow(
+        "IK-CLO", "ik-clo", "1", "", ">30", "o(n^2)", "$o(n^2)$",
+        "quoted: ref. [3], other robot and path; ik-clo implements ref. [1], see next row",
+        measured=False,
+    ),
     PaperRow(
         "RBF-NN",
         "rbf-nn",
@@ -62,8 +91,32 @@ PAPER_TABLE2: tuple[PaperRow, ...] = (
         ">100",
         "~ (not compared)",
         r"\textasciitilde{} (not compared)",
-        "ref. [10]",
+        "quoted: ref. [10], other robot and path",
     ),
+)  # fmt: skip
+
+#: Rows the paper's text quotes but its Table 2 leaves out, placed after the row they belong to.
+PAPER_TEXT_ROWS: dict[str, PaperRow] = {
+    "IK-CLO": PaperRow(
+        "IK-CLO of ref. [1] (text of V-C-1, not in Table 2)",
+        "ik-clo",
+        "25",
+        "",
+        "75 % of IK-JPI (2.7)",
+        "",
+        "",
+        "quoted: ref. [1] (the method ik-clo implements), other robot and path",
+    ),
+}
+
+#: What every reproduced Table 2 says under it.
+TABLE2_NOTES: tuple[str, ...] = (
+    "Paper columns: only the IK-HAN row is the paper's own experiment (its dynamic-obstacles "
+    "case). The IK-JPI, IK-CLO and RBF-NN rows are quoted by the paper from its refs. [11], "
+    "[3] and [10], measured there on other robots, trajectories and machines; they are not "
+    "comparable with the measured columns. The toolkit's ik-clo implements ref. [1], not [3]: "
+    "the row 'IK-CLO of ref. [1]' gives [1]'s figures as the paper's text quotes them "
+    "('up to 75 % of IK-JPI', read as 0.75 x 3.6 ms, and 25 mm).",
 )
 
 
@@ -95,6 +148,7 @@ class MeasuredMethod:
 #: Column titles of the reproduced Table 2.
 TABLE2_HEADER: tuple[str, ...] = (
     "method",
+    "paper's source",
     "position [mm] paper",
     "position [mm] measured",
     "orientation [deg] paper",
@@ -111,16 +165,20 @@ def table2(
     measured: Sequence[MeasuredMethod],
     run_label: str | None,
     notes: Sequence[str] = (),
+    measured_on: str = "",
 ) -> Table:
     """Table 2 of the paper with the measured values beside the printed ones.
 
-    The paper's four rows come first (``not run`` when the method is not in the run), then
-    one row for every other method of the run, in run order.
+    The paper's four rows come first (``not run`` when the method is not in the run; a
+    quoted row whose method the toolkit does not implement says so), each followed by the
+    rows of :data:`PAPER_TEXT_ROWS` that belong to it, then one row for every other method of
+    the run, in run order. :data:`TABLE2_NOTES` are printed under the table.
 
     Args:
         measured: The methods of the run the table is measured on, in run order.
         run_label: Name of that run (for the title), ``None`` when no run qualified.
         notes: Sentences printed under the table.
+        measured_on: What the measured columns are (case, seed, machine), for the title.
     """
     by_method = {m.method: m for m in measured}
     rows = []
@@ -135,13 +193,22 @@ def table2(
             number_cell(m.time_median_ms, "sig4"),
         ]
 
+    not_implemented = [Cell("not implemented")] * 4
+    paper_rows = []
     for paper in PAPER_TABLE2:
-        m = by_method.get(paper.method)
-        pos, rot, mean, median = measured_cells(m)
-        label = f"{paper.label} ({m.label if m else paper.method})"
+        paper_rows.append(paper)
+        if paper.label in PAPER_TEXT_ROWS:
+            paper_rows.append(PAPER_TEXT_ROWS[paper.label])
+    for paper in paper_rows:
+        m = by_method.get(paper.method) if paper.measured else None
+        pos, rot, mean, median = measured_cells(m) if paper.measured else not_implemented
+        label = (
+            f"{paper.label} ({m.label if m else paper.method})" if paper.measured else (paper.label)
+        )
         rows.append(
             (
                 Cell(label),
+                Cell(paper.source),
                 Cell(paper.position_mm),
                 pos,
                 Cell(paper.orientation_deg),
@@ -162,6 +229,7 @@ def table2(
             (
                 Cell(m.label),
                 Cell(""),
+                Cell(""),
                 pos,
                 Cell(""),
                 rot,
@@ -175,6 +243,12 @@ def table2(
     title = "Table 2 of the paper (computational performance), printed and measured"
     if run_label:
         title += f" on run {run_label}"
+    if measured_on:
+        title += f" ({measured_on})"
     return Table(
-        name="table2", title=title, header=TABLE2_HEADER, rows=tuple(rows), notes=tuple(notes)
+        name="table2",
+        title=title,
+        header=TABLE2_HEADER,
+        rows=tuple(rows),
+        notes=(*notes, *TABLE2_NOTES),
     )
