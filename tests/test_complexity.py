@@ -170,3 +170,24 @@ def test_settings_are_validated():
     quick = ComplexitySettings.quick()
     assert min(quick.particles) == 5 and max(quick.particles) == 60
     assert min(quick.dofs) == 7 and max(quick.dofs) == 50
+
+
+def test_ik_clo_is_measured_beside_jpi_against_eq_60(tmp_path):
+    """Issue 9: eq. (60)'s o(n^2) for IK-CLO is measured (by default) beside eq. (61)."""
+    assert {"jpi", "ik-clo"} <= set(ComplexitySettings().dof_methods)
+    settings = ComplexitySettings(
+        particles=(5,),
+        iterations=(5,),
+        dof_methods=("ik-clo",),
+        dofs=(7, 14),
+        timed_steps=4,
+        warmup_steps=1,
+        min_timed_steps=3,
+        repeats=1,
+    )
+    results = load_complexity(run_complexity_study(tmp_path / "cx", settings))
+    rows = [r for r in results.dof if r["method"] == "ik-clo"]
+    assert [int(r["dof"]) for r in rows] == [7, 14]
+    assert all(float(r["found_rate"]) == 1.0 for r in rows)
+    sentence = agreement_sentences(results)["ik-clo"]
+    assert sentence.startswith("ik-clo: the paper claims o(n^2) for IK-CLO (eq. 60")

@@ -7,7 +7,7 @@ median over many tracking steps after untimed warm-up steps:
   grid from 5x5 to 60x60. Eq. (59) says the work is
   ``N_H1 n_H + N_H2 n_H log(n_H) + N_Hd N_Hg n_AA``: a constant plus a term linear in
   iterations x particles.
-* **Degrees of freedom.** ``jpi``, ``qp`` and ``dls`` on synthetic serial chains of 7 to 50
+* **Degrees of freedom.** ``jpi``, ``ik-clo``, ``qp`` and ``dls`` on synthetic serial chains of 7 to 50
   revolute joints built in Pinocchio (:func:`~ssrms_compare.study.chains.synthetic_chain`).
   The paper claims o(n^3) for IK-JPI (eq. 61) and o(n^2) for IK-CLO (eq. 60).
 
@@ -81,7 +81,7 @@ class ComplexitySettings:
     swarm_method: str = "ik-han"
     particles: tuple[int, ...] = (5, 10, 20, 40, 60)
     iterations: tuple[int, ...] = (5, 10, 20, 40, 60)
-    dof_methods: tuple[str, ...] = ("jpi", "qp", "dls")
+    dof_methods: tuple[str, ...] = ("jpi", "ik-clo", "qp", "dls")
     dofs: tuple[int, ...] = (7, 10, 14, 20, 28, 40, 50)
     timed_steps: int = 100
     warmup_steps: int = 10
