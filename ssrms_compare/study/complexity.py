@@ -7,8 +7,9 @@ median over many tracking steps after untimed warm-up steps:
   grid from 5x5 to 60x60. Eq. (59) says the work is
   ``N_H1 n_H + N_H2 n_H log(n_H) + N_Hd N_Hg n_AA``: a constant plus a term linear in
   iterations x particles.
-* **Degrees of freedom.** ``jpi``, ``ik-clo``, ``qp`` and ``dls`` on synthetic serial chains of 7 to 50
-  revolute joints built in Pinocchio (:func:`~ssrms_compare.study.chains.synthetic_chain`).
+* **Degrees of freedom.** ``jpi``, ``ik-clo``, ``qp`` and ``dls`` on synthetic serial chains
+  of 7 to 50 revolute joints built in Pinocchio
+  (:func:`~ssrms_compare.study.chains.synthetic_chain`).
   The paper claims o(n^3) for IK-JPI (eq. 61) and o(n^2) for IK-CLO (eq. 60).
 
 Beside the times the flop counts of eqs. (59)-(61) are evaluated
