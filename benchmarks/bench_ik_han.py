@@ -9,8 +9,9 @@ Run from the repository root::
 What is measured:
 
 * **Time per step**: the paper's free-motion path (Section V-A: x_ini to x_t, position linear,
-  orientation by slerp, 35 s at dt = 0.1 s, 350 waypoints) from the start the experiments use
-  (the solution of x_ini nearest theta_ini, joints wrapped into [-pi, pi)), tracked
+  orientation by slerp, 35 s at dt = 0.1 s, 350 waypoints) from the exact solution of x_ini
+  nearest theta_ini (3.5e-3 rad from theta_ini in the paper frame; the experiments start at
+  theta_ini itself, whose FK is 0.9 mm from x_ini), tracked
   ``--repeats`` times after one untimed warm-up pass (>= 1000 timed steps). The time is each
   step's ``solve_time_s``, the method's own work as the base class measures it with
   ``time.perf_counter`` (the random numbers, the compiled search, building the result).
@@ -46,7 +47,7 @@ X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
 THETA_INI = np.array(PAPER_THETA_INI)
 DT_S = 0.1
 OBSTACLES = (
-    SphereObstacle((-0.541, 0.688, -1.360), 0.1, "s1"),
+    SphereObstacle((-0.714, 0.129, -1.725), 0.1, "s1"),
     SphereObstacle((-1.2297, 0.1267, -1.205), 0.1, "b1"),
 )
 ALL_TASKS = ("X1", "X2", "X3", "X4")
@@ -79,7 +80,7 @@ def free_motion_path() -> list[pin.SE3]:
 
 
 def experiment_start(robot) -> np.ndarray:
-    """The experiments' start: nearest_configuration(x_ini, theta_ini), wrapped to [-pi, pi)."""
+    """The exact x_ini solution nearest theta_ini, wrapped to [-pi, pi)."""
     nearest = nearest_configuration(robot, pose_from_paper(X_INI, normalize=True), THETA_INI)
     return np.remainder(nearest + math.pi, 2.0 * math.pi) - math.pi
 
