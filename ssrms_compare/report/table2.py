@@ -98,7 +98,7 @@ PAPER_TABLE2: tuple[PaperRow, ...] = (
 #: Rows the paper's text quotes but its Table 2 leaves out, placed after the row they belong to.
 PAPER_TEXT_ROWS: dict[str, PaperRow] = {
     "IK-CLO": PaperRow(
-        "IK-CLO of ref. [1] (text of V-C-1, not in Table 2)",
+        "IK-CLO of ref. [1], text of V-C-1",
         "ik-clo",
         "25",
         "",
