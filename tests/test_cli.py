@@ -89,7 +89,8 @@ def test_fk_matches_the_model(capsys, ssrms):
     code, out, _ = run_cli(capsys, "fk", *map(str, q), "--json")
     assert code == 0
     pose = json.loads(out)["pose"]
-    np.testing.assert_allclose(pose[:3], [-0.699, -0.095, 0.740], atol=1e-3)
+    # the paper frame: FK(theta_ini) is the paper's x_ini to 0.9 mm
+    np.testing.assert_allclose(pose[:3], [0.5969, 0.4214, -1.7], atol=1e-3)
     np.testing.assert_allclose(pose_from_paper(pose).homogeneous, ssrms.fk(np.array(q)).homogeneous)
 
 

@@ -12,12 +12,12 @@ from ssrms_compare.model.dh import BOOM_RADIUS_M, ssrms_capsules
 
 def closed_form_distances(robot, q, obstacles):
     frames = robot.joint_frames(q)
-    frame_of = {0: None}
+    base = robot.ssrms.base_rotation  # frame 0 in the world
     out = {}
     for cap in ssrms_capsules():
-        T = frames[cap.frame_index - 1] if cap.frame_index > 0 else frame_of[0]
+        T = frames[cap.frame_index - 1] if cap.frame_index > 0 else None
         if T is None:
-            start, end = np.array(cap.start_m), np.array(cap.end_m)
+            start, end = base @ np.array(cap.start_m), base @ np.array(cap.end_m)
         else:
             start, end = T.act(np.array(cap.start_m)), T.act(np.array(cap.end_m))
         for ob in obstacles:

@@ -71,8 +71,13 @@ def test_step_equals_an_independent_eq56(ssrms, rng):
         np.testing.assert_allclose(result.q, q + dt * velocity, atol=1e-12)
 
 
-def test_null_space_motion_moves_joints_toward_the_middle_without_moving_the_tool(ssrms):
-    """The sign read in eq. (56): vartheta decreases at a fixed target, the tool stays put."""
+def test_null_space_motion_moves_joints_toward_the_middle_without_moving_the_tool(ssrms_table1):
+    """The sign read in eq. (56): vartheta decreases at a fixed target, the tool stays put.
+
+    On the literal reading, where q0 was chosen (in the paper frame the same q0 is another
+    configuration: vartheta falls by 0.008 there).
+    """
+    ssrms = ssrms_table1
     q0 = np.array([3.9, -1.0, 0.8, 2.2, 0.5, -1.1, 0.3])  # joint 1 near +270 deg
     target = ssrms.fk(q0)
     lower, upper = ssrms.lower_rad, ssrms.upper_rad

@@ -48,7 +48,8 @@ def test_reproduce_quick_end_to_end(tmp_path):
     summary = (tmp_path / "out" / "runs" / "dynamic_obstacles").glob("**/summary.csv")
     with next(iter(summary)).open(newline="") as handle:
         methods = [row["method"] for row in csv.DictReader(handle)]
-    measured = [r for r in rows if r["position [mm] measured"] not in ("", "not run")]
+    not_measured = ("", "not run", "not implemented")  # not implemented: IK-CLO of ref. [3]
+    measured = [r for r in rows if r["position [mm] measured"] not in not_measured]
     assert len(measured) == len(methods)
     timing = json.loads((tmp_path / "out" / "reproduce.json").read_text())
     assert timing["quick"] is True and set(timing["wall_time_s"]) >= {"complexity", "report"}
