@@ -21,10 +21,12 @@ XI = 0.05
 
 
 def frames_of(ssrms, q):
+    """The kernel's D-H frames of q (in frame 0), turned into the world (``B``)."""
     constants = geo.kinematic_constants(ssrms)
     frames, origins = np.empty((8, 3, 3)), np.empty((8, 3))
     forward.forward_frames(q, constants.fixed, constants.offsets, frames, origins)
-    return frames, origins
+    B = constants.base
+    return np.ascontiguousarray(B @ frames), np.ascontiguousarray(origins @ B.T)
 
 
 def random_obstacles(rng, n):
@@ -105,11 +107,14 @@ def test_paper_model_is_the_distance_to_the_arm_plane_box(ssrms):
         q = ssrms.random_q(rng)
         target = ssrms.fk(q)
         frames, origins, plane = np.empty((8, 3, 3)), np.empty((8, 3)), np.empty(17)
-        H = np.ascontiguousarray(target.homogeneous)
+        H = constants.to_frame0(target.homogeneous)  # the kernels work in frame 0
         cf.prepare_frames(H, constants.c, frames, origins)
         e_o = ssrms.elbow_orientation(q)
+        e_o0 = np.ascontiguousarray(constants.base.T @ e_o)
         branch = geo.branch_of(ssrms, q)
-        assert cf.branch_frames(e_o, branch, H, constants.c, frames, origins, plane) == 0
+        assert cf.branch_frames(e_o0, branch, H, constants.c, frames, origins, plane) == 0
+        plane[0:3] = constants.base @ plane[0:3]  # w_hat, m_hat into the world
+        plane[3:6] = constants.base @ plane[3:6]
         # the triangle O3 - O4' - O5' from Pinocchio's frames, independently
         poses = ssrms.joint_frames(q)
         o3 = poses[2].translation
@@ -152,18 +157,29 @@ def test_x3_and_x4_formulas():
         e_o /= np.linalg.norm(e_o)
         e_e = rng.normal(size=3)
         e_e /= np.linalg.norm(e_e)
-        x3 = tasks.x3_singularity(e_o, e_e)
+        # eq. (49) as printed: the default
+        printed = 1 / np.linalg.norm(e_b - e_o) + 1 / np.linalg.norm(e_e - e_o)
+        assert tasks.x3_singularity(e_o, e_e) == pytest.approx(printed, rel=1e-14)
+        assert tasks.x3_singularity(e_o, e_e, False) == pytest.approx(printed, rel=1e-14)
+        # x3 = "abs": each term with the nearer of +-e_o
+        x3 = tasks.x3_singularity(e_o, e_e, True)
         expected = 1 / min(np.linalg.norm(e_b - e_o), np.linalg.norm(e_b + e_o)) + 1 / min(
             np.linalg.norm(e_e - e_o), np.linalg.norm(e_e + e_o)
         )
         assert x3 == pytest.approx(expected, rel=1e-14)
-        assert tasks.x3_singularity(-e_o, e_e) == pytest.approx(x3, rel=1e-14)
-        if e_o @ e_b >= 0 and e_o @ e_e >= 0:  # eq. (49) as printed
-            printed = 1 / np.linalg.norm(e_b - e_o) + 1 / np.linalg.norm(e_e - e_o)
+        assert tasks.x3_singularity(-e_o, e_e, True) == pytest.approx(x3, rel=1e-14)
+        if e_o @ e_b >= 0 and e_o @ e_e >= 0:  # the two forms agree
             assert x3 == pytest.approx(printed, rel=1e-14)
+        else:  # the printed one is smaller: it does not see the anti-parallel singularity
+            assert printed < x3
         x4 = tasks.x4_manipulability(e_o, e_e)
         assert x4 == pytest.approx(((e_b + e_e) @ e_o) ** 2, rel=1e-13, abs=1e-15)
     assert tasks.x3_singularity(e_b, np.array([1.0, 0.0, 0.0])) == math.inf
+    # anti-parallel: infinite only for "abs"; as printed the term is 1/2
+    assert tasks.x3_singularity(-e_b, np.array([1.0, 0.0, 0.0]), True) == math.inf
+    assert tasks.x3_singularity(-e_b, np.array([1.0, 0.0, 0.0])) == pytest.approx(
+        0.5 + 1 / math.sqrt(2), rel=1e-14
+    )
 
 
 def test_capsules_come_from_the_dh_capsules(ssrms):
@@ -176,10 +192,43 @@ def test_capsules_come_from_the_dh_capsules(ssrms):
     segments = np.empty((9, 6))
     capsules = tasks.capsule_array(ssrms)
     tasks.capsule_segments(frames, origins, capsules, segments)
-    poses = [pin.SE3.Identity(), *ssrms.joint_frames(q)]
+    poses = [pin.SE3(ssrms.ssrms.base_rotation, np.zeros(3)), *ssrms.joint_frames(q)]
     for k, cap in enumerate(ssrms_capsules()):
         start = poses[cap.frame_index].act(np.array(cap.start_m))
         end = poses[cap.frame_index].act(np.array(cap.end_m))
         np.testing.assert_allclose(segments[k, :3], start, atol=1e-14)
         np.testing.assert_allclose(segments[k, 3:], end - start, atol=1e-14)
         assert capsules[k, 6] == pytest.approx(1 / cap.length_m**2)
+
+
+def test_x2_counterfactual_is_the_x2_free_run_inside_the_safety_distance(ssrms):
+    """x2_binding of a step: the same step without X2 (same q_prev, same random numbers: the
+    first block after a reset) ends inside d_s, by coal's clearance of that solution (< xi).
+    The option does not change the X2 run itself."""
+    q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
+    o5 = ssrms.joint_frames(q0)[4]  # near O5: the X2-free optimum passes on both sides
+    centre = tuple(o5.translation + 0.1 * o5.rotation[:, 2])
+    obstacles = (SphereObstacle(centre, 0.0, "b1"),)
+    options = {"particles": 6, "iterations": 4}
+    x2 = ("X1", "X2", "X3", "X4")
+    with_cf = make_method(
+        "ik-han", ssrms, obstacles=obstacles, tasks=x2, x2_counterfactual=True, **options
+    )
+    plain = make_method("ik-han", ssrms, obstacles=obstacles, tasks=x2, **options)
+    free = make_method("ik-han", ssrms, obstacles=obstacles, tasks=("X1", "X3", "X4"), **options)
+    query = ClearanceQuery(ssrms, obstacles)
+    rng = np.random.default_rng(16)
+    binding = 0
+    for _ in range(25):
+        q_prev = q0 + rng.normal(0, 0.03, 7)
+        target = ssrms.fk(q_prev + rng.normal(0, 0.03, 7))
+        for method in (with_cf, plain, free):
+            method.reset(q_prev)
+        result, reference, alone = (m.step(target, 0.1) for m in (with_cf, plain, free))
+        np.testing.assert_array_equal(result.q, reference.q)
+        assert "x2_binding" not in reference.extras
+        clearance = query.min_distance(alone.q)  # coal: capsule surface to the point
+        assert result.extras["x2_free_distance_m"] == pytest.approx(clearance + XI0, abs=1e-9)
+        assert result.extras["x2_binding"] == (clearance < XI)
+        binding += result.extras["x2_binding"]
+    assert 0 < binding < 25
