@@ -44,3 +44,7 @@ class UnreachableTargetError(SsrmsCompareError):
 
 class ConfigError(SsrmsCompareError):
     """An experiment configuration is malformed; the message names file, key and value."""
+
+
+class SolverError(SsrmsCompareError):
+    """A third-party solver (OSQP, a LAPACK routine...) failed; the message is the solver's."""

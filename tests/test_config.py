@@ -176,7 +176,7 @@ def test_minimal_config_and_its_defaults(tmp_path):
     config = load_config(write(tmp_path, MINIMAL, "my_case.toml"))
     assert config.name == "my_case"
     assert config.methods == ("dls",)
-    assert config.seed == 0 and not config.check_reachability
+    assert config.seed == 0 and config.check_reachability  # on by default (issue 12)
     assert config.safety.collision_distance_m == pytest.approx(0.11325)
     assert config.start.wrap_to_pi
 
@@ -330,10 +330,3 @@ def test_segment_checks(tmp_path):
     assert "has both 'normal' and 'orientation'" in error_of(tmp_path, circle)
 
 
-def test_panda_cannot_check_reachability(tmp_path):
-    text = MINIMAL.replace(
-        'methods = ["dls"]', 'methods = ["dls"]\nrobot = "panda"\ncheck_reachability = true'
-    )
-    assert "key 'experiment.check_reachability' must be false for robot 'panda'" in error_of(
-        tmp_path, text
-    )

@@ -286,10 +286,15 @@ def test_extras_traces_prepare_and_call_order(tmp_path, recorder):
     assert [r["extra_branch_switch"] for r in steps[:5]] == ["0", "0", "0", "1", "0"]
     assert [r["extra_only_odd"] for r in steps[:4]] == ["", "1", "", "3"]
     assert float(steps[7]["extra_azimuth_rad"]) == 3.5
-    assert [r["found"] for r in steps[:4]] == ["0", "1", "1", "1"]
+    # found: what the method says (k % 4 != 0), and only within the contract's tolerances of
+    # the target (the recorder drifts off the line: later steps miss it by more than 0.1 m).
+    near = (floats(steps, "pos_err_m") <= 0.1) & (floats(steps, "rot_err_rad") <= 0.1)
+    said = np.arange(50) % 4 != 0
+    assert [r["found"] == "1" for r in steps] == (said & near).tolist()
+    assert 0 < near.sum() < 50  # both sides of the tolerance occur
     _, (summary,) = read_rows(run / "summary.csv")
     assert summary["branch_switches"] == "5"  # k = 3, 13, 23, 33, 43
-    assert float(summary["found_rate"]) == 37 / 50  # k % 4 == 0 for 13 of k = 0..49
+    assert float(summary["found_rate"]) == (said & near).sum() / 50
     header, traces = read_rows(run / "traces" / "recorder.csv")
     assert header == ["step", "t", "generation", "best_fitness"]
     assert len(traces) == 50 * 4

@@ -41,6 +41,7 @@ from ssrms_compare.experiment.schema import (
     StartConfig,
     TrajectoryConfig,
 )
+from ssrms_compare.experiment.sizes import check_count
 from ssrms_compare.experiment.values import (
     boolean,
     choice,
@@ -223,6 +224,7 @@ def _read_trajectory(table: _Table) -> TrajectoryConfig:
     table.finish()
     trajectory = TrajectoryConfig(dt_s=dt_s, segments=tuple(segments))
     count = trajectory.duration_s / dt_s
+    check_count(count, table.where, table.path("dt_s"), f"waypoints (end {previous_end:g} s / dt)")
     if abs(count - round(count)) > 1e-9 * max(1.0, count):
         raise ConfigError(
             f"{table.where}: key '{table.path('segments')}[{len(segments) - 1}].end_s' must be "
@@ -242,7 +244,12 @@ def _read_trajectory(table: _Table) -> TrajectoryConfig:
 
 def _read_poses(table: _Table, n_joints: int) -> PosesConfig:
     poses = PosesConfig(
-        count=table.get("count", integer(1), "an integer >= 1"),
+        count=check_count(
+            table.get("count", integer(1), "an integer >= 1"),
+            table.where,
+            table.path("count"),
+            "poses",
+        ),
         q_seed=table.get("q_seed", vector(n_joints), f"a list of {n_joints} numbers [rad]"),
         position_tolerance_m=table.get("position_tolerance_m", positive, "a number > 0 [m]", 1e-6),
         rotation_tolerance_rad=table.get(
@@ -347,15 +354,9 @@ def parse_config(data: dict[str, Any], where: str, stem: str = "experiment") -> 
         "mode": mode,
         "methods": _read_methods(experiment),
         "seed": experiment.get("seed", integer(0), "an integer >= 0", 0),
-        "check_reachability": experiment.get("check_reachability", boolean, "true or false", False),
+        "check_reachability": experiment.get("check_reachability", boolean, "true or false", True),
     }
     experiment.finish()
-    if config_fields["check_reachability"] and robot != "ssrms":
-        raise experiment.error(
-            "must be false for robot "
-            f"{robot!r}: the reachability check is IK-HAN's (SSRMS arm only), got true",
-            experiment.path("check_reachability"),
-        )
 
     for name, wanted in (("start", "track"), ("trajectory", "track"), ("poses", "solve")):
         if root.has(name) and mode != wanted:

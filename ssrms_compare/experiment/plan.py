@@ -3,7 +3,8 @@
 :func:`plan_experiment` validates the config, the methods (``methods = "all"`` skips - with a
 warning recorded in the manifest - a method that does not apply to the robot or whose optional
 backend is not installed; a method named explicitly must run, else it is an error), the start
-configuration, the waypoints and, for the paper cases, the reachability of every waypoint. Any
+configuration, the size of the run (:mod:`~.sizes`), the waypoints and the reachability of
+every waypoint (:mod:`~.reach`; on unless ``check_reachability = false``). Any
 problem is one :class:`~ssrms_compare.errors.SsrmsCompareError` line and no run directory.
 
 The start configuration and the reachability check ask the SSRMS geometry
@@ -33,14 +34,16 @@ from ssrms_compare.errors import (
     UnreachableTargetError,
 )
 from ssrms_compare.experiment.parsing import load_config
+from ssrms_compare.experiment.reach import unreachable_waypoint
 from ssrms_compare.experiment.schema import ExperimentConfig
+from ssrms_compare.experiment.sizes import check_size, size_warning
 from ssrms_compare.experiment.trajectories import (
     Waypoints,
     base_axis,
     random_configurations,
     sample_trajectory,
 )
-from ssrms_compare.model.analytic import nearest_configuration, unreachable_reason
+from ssrms_compare.model.analytic import nearest_configuration
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.poses import orientation_error, pose_from_paper, pose_to_paper
 from ssrms_compare.model.robot import Robot
@@ -199,7 +202,7 @@ def _segment_key(index: int) -> str:
 
 def _check_reachability(config: ExperimentConfig, robot: Robot, waypoints: Waypoints) -> None:
     for k, (t, target) in enumerate(zip(waypoints.times_s, waypoints.poses, strict=True)):
-        reason = unreachable_reason(robot, target)
+        reason = unreachable_waypoint(robot, target)
         if reason is not None:
             segment = int(waypoints.segment_index[k])
             raise ConfigError(
@@ -292,6 +295,16 @@ def plan_experiment(
     robot = load_robot(config.robot)
     chosen, skipped = _resolve_methods(config, robot, methods)
     warnings = [f"skipped method {name!r}: {reason}" for name, reason in skipped]
+    if config.mode == "track":
+        assert config.trajectory is not None
+        n_waypoints, size_key = config.trajectory.n_steps + 1, "trajectory.dt_s"
+    else:
+        assert config.poses is not None
+        n_waypoints, size_key = config.poses.count, "poses.count"
+    check_size(n_waypoints, len(chosen), config.where, size_key)
+    large = size_warning(n_waypoints, len(chosen))
+    if large is not None:
+        warnings.append(large)
 
     if config.mode == "track":
         assert config.trajectory is not None

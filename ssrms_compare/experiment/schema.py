@@ -203,8 +203,10 @@ class ExperimentConfig:
         mode: ``track`` (one ``step`` per waypoint) or ``solve`` (one ``solve`` per pose).
         methods: ``"all"`` (every registered method that applies) or the names to run.
         seed: Seed of the random poses and of every method with a ``seed`` option.
-        check_reachability: Check every waypoint with
-            :func:`ssrms_compare.model.analytic.unreachable_reason` (the SSRMS closed form).
+        check_reachability: Check every waypoint before the run (on by default):
+            :func:`ssrms_compare.experiment.reach.unreachable_waypoint` - the SSRMS closed
+            form (:func:`ssrms_compare.model.analytic.unreachable_reason`), the reach bound
+            (sum of the link lengths) on any other robot.
         start: ``[start]`` (track mode).
         trajectory: ``[trajectory]`` (track mode).
         poses: ``[poses]`` (solve mode).
@@ -220,7 +222,7 @@ class ExperimentConfig:
     mode: Literal["track", "solve"] = "track"
     methods: Literal["all"] | tuple[str, ...] = "all"
     seed: int = 0
-    check_reachability: bool = False
+    check_reachability: bool = True
     start: StartConfig | None = None
     trajectory: TrajectoryConfig | None = None
     poses: PosesConfig | None = None

@@ -35,8 +35,8 @@ from ssrms_compare.errors import (
     UnknownOptionError,
 )
 from ssrms_compare.experiment import values
+from ssrms_compare.methods import _guard
 from ssrms_compare.model.collision import SphereObstacle
-from ssrms_compare.model.poses import check_pose
 from ssrms_compare.model.robot import Robot
 
 __all__ = [
@@ -201,16 +201,22 @@ class IKMethod(ABC):
         """One tracking step toward waypoint ``target`` [SE3], ``dt`` [s] after the last.
 
         Returns:
-            The result; the method's configuration becomes ``result.q``.
+            The result; the method's configuration becomes ``result.q``. The result is held
+            to the contract of :mod:`ssrms_compare.methods._guard` (finite joints; found only
+            within the limits and near the target).
+
+        Raises:
+            InvalidInputError: a non-finite or absurdly far target, a bad ``dt``.
+            SolverError: a third-party solver failed (its message is kept).
         """
-        check_pose(target)
+        _guard.check_target(self.name, self.robot, target)
         if not (np.isfinite(dt) and dt > 0.0):
             raise InvalidInputError(f"{self.name}: dt must be finite and > 0 [s], got {dt!r}")
         q_prev = self.q
         start = time.perf_counter()
-        result = self._step(target, float(dt), q_prev)
+        result = _guard.run_solver(self.name, lambda: self._step(target, float(dt), q_prev))
         elapsed = time.perf_counter() - start
-        result = self._timed(result, elapsed)
+        result = _guard.checked_result(self.robot, target, self._timed(result, elapsed), q_prev)
         self._q = np.array(result.q, dtype=float)
         return result
 
@@ -219,12 +225,12 @@ class IKMethod(ABC):
 
         Does not change the tracking state.
         """
-        check_pose(target)
+        _guard.check_target(self.name, self.robot, target)
         seed = self.robot.check_q(q_seed, "q_seed")
         start = time.perf_counter()
-        result = self._solve(target, seed.copy())
+        result = _guard.run_solver(self.name, lambda: self._solve(target, seed.copy()))
         elapsed = time.perf_counter() - start
-        return self._timed(result, elapsed)
+        return _guard.checked_result(self.robot, target, self._timed(result, elapsed), seed)
 
     @staticmethod
     def _timed(result: StepResult, elapsed_s: float) -> StepResult:

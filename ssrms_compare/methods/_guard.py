@@ -1,0 +1,136 @@
+"""The contract every method's result is held to, enforced by :class:`~.base.IKMethod`.
+
+Whatever a method's own code says, :func:`guarded` makes sure that
+
+* a target absurdly far away (:func:`ssrms_compare.experiment.reach.far_pose_reason`) is an
+  :class:`~ssrms_compare.errors.InvalidInputError` before the method runs;
+* an exception of a third-party solver (``osqp.OSQPException``, ``numpy.linalg.LinAlgError``,
+  an overflow...) becomes a :class:`~ssrms_compare.errors.SolverError` with its message;
+* non-finite joints are never returned: the previous configuration (the seed for ``solve``)
+  is returned instead, not found;
+* ``found`` means the configuration is within the joint limits (to :data:`LIMIT_TOLERANCE_RAD`)
+  and its tool pose within :data:`FOUND_POSITION_TOLERANCE_M` and
+  :data:`FOUND_ROTATION_TOLERANCE_RAD` of the target. These are gross-miss bounds, not
+  precision criteria (a differential method tracking a moving target lags by millimetres, an
+  avoiding one by centimetres); a step that misses by more is not found, with a ``reason``;
+* a result that is not found has a ``reason`` in its extras (the method's own, else how far
+  it ended from the target).
+
+The checks run outside the method's clock.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import TypeVar
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.errors import InvalidInputError, SolverError, SsrmsCompareError
+from ssrms_compare.model.poses import check_pose, orientation_error
+from ssrms_compare.model.robot import Robot
+
+__all__ = [
+    "FOUND_POSITION_TOLERANCE_M",
+    "FOUND_ROTATION_TOLERANCE_RAD",
+    "LIMIT_TOLERANCE_RAD",
+    "check_target",
+    "checked_result",
+    "run_solver",
+]
+
+#: A result farther than this from the target is not found [m].
+FOUND_POSITION_TOLERANCE_M = 0.1
+#: A result whose orientation is farther than this from the target's is not found [rad].
+FOUND_ROTATION_TOLERANCE_RAD = 0.1
+#: Joints farther than this outside their limits make a result not found [rad].
+LIMIT_TOLERANCE_RAD = 1e-9
+
+T = TypeVar("T")
+
+#: Exceptions of programming errors: never wrapped, so a bug keeps its traceback.
+_BUGS = (TypeError, AttributeError, NameError, KeyError, IndexError, AssertionError)
+
+
+def check_target(method: str, robot: Robot, target: pin.SE3) -> None:
+    """Refuse a target that is not a finite pose or lies absurdly far away.
+
+    Raises:
+        InvalidInputError: naming the method and the target.
+    """
+    from ssrms_compare.experiment.reach import far_pose_reason
+
+    if isinstance(target, pin.SE3):
+        entries = np.abs(target.rotation)
+        if np.all(np.isfinite(entries)) and float(entries.max()) > 1.0 + 1e-6:
+            raise InvalidInputError(
+                f"{method}: target rotation is not orthonormal (entry {float(entries.max()):.3g})"
+            )
+        reason = far_pose_reason(robot, target)
+        if reason is not None:
+            raise InvalidInputError(f"{method}: {reason}")
+    check_pose(target)
+
+
+def run_solver(method: str, call: Callable[[], T]) -> T:
+    """Call the method's own code; third-party failures become :class:`SolverError`."""
+    try:
+        return call()
+    except SsrmsCompareError:
+        raise
+    except _BUGS:
+        raise
+    except Exception as exc:  # osqp.OSQPException, LinAlgError, OverflowError, RuntimeError...
+        kind = type(exc)
+        name = (
+            kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__name__}"
+        )
+        message = str(exc).strip().splitlines()[0] if str(exc).strip() else "(no message)"
+        raise SolverError(f"{method}: the solver failed ({name}: {message})") from exc
+
+
+def _not_found(result, q: np.ndarray, reason: str):
+    extras = dict(result.extras)
+    extras["reason"] = reason
+    return dataclasses.replace(result, q=q, found=False, extras=extras)
+
+
+def _miss(robot: Robot, target: pin.SE3, q: np.ndarray) -> tuple[float, float]:
+    reached = robot.fk(q)
+    return (
+        float(np.linalg.norm(target.translation - reached.translation)),
+        orientation_error(target, reached),
+    )
+
+
+def checked_result(robot: Robot, target: pin.SE3, result, q_before: np.ndarray):
+    """``result`` held to the contract (see the module docstring)."""
+    q = np.asarray(result.q, dtype=float).reshape(-1)
+    if q.shape[0] != robot.nq or not np.all(np.isfinite(q)):
+        return _not_found(result, q_before.copy(), "the method returned non-finite joints")
+    if q is not result.q:
+        result = dataclasses.replace(result, q=q)
+    if not result.found:
+        if result.extras.get("reason"):
+            return result
+        miss_m, miss_rad = _miss(robot, target, q)
+        return _not_found(
+            result,
+            q,
+            f"not converged in {result.iterations} iterations: {miss_m:.3g} m and "
+            f"{miss_rad:.3g} rad from the target",
+        )
+    if not robot.within_limits(q, LIMIT_TOLERANCE_RAD):
+        worst = float(-robot.limit_margin_rad(q))
+        return _not_found(result, q, f"joints outside their limits by {worst:.3g} rad")
+    miss_m, miss_rad = _miss(robot, target, q)
+    if miss_m > FOUND_POSITION_TOLERANCE_M or miss_rad > FOUND_ROTATION_TOLERANCE_RAD:
+        return _not_found(
+            result,
+            q,
+            f"misses the target by {miss_m:.3g} m and {miss_rad:.3g} rad (found means within "
+            f"{FOUND_POSITION_TOLERANCE_M:g} m and {FOUND_ROTATION_TOLERANCE_RAD:g} rad)",
+        )
+    return result
