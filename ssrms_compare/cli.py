@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 import tomllib
 from collections.abc import Callable, Sequence
@@ -122,6 +123,11 @@ def _cmd_fk(args: argparse.Namespace) -> int:
     from ssrms_compare.model.poses import pose_to_paper
 
     robot = _robot(args.robot)
+    if len(args.q) != robot.nq:
+        raise InvalidInputError(
+            f"fk: robot {robot.name!r} has {robot.nq} joints: give {robot.nq} angles "
+            f"q1..q{robot.nq} [rad], got {len(args.q)}"
+        )
     q = robot.check_q(np.array(args.q, dtype=float), "q")
     pose = pose_to_paper(robot.fk(q))
     if args.json:
@@ -144,6 +150,11 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     default_seed = THETA_INI if robot.is_ssrms else PANDA_Q0
     seed = robot.check_q(np.array(args.seed_q or default_seed, dtype=float), "--seed-q")
     method = make_method(method_name, robot)
+    if type(method).NEEDS_PREPARE:
+        raise InvalidInputError(
+            f"ik: method {method_name!r} learns from the waypoints of an experiment and cannot "
+            f"solve a lone pose; run it in one: ssrms-compare run smoke --methods {method_name}"
+        )
     result = method.solve(target, seed)
     reached = robot.fk(result.q)
     pos_err = position_error(target, reached)
@@ -196,7 +207,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"{PROG}: warning: {warning}", file=sys.stderr)
     out = Path(args.out) if args.out is not None else default_run_dir(path, plan.config.name)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
-    run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress)
+    run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress, overwrite=args.overwrite)
     print(run_table(load_run(run_dir, steps=False)).to_markdown(), end="")
     print(f"run directory: {run_dir}")
     return 0
@@ -230,6 +241,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------- the parser
+def _version() -> str:
+    from ssrms_compare import __version__
+
+    return __version__
+
+
 def _argument(
     parse: Callable[[str], Any], check: Callable[[Any], Any], what: str
 ) -> Callable[[str], Any]:
@@ -280,6 +297,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="IK-HAN and baseline IK methods for SSRMS-type 7-DOF arms, compared.",
     )
+    parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
     sub = parser.add_subparsers(
         dest="command", required=True, metavar="COMMAND", parser_class=_Parser
     )
@@ -293,7 +311,12 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument(
         "config", help="a TOML config, or the name of one in experiments/ (quick/NAME too)"
     )
-    p_run.add_argument("--methods", metavar="A,B", help="run these methods (comma separated)")
+    p_run.add_argument(
+        "--methods",
+        metavar="A,B",
+        help="run these methods instead of the config's experiment.methods: names from "
+        "'ssrms-compare list', comma separated (e.g. ik-han,qp)",
+    )
     p_run.add_argument(
         "--out",
         metavar="DIR",
@@ -308,6 +331,12 @@ def build_parser() -> argparse.ArgumentParser:
         "which keeps the timings clean)",
     )
     p_run.add_argument("--seed", type=_non_negative_int, metavar="S", help="override the seed")
+    p_run.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace a previous run in the run directory (files a run did not write are "
+        "never deleted: a directory holding any is refused)",
+    )
     _add_progress_options(p_run)
     p_run.set_defaults(func=_cmd_run)
 
@@ -336,7 +365,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="forward kinematics of the tool",
         description="Tool pose [x y z | qw qx qy qz] of a configuration.",
     )
-    p_fk.add_argument("q", nargs=7, type=_finite, metavar="q", help="joint angles q1..q7 [rad]")
+    p_fk.add_argument(
+        "q", nargs="+", type=_finite, metavar="q", help="joint angles q1..q7 [rad] (7 numbers)"
+    )
     p_fk.add_argument("--robot", choices=robots, default="ssrms")
     p_fk.add_argument("--json", action="store_true", help="print JSON")
     p_fk.set_defaults(func=_cmd_fk)
@@ -358,7 +389,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_ik.add_argument(
         "--method",
         metavar="NAME",
-        help="method (default: ik-han on the SSRMS arm, dls on the Panda)",
+        help="the IK method: a name from 'ssrms-compare list' (e.g. ik-han, dls, qp); default: "
+        "ik-han on the SSRMS arm, dls on the Panda",
     )
     p_ik.add_argument(
         "--seed-q",
@@ -399,12 +431,37 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that every cleanup of an interrupt runs."""
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    del frame  # Unused.
+    raise _Terminated(signum)
+
+
+def _catch_sigterm() -> Any:
+    """Handle SIGTERM as SIGINT (main thread only); the previous handler, to restore."""
+    try:
+        return signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread: leave SIGTERM alone
+        return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``ssrms-compare``; returns the exit code."""
+    """Entry point of ``ssrms-compare``; returns the exit code.
+
+    SIGINT (Ctrl-C) and SIGTERM stop a command the same way: every staging directory is
+    removed, one line is printed and the exit code is 128 + the signal (130, 143).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = _catch_sigterm()
     try:
         return int(args.func(args))
+    except _Terminated:
+        print(f"\n{PROG}: terminated (SIGTERM)", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except SsrmsCompareError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
@@ -414,6 +471,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"\n{PROG}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -273,6 +273,7 @@ def execute_plan(
     progress: bool = False,
     executor: Executor | None = None,
     progress_stream: TextIO | None = None,
+    overwrite: bool = True,
 ) -> Path:
     """Run a plan and write its run directory.
 
@@ -283,11 +284,15 @@ def execute_plan(
 
     Args:
         plan: From :func:`~ssrms_compare.experiment.plan.plan_experiment`.
-        out_dir: The run directory to write (replaced if it holds a previous run).
+        out_dir: The run directory to write (replaced if it holds a previous run and
+            ``overwrite``).
         jobs: Methods run at once in a process pool (1: one after the other, here).
         progress: Draw a progress bar on stderr.
         executor: Run the tasks on this executor instead (``jobs`` is then ignored).
         progress_stream: Where the progress bar goes (stderr by default).
+        overwrite: Whether a previous run in ``out_dir`` may be replaced (the ``run``
+            command's ``--overwrite``; files no run writes are never deleted:
+            :mod:`ssrms_compare.rundir.staging`).
 
     Returns:
         ``out_dir`` as a path.
@@ -295,7 +300,7 @@ def execute_plan(
     out_dir = Path(out_dir)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidInputError(f"--jobs must be an integer >= 1, got {jobs!r}")
-    write.check_out_dir(out_dir)
+    write.check_out_dir(out_dir, overwrite)
     config = plan.config
     solve_tol = plan.tasks[0].solve_tolerances
     started_utc = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
@@ -363,18 +368,21 @@ def run_experiment(
     jobs: int = 1,
     progress: bool = False,
     executor: Executor | None = None,
+    overwrite: bool = True,
 ) -> Path:
     """Run an experiment and write its run directory (``docs/results_format.md``).
 
     Args:
         config: An :class:`ExperimentConfig` or the path of a TOML config.
-        out_dir: The run directory (replaced if it holds a previous run; an error if it holds
-            anything else).
+        out_dir: The run directory (replaced if it holds a previous run and ``overwrite``; an
+            error if it holds anything else).
         methods: Run these methods instead of the config's; each must be able to run.
         seed: Use this seed instead of the config's.
         jobs: Methods run at once in a process pool (1: one after the other).
         progress: Draw a progress bar on stderr.
         executor: Run on this :class:`concurrent.futures.Executor` (``jobs`` is then ignored).
+        overwrite: Whether a previous run in ``out_dir`` may be replaced (files no run
+            writes are never deleted).
 
     Returns:
         The run directory.
@@ -383,4 +391,6 @@ def run_experiment(
         SsrmsCompareError: a config, method or start problem (nothing is written).
     """
     plan = plan_experiment(config, methods=methods, seed=seed)
-    return execute_plan(plan, out_dir, jobs=jobs, progress=progress, executor=executor)
+    return execute_plan(
+        plan, out_dir, jobs=jobs, progress=progress, executor=executor, overwrite=overwrite
+    )

@@ -146,6 +146,9 @@ class IKMethod(ABC):
     #: the runner writes them to ``traces/<method>.csv`` in long format, one row per element.
     #: Undeclared non-scalar extras are not written.
     TRACE_EXTRAS: ClassVar[tuple[str, ...]] = ()
+    #: Whether :meth:`solve` needs :meth:`prepare` on an experiment's waypoints first (a
+    #: learned method): the ``ik`` command then says it cannot solve a lone pose.
+    NEEDS_PREPARE: ClassVar[bool] = False
 
     def __init__(
         self, robot: Robot, obstacles: Iterable[SphereObstacle] = (), **options: Any

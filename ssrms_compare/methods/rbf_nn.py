@@ -161,6 +161,7 @@ class RbfNeuralNetworkIK(IKMethod):
         "samples along the trajectory (no polishing)"
     )
     Options = RbfNnOptions
+    NEEDS_PREPARE = True
 
     def __init__(self, robot, obstacles=(), **options) -> None:
         super().__init__(robot, obstacles, **options)

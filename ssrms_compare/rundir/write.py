@@ -1,28 +1,25 @@
 """Writing a run directory: staged, every file atomic, published only when complete.
 
-The layout and the columns are those of ``docs/results_format.md``. :func:`staged` builds the
-directory in a hidden staging directory beside ``out_dir`` (``summary.csv`` and
-``manifest.json`` are written last) and renames it to ``out_dir`` at the end: an interrupted
-or failed run leaves nothing half-written, and a previous run in ``out_dir`` is replaced only
-by a complete one. The files themselves are written by
+The layout and the columns are those of ``docs/results_format.md``. :func:`staged` (from
+:mod:`ssrms_compare.rundir.staging`, which has the rules) builds the directory in a hidden
+staging directory beside ``out_dir`` (``summary.csv`` and ``manifest.json`` are written last)
+and renames it to ``out_dir`` at the end: an interrupted or failed run leaves nothing
+half-written, and a previous run in ``out_dir`` is replaced only by a complete one. The files
+themselves are written by
 :func:`ssrms_compare.rundir.atomic.write_csv` and ``write_json`` (temporary file, then
 ``os.replace``).
 """
 
 from __future__ import annotations
 
-import os
-import shutil
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor
-from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.rundir.atomic import write_csv, write_json
 from ssrms_compare.rundir.format import (
     FORMAT_VERSION,
@@ -32,7 +29,7 @@ from ssrms_compare.rundir.format import (
     WAYPOINT_COLUMNS,
     steps_columns,
 )
-from ssrms_compare.rundir.read import is_run_directory
+from ssrms_compare.rundir.staging import check_out_dir, staged
 
 if TYPE_CHECKING:
     from ssrms_compare.experiment.execute import MethodOutcome
@@ -48,58 +45,6 @@ __all__ = [
     "write_traces",
     "write_waypoints",
 ]
-
-
-# ---------------------------------------------------------------------- the directory
-def check_out_dir(out_dir: Path) -> None:
-    """Raise unless ``out_dir`` is absent, empty or a previous run directory.
-
-    Raises:
-        InvalidInputError: ``out_dir`` is a file, or a directory holding something else.
-    """
-    if out_dir.exists():
-        if not out_dir.is_dir():
-            raise InvalidInputError(f"output {str(out_dir)!r} exists and is not a directory")
-        if any(out_dir.iterdir()) and not is_run_directory(out_dir):
-            raise InvalidInputError(
-                f"output directory {str(out_dir)!r} exists and is not a run directory "
-                f"(no manifest.json or summary.csv); choose another --out"
-            )
-
-
-def _staging_dir(out_dir: Path) -> Path:
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    stamp = f"{os.getpid()}-{time.monotonic_ns()}"
-    staging = out_dir.parent / f".{out_dir.name}.partial-{stamp}"
-    staging.mkdir()
-    return staging
-
-
-def _publish(staging: Path, out_dir: Path) -> None:
-    """Rename the finished staging directory to ``out_dir`` (replacing a previous run)."""
-    if out_dir.exists():
-        old = out_dir.parent / f".{out_dir.name}.old-{os.getpid()}-{time.monotonic_ns()}"
-        os.replace(out_dir, old)
-        os.replace(staging, out_dir)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(staging, out_dir)
-
-
-@contextmanager
-def staged(out_dir: Path) -> Iterator[Path]:
-    """A staging directory to write a run into; renamed to ``out_dir`` on a clean exit.
-
-    On any exception (``KeyboardInterrupt`` included) the staging directory is removed and
-    ``out_dir`` is left as it was.
-    """
-    staging = _staging_dir(out_dir)
-    try:
-        yield staging
-        _publish(staging, out_dir)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
 
 
 # ---------------------------------------------------------------------- the files
