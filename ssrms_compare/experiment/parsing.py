@@ -41,8 +41,15 @@ from ssrms_compare.experiment.schema import (
     StartConfig,
     TrajectoryConfig,
 )
-from ssrms_compare.experiment.sizes import check_count
+from ssrms_compare.experiment.sizes import (
+    MAX_ANGLE_RAD,
+    MAX_LENGTH_M,
+    MAX_RATE_RAD_S,
+    MAX_TIME_S,
+    check_count,
+)
 from ssrms_compare.experiment.values import (
+    at_most,
     boolean,
     choice,
     integer,
@@ -127,6 +134,8 @@ class _Table:
 
 def _pose(value: Any) -> tuple[float, ...]:
     numbers = vector(7)(value)
+    if any(abs(v) > MAX_LENGTH_M for v in numbers[:3]):
+        raise ValueError(f"position magnitude above {MAX_LENGTH_M:g} m")
     return tuple(float(v) for v in pose_to_paper_normalised(numbers))
 
 
@@ -153,14 +162,20 @@ def _quaternion(value: Any) -> tuple[float, ...]:
 
 
 _POSE = "a pose [x, y, z, eta0, etax, etay, etaz] with a quaternion of norm 1 (to 1e-3)"
+_LENGTHS3 = at_most(vector(3), MAX_LENGTH_M)
+_LENGTH = at_most(non_negative, MAX_LENGTH_M)
+
+
+def _angles(n_joints: int):
+    return at_most(vector(n_joints), MAX_ANGLE_RAD)
 
 
 def _read_start(table: _Table, n_joints: int) -> StartConfig:
     joints = f"a list of {n_joints} numbers [rad]"
     start = StartConfig(
         pose=table.get("pose", _pose, _POSE, None),
-        q_ref=table.get("q_ref", vector(n_joints), joints, None),
-        q0=table.get("q0", vector(n_joints), joints, None),
+        q_ref=table.get("q_ref", _angles(n_joints), joints, None),
+        q0=table.get("q0", _angles(n_joints), joints, None),
         wrap_to_pi=table.get("wrap_to_pi", boolean, "true or false", True),
     )
     table.finish()
@@ -177,20 +192,26 @@ def _read_start(table: _Table, n_joints: int) -> StartConfig:
 
 def _read_segment(table: _Table) -> SegmentConfig:
     kind = table.get("kind", choice("line", "hold", "circle"), "one of line, hold, circle")
-    end_s = table.get("end_s", positive, "a number > 0 [s]")
+    end_s = table.get(
+        "end_s", at_most(positive, MAX_TIME_S), f"a number in (0, {MAX_TIME_S:g}] [s]"
+    )
     segment: SegmentConfig
     if kind == "line":
         segment = LineConfig(end_s=end_s, to=table.get("to", _pose, _POSE, None))
     elif kind == "hold":
         segment = HoldConfig(end_s=end_s)
     else:
-        xyz = "a list of 3 numbers [m]"
+        xyz = f"a list of 3 numbers [m] within +-{MAX_LENGTH_M:g}"
         segment = CircleConfig(
             end_s=end_s,
-            center_m=table.get("center_m", vector(3), xyz),
-            cos_axis_m=table.get("cos_axis_m", vector(3), xyz),
-            sin_axis_m=table.get("sin_axis_m", vector(3), xyz),
-            angular_rate_rad_s=table.get("angular_rate_rad_s", number, "a number [rad/s]"),
+            center_m=table.get("center_m", _LENGTHS3, xyz),
+            cos_axis_m=table.get("cos_axis_m", _LENGTHS3, xyz),
+            sin_axis_m=table.get("sin_axis_m", _LENGTHS3, xyz),
+            angular_rate_rad_s=table.get(
+                "angular_rate_rad_s",
+                at_most(number, MAX_RATE_RAD_S),
+                f"a number within +-{MAX_RATE_RAD_S:g} [rad/s]",
+            ),
             normal=table.get("normal", _unit_vector, "a unit vector (to 1e-3)", None),
             orientation=table.get(
                 "orientation", _quaternion, "a quaternion [w, x, y, z] of norm 1 (to 1e-3)", None
@@ -250,7 +271,7 @@ def _read_poses(table: _Table, n_joints: int) -> PosesConfig:
             table.path("count"),
             "poses",
         ),
-        q_seed=table.get("q_seed", vector(n_joints), f"a list of {n_joints} numbers [rad]"),
+        q_seed=table.get("q_seed", _angles(n_joints), f"a list of {n_joints} numbers [rad]"),
         position_tolerance_m=table.get("position_tolerance_m", positive, "a number > 0 [m]", 1e-6),
         rotation_tolerance_rad=table.get(
             "rotation_tolerance_rad", positive, "a number > 0 [rad]", 1e-6
@@ -271,8 +292,10 @@ def _read_obstacles(root: _Table) -> tuple[SphereObstacle, ...]:
     for index, item in enumerate(raw):
         table = _Table(root.where, item, f"obstacles[{index}]")
         name = table.get("name", string, "a string", f"obstacle{index + 1}")
-        center = table.get("center_m", vector(3), "a list of 3 numbers [m]")
-        radius = table.get("radius_m", non_negative, "a number >= 0 [m]")
+        center = table.get(
+            "center_m", _LENGTHS3, f"a list of 3 numbers [m] within +-{MAX_LENGTH_M:g}"
+        )
+        radius = table.get("radius_m", _LENGTH, f"a number in [0, {MAX_LENGTH_M:g}] [m]")
         table.finish()
         obstacles.append(SphereObstacle(center, radius, name))
     names = [ob.name for ob in obstacles]
@@ -373,9 +396,11 @@ def parse_config(data: dict[str, Any], where: str, stem: str = "experiment") -> 
     safety = root.table("safety", {})
     config_fields["safety"] = SafetyConfig(
         collision_distance_m=safety.get(
-            "collision_distance_m", non_negative, "a number >= 0 [m]", BOOM_RADIUS_M
+            "collision_distance_m", _LENGTH, f"a number in [0, {MAX_LENGTH_M:g}] [m]", BOOM_RADIUS_M
         ),
-        safety_margin_m=safety.get("safety_margin_m", non_negative, "a number >= 0 [m]", 0.05),
+        safety_margin_m=safety.get(
+            "safety_margin_m", _LENGTH, f"a number in [0, {MAX_LENGTH_M:g}] [m]", 0.05
+        ),
     )
     safety.finish()
     config_fields["method_options"] = _read_method_options(root)

@@ -314,7 +314,7 @@ def plan_experiment(
         segments = [segment.build(axis) for segment in config.trajectory.segments]
         try:
             waypoints = sample_trajectory(segments, start_pose, config.trajectory.dt_s)
-        except InvalidInputError as exc:
+        except (InvalidInputError, ArithmeticError, ValueError) as exc:
             raise ConfigError(f"{config.where}: key 'trajectory': {exc}") from None
         if config.check_reachability:
             _check_reachability(config, robot, waypoints)

@@ -5,6 +5,8 @@ measurements and CSV rows per waypoint. :func:`check_size` refuses - one
 :class:`~ssrms_compare.errors.ConfigError` line naming the key and the size, before anything
 is allocated - a run of more than :data:`MAX_WAYPOINTS` waypoints (or poses), or one whose
 estimated memory (:func:`estimated_bytes`) exceeds the memory available on the machine.
+Single values are bounded too (:data:`MAX_LENGTH_M`, :data:`MAX_TIME_S`...), so that no
+product of them (a phase ``w t``, a distance) overflows.
 :func:`size_warning` is the one-line warning for a run of more than :data:`LARGE_WAYPOINTS`.
 """
 
@@ -19,6 +21,10 @@ __all__ = [
     "BYTES_PER_WAYPOINT",
     "BYTES_PER_WAYPOINT_AND_METHOD",
     "LARGE_WAYPOINTS",
+    "MAX_ANGLE_RAD",
+    "MAX_LENGTH_M",
+    "MAX_RATE_RAD_S",
+    "MAX_TIME_S",
     "MAX_WAYPOINTS",
     "available_bytes",
     "check_count",
@@ -31,6 +37,12 @@ __all__ = [
 MAX_WAYPOINTS = 1_000_000
 #: A run with more waypoints than this gets a warning (it takes minutes per method).
 LARGE_WAYPOINTS = 100_000
+#: Bounds of single config values (far beyond any arm; they keep every product finite):
+#: lengths and coordinates [m], times [s], angular rates [rad/s], joint angles [rad].
+MAX_LENGTH_M = 1e6
+MAX_TIME_S = 1e9
+MAX_RATE_RAD_S = 1e6
+MAX_ANGLE_RAD = 1e3
 #: Memory of the plan per waypoint [bytes]: 4x4 matrix, pose row, time, sample (measured
 #: upper bound, rounded up).
 BYTES_PER_WAYPOINT = 1_000

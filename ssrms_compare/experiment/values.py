@@ -29,6 +29,7 @@ from ssrms_compare.errors import InvalidInputError
 
 __all__ = [
     "ValueCheckError",
+    "at_most",
     "boolean",
     "by_annotation",
     "choice",
@@ -143,6 +144,19 @@ def vector(length: int) -> Check:
         return tuple(number(v) for v in value)
 
     return check
+
+
+def at_most(check: Check, limit: float) -> Check:
+    """``check``, then every number of the value (a number or a tuple) within +-``limit``."""
+
+    def bounded(value: Any) -> Any:
+        result = check(value)
+        numbers = result if isinstance(result, tuple) else (result,)
+        if any(isinstance(v, float) and abs(v) > limit for v in numbers):
+            raise ValueCheckError(f"magnitude above {limit:g}")
+        return result
+
+    return bounded
 
 
 def by_annotation(value: Any, expected: Any) -> Any:

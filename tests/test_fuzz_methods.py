@@ -1,0 +1,154 @@
+"""Fuzzing of every method's ``solve`` and ``step`` with extreme targets and seeds (issue 12).
+
+Whatever the target (near, far, absurdly far, any orientation) and the seed (inside or
+outside the limits, huge), a method either raises one :class:`SsrmsCompareError` line or
+returns finite joints; and ``found`` is never claimed outside the joint limits or far from the
+target (checked here with FK, independently of the method's own bookkeeping).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from ssrms_compare.errors import SsrmsCompareError
+from ssrms_compare.methods import make_method, method_names
+from ssrms_compare.methods._guard import (
+    FOUND_POSITION_TOLERANCE_M,
+    FOUND_ROTATION_TOLERANCE_RAD,
+    LIMIT_TOLERANCE_RAD,
+)
+from ssrms_compare.model.poses import orientation_error
+
+EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "8"))
+FUZZ = settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+    derandomize=not os.environ.get("FUZZ_RANDOM"),
+)
+SEED = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
+
+NEAR = st.floats(-5.0, 5.0)  # the SSRMS reaches 4.4 m from its first joint
+COORDINATE = st.one_of(
+    NEAR,
+    NEAR,
+    NEAR,
+    st.sampled_from([0.0, 40.7, -50.0, 1e3, -4e3, 1e6, 1e50, -1e200, 1e308]),
+)
+JOINT = st.one_of(
+    st.floats(-5.0, 5.0), st.sampled_from([0.0, math.pi, -4.7123889, 7.0, -100.0, 1e6, 1e300])
+)
+
+
+@st.composite
+def targets(draw) -> pin.SE3:
+    xyz = np.array([draw(COORDINATE) for _ in range(3)])
+    quat = np.array([draw(st.floats(-1.0, 1.0)) for _ in range(4)])
+    if np.linalg.norm(quat) < 1e-3:
+        quat = np.array([1.0, 0.0, 0.0, 0.0])
+    quat /= np.linalg.norm(quat)
+    rotation = pin.Quaternion(quat[0], quat[1], quat[2], quat[3]).normalized().matrix()
+    return pin.SE3(rotation, xyz)
+
+
+def _check(robot, target, result) -> None:
+    q = np.asarray(result.q, dtype=float)
+    assert q.shape == (robot.nq,) and np.all(np.isfinite(q)), q
+    if result.found:
+        assert robot.within_limits(q, LIMIT_TOLERANCE_RAD)
+        reached = robot.fk(q)
+        assert np.linalg.norm(reached.translation - target.translation) <= (
+            FOUND_POSITION_TOLERANCE_M
+        )
+        assert orientation_error(target, reached) <= FOUND_ROTATION_TOLERANCE_RAD
+    else:
+        assert result.extras.get("reason")
+
+
+def _one_line(exc: SsrmsCompareError) -> None:
+    assert str(exc) and "\n" not in str(exc)
+
+
+def _methods(robot_name: str) -> list[str]:
+    from ssrms_compare.methods import get_method_class
+
+    robots = {"ssrms": "ssrms", "panda": "panda"}
+    from ssrms_compare.experiment import load_robot
+
+    robot = load_robot(robots[robot_name])
+    return [n for n in method_names() if get_method_class(n).not_applicable_reason(robot) is None]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", _methods("ssrms"))
+@FUZZ
+@given(target=targets(), seed=st.lists(JOINT, min_size=7, max_size=7))
+def test_solve_and_step_with_extreme_targets_and_seeds(ssrms, name, target, seed):
+    method = make_method(name, ssrms)
+    seed = np.array(seed)
+    if method.NEEDS_PREPARE:
+        try:
+            method.prepare([ssrms.fk(SEED)], SEED)
+        except SsrmsCompareError as exc:
+            _one_line(exc)
+    try:
+        _check(ssrms, target, method.solve(target, seed))
+    except SsrmsCompareError as exc:
+        _one_line(exc)
+    try:
+        method.reset(seed)
+        _check(ssrms, target, method.step(target, 0.1))
+    except SsrmsCompareError as exc:
+        _one_line(exc)
+
+
+@pytest.mark.parametrize("name", _methods("panda"))
+@settings(FUZZ, max_examples=max(EXAMPLES // 2, 3))
+@given(target=targets())
+def test_panda_methods_with_extreme_targets(panda, name, target):
+    method = make_method(name, panda)
+    try:
+        _check(panda, target, method.solve(target, np.zeros(7)))
+    except SsrmsCompareError as exc:
+        _one_line(exc)
+
+
+def test_far_targets_are_invalid_for_every_method(ssrms):
+    """> 1000 x the reach bound: InvalidInputError, before the method runs."""
+    from ssrms_compare.errors import InvalidInputError
+    from ssrms_compare.experiment.reach import reach_bound_m
+
+    limit = 1e3 * reach_bound_m(ssrms)
+    base = ssrms.fk(np.zeros(7))  # any rotation
+    for name in _methods("ssrms"):
+        method = make_method(name, ssrms)
+        with pytest.raises(InvalidInputError, match="times its reach"):
+            method.solve(pin.SE3(base.rotation, np.array([1e308, 1e308, 1e308])), SEED)
+        with pytest.raises(InvalidInputError, match="times its reach"):
+            method.solve(pin.SE3(base.rotation, np.array([0.0, 0.0, 1.01 * limit])), SEED)
+
+
+def test_the_reach_bound_holds(ssrms, panda, rng):
+    """No configuration puts the tool farther from the first joint than the reach bound."""
+    from ssrms_compare.experiment.reach import reach_bound_m
+
+    for robot in (ssrms, panda):
+        data = robot.new_data()
+        pin.forwardKinematics(robot.model, data, pin.neutral(robot.model))
+        base = data.oMi[1].translation.copy()
+        bound = reach_bound_m(robot)
+        far = max(
+            np.linalg.norm(
+                robot.fk(rng.uniform(robot.lower_rad, robot.upper_rad)).translation - base
+            )
+            for _ in range(2000)
+        )
+        assert far <= bound
+        assert far > 0.5 * bound  # and it is not a loose bound
