@@ -200,3 +200,188 @@ def test_the_installed_entry_point_prints_no_traceback(tmp_path):
     )
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "malformed TOML" in proc.stderr
+
+
+# ---------------------------------------------------------------------- issue 12
+def _dead_pid() -> int:
+    """The pid of a process that has exited."""
+    done = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return int(done.stdout)
+
+
+def _debris(parent: Path, name: str, pid: int, owner: bool = True, extra: str | None = None):
+    staging = parent / f".{name}.partial-{pid}-123"
+    (staging / "steps").mkdir(parents=True)
+    (staging / "steps" / "dls.csv").write_text("step\n")
+    (staging / "waypoints.csv").write_text("step\n")
+    if owner:
+        record = {"pid": pid, "host": os.uname().nodename, "started_unix_s": 0.0}
+        (staging / ".ssrms-compare-owner.json").write_text(json.dumps(record))
+    if extra:
+        (staging / extra).write_text("mine")
+    return staging
+
+
+def test_the_next_run_removes_debris_of_dead_runs_only(capsys, tmp_path):
+    """SIGKILL debris: dead owner -> removed; live owner, foreign file, other name -> kept."""
+    dead = _dead_pid()
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        removed = [
+            _debris(tmp_path, "x", dead),
+            _debris(tmp_path, "x", _dead_pid(), owner=False),  # an older version's debris
+        ]
+        kept = [
+            _debris(tmp_path, "x", sleeper.pid),  # a run still going
+            _debris(tmp_path, "x", _dead_pid(), extra="notes.txt"),  # not only run files
+            _debris(tmp_path, "y", dead),  # another run's place
+        ]
+        code, _, err = run_cli(
+            capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(tmp_path / "x")
+        )
+        assert code == 0, err
+        assert not any(p.exists() for p in removed)
+        assert all(p.exists() for p in kept)
+        assert not list((tmp_path / "x").glob(".ssrms-compare-owner*"))  # not published
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+
+
+def test_run_refuses_a_previous_run_without_overwrite(capsys, tmp_path):
+    out = tmp_path / "run"
+    assert run_cli(capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(out))[0] == 0
+    before = (out / "manifest.json").read_bytes()
+    code, _, err = run_cli(capsys, "run", str(SMOKE), "--methods", "jpi", "--out", str(out))
+    assert_one_line_error(code, err, "already holds a run", "--overwrite")
+    assert (out / "manifest.json").read_bytes() == before
+    (out / "notes.txt").write_text("mine")
+    code, _, err = run_cli(
+        capsys, "run", str(SMOKE), "--methods", "jpi", "--out", str(out), "--overwrite"
+    )
+    assert_one_line_error(code, err, "files a run did not write (notes.txt)")
+    assert (out / "notes.txt").read_text() == "mine" and (out / "steps" / "dls.csv").is_file()
+    (out / "notes.txt").unlink()
+    code, _, err = run_cli(
+        capsys, "run", str(SMOKE), "--methods", "jpi", "--out", str(out), "--overwrite"
+    )
+    assert code == 0, err
+    assert sorted(p.name for p in (out / "steps").iterdir()) == ["jpi.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no staging left
+
+
+def test_report_out_rules(capsys, tmp_path, monkeypatch):
+    """--out: refused when it holds something else; removed again when the report fails."""
+    run = tmp_path / "run"
+    assert run_cli(capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(run))[0] == 0
+    other = tmp_path / "thesis"
+    other.mkdir()
+    (other / "thesis.tex").write_text("mine")
+    code, _, err = run_cli(capsys, "report", str(run), "--out", str(other))
+    assert_one_line_error(code, err, "holds no previous report (no index.json)")
+    assert sorted(p.name for p in other.iterdir()) == ["thesis.tex"]
+
+    import ssrms_compare.report.write as report_write
+    from ssrms_compare.errors import InvalidInputError
+
+    def broken(*args):
+        raise InvalidInputError("a figure failed")
+
+    monkeypatch.setattr(report_write, "run_section", broken)
+    code, _, err = run_cli(capsys, "report", str(run), "--out", str(tmp_path / "a" / "b"))
+    assert_one_line_error(code, err, "a figure failed")
+    assert not (tmp_path / "a").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["fk", "1", "2", "3", "4", "5", "6"], "has 7 joints: give 7 angles q1..q7 [rad], got 6"),
+        (["ik", "--method", "rbf-nn", "--pose", *X_INI], "cannot solve a lone pose; run it"),
+        (["ik", "--pose", "1e308", "1e308", "1e308", "1", "0", "0", "0"], "times its reach"),
+        (["ik", "--method", "pink", "--pose", "1e50", "0", "0", "1", "0", "0", "0"], "reach"),
+    ],
+)
+def test_issue_12_messages(capsys, argv, fragment):
+    code, _, err = run_cli(capsys, *argv)
+    assert_one_line_error(code, err, fragment)
+
+
+def test_version_and_failure_reasons(capsys):
+    from ssrms_compare import __version__
+
+    code, out, _ = run_cli(capsys, "--version")
+    assert code == 0 and out.strip() == f"ssrms-compare {__version__}"
+    for method in ("dls", "jpi"):
+        code, out, _ = run_cli(
+            capsys, "ik", "--method", method, "--pose", "30", "0", "0", "1", "0", "0", "0"
+        )
+        assert code == 1
+        (reason,) = [line for line in out.splitlines() if line.startswith("reason:")]
+        assert "m and" in reason and "from the target" in reason
+
+
+def _wait_for(
+    base: Path, pattern: str, process: subprocess.Popen, timeout_s: float = 120.0
+) -> None:
+    import time
+
+    start = time.monotonic()
+    while not list(base.glob(pattern)):
+        assert process.poll() is None, "the run ended before it could be signalled"
+        assert time.monotonic() - start < timeout_s
+        time.sleep(0.02)
+
+
+@pytest.mark.slow
+def test_sigterm_is_clean_and_sigkill_debris_is_collected(tmp_path):
+    """Real processes: SIGTERM -> exit 143, one line, nothing left (parents included);
+    SIGKILL -> debris, which the next run into the same place removes."""
+    import signal
+
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    command = [sys.executable, "-m", "ssrms_compare.cli", "run", "free_motion", "--no-progress"]
+    out = tmp_path / "new" / "deep" / "x"
+    process = subprocess.Popen(
+        [*command, "--out", str(out)],
+        env=env,
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    _wait_for(tmp_path, "new/deep/.x.partial-*/steps/*.csv", process)
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 128 + signal.SIGTERM
+    assert err.strip().splitlines() == ["ssrms-compare: terminated (SIGTERM)"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # 'new/deep' removed too
+
+    out = tmp_path / "x"
+    process = subprocess.Popen(
+        [*command, "--out", str(out)],
+        env=env,
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    _wait_for(tmp_path, ".x.partial-*/steps/*.csv", process)
+    process.kill()
+    process.wait(timeout=60)
+    (debris,) = tmp_path.glob(".x.partial-*")
+    done = subprocess.run(
+        [*command[:-2], "smoke", "--methods", "dls", "--no-progress", "--out", str(out)],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert not debris.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x"]

@@ -330,3 +330,76 @@ def test_segment_checks(tmp_path):
     assert "has both 'normal' and 'orientation'" in error_of(tmp_path, circle)
 
 
+# ---------------------------------------------------------------------- issue 12: sizes, reach
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "ssrms_compare" / "experiments"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "fragment"),
+    [
+        ("dt_s = 0.1", "dt_s = 1e-9", "key 'trajectory.dt_s' gives 1e+09 waypoints"),
+        ("dt_s = 0.1", "dt_s = 5e-7", "key 'trajectory.dt_s' gives 2e+06 waypoints"),
+        ("dt_s = 0.1", "dt_s = 5e-324", "key 'trajectory.dt_s' gives infinitely many waypoints"),
+        ("end_s = 1.0", "end_s = 1e300", "key 'trajectory.segments[0].end_s' must be a number"),
+    ],
+)
+def test_sizes_beyond_the_bound_are_one_line(tmp_path, old, new, fragment):
+    message = error_of(tmp_path, MINIMAL.replace(old, new))
+    assert fragment in message
+    if "waypoints" in fragment:
+        assert "more than the 1,000,000 allowed" in message
+
+
+def test_the_bound_itself_passes_and_count_is_bounded_too(tmp_path):
+    """1e6 waypoints exactly load (what the bound says); 1e6 + 1 poses do not."""
+    config = load_config(write(tmp_path, MINIMAL.replace("end_s = 1.0", "end_s = 100000.0")))
+    assert config.trajectory.n_steps == 1_000_000
+    text = (EXPERIMENTS / "quick" / "random_poses.toml").read_text()
+    message = error_of(tmp_path, text.replace("count = 60", "count = 1000000001"))
+    assert "key 'poses.count' gives 1e+09 poses, more than the 1,000,000 allowed" in message
+
+
+def test_large_runs_warn_and_runs_beyond_memory_are_refused(tmp_path, monkeypatch):
+    from ssrms_compare.experiment import plan_experiment, sizes
+
+    path = write(tmp_path, MINIMAL)  # 10 waypoints, one method
+    monkeypatch.setattr(sizes, "LARGE_WAYPOINTS", 9)
+    (warning,) = plan_experiment(path).warnings
+    assert warning.startswith("a large run: 10 waypoints x 1 method(s)")
+    monkeypatch.setattr(sizes, "available_bytes", lambda: 10 * 4_000 - 1)
+    with pytest.raises(ConfigError, match=r"key 'trajectory.dt_s' gives 10 waypoints for 1 "):
+        plan_experiment(path)
+    monkeypatch.setattr(sizes, "available_bytes", lambda: 10 * 4_000)
+    assert plan_experiment(path).n_steps == 10
+
+
+def test_unreachable_waypoints_are_refused_on_every_robot(tmp_path):
+    """On by default: 50 m on the SSRMS (smoke), 40.7 m on the Panda (reach bound)."""
+    from ssrms_compare.experiment import plan_experiment
+
+    smoke = (EXPERIMENTS / "smoke.toml").read_text()
+    far = re.sub(r"^to = .*$", "to = [50, 50, 50, 0.0, 0.5299, -0.848, 0.0]", smoke, flags=re.M)
+    with pytest.raises(ConfigError, match=r"segments\[0\]': waypoint \d+ .* is unreachable"):
+        plan_experiment(write(tmp_path, far))
+    panda = (EXPERIMENTS / "quick" / "panda_generality.toml").read_text()
+    far = panda.replace("center_m = [0.407", "center_m = [40.7")
+    with pytest.raises(ConfigError, match="beyond the reach bound 1.0"):
+        plan_experiment(write(tmp_path, far))
+    off = far.replace("seed = 0", "seed = 0\ncheck_reachability = false")
+    assert plan_experiment(write(tmp_path, off), methods=["dls"]).n_steps == 40
+
+
+def test_values_are_bounded(tmp_path):
+    circle = MINIMAL.replace(
+        'kind = "hold"\nend_s = 1.0',
+        'kind = "circle"\nend_s = 1.0\ncenter_m = [0.5, 0, 1.0]\ncos_axis_m = [0.1, 0, 0]\n'
+        "sin_axis_m = [0, 0.1, 0]\nangular_rate_rad_s = 1e308",
+    )
+    assert (
+        "key 'trajectory.segments[0].angular_rate_rad_s' must be a number [rad/s], got 1e+308"
+        " (magnitude above 1e+06)" in error_of(tmp_path, circle)
+    )
+    huge = circle.replace("angular_rate_rad_s = 1e308", "angular_rate_rad_s = 1.0").replace(
+        "center_m = [0.5, 0, 1.0]", "center_m = [0.5, 0, 1e7]"
+    )
+    assert "center_m' must be a list of 3 numbers [m]" in error_of(tmp_path, huge)

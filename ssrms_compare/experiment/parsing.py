@@ -192,16 +192,14 @@ def _read_start(table: _Table, n_joints: int) -> StartConfig:
 
 def _read_segment(table: _Table) -> SegmentConfig:
     kind = table.get("kind", choice("line", "hold", "circle"), "one of line, hold, circle")
-    end_s = table.get(
-        "end_s", at_most(positive, MAX_TIME_S), f"a number in (0, {MAX_TIME_S:g}] [s]"
-    )
+    end_s = table.get("end_s", at_most(positive, MAX_TIME_S), "a number > 0 [s]")
     segment: SegmentConfig
     if kind == "line":
         segment = LineConfig(end_s=end_s, to=table.get("to", _pose, _POSE, None))
     elif kind == "hold":
         segment = HoldConfig(end_s=end_s)
     else:
-        xyz = f"a list of 3 numbers [m] within +-{MAX_LENGTH_M:g}"
+        xyz = "a list of 3 numbers [m]"
         segment = CircleConfig(
             end_s=end_s,
             center_m=table.get("center_m", _LENGTHS3, xyz),
@@ -210,7 +208,7 @@ def _read_segment(table: _Table) -> SegmentConfig:
             angular_rate_rad_s=table.get(
                 "angular_rate_rad_s",
                 at_most(number, MAX_RATE_RAD_S),
-                f"a number within +-{MAX_RATE_RAD_S:g} [rad/s]",
+                "a number [rad/s]",
             ),
             normal=table.get("normal", _unit_vector, "a unit vector (to 1e-3)", None),
             orientation=table.get(
@@ -292,10 +290,8 @@ def _read_obstacles(root: _Table) -> tuple[SphereObstacle, ...]:
     for index, item in enumerate(raw):
         table = _Table(root.where, item, f"obstacles[{index}]")
         name = table.get("name", string, "a string", f"obstacle{index + 1}")
-        center = table.get(
-            "center_m", _LENGTHS3, f"a list of 3 numbers [m] within +-{MAX_LENGTH_M:g}"
-        )
-        radius = table.get("radius_m", _LENGTH, f"a number in [0, {MAX_LENGTH_M:g}] [m]")
+        center = table.get("center_m", _LENGTHS3, "a list of 3 numbers [m]")
+        radius = table.get("radius_m", _LENGTH, "a number >= 0 [m]")
         table.finish()
         obstacles.append(SphereObstacle(center, radius, name))
     names = [ob.name for ob in obstacles]
@@ -396,11 +392,9 @@ def parse_config(data: dict[str, Any], where: str, stem: str = "experiment") -> 
     safety = root.table("safety", {})
     config_fields["safety"] = SafetyConfig(
         collision_distance_m=safety.get(
-            "collision_distance_m", _LENGTH, f"a number in [0, {MAX_LENGTH_M:g}] [m]", BOOM_RADIUS_M
+            "collision_distance_m", _LENGTH, "a number >= 0 [m]", BOOM_RADIUS_M
         ),
-        safety_margin_m=safety.get(
-            "safety_margin_m", _LENGTH, f"a number in [0, {MAX_LENGTH_M:g}] [m]", 0.05
-        ),
+        safety_margin_m=safety.get("safety_margin_m", _LENGTH, "a number >= 0 [m]", 0.05),
     )
     safety.finish()
     config_fields["method_options"] = _read_method_options(root)

@@ -297,7 +297,7 @@ def plan_experiment(
     warnings = [f"skipped method {name!r}: {reason}" for name, reason in skipped]
     if config.mode == "track":
         assert config.trajectory is not None
-        n_waypoints, size_key = config.trajectory.n_steps + 1, "trajectory.dt_s"
+        n_waypoints, size_key = config.trajectory.n_steps, "trajectory.dt_s"
     else:
         assert config.poses is not None
         n_waypoints, size_key = config.poses.count, "poses.count"

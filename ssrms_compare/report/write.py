@@ -26,6 +26,7 @@ Interpretations (also in ``docs/report.md``):
 from __future__ import annotations
 
 import json
+import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -37,7 +38,27 @@ from ssrms_compare.report.sections_run import run_section
 from ssrms_compare.rundir.read import RunData, load_run, read_json
 from ssrms_compare.study.results import ComplexityResults, load_complexity
 
-__all__ = ["write_report"]
+__all__ = ["REPORT_MARKER", "check_report_dir", "write_report"]
+
+#: The file every report writes; a non-empty ``--out`` without it is not a report's.
+REPORT_MARKER = "index.json"
+
+
+def check_report_dir(out: Path) -> None:
+    """Raise unless ``out`` is absent, empty or a previous report (it holds ``index.json``).
+
+    Raises:
+        InvalidInputError: ``out`` is a file, or a non-empty directory that is not a report.
+    """
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise InvalidInputError(f"report output {str(out)!r} exists and is not a directory")
+    if any(out.iterdir()) and not (out / REPORT_MARKER).is_file():
+        raise InvalidInputError(
+            f"report output {str(out)!r} is a non-empty directory that holds no previous "
+            f"report (no {REPORT_MARKER}); choose another --out or an empty directory"
+        )
 
 
 def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
@@ -46,16 +67,20 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
     Args:
         run_dirs: Run directories (and at most one complexity results directory), in the
             order the report shows them.
-        out_dir: Where to write (created).
+        out_dir: Where to write: absent (created; removed again, with the parents created,
+            if the report fails), empty, or a previous report (it holds ``index.json``).
 
     Returns:
         The path of ``report.md``.
 
     Raises:
-        InvalidInputError: no directory given, or one is not a complete run directory.
+        InvalidInputError: no directory given, one is not a complete run directory, or
+            ``out_dir`` is a non-empty directory that is not a report.
     """
     if not run_dirs:
         raise InvalidInputError("write_report needs at least one run directory")
+    out = Path(out_dir)
+    check_report_dir(out)
     runs: list[RunData] = []
     complexity: ComplexityResults | None = None
     for directory in run_dirs:
@@ -70,8 +95,26 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
             complexity = load_complexity(directory)
         else:
             runs.append(load_run(directory))
-    out = Path(out_dir)
+    created = []
+    current = out
+    while not current.exists() and current.parent != current:
+        created.append(current)
+        current = current.parent
     out.mkdir(parents=True, exist_ok=True)
+    try:
+        return _write(out, runs, complexity)
+    except BaseException:
+        if created:
+            shutil.rmtree(created[0], ignore_errors=True)  # out, created by this call
+            for directory in created[1:]:  # its parents, deepest first, if empty
+                try:
+                    directory.rmdir()
+                except OSError:
+                    break
+        raise
+
+
+def _write(out: Path, runs: list[RunData], complexity: ComplexityResults | None) -> Path:
     labels = run_labels(runs)
     w = Document(out)
     w.label_of = {id(run): label for run, label in zip(runs, labels, strict=True)}
@@ -92,7 +135,7 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
         "items": w.index,
         "skipped": w.skipped,
     }
-    (out / "index.json").write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")
+    (out / REPORT_MARKER).write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")
     path = out / "report.md"
     path.write_text("\n".join(w.lines).rstrip("\n") + "\n", encoding="utf-8")
     return path
