@@ -287,8 +287,8 @@ def test_extras_traces_prepare_and_call_order(tmp_path, recorder):
     assert [r["extra_only_odd"] for r in steps[:4]] == ["", "1", "", "3"]
     assert float(steps[7]["extra_azimuth_rad"]) == 3.5
     # found: what the method says (k % 4 != 0), and only within the contract's tolerances of
-    # the target (the recorder drifts off the line: later steps miss it by more than 0.1 m).
-    near = (floats(steps, "pos_err_m") <= 0.1) & (floats(steps, "rot_err_rad") <= 0.1)
+    # the target (the recorder drifts off the line: later steps miss it by more than 0.5 m).
+    near = (floats(steps, "pos_err_m") <= 0.5) & (floats(steps, "rot_err_rad") <= 0.5)
     said = np.arange(50) % 4 != 0
     assert [r["found"] == "1" for r in steps] == (said & near).tolist()
     assert 0 < near.sum() < 50  # both sides of the tolerance occur

@@ -11,8 +11,10 @@ Whatever a method's own code says, :func:`guarded` makes sure that
 * ``found`` means the configuration is within the joint limits (to :data:`LIMIT_TOLERANCE_RAD`)
   and its tool pose within :data:`FOUND_POSITION_TOLERANCE_M` and
   :data:`FOUND_ROTATION_TOLERANCE_RAD` of the target. These are gross-miss bounds, not
-  precision criteria (a differential method tracking a moving target lags by millimetres, an
-  avoiding one by centimetres); a step that misses by more is not found, with a ``reason``;
+  precision criteria (a differential method tracking a moving target lags by millimetres; an
+  avoiding one leaves the path by up to 0.3 m around a sphere on it, tests/test_qp.py), and
+  the precision is what the error columns of a run measure. A step that misses by more - the
+  metres of a target out of reach - is not found, with a ``reason``;
 * a result that is not found has a ``reason`` in its extras (the method's own, else how far
   it ended from the target).
 
@@ -42,9 +44,9 @@ __all__ = [
 ]
 
 #: A result farther than this from the target is not found [m].
-FOUND_POSITION_TOLERANCE_M = 0.1
+FOUND_POSITION_TOLERANCE_M = 0.5
 #: A result whose orientation is farther than this from the target's is not found [rad].
-FOUND_ROTATION_TOLERANCE_RAD = 0.1
+FOUND_ROTATION_TOLERANCE_RAD = 0.5
 #: Joints farther than this outside their limits make a result not found [rad].
 LIMIT_TOLERANCE_RAD = 1e-9
 
