@@ -385,3 +385,20 @@ def test_sigterm_is_clean_and_sigkill_debris_is_collected(tmp_path):
     assert done.returncode == 0, done.stderr
     assert not debris.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x"]
+
+
+def test_report_says_up_front_what_no_run_compared(capsys, tmp_path):
+    run = tmp_path / "run"
+    assert run_cli(capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(run))[0] == 0
+    manifest = json.loads((run / "manifest.json").read_text())
+    manifest["skipped_methods"] = [
+        {"method": "pink", "reason": "not installed: pip install 'ssrms_compare[pink]'"},
+        {"method": "ik-han", "reason": "method 'ik-han' does not apply to robot 'panda': ..."},
+    ]
+    (run / "manifest.json").write_text(json.dumps(manifest))
+    assert run_cli(capsys, "report", str(run), "--out", str(tmp_path / "rep"))[0] == 0
+    lines = (tmp_path / "rep" / "report.md").read_text().splitlines()
+    assert lines[2] == (
+        "**Not compared in this report** (skipped in every run): `pink`: not installed: "
+        "pip install 'ssrms_compare[pink]'."
+    )

@@ -114,11 +114,33 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
         raise
 
 
+def _never_run_note(runs: Sequence[RunData]) -> str:
+    """One line naming the methods no run could run (not installed...), with the reason.
+
+    A method that does not apply to a robot (IK-HAN on the Panda) is not named: that is the
+    design of the case, and its run section says so.
+    """
+    ran = {method for run in runs for method in run.methods}
+    reasons: dict[str, str] = {}
+    for run in runs:
+        for skipped in run.manifest.get("skipped_methods") or []:
+            method, reason = str(skipped.get("method")), str(skipped.get("reason"))
+            if method not in ran and "does not apply to robot" not in reason:
+                reasons.setdefault(method, reason)
+    if not reasons:
+        return ""
+    listed = "; ".join(f"`{method}`: {reason}" for method, reason in reasons.items())
+    return f"**Not compared in this report** (skipped in every run): {listed}."
+
+
 def _write(out: Path, runs: list[RunData], complexity: ComplexityResults | None) -> Path:
     labels = run_labels(runs)
     w = Document(out)
     w.label_of = {id(run): label for run, label in zip(runs, labels, strict=True)}
     header_section(w, runs, labels, complexity)
+    note = _never_run_note(runs)
+    if note:  # right under the title: a method the report does not compare is said up front
+        w.lines[2:2] = [note, ""]
     table2_section(w, runs, labels, complexity)
     for run, label in zip(runs, labels, strict=True):
         run_section(w, run, label)
