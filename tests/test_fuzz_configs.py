@@ -4,9 +4,10 @@ ConfigError line (an SsrmsCompareError), never another exception.
 The configs are every ``*.toml`` under ``ssrms_compare/experiments`` (``quick/`` and, once it
 exists, ``sweeps/`` included: a new directory of TOML files is picked up without a change
 here). Experiment configs go through ``load_config`` (text mutations) or ``parse_config`` (a
-mutated TOML dict) and ``plan_experiment``; sweep specs through the study's loader when one is
-found (``ssrms_compare.study`` exposes ``load_sweep``), else through ``load_config`` (they must
-then be refused cleanly as experiment configs too). Example counts: ``pytest -s`` prints them.
+mutated TOML dict) and ``plan_experiment``; sweep specs (``sweeps/``) through the study's
+loader when there is one (``ssrms_compare.study.sweep_spec.load_spec``), else through
+``load_config`` (they must then be refused cleanly as experiment configs too). Example
+counts: ``pytest -s`` prints them.
 """
 
 from __future__ import annotations
@@ -62,15 +63,15 @@ def _is_sweep(path: Path) -> bool:
 def _sweep_loader() -> Callable[..., Any] | None:
     """The study's sweep-spec loader, when the package has one."""
     for module in (
-        "ssrms_compare.study",
+        "ssrms_compare.study.sweep_spec",
         "ssrms_compare.study.sweep",
-        "ssrms_compare.study.sweeps",
+        "ssrms_compare.study",
     ):
         try:
             found = importlib.import_module(module)
         except ImportError:
             continue
-        for name in ("load_sweep", "load_sweep_spec", "parse_sweep"):
+        for name in ("load_spec", "load_sweep", "load_sweep_spec"):
             if callable(getattr(found, name, None)):
                 return getattr(found, name)
     return None
@@ -197,7 +198,6 @@ def mutated_text(draw, files: list[Path]) -> tuple[Path, str]:
 
 
 EXPERIMENTS = [p for p in TOML_FILES if not _is_sweep(p)]
-SWEEPS = [p for p in TOML_FILES if _is_sweep(p)]
 
 
 def test_the_shipped_files_are_found():
@@ -214,29 +214,17 @@ def test_mutated_configs_load_and_plan_or_fail_in_one_line(case):
 
 
 @FUZZ
-@given(case=mutated_text(EXPERIMENTS))
-def test_truncated_or_retyped_config_text(tmp_path_factory, case):
+@given(case=mutated_text(TOML_FILES))
+def test_truncated_or_retyped_toml_text(tmp_path_factory, case):
+    """Every shipped TOML file: experiment configs and (once shipped) sweep specs."""
     path, text = case
-    _count("config_text")
     file = tmp_path_factory.mktemp("fuzz") / path.name
     file.write_text(text, encoding="utf-8")
+    if _is_sweep(path):
+        _count("sweep_text")
+        _expect_clean(lambda: (_sweep_loader() or load_config)(file))
+        return
+    _count("config_text")
     config = _expect_clean(lambda: load_config(file))
     if config is not None:
         _check_config(tomllib.loads(text), str(file))
-
-
-@pytest.mark.skipif(
-    not SWEEPS, reason="no sweep specs shipped yet (ssrms_compare/experiments/sweeps)"
-)
-@FUZZ
-@given(case=mutated_text(SWEEPS or EXPERIMENTS))
-def test_mutated_sweep_specs(tmp_path_factory, case):
-    path, text = case
-    _count("sweep_text")
-    file = tmp_path_factory.mktemp("fuzz") / path.name
-    file.write_text(text, encoding="utf-8")
-    loader = _sweep_loader()
-    if loader is not None:
-        _expect_clean(lambda: loader(file))
-    else:
-        _expect_clean(lambda: load_config(file))
