@@ -61,7 +61,7 @@ def check_count(count: float, where: str, key: str, what: str) -> int:
         shown = f"{count:.3g}" if math.isfinite(count) else "infinitely many"
         raise ConfigError(
             f"{where}: key '{key}' gives {shown} {what}, more than the {MAX_WAYPOINTS:,} "
-            f"allowed (docs/experiments.md, 'Sizes')"
+            f"allowed (docs/experiments.md, 'Sizes and reach')"
         )
     return round(count)
 
