@@ -41,7 +41,15 @@ from ssrms_compare.experiment.schema import (
     StartConfig,
     TrajectoryConfig,
 )
+from ssrms_compare.experiment.sizes import (
+    MAX_ANGLE_RAD,
+    MAX_LENGTH_M,
+    MAX_RATE_RAD_S,
+    MAX_TIME_S,
+    check_count,
+)
 from ssrms_compare.experiment.values import (
+    at_most,
     boolean,
     choice,
     integer,
@@ -126,6 +134,8 @@ class _Table:
 
 def _pose(value: Any) -> tuple[float, ...]:
     numbers = vector(7)(value)
+    if any(abs(v) > MAX_LENGTH_M for v in numbers[:3]):
+        raise ValueError(f"position magnitude above {MAX_LENGTH_M:g} m")
     return tuple(float(v) for v in pose_to_paper_normalised(numbers))
 
 
@@ -152,14 +162,20 @@ def _quaternion(value: Any) -> tuple[float, ...]:
 
 
 _POSE = "a pose [x, y, z, eta0, etax, etay, etaz] with a quaternion of norm 1 (to 1e-3)"
+_LENGTHS3 = at_most(vector(3), MAX_LENGTH_M)
+_LENGTH = at_most(non_negative, MAX_LENGTH_M)
+
+
+def _angles(n_joints: int):
+    return at_most(vector(n_joints), MAX_ANGLE_RAD)
 
 
 def _read_start(table: _Table, n_joints: int) -> StartConfig:
     joints = f"a list of {n_joints} numbers [rad]"
     start = StartConfig(
         pose=table.get("pose", _pose, _POSE, None),
-        q_ref=table.get("q_ref", vector(n_joints), joints, None),
-        q0=table.get("q0", vector(n_joints), joints, None),
+        q_ref=table.get("q_ref", _angles(n_joints), joints, None),
+        q0=table.get("q0", _angles(n_joints), joints, None),
         wrap_to_pi=table.get("wrap_to_pi", boolean, "true or false", True),
     )
     table.finish()
@@ -176,7 +192,7 @@ def _read_start(table: _Table, n_joints: int) -> StartConfig:
 
 def _read_segment(table: _Table) -> SegmentConfig:
     kind = table.get("kind", choice("line", "hold", "circle"), "one of line, hold, circle")
-    end_s = table.get("end_s", positive, "a number > 0 [s]")
+    end_s = table.get("end_s", at_most(positive, MAX_TIME_S), "a number > 0 [s]")
     segment: SegmentConfig
     if kind == "line":
         segment = LineConfig(end_s=end_s, to=table.get("to", _pose, _POSE, None))
@@ -186,10 +202,14 @@ def _read_segment(table: _Table) -> SegmentConfig:
         xyz = "a list of 3 numbers [m]"
         segment = CircleConfig(
             end_s=end_s,
-            center_m=table.get("center_m", vector(3), xyz),
-            cos_axis_m=table.get("cos_axis_m", vector(3), xyz),
-            sin_axis_m=table.get("sin_axis_m", vector(3), xyz),
-            angular_rate_rad_s=table.get("angular_rate_rad_s", number, "a number [rad/s]"),
+            center_m=table.get("center_m", _LENGTHS3, xyz),
+            cos_axis_m=table.get("cos_axis_m", _LENGTHS3, xyz),
+            sin_axis_m=table.get("sin_axis_m", _LENGTHS3, xyz),
+            angular_rate_rad_s=table.get(
+                "angular_rate_rad_s",
+                at_most(number, MAX_RATE_RAD_S),
+                "a number [rad/s]",
+            ),
             normal=table.get("normal", _unit_vector, "a unit vector (to 1e-3)", None),
             orientation=table.get(
                 "orientation", _quaternion, "a quaternion [w, x, y, z] of norm 1 (to 1e-3)", None
@@ -223,6 +243,7 @@ def _read_trajectory(table: _Table) -> TrajectoryConfig:
     table.finish()
     trajectory = TrajectoryConfig(dt_s=dt_s, segments=tuple(segments))
     count = trajectory.duration_s / dt_s
+    check_count(count, table.where, table.path("dt_s"), f"waypoints (end {previous_end:g} s / dt)")
     if abs(count - round(count)) > 1e-9 * max(1.0, count):
         raise ConfigError(
             f"{table.where}: key '{table.path('segments')}[{len(segments) - 1}].end_s' must be "
@@ -242,8 +263,13 @@ def _read_trajectory(table: _Table) -> TrajectoryConfig:
 
 def _read_poses(table: _Table, n_joints: int) -> PosesConfig:
     poses = PosesConfig(
-        count=table.get("count", integer(1), "an integer >= 1"),
-        q_seed=table.get("q_seed", vector(n_joints), f"a list of {n_joints} numbers [rad]"),
+        count=check_count(
+            table.get("count", integer(1), "an integer >= 1"),
+            table.where,
+            table.path("count"),
+            "poses",
+        ),
+        q_seed=table.get("q_seed", _angles(n_joints), f"a list of {n_joints} numbers [rad]"),
         position_tolerance_m=table.get("position_tolerance_m", positive, "a number > 0 [m]", 1e-6),
         rotation_tolerance_rad=table.get(
             "rotation_tolerance_rad", positive, "a number > 0 [rad]", 1e-6
@@ -264,8 +290,8 @@ def _read_obstacles(root: _Table) -> tuple[SphereObstacle, ...]:
     for index, item in enumerate(raw):
         table = _Table(root.where, item, f"obstacles[{index}]")
         name = table.get("name", string, "a string", f"obstacle{index + 1}")
-        center = table.get("center_m", vector(3), "a list of 3 numbers [m]")
-        radius = table.get("radius_m", non_negative, "a number >= 0 [m]")
+        center = table.get("center_m", _LENGTHS3, "a list of 3 numbers [m]")
+        radius = table.get("radius_m", _LENGTH, "a number >= 0 [m]")
         table.finish()
         obstacles.append(SphereObstacle(center, radius, name))
     names = [ob.name for ob in obstacles]
@@ -347,15 +373,9 @@ def parse_config(data: dict[str, Any], where: str, stem: str = "experiment") -> 
         "mode": mode,
         "methods": _read_methods(experiment),
         "seed": experiment.get("seed", integer(0), "an integer >= 0", 0),
-        "check_reachability": experiment.get("check_reachability", boolean, "true or false", False),
+        "check_reachability": experiment.get("check_reachability", boolean, "true or false", True),
     }
     experiment.finish()
-    if config_fields["check_reachability"] and not robot.startswith("ssrms"):
-        raise experiment.error(
-            "must be false for robot "
-            f"{robot!r}: the reachability check is IK-HAN's (SSRMS arm only), got true",
-            experiment.path("check_reachability"),
-        )
 
     for name, wanted in (("start", "track"), ("trajectory", "track"), ("poses", "solve")):
         if root.has(name) and mode != wanted:
@@ -372,9 +392,9 @@ def parse_config(data: dict[str, Any], where: str, stem: str = "experiment") -> 
     safety = root.table("safety", {})
     config_fields["safety"] = SafetyConfig(
         collision_distance_m=safety.get(
-            "collision_distance_m", non_negative, "a number >= 0 [m]", BOOM_RADIUS_M
+            "collision_distance_m", _LENGTH, "a number >= 0 [m]", BOOM_RADIUS_M
         ),
-        safety_margin_m=safety.get("safety_margin_m", non_negative, "a number >= 0 [m]", 0.05),
+        safety_margin_m=safety.get("safety_margin_m", _LENGTH, "a number >= 0 [m]", 0.05),
     )
     safety.finish()
     config_fields["method_options"] = _read_method_options(root)
