@@ -1,0 +1,443 @@
+"""Sweeps: many runs of the runner over seeds and overrides, resumable, local or on Dask.
+
+:func:`run_sweep` is the whole job::
+
+    from ssrms_compare.study.sweep import run_sweep
+    result = run_sweep("experiments/sweeps/quick/seeds.toml", "sweeps/seeds", workers=2)
+
+1. :func:`plan_sweep` expands the spec (:mod:`ssrms_compare.study.sweep_spec`) into runs,
+   one per point x seed, each with its validated config. A run's id is the SHA-256 of its
+   resolved config (``config_to_dict``, canonical JSON), so it is the same on every rerun and
+   on every machine; ``point`` is the same hash without the seed (the seeds of one point).
+2. The runs whose ``DIR/points/<id>/`` is a complete run directory of the same config are
+   skipped; the others are submitted, one task per run (all its methods, one after the
+   other, in the worker: :func:`run_point`).
+3. **The client writes every result.** A worker runs the experiment into a temporary
+   directory of its own machine and returns the files' contents; the client writes them into
+   a staging directory beside ``DIR/points/<id>`` (every file atomically) and renames it
+   into place. Workers need no shared file system, a lost or killed worker leaves nothing
+   half-written, and only one process ever writes in ``DIR``.
+4. A run that raises is recorded (manifest ``failed``, with its reason) and the others go on;
+   an interrupted sweep (Ctrl-C) loses only the runs in flight. After every finished run
+   ``manifest.json`` is rewritten; at the end (or on an interrupt) ``sweep.csv``.
+
+``sweep.csv`` is long: one row per run x method, the point's columns (``point``, ``base``,
+``label``, every override key), then ``seed``, ``run``, ``method``, ``status`` (``done``,
+``failed``, ``missing``), ``reason``, the columns of the run's ``summary.csv`` and the fitness
+columns of :func:`ssrms_compare.study.sweep_stats.fitness_columns`.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import datetime
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+from ssrms_compare.errors import ConfigError, InvalidInputError
+from ssrms_compare.experiment.config import config_to_dict, parse_config
+from ssrms_compare.experiment.machine import git_commit, machine_info, package_versions
+from ssrms_compare.experiment.runner import SerialExecutor, execute_plan, plan_experiment
+from ssrms_compare.rundir.results import (
+    SOLVE_SUMMARY_COLUMNS,
+    SUMMARY_COLUMNS,
+    format_cell,
+    read_csv,
+    write_csv,
+    write_json,
+    write_text_atomic,
+)
+from ssrms_compare.study.sweep_executors import PointProgress, open_executor
+from ssrms_compare.study.sweep_spec import SweepSpec, expand_points, load_spec, resolve_point
+from ssrms_compare.study.sweep_stats import fitness_columns
+
+__all__ = [
+    "MAX_RUNS_WITHOUT_YES",
+    "SWEEP_FORMAT",
+    "SweepPlan",
+    "SweepResult",
+    "SweepRun",
+    "config_hash",
+    "plan_sweep",
+    "run_point",
+    "run_sweep",
+]
+
+#: A plan of more runs than this needs ``yes=True`` (``--yes``).
+MAX_RUNS_WITHOUT_YES = 200
+#: ``format`` of a sweep's manifest.json.
+SWEEP_FORMAT = 1
+#: Characters of the hash in a run id.
+_ID_LENGTH = 16
+
+
+def _canonical(data: Any) -> str:
+    """JSON with sorted keys, as written to (and read back from) manifest.json."""
+    plain = json.loads(json.dumps(data, default=list))
+    return json.dumps(plain, sort_keys=True, separators=(",", ":"), allow_nan=True)
+
+
+def config_hash(config_dict: dict[str, Any]) -> str:
+    """SHA-256 (hex) of a resolved config (``config_to_dict``, or a manifest's ``config``)."""
+    return hashlib.sha256(_canonical(config_dict).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """One run of a sweep: a point at a seed.
+
+    Attributes:
+        run_id: ``DIR/points/<run_id>``: the first characters of :attr:`config_hash`.
+        config_hash: :func:`config_hash` of the resolved config.
+        point_id: The hash of the resolved config without its seed.
+        base: The base experiment's name as written in the spec.
+        overrides: ``(key, value)`` of the point.
+        label: The zip row's label.
+        seed: The seed.
+        data: The config's TOML dict (overrides, methods and seed applied).
+        where: The base config file (named in errors and the run's manifest).
+        stem: Its stem (the experiment's default name).
+    """
+
+    run_id: str
+    config_hash: str
+    point_id: str
+    base: str
+    overrides: tuple[tuple[str, Any], ...]
+    label: str | None
+    seed: int
+    data: dict[str, Any]
+    where: str
+    stem: str
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """A validated sweep: its spec and its runs (nothing run or written)."""
+
+    spec: SweepSpec
+    runs: tuple[SweepRun, ...]
+
+    @property
+    def n_points(self) -> int:
+        """Points (override combinations x bases); each runs once per seed."""
+        return len({run.point_id for run in self.runs})
+
+
+@dataclass
+class SweepResult:
+    """What :func:`run_sweep` did.
+
+    Attributes:
+        out_dir: The sweep directory.
+        done: Runs run now.
+        skipped: Runs already complete.
+        failed: ``(run_id, reason)`` of the runs that raised.
+        wall_time_s: Wall time of the sweep [s].
+    """
+
+    out_dir: Path
+    done: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    failed: list[tuple[str, str]] = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+
+def plan_sweep(spec: SweepSpec | str | Path) -> SweepPlan:
+    """Expand a spec into its runs (a spec path is read with :func:`load_spec`).
+
+    Raises:
+        ConfigError: a bad spec; two runs that resolve to the same config.
+    """
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec)
+    runs: list[SweepRun] = []
+    seen: dict[str, SweepRun] = {}
+    for point in expand_points(spec):
+        for seed in spec.seeds:
+            data, config = resolve_point(point, spec.methods, seed)
+            resolved = config_to_dict(config)
+            full = config_hash(resolved)
+            resolved.pop("seed")
+            run = SweepRun(
+                run_id=full[:_ID_LENGTH],
+                config_hash=full,
+                point_id=config_hash(resolved)[:12],
+                base=point.base.name,
+                overrides=point.overrides,
+                label=point.label,
+                seed=seed,
+                data=data,
+                where=str(point.base.path),
+                stem=point.base.path.stem,
+            )
+            if run.run_id in seen:
+                other = seen[run.run_id]
+                raise ConfigError(
+                    f"{spec.path}: two points resolve to the same config: "
+                    f"{_describe(other)} and {_describe(run)}"
+                )
+            seen[run.run_id] = run
+            runs.append(run)
+    return SweepPlan(spec=spec, runs=tuple(runs))
+
+
+def _describe(run: SweepRun) -> str:
+    shown = ", ".join(f"{k} = {json.dumps(v)}" for k, v in run.overrides)
+    return f"[base {run.base}{', ' + shown if shown else ''}, seed {run.seed}]"
+
+
+# ---------------------------------------------------------------------- the task
+def run_point(data: dict[str, Any], where: str, stem: str) -> dict[str, str]:
+    """Run one point at one seed (every method, one after the other); the unit of work.
+
+    Runs where it is called (a worker), into a temporary directory removed afterwards.
+
+    Returns:
+        ``{relative path: text}`` of every file of the run directory.
+    """
+    config = parse_config(data, where, stem)
+    plan = plan_experiment(config)
+    with tempfile.TemporaryDirectory(prefix="ssrms-sweep-") as tmp:
+        out = execute_plan(plan, Path(tmp) / "run", executor=SerialExecutor())
+        return {
+            path.relative_to(out).as_posix(): path.read_text(encoding="utf-8")
+            for path in sorted(out.rglob("*"))
+            if path.is_file()
+        }
+
+
+# ---------------------------------------------------------------------- on disk
+def _complete(run_dir: Path, full_hash: str) -> bool:
+    """A complete run directory whose manifest holds the config of ``full_hash``."""
+    try:
+        manifest = json.loads((run_dir / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return False
+    if not (run_dir / "summary.csv").is_file() or not isinstance(manifest, dict):
+        return False
+    return "config" in manifest and config_hash(manifest["config"]) == full_hash
+
+
+def _publish(points_dir: Path, run_id: str, files: dict[str, str]) -> None:
+    """Write a run's files into a staging directory, then rename it to ``points/<run_id>``."""
+    target = points_dir / run_id
+    staging = points_dir / f".{run_id}.partial-{os.getpid()}-{time.monotonic_ns()}"
+    try:
+        for relative, text in files.items():
+            path = Path(relative)
+            if path.is_absolute() or ".." in path.parts:
+                raise InvalidInputError(f"a worker returned a file outside its run: {relative!r}")
+            path = staging / path
+            write_text_atomic(path, text)
+        if target.exists():
+            old = points_dir / f".{run_id}.old-{os.getpid()}-{time.monotonic_ns()}"
+            os.replace(target, old)
+            os.replace(staging, target)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(staging, target)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+
+
+def _check_out_dir(out_dir: Path) -> None:
+    if not out_dir.exists():
+        return
+    if not out_dir.is_dir():
+        raise InvalidInputError(f"output {str(out_dir)!r} exists and is not a directory")
+    if not any(out_dir.iterdir()):
+        return
+    try:
+        manifest = json.loads((out_dir / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        manifest = None
+    if not (isinstance(manifest, dict) and manifest.get("kind") == "sweep"):
+        raise InvalidInputError(
+            f"output directory {str(out_dir)!r} exists and is not a sweep directory "
+            f"(no manifest.json of a sweep); choose another --out"
+        )
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, list | dict | tuple):
+        return json.dumps(value)
+    return format_cell(value)
+
+
+def _write_sweep_csv(
+    out_dir: Path, plan: SweepPlan, status: dict[str, str], reasons: dict[str, str]
+) -> None:
+    summaries = {
+        run.run_id: read_csv(out_dir / "points" / run.run_id / "summary.csv")
+        for run in plan.runs
+        if status.get(run.run_id) == "done"
+    }
+    solve = any("success_rate" in row for rows in summaries.values() for row in rows)
+    metric_columns = [c for c in SUMMARY_COLUMNS if c != "method"]
+    metric_columns += list(SOLVE_SUMMARY_COLUMNS) if solve else []
+    columns = ["point", "base", "label", *plan.spec.override_keys, "seed", "run", "method"]
+    columns += ["status", "reason", *metric_columns, "fitness_mean", "fitness_gap"]
+    rows: list[list[Any]] = []
+    for run in plan.runs:
+        head: list[Any] = [run.point_id, run.base, run.label]
+        head += [_cell(v) for _, v in run.overrides] + [run.seed, run.run_id]
+        if run.run_id in summaries:
+            summary = summaries[run.run_id]
+            fitness = fitness_columns(
+                out_dir / "points" / run.run_id, [row["method"] for row in summary]
+            )
+            for cells in summary:
+                extra = fitness[cells["method"]]
+                rows.append(
+                    [*head, cells["method"], "done", ""]
+                    + [cells.get(c, "") for c in metric_columns]
+                    + [extra["fitness_mean"], extra["fitness_gap"]]
+                )
+        else:
+            state = status.get(run.run_id, "missing")
+            for method in plan.spec.methods or ("",):
+                row: list[Any] = [*head, method, state, reasons.get(run.run_id, "")]
+                rows.append(row + [None] * (len(columns) - len(row)))
+    write_csv(out_dir / "sweep.csv", columns, rows)
+
+
+# ---------------------------------------------------------------------- the sweep
+def run_sweep(
+    spec: SweepSpec | str | Path,
+    out_dir: str | Path,
+    executor: str = "local",
+    workers: int = 1,
+    scheduler: str | None = None,
+    yes: bool = False,
+    progress: bool = False,
+    progress_stream: TextIO | None = None,
+) -> SweepResult:
+    """Run (or resume) a sweep into ``out_dir``; see the module docstring.
+
+    Args:
+        spec: A :class:`SweepSpec` or the path of a spec.
+        out_dir: The sweep directory (created; a previous sweep in it is resumed).
+        executor: ``local`` (a process pool) or ``dask``.
+        workers: Processes of the pool or of the Dask ``LocalCluster``.
+        scheduler: Address of an existing Dask scheduler (``executor="dask"``).
+        yes: Start a plan of more than :data:`MAX_RUNS_WITHOUT_YES` runs.
+        progress: Draw a progress bar counting runs.
+        progress_stream: Where the bar goes (stderr by default).
+
+    Raises:
+        SsrmsCompareError: a bad spec, too many runs without ``yes``, a bad ``out_dir`` or
+            executor; nothing is written then.
+    """
+    plan = plan_sweep(spec)
+    out_dir = Path(out_dir)
+    if len(plan.runs) > MAX_RUNS_WITHOUT_YES and not yes:
+        raise InvalidInputError(
+            f"{plan.spec.path}: the sweep has {len(plan.runs)} runs ({plan.n_points} points x "
+            f"{len(plan.spec.seeds)} seeds), more than {MAX_RUNS_WITHOUT_YES}: pass --yes"
+        )
+    _check_out_dir(out_dir)
+    started_utc = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    clock = time.perf_counter()
+    result = SweepResult(out_dir=out_dir)
+    points_dir = out_dir / "points"
+    status: dict[str, str] = {}
+    reasons: dict[str, str] = {}
+    todo = []
+    for run in plan.runs:
+        if _complete(points_dir / run.run_id, run.config_hash):
+            status[run.run_id] = "done"
+            result.skipped.append(run.run_id)
+        else:
+            todo.append(run)
+    with open_executor(executor, workers, scheduler) as (pool, record):
+        points_dir.mkdir(parents=True, exist_ok=True)
+        header = {
+            "format": SWEEP_FORMAT,
+            "kind": "sweep",
+            "name": plan.spec.name,
+            "description": plan.spec.description,
+            "spec_path": plan.spec.path,
+            "spec": plan.spec.raw,
+            "bases": {base.name: str(base.path) for base in plan.spec.bases},
+            "seeds": list(plan.spec.seeds),
+            "n_points": plan.n_points,
+            "n_runs": len(plan.runs),
+            **record,
+            "machine": machine_info(),
+            "versions": package_versions(),
+            "git_commit": git_commit(),
+            "started_utc": started_utc,
+        }
+
+        def manifest(state: str) -> None:
+            result.wall_time_s = time.perf_counter() - clock
+            write_json(
+                out_dir / "manifest.json",
+                {
+                    **header,
+                    "status": state,
+                    "wall_time_s": result.wall_time_s,
+                    "done": result.done,
+                    "skipped": result.skipped,
+                    "failed": [{"run": r, "reason": why} for r, why in result.failed],
+                    "runs": [
+                        {
+                            "run": run.run_id,
+                            "point": run.point_id,
+                            "base": run.base,
+                            "label": run.label,
+                            "overrides": dict(run.overrides),
+                            "seed": run.seed,
+                            "status": status.get(run.run_id, "missing"),
+                        }
+                        for run in plan.runs
+                    ],
+                },
+            )
+
+        manifest("running")
+        bar = None
+        if progress and todo:
+            bar = PointProgress(len(todo), progress_stream, f"{plan.spec.name} ")
+        completed: Iterable[tuple[concurrent.futures.Future, SweepRun]]
+        if isinstance(pool, SerialExecutor):
+            completed = ((pool.submit(run_point, r.data, r.where, r.stem), r) for r in todo)
+        else:
+            futures = {pool.submit(run_point, r.data, r.where, r.stem): r for r in todo}
+            completed = ((f, futures[f]) for f in concurrent.futures.as_completed(futures))
+        try:
+            for future, run in completed:
+                try:
+                    files = future.result()
+                except Exception as exc:  # a failed run is recorded; the others go on
+                    reason = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+                    result.failed.append((run.run_id, reason))
+                    status[run.run_id], reasons[run.run_id] = "failed", reason
+                else:
+                    _publish(points_dir, run.run_id, files)
+                    result.done.append(run.run_id)
+                    status[run.run_id] = "done"
+                if bar is not None:
+                    bar.update(failed=status[run.run_id] == "failed")
+                manifest("running")
+        except BaseException:
+            if bar is not None:
+                bar.close()
+            _write_sweep_csv(out_dir, plan, status, reasons)
+            manifest("interrupted")
+            raise
+        if bar is not None:
+            bar.close()
+        _write_sweep_csv(out_dir, plan, status, reasons)
+        manifest("complete" if not result.failed else "failed")
+    return result
