@@ -1,6 +1,7 @@
 """The ``ssrms-compare`` command line (argparse subcommands).
 
-``run``, ``table``, ``list``, ``fk``, ``ik``, ``report`` and ``reproduce``; ``--help`` on each.
+``run``, ``table``, ``list``, ``fk``, ``ik``, ``report``, ``reproduce`` and ``sweep``; ``--help``
+on each.
 Every bad input - a malformed or invalid config, an unknown method, a bad number - is one line
 on stderr (``ssrms-compare: error: ...``) with exit code 2 and no traceback.
 """
@@ -225,6 +226,87 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------- sweep (issue 11)
+def _find_sweep_spec(name_or_path: str) -> Path:
+    """A sweep spec: the path itself, else ``<experiments dir>/sweeps/<name>.toml``."""
+    path = Path(name_or_path)
+    if path.is_file() or path.is_absolute():
+        return path
+    try:
+        return find_experiment(f"sweeps/{name_or_path}")
+    except InvalidInputError:
+        known = sorted(
+            p.relative_to(d / "sweeps").with_suffix("").as_posix()
+            for d in experiment_dirs()
+            for p in (*(d / "sweeps").glob("*.toml"), *(d / "sweeps").glob("quick/*.toml"))
+        )
+        raise InvalidInputError(
+            f"no sweep spec file or shipped sweep named {name_or_path!r}; sweeps: "
+            f"{', '.join(known) or 'none found'}"
+        ) from None
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from ssrms_compare.study.sweep import run_sweep
+
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    result = run_sweep(
+        _find_sweep_spec(args.spec),
+        Path(args.out),
+        executor=args.executor,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        yes=args.yes,
+        progress=progress,
+    )
+    for run_id, reason in result.failed:
+        print(f"{PROG}: warning: run {run_id} failed: {reason}", file=sys.stderr)
+    print(
+        f"sweep directory: {result.out_dir} ({len(result.done)} runs done, "
+        f"{len(result.skipped)} already complete, {len(result.failed)} failed; "
+        f"{result.wall_time_s:.1f} s)"
+    )
+    return 1 if result.failed else 0
+
+
+def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
+    p_sweep = sub.add_parser(
+        "sweep",
+        help="run a sweep (seeds x config overrides), resumable, locally or on Dask",
+        description="Run every point x seed of a sweep spec as a run directory under "
+        "DIR/points/<id>/ and write DIR/sweep.csv and DIR/manifest.json. A rerun skips the "
+        "complete runs. Exit code 1 when a run failed (recorded in the manifest). "
+        "See docs/sweeps.md.",
+    )
+    p_sweep.add_argument(
+        "spec",
+        metavar="SPEC",
+        help="a sweep spec (TOML), or the name of one in experiments/sweeps/ (quick/NAME too)",
+    )
+    p_sweep.add_argument("--out", metavar="DIR", required=True, help="the sweep directory")
+    p_sweep.add_argument(
+        "--executor",
+        choices=("local", "dask"),
+        default="local",
+        help="local: a process pool (default); dask: a Dask LocalCluster, or --scheduler",
+    )
+    p_sweep.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="an existing Dask scheduler, e.g. tcp://HOST:8786 (with --executor dask)",
+    )
+    p_sweep.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="worker processes of the pool or LocalCluster (default 1: in this process)",
+    )
+    p_sweep.add_argument("--yes", action="store_true", help="start a plan of more than 200 runs")
+    _add_progress_options(p_sweep)
+    p_sweep.set_defaults(func=_cmd_sweep)
+
+
 # ---------------------------------------------------------------------- the parser
 def _positive_int(text: str) -> int:
     try:
@@ -385,6 +467,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_reproduce.add_argument("--quick", action="store_true", help="short versions of the runs")
     _add_progress_options(p_reproduce)
     p_reproduce.set_defaults(func=_cmd_reproduce)
+    _add_sweep_parser(sub)
     return parser
 
 
