@@ -30,6 +30,7 @@ columns of :func:`ssrms_compare.study.sweep_stats.fitness_columns`.
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import datetime
 import hashlib
 import json
@@ -38,6 +39,7 @@ import shutil
 import tempfile
 import time
 from collections.abc import Iterable
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -315,7 +317,7 @@ def _write_sweep_csv(
 def run_sweep(
     spec: SweepSpec | str | Path,
     out_dir: str | Path,
-    executor: str = "local",
+    executor: str | Executor = "local",
     workers: int = 1,
     scheduler: str | None = None,
     yes: bool = False,
@@ -327,7 +329,9 @@ def run_sweep(
     Args:
         spec: A :class:`SweepSpec` or the path of a spec.
         out_dir: The sweep directory (created; a previous sweep in it is resumed).
-        executor: ``local`` (a process pool) or ``dask``.
+        executor: ``local`` (a process pool), ``dask``, or an open
+            :class:`~concurrent.futures.Executor` (used as it is and left open: several sweeps
+            can share one pool or cluster; ``workers`` is then only recorded).
         workers: Processes of the pool or of the Dask ``LocalCluster``.
         scheduler: Address of an existing Dask scheduler (``executor="dask"``).
         yes: Start a plan of more than :data:`MAX_RUNS_WITHOUT_YES` runs.
@@ -359,7 +363,14 @@ def run_sweep(
             result.skipped.append(run.run_id)
         else:
             todo.append(run)
-    with open_executor(executor, workers, scheduler) as (pool, record):
+    opened = (
+        contextlib.nullcontext(
+            (executor, {"executor": type(executor).__name__, "workers": workers})
+        )
+        if isinstance(executor, Executor)
+        else open_executor(executor, workers, scheduler)
+    )
+    with opened as (pool, record):
         points_dir.mkdir(parents=True, exist_ok=True)
         header = {
             "format": SWEEP_FORMAT,
