@@ -264,6 +264,18 @@ methods = ["dls"]
     assert again.skipped == [good.run_id] and [r for r, _ in again.failed] == [bad.run_id]
 
 
+def test_a_sweep_on_a_local_pool_gives_the_serial_results(tmp_path):
+    spec = small_spec(tmp_path)
+    run_sweep(spec, tmp_path / "serial")
+    pool = run_sweep(spec, tmp_path / "pool", executor="local", workers=2)
+    assert len(pool.done) == 4 and not pool.failed
+    assert untimed(read_csv(tmp_path / "pool" / "sweep.csv")) == untimed(
+        read_csv(tmp_path / "serial" / "sweep.csv")
+    )
+    manifest = json.loads((tmp_path / "pool" / "manifest.json").read_text())
+    assert manifest["executor"] == "local" and manifest["workers"] == 2
+
+
 @pytest.mark.slow
 def test_a_sweep_on_a_dask_local_cluster_gives_the_serial_results(tmp_path):
     pytest.importorskip("distributed")

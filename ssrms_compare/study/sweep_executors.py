@@ -6,9 +6,13 @@ sweep's manifest:
 * ``local`` with one worker: the points run one after the other in this process
   (:class:`~ssrms_compare.experiment.runner.SerialExecutor`, no start-up cost);
 * ``local`` with N > 1 workers: a :class:`~concurrent.futures.ProcessPoolExecutor` of N
-  processes in the ``spawn`` context (the runner's choice: a forked child would inherit
-  numba's and Pinocchio's state of the parent; each spawned worker loads the compiled
-  kernels from numba's on-disk cache, ~1.5 s once);
+  processes, started by ``fork`` on Linux (:data:`POOL_START_METHOD`) and ``spawn`` elsewhere
+  (fork is not safe on macOS). Measured on the 2-core machine with 2 workers: starting the
+  pool and loading the kernels takes 0.36 s with fork, 3.8 s with spawn and 3.9 s with
+  forkserver (each spawned worker imports everything and loads the compiled kernels from
+  numba's cache), and the three give the same numbers: neither numba (no parallel kernels, no
+  threading layer) nor Pinocchio needs a fresh interpreter. ``ProcessPoolExecutor`` forks all
+  its workers before it starts its manager thread.
 * ``dask``: ``distributed.Client.get_executor()`` of a new ``LocalCluster`` of N worker
   processes with one thread each, or of the existing cluster at ``scheduler``
   (``tcp://HOST:PORT``). Dask is an optional extra: ``pip install 'ssrms-compare[dask]'``.
@@ -31,8 +35,10 @@ from ssrms_compare.errors import InvalidInputError, SolverNotInstalledError
 from ssrms_compare.experiment.machine import machine_info
 from ssrms_compare.experiment.runner import SerialExecutor
 
-__all__ = ["EXECUTORS", "PointProgress", "open_executor", "warm_worker"]
+__all__ = ["EXECUTORS", "POOL_START_METHOD", "PointProgress", "open_executor", "warm_worker"]
 
+#: How the local pool starts its workers.
+POOL_START_METHOD: str = "fork" if sys.platform.startswith("linux") else "spawn"
 #: The executors of ``ssrms-compare sweep --executor``.
 EXECUTORS: tuple[str, ...] = ("local", "dask")
 
@@ -98,13 +104,13 @@ def open_executor(
             yield SerialExecutor(), {**record, "executor_start_s": time.perf_counter() - clock}
             return
         pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context("spawn")
+            max_workers=workers, mp_context=multiprocessing.get_context(POOL_START_METHOD)
         )
         try:
             clock = time.perf_counter()
             for future in [pool.submit(warm_worker, 0.3) for _ in range(workers)]:
                 future.result()
-            record = {"executor": "local", "workers": workers, "pool": "spawn processes"}
+            record = {"executor": "local", "workers": workers, "pool": POOL_START_METHOD}
             yield pool, {**record, "executor_start_s": time.perf_counter() - clock}
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
