@@ -226,6 +226,33 @@ def test_a_rerun_does_no_work_and_a_lost_run_is_redone(tmp_path):
     assert not [p for p in (out / "points").iterdir() if p.name.startswith(".")]
 
 
+def test_an_interrupted_sweep_keeps_the_finished_runs(tmp_path, monkeypatch):
+    from ssrms_compare.study import sweep as sweep_module
+
+    spec = small_spec(tmp_path)
+    out = tmp_path / "sweep"
+    publish = sweep_module._publish
+    calls = []
+
+    def interrupt_third(points_dir, run_id, files):
+        calls.append(run_id)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        publish(points_dir, run_id, files)
+
+    monkeypatch.setattr(sweep_module, "_publish", interrupt_third)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, out)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "interrupted" and manifest["done"] == calls[:2]
+    rows = read_csv(out / "sweep.csv")
+    assert [r["status"] for r in rows] == ["done"] * 4 + ["missing"] * 4
+    monkeypatch.setattr(sweep_module, "_publish", publish)
+    resumed = run_sweep(spec, out)
+    assert resumed.skipped == calls[:2] and len(resumed.done) == 2
+    assert not [p for p in (out / "points").iterdir() if p.name.startswith(".")]
+
+
 def read_csv_bytes(files: dict[Path, bytes], out: Path) -> list[dict[str, str]]:
     copy = out.parent / "before.csv"
     copy.write_bytes(files[out / "sweep.csv"])
