@@ -1,6 +1,7 @@
 """External check of the toolkit's all-branch closed form against EAIK (issue 13, deliverable 2).
 
-For random poses (FK of seeded random q within the limits) and the locked joint (q1, then q7)
+For random poses (FK of seeded random q within the limits), on both readings of the arm (the
+default paper frame and the literal ``ssrms-table1``), and the locked joint (q1, then q7)
 at its true value, EAIK's exact solution set of the remaining 6R arm must equal the toolkit's
 closed-form set at the corresponding elbow orientations, to 1e-9 rad modulo 2 pi.
 
@@ -28,7 +29,8 @@ pytestmark = pytest.mark.skipif(
     reason="EAIK is not installed: pip install 'ssrms_compare[eaik]'",
 )
 
-POSES = 500
+#: Poses per locked joint, on both readings (paper frame, literal ``ssrms-table1``).
+POSES = {"ssrms": 500, "ssrms-table1": 500}
 TOLERANCE_RAD = 1e-9
 
 
@@ -74,16 +76,18 @@ def _matched(a: list[np.ndarray], b: list[np.ndarray]) -> tuple[int, float]:
 
 @pytest.mark.parametrize("locked_joint", [1, 7])
 @pytest.mark.slow
-def test_eaik_solution_set_equals_the_closed_form(ssrms, locked_joint):
+def test_eaik_solution_set_equals_the_closed_form(ssrms_any, locked_joint):
     from ssrms_compare.methods.ik_locked import Locked6R
 
+    ssrms = ssrms_any
+    poses = POSES[ssrms.name]
     index = locked_joint - 1
     arm = Locked6R(ssrms, index)
     assert arm.family == "6R-THREE_INNER_PARALLEL"
     rng = np.random.default_rng(20261213 + locked_joint)
     total_eaik = total_toolkit = 0
     worst = 0.0
-    for _ in range(POSES):
+    for _ in range(poses):
         q_true = ssrms.random_q(rng)
         target = ssrms.fk(q_true)
         frames = ssrms.joint_frames(q_true)
@@ -102,7 +106,7 @@ def test_eaik_solution_set_equals_the_closed_form(ssrms, locked_joint):
         total_toolkit += len(toolkit)
         worst = max(worst, worst_e, worst_t)
     print(
-        f"q{locked_joint} locked: {POSES} poses, {total_eaik} EAIK exact solutions, "
+        f"{ssrms.name}, q{locked_joint} locked: {poses} poses, {total_eaik} EAIK exact solutions, "
         f"{total_toolkit} closed-form solutions, worst gap {worst:.2e} rad"
     )
-    assert total_eaik == total_toolkit >= 2 * POSES
+    assert total_eaik == total_toolkit >= 2 * poses

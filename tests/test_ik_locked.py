@@ -17,7 +17,7 @@ from baselines_helpers import paper_segment, start_configuration
 
 from ssrms_compare import InvalidInputError, SolverNotInstalledError, make_method
 from ssrms_compare.model.analytic import branch_of
-from ssrms_compare.model.robot import Robot, SsrmsGeometry
+from ssrms_compare.model.robot import Robot
 
 requires_eaik = pytest.mark.skipif(
     importlib.util.find_spec("eaik") is None,
@@ -36,43 +36,52 @@ def _wrapped(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def _fitness(robot, q, target, delta):
-    """X1 + X3 + X4 of the paper's weights, recomputed from Pinocchio's frames."""
+def _fitness(robot, q, target, delta, x3_form="printed"):
+    """X1 + X3 + X4 of the paper's weights, recomputed from Pinocchio's world frames.
+
+    e_b is the joint-1 axis (z of D-H frame 1 in the world: -x in the paper frame, +y in the
+    literal one), e_o the z axis of frame 4, e_e the target's z axis. X3 as eq. (49) prints
+    it (``printed``) or each term with the nearer of +-e_o (``abs``).
+    """
+    e_b = robot.joint_frames(q)[0].rotation[:, 2]
     e_o = robot.elbow_orientation(q)
     e_e = target.rotation[:, 2]
-    e_b = np.array([0.0, 1.0, 0.0])
-    x3 = 1.0 / min(np.linalg.norm(e_b - e_o), np.linalg.norm(e_b + e_o)) + 1.0 / min(
-        np.linalg.norm(e_e - e_o), np.linalg.norm(e_e + e_o)
-    )
+    if x3_form == "printed":
+        x3 = 1.0 / np.linalg.norm(e_b - e_o) + 1.0 / np.linalg.norm(e_e - e_o)
+    else:
+        x3 = 1.0 / min(np.linalg.norm(e_b - e_o), np.linalg.norm(e_b + e_o)) + 1.0 / min(
+            np.linalg.norm(e_e - e_o), np.linalg.norm(e_e + e_o)
+        )
     x4 = float(((e_b + e_e) @ e_o) ** 2)
     return 0.09 * delta**2 + 0.01 * x3 + 0.009 * x4
 
 
 @requires_eaik
-@pytest.mark.parametrize("locked_joint", [1, 7])
-def test_solve_is_exact_within_limits_and_reports_its_fitness(ssrms, locked_joint):
+@pytest.mark.parametrize(("locked_joint", "x3_form"), [(1, "printed"), (7, "printed"), (1, "abs")])
+def test_solve_is_exact_within_limits_and_reports_its_fitness(ssrms_any, locked_joint, x3_form):
+    robot = ssrms_any
     rng = np.random.default_rng(31 + locked_joint)
-    methods = [make_method(name, ssrms, locked_joint=locked_joint) for name in NAMES]
+    methods = [make_method(name, robot, locked_joint=locked_joint, x3=x3_form) for name in NAMES]
     index = locked_joint - 1
     for _ in range(6):
-        q = ssrms.random_q(rng)
-        target = ssrms.fk(q)
+        q = robot.random_q(rng)
+        target = robot.fk(q)
         seed = q + rng.normal(0.0, 0.05, 7)
         for method in methods:
             result = method.solve(target, seed)
             assert result.found, result.extras.get("reason")
-            position, rotation = _errors(ssrms, result.q, target)
+            position, rotation = _errors(robot, result.q, target)
             assert position < EXACT and rotation < EXACT
-            assert ssrms.within_limits(result.q)
+            assert robot.within_limits(result.q)
             extras = result.extras
             assert extras["locked_joint"] == locked_joint
             assert extras["locked_angle_rad"] == result.q[index]
             delta = _wrapped(result.q[index] - seed[index])
             assert extras["X1"] == pytest.approx(delta**2, abs=1e-12)
-            expected = _fitness(ssrms, result.q, target, delta)
+            expected = _fitness(robot, result.q, target, delta, x3_form)
             assert extras["fitness"] == pytest.approx(expected, rel=1e-9)
-            assert extras["branch"] == branch_of(ssrms, result.q)
-            assert extras["branch_switch"] == (extras["branch"] != branch_of(ssrms, seed))
+            assert extras["branch"] == branch_of(robot, result.q)
+            assert extras["branch_switch"] == (extras["branch"] != branch_of(robot, seed))
 
 
 @requires_eaik
@@ -101,6 +110,7 @@ def test_tracking_is_exact_continuous_and_keeps_the_branch(ssrms, name):
     q0 = start_configuration(ssrms)
     method.reset(q0)
     q_prev = q0
+    previous_change = math.inf
     branch0 = branch_of(ssrms, q0)
     for k, target in enumerate(paper_segment(12)):
         result = method.step(target, 0.1)
@@ -109,8 +119,13 @@ def test_tracking_is_exact_continuous_and_keeps_the_branch(ssrms, name):
         assert position < EXACT and rotation < EXACT
         assert ssrms.within_limits(result.q)
         assert np.max(np.abs(result.q - q_prev)) < math.pi  # every joint continues
-        if name == "ik-locked-grid" and k > 0:  # the optimum moves little for 4.3 mm a step
-            assert np.max(np.abs(result.q - q_prev)) < 0.02
+        # The start is not the fitness optimum: the grid's path approaches the optimum in steps
+        # that shrink (X1 holds it back), then moves little for 7 mm a step.
+        change = float(np.max(np.abs(result.q - q_prev)))
+        if name == "ik-locked-grid":
+            assert change < (0.15 if k < 6 else 0.01)
+            assert change <= previous_change + 1e-3
+        previous_change = change
         assert not result.extras["branch_switch"] and result.extras["branch"] == branch0
         assert result.solve_time_s > 0.0
         assert np.array_equal(method.q, result.q)
@@ -131,7 +146,7 @@ def _narrowed(ssrms, lower, upper) -> Robot:
     model = pin.Model(ssrms.model)
     model.lowerPositionLimit = np.asarray(lower, dtype=float)
     model.upperPositionLimit = np.asarray(upper, dtype=float)
-    return Robot(model, ssrms.collision_model, "tool", "ssrms-narrow", ssrms=SsrmsGeometry())
+    return Robot(model, ssrms.collision_model, "tool", "ssrms-narrow", ssrms=ssrms.ssrms)
 
 
 @requires_eaik
@@ -188,8 +203,16 @@ def test_without_eaik_the_method_says_what_to_install(ssrms, monkeypatch):
             make_method(name, ssrms)
 
 
+def _admissible(robot, q) -> bool:
+    """Every joint has a representation q_i + 2 pi k within its limits."""
+    shifts = 2.0 * math.pi * np.arange(-3, 4)[:, None]
+    values = q[None, :] + shifts
+    inside = (values >= robot.lower_rad) & (values <= robot.upper_rad)
+    return bool(np.all(inside.any(axis=0)))
+
+
 def _branches_over_the_turn(robot, arm, target, points):
-    """Python scan: the branches with an exact solution at some value of the locked joint."""
+    """Python scan: the branches with an admissible exact solution at some locked value."""
     H = np.ascontiguousarray(target.homogeneous)
     found: dict[int, int] = {}
     for t in np.linspace(-math.pi, math.pi, points, endpoint=False):
@@ -197,43 +220,54 @@ def _branches_over_the_turn(robot, arm, target, points):
         for q in solutions[exact]:
             q = q.copy()
             q[arm.locked_index] = t
-            b = branch_of(robot, q)
-            found[b] = found.get(b, 0) + 1
+            if _admissible(robot, q):
+                b = branch_of(robot, q)
+                found[b] = found.get(b, 0) + 1
     return found
 
 
 @requires_eaik
 @pytest.mark.slow
-def test_a_needed_branch_switch_is_reported(ssrms):
+def test_a_needed_branch_switch_is_reported(ssrms_any):
+    """The elbow joint limited to (0.05, 3.09) rad: the branches of sin q4 < 0 are gone.
+
+    (The elbow sign of IK-HAN's branch is the sign of sin q4, checked below.) A seed on such a
+    branch must be reconfigured to a present one and report the switch; a seed on a present
+    branch keeps it.
+    """
     from ssrms_compare.methods.ik_locked import Locked6R
 
+    lower, upper = np.full(7, -4.7), np.full(7, 4.7)
+    lower[3], upper[3] = 0.05, 3.09
+    robot = _narrowed(ssrms_any, lower, upper)
     rng = np.random.default_rng(47)
-    arm = Locked6R(ssrms, 0)
-    method = make_method("ik-locked", ssrms)
+    arm = Locked6R(robot, 0)
+    method = make_method("ik-locked", robot)
     switched = kept = 0
-    for _ in range(40):
-        target = ssrms.fk(ssrms.random_q(rng))
-        present = _branches_over_the_turn(ssrms, arm, target, 90)
-        missing = sorted(set(range(8)) - set(present))
-        if not missing and kept >= 2:
-            continue
-        wanted = missing[0] if missing else max(present, key=present.get)
-        seed = ssrms.random_q(rng)
-        while branch_of(ssrms, seed) != wanted:
-            seed = ssrms.random_q(rng)
-        result = method.solve(target, seed)
-        assert result.found
-        if result.extras["branch_switch"]:
-            assert result.extras["reconfigured"] and result.extras["branch"] != wanted
-            # Independently: no value of q1 on a 3,600-point turn has a solution on that branch.
-            assert wanted not in _branches_over_the_turn(ssrms, arm, target, 3600)
-            switched += 1
-        else:
-            assert result.extras["branch"] == wanted
-            kept += 1
-        if switched >= 2 and kept >= 2:
-            break
-    assert switched >= 2 and kept >= 2
+    for _ in range(4):
+        target = robot.fk(robot.random_q(rng))
+        present = _branches_over_the_turn(robot, arm, target, 90)
+        assert present and all(b & 2 for b in present)  # elbow bit: sin q4 > 0
+        wanted = int(rng.choice([b for b in range(8) if not b & 2]))  # a branch not present
+        for seed_branch in (wanted, max(present, key=present.get)):
+            seed = ssrms_any.random_q(rng)
+            while branch_of(robot, seed) != seed_branch:
+                seed = ssrms_any.random_q(rng)
+            result = method.solve(target, seed)
+            assert result.found
+            assert max(_errors(robot, result.q, target)) < EXACT
+            assert robot.within_limits(result.q)
+            if seed_branch == wanted:
+                assert result.extras["branch_switch"] and result.extras["reconfigured"]
+                assert result.extras["branch"] in present
+                # Independently: no value of q1 on a 1,440-point turn has one on that branch.
+                assert wanted not in _branches_over_the_turn(robot, arm, target, 1440)
+                switched += 1
+            else:
+                assert not result.extras["branch_switch"] and not result.extras["reconfigured"]
+                assert result.extras["branch"] == seed_branch == branch_of(robot, result.q)
+                kept += 1
+    assert switched == 4 and kept == 4
 
 
 @requires_eaik
@@ -241,10 +275,15 @@ def test_x2_keeps_the_capsules_out_of_the_safety_margin(ssrms):
     from ssrms_compare import ClearanceQuery, SphereObstacle
 
     q0 = start_configuration(ssrms)
-    # An obstacle 0.08 m from the arm's surface at the start, beside the elbow.
+    # An obstacle 0.08 m from the elbow's surface at the start, in the direction the elbow O4
+    # moves along the segment without X2.
+    free = make_method("ik-locked-grid", ssrms)
+    free.reset(q0)
+    for target in paper_segment(10):
+        q_end = free.step(target, 0.1).q
     elbow = ssrms.joint_frames(q0)[3].translation
-    direction = np.cross(ssrms.elbow_orientation(q0), [0.0, 0.0, 1.0])
-    centre = elbow + (0.11325 + 0.12) * direction / np.linalg.norm(direction)
+    direction = ssrms.joint_frames(q_end)[3].translation - elbow
+    centre = elbow + (0.11325 + 0.04 + 0.08) * direction / np.linalg.norm(direction)
     sphere = SphereObstacle(tuple(centre), 0.04, "near_elbow")
     query = ClearanceQuery(ssrms, [sphere])  # coal: capsule surface to sphere surface
     assert 0.0 < query.min_distance(q0) < 0.1
@@ -261,7 +300,12 @@ def test_x2_keeps_the_capsules_out_of_the_safety_margin(ssrms):
             clearance = query.min_distance(result.q)
             clearances[len(tasks)].append(clearance)
             # X2 of eqs. (45-47) from coal's clearance (d - xi_0 = clearance), whatever the tasks.
-            expected = 0.0 if clearance >= 0.1 else 1.0 / clearance**2 - 1.0 / 0.1**2
+            if clearance >= 0.1:
+                expected = 0.0
+            elif clearance <= 0.0:  # contact: X2 is infinite (the run without X2 may collide)
+                expected = math.inf
+            else:
+                expected = 1.0 / clearance**2 - 1.0 / 0.1**2
             assert result.extras["X2"] == pytest.approx(expected, rel=1e-6, abs=1e-6)
     assert min(clearances[3]) < 0.1 - 1e-3  # without X2 the arm enters the margin
     assert min(clearances[4]) > 0.1 - 1e-6  # with X2 it stays out (the optimum sits on it)

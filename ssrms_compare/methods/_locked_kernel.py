@@ -12,8 +12,12 @@ and returns the best admissible solution:
   (the two elbow orientations the locked joint allows);
 * ``branch == -1`` (reconfiguration): the solution of smallest fitness on any branch.
 
-The frames are those of :func:`ssrms_compare.ik_han.closed_form.forward_frames`, so X2 uses
-the same link capsules (:func:`ssrms_compare.ik_han.tasks.exact_distances`) as ``ik-han``.
+The frames are those of :func:`ssrms_compare.ik_han.forward.forward_frames`, in D-H frame 0
+(e_b = (0, 1, 0)), so X2 uses the same link capsules
+(:func:`ssrms_compare.ik_han.tasks.exact_distances`) as ``ik-han`` and, like ``ik-han``, needs
+the obstacles in frame 0 (:func:`ssrms_compare.ik_han.tasks.obstacle_array` with the robot's
+base rotation); X3 (in the form of ``settings[S_X3_ABS]``) and X4 are rotation-invariant.
+EAIK's solutions are joint angles, the same in either frame.
 """
 
 from __future__ import annotations
@@ -66,7 +70,8 @@ S_WEIGHT = 0  # lambda1..4, zero for a task switched off
 S_X2_ON = 4  # 1.0 when X2 is a task
 S_XI0 = 5  # collision distance xi_0 [m]
 S_XI = 6  # safety margin xi [m]
-SETTINGS_COUNT = 7
+S_X3_ABS = 7  # 1.0: X3 in the form "abs" (both signs of e_o), 0.0: as printed
+SETTINGS_COUNT = 8
 
 # Slots of ``out`` (the result of one locked angle).
 O_FITNESS = 0
@@ -124,7 +129,7 @@ def score_solutions(
         lower: Lower joint limits [rad].
         upper: Upper joint limits [rad].
         capsules: (n, 7) link capsules (:func:`~ssrms_compare.ik_han.tasks.capsule_array`).
-        obstacles: (m, 4) sphere obstacles: centre and radius [m].
+        obstacles: (m, 4) sphere obstacles: centre and radius, in D-H frame 0 [m].
         settings: Weights and X2 constants (slots ``S_*``).
         frames: Scratch (8, 3, 3).
         origins: Scratch (8, 3).
@@ -167,7 +172,7 @@ def score_solutions(
             continue
         e_o = frames[4, :, 2]
         e_e = frames[7, :, 2]
-        x3 = x3_singularity(e_o, e_e)
+        x3 = x3_singularity(e_o, e_e, settings[S_X3_ABS] != 0.0)
         if x3 == math.inf:
             if status == STATUS_LIMITS or status == STATUS_BRANCH:  # noqa: SIM109 - numba
                 status = STATUS_SINGULAR

@@ -44,7 +44,13 @@ from ssrms_compare.errors import SolverNotInstalledError
 from ssrms_compare.ik_han.forward import branch_of_frames, forward_frames
 from ssrms_compare.ik_han.geometry import kinematic_constants
 from ssrms_compare.ik_han.pso import RandomStream, random_count, swarm_velocity, wrap_to_window
-from ssrms_compare.ik_han.tasks import PAPER_WEIGHTS, TASK_NAMES, capsule_array, obstacle_array
+from ssrms_compare.ik_han.tasks import (
+    PAPER_WEIGHTS,
+    TASK_NAMES,
+    X3_FORMS,
+    capsule_array,
+    obstacle_array,
+)
 from ssrms_compare.methods import _locked_kernel as kernel
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 from ssrms_compare.model.collision import SphereObstacle
@@ -87,6 +93,8 @@ class IkLockedOptions:
         obstacle_model: X2 distance model; only ``"exact"`` (link capsules).
         collision_distance_m: xi_0 [m] from a link axis.
         safety_margin_m: xi [m].
+        x3: The form of X3, as ``ik-han``'s: ``"printed"`` (eq. 49 as printed) or ``"abs"``
+            (each term with the nearer of +-e_o).
         seed: Seed of the PSO's random numbers.
     """
 
@@ -101,6 +109,7 @@ class IkLockedOptions:
     obstacle_model: Literal["exact"] = "exact"
     collision_distance_m: float = BOOM_RADIUS_M
     safety_margin_m: float = 0.05
+    x3: Literal["printed", "abs"] = "printed"
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -119,6 +128,8 @@ class IkLockedOptions:
         unknown = [t for t in self.tasks if t not in TASK_NAMES]
         if unknown or not self.tasks or len(set(self.tasks)) != len(self.tasks):
             raise ValueError(f"tasks must be distinct names of {list(TASK_NAMES)}: {self.tasks}")
+        if self.x3 not in X3_FORMS:
+            raise ValueError(f"x3 must be one of {list(X3_FORMS)}, got {self.x3!r}")
         if self.seed < 0:
             raise ValueError(f"seed must be >= 0, got {self.seed}")
 
@@ -207,8 +218,10 @@ class _IkLockedBase(IKMethod):
         settings[kernel.S_X2_ON] = 1.0 if "X2" in opts.tasks else 0.0
         settings[kernel.S_XI0] = opts.collision_distance_m
         settings[kernel.S_XI] = opts.safety_margin_m
+        settings[kernel.S_X3_ABS] = 1.0 if opts.x3 == "abs" else 0.0
         capsules = np.ascontiguousarray(capsule_array(robot))
-        obstacle_rows = np.ascontiguousarray(obstacle_array(self.obstacles))
+        # The compiled frames are D-H frame 0's (forward_frames), so are the obstacles.
+        obstacle_rows = np.ascontiguousarray(obstacle_array(self.obstacles, k.base))
         self._static = (k.fixed, k.offsets, k.c, k.lower, k.upper, capsules, obstacle_rows)
         self._settings = settings
         self._scratch = (
