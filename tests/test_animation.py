@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from rundir_fixture import write_tiny_run, write_tiny_solve_run
@@ -54,3 +56,41 @@ def test_bad_input_is_refused_and_nothing_is_written(tiny_run, tmp_path):
     with pytest.raises(InvalidInputError, match="does not exist"):
         write_animation(tmp_path / "missing", tmp_path / "c.gif")
     assert not list(tmp_path.glob("*.gif"))
+
+
+@pytest.mark.slow
+def test_the_report_media_are_written_and_linked_relative(tiny_run, tmp_path):
+    """sections_media: the GIF and the HTML in the report directory, linked by file name."""
+    import dataclasses
+    import importlib.util
+    import re
+
+    from ssrms_compare.report.document import Document
+    from ssrms_compare.report.sections_media import GIF_FRAMES, media_section
+    from ssrms_compare.rundir.read import load_run
+
+    run = load_run(tiny_run)
+    w = Document(tmp_path)
+    media_section(w, run, "dyn")
+    text = "\n".join(w.lines)
+    gif = tmp_path / "dyn_motion.gif"
+    with Image.open(gif) as image:
+        assert image.n_frames == min(GIF_FRAMES, 45) >= 40
+    assert gif.stat().st_size < 3_000_000
+    links = re.findall(r"\]\(([^)]+)\)", text)
+    assert "dyn_motion.gif" in links
+    assert {item["file"] for item in w.index} >= {"dyn_motion.gif"}
+    if importlib.util.find_spec("meshcat") is None:
+        assert "skipped" in text and "dyn_viewer.html" not in links
+    else:
+        html = tmp_path / "dyn_viewer.html"
+        assert "dyn_viewer.html" in links
+        # ik-han's trajectory, one keyframe per step of the 45 of the test run.
+        assert "`ik-han`" in text and "45 keyframes" in text
+        assert html.stat().st_size > 500_000  # the bundled main.min.js is inside
+    assert all(not Path(link).is_absolute() and (tmp_path / link).is_file() for link in links)
+    # Only the paper's tracking cases get media.
+    other = Document(tmp_path / "other")
+    manifest = {**run.manifest, "experiment": "panda_generality"}
+    media_section(other, dataclasses.replace(run, manifest=manifest), "p")
+    assert other.lines == [] and not (tmp_path / "other").exists()

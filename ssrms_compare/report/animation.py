@@ -37,9 +37,11 @@ _CYLINDER_SIDES = 10
 
 
 def _robot_for(run: RunData):
-    from ssrms_compare.model.robot import load_panda, load_ssrms
+    """The run's robot by its name (``ssrms``, ``ssrms-table1``, ``panda``)."""
+    from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
 
-    return load_panda() if run.robot == "panda" else load_ssrms()
+    loaders = {"ssrms-table1": load_ssrms_table1, "panda": load_panda}
+    return loaders.get(run.robot, load_ssrms)()
 
 
 def arm_segments(robot, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, float]]:

@@ -98,9 +98,11 @@ def scene_html(commands: list[bytes]) -> str:
 
 
 def _robot_for(run: RunData):
-    from ssrms_compare.model.robot import load_panda, load_ssrms
+    """The run's robot by its name (``ssrms``, ``ssrms-table1``, ``panda``)."""
+    from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
 
-    return load_panda() if run.robot == "panda" else load_ssrms()
+    loaders = {"ssrms-table1": load_ssrms_table1, "panda": load_panda}
+    return loaders.get(run.robot, load_ssrms)()
 
 
 def _trajectory(run: RunData, method: str | None) -> tuple[str, np.ndarray, np.ndarray]:
