@@ -381,6 +381,48 @@ def test_unreachable_targets_fail_with_a_reason_and_no_nan(ssrms):
         nearest_configuration(ssrms, far, q0)
 
 
+def test_at_the_workspace_boundary_solve_agrees_with_unreachable_reason(ssrms):
+    """Issue 12: points bisected to the boundary along random directions (the feasible arc
+    there is far narrower than any grid step): reachable iff every solver finds a solution,
+    and each solution is exact and within the limits."""
+    rng = np.random.default_rng(7)
+    methods = [make_method(name, ssrms) for name in ("ik-han", "ik-han-grid")]
+    checked = 0
+    for _ in range(4):
+        q = rng.uniform(ssrms.lower_rad, ssrms.upper_rad)
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        start = ssrms.fk(q)
+
+        def along(s: float, start: pin.SE3 = start, d: np.ndarray = d) -> pin.SE3:
+            return pin.SE3(start.rotation, start.translation + s * d)
+
+        lo, hi = 0.0, 8.0  # the arm reaches about 7 m: hi is outside
+        assert unreachable_reason(ssrms, along(lo)) is None
+        assert unreachable_reason(ssrms, along(hi)) is not None
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if unreachable_reason(ssrms, along(mid)) is None else (lo, mid)
+        for relative in (-1e-7, -1e-9, 0.0, 1e-12, 1e-9, 1e-7):  # > 0: inside
+            target = along(lo * (1.0 - relative))
+            reachable = unreachable_reason(ssrms, target) is None
+            assert reachable == (relative >= 0.0)
+            solutions = [m.solve(target, THETA_INI) for m in methods]
+            assert [r.found for r in solutions] == [reachable] * 2
+            qs = [r.q for r in solutions if r.found]
+            if reachable:
+                qs.append(nearest_configuration(ssrms, target, THETA_INI))
+            else:
+                with pytest.raises(UnreachableTargetError, match="elbow triangle open"):
+                    nearest_configuration(ssrms, target, THETA_INI)
+            for q_found in qs:
+                position, rotation = pose_error(ssrms, q_found, target)
+                assert position < 1e-12 and rotation < 1e-12
+                assert np.all(q_found >= ssrms.lower_rad) and np.all(q_found <= ssrms.upper_rad)
+                checked += 1
+    assert checked == 4 * 4 * 3
+
+
 # ---------------------------------------------------------------------------- batch
 def test_batch_solves_random_reachable_poses_exactly(ssrms):
     rng = np.random.default_rng(24)

@@ -143,7 +143,11 @@ def unreachable_reason(robot: Robot, target: pin.SE3) -> str | None:
 
     A target is unreachable when its wrist point is too close to the shoulder (no circle of
     elbow orientations, eq. 31) or when no azimuth on any branch is feasible (sampled on a grid
-    of :data:`~ssrms_compare.ik_han.search.FALLBACK_GRID_POINTS` azimuths per branch).
+    of :data:`~ssrms_compare.ik_han.search.FALLBACK_GRID_POINTS` azimuths per branch, then
+    golden section between the samples on how far the elbow triangle is from closing, since
+    near the boundary the feasible arc is narrower than the grid step). The steps of ik-han
+    and ik-han-grid and :func:`nearest_configuration` run the same scan when their own grids
+    find nothing, so they find a solution within the limits exactly when this says ``None``.
 
     Raises:
         MethodNotApplicableError: the robot is not SSRMS-type.

@@ -7,7 +7,9 @@ Every search minimises a score of :mod:`ssrms_compare.ik_han.fitness` over the a
 * :func:`grid_search`: a dense grid, then :func:`golden_section` around its local minima;
 * :func:`polish`: Newton steps on a golden-section minimum (the nearest configuration);
 * :func:`branch_search`: the method's optimiser on one branch, the PSO falling back to the grid
-  when no particle is feasible.
+  when no particle is feasible;
+* :func:`close_triangle`: a feasible azimuth on an arc narrower than the grid step (near the
+  workspace boundary), by golden section on how far the elbow triangle is from closing.
 
 The step and solve drivers that combine them over the branches are
 :mod:`ssrms_compare.ik_han.solver`. Array layouts: :mod:`ssrms_compare.ik_han.layout`.
@@ -20,8 +22,10 @@ import math
 import numpy as np
 
 from ssrms_compare.ik_han._jit import jit
+from ssrms_compare.ik_han.closed_form import STATUS_FOLDED, STATUS_OUT_OF_REACH
 from ssrms_compare.ik_han.fitness import candidate, evaluate
 from ssrms_compare.ik_han.layout import (
+    K_C,
     K_COGNITIVE,
     K_GRID,
     K_INERTIA,
@@ -38,6 +42,7 @@ from ssrms_compare.ik_han.pso import swarm_velocity, wrap_to_window
 __all__ = [
     "FALLBACK_GRID_POINTS",
     "branch_search",
+    "close_triangle",
     "golden_section",
     "grid_search",
     "polish",
@@ -258,3 +263,84 @@ def polish(kind, branch, x, target, problem, work):
         if abs(step) < 1e-14:
             break
     return x, f0
+
+
+#: The smallest |w| the closed form accepts [m] (``closed_form._FOLDED_TOLERANCE_M``).
+_FOLDED_W_M = 1e-12
+
+
+@jit
+def _triangle_gap(kind, delta, branch, target, problem, work):
+    """How far the elbow triangle at (delta, branch) is from closing [m], and the status.
+
+    ``|w| - (c3 + c5)`` when open, ``max(|c3 - c5|, 1e-12) - |w|`` when folded (both > 0 and
+    continuous in delta), ``0`` when the triangle closes but something else (a joint limit, a
+    collision) makes the candidate infeasible, ``-1`` when it is feasible, ``+inf`` at a
+    singular e_o.
+    """
+    f, status = evaluate(kind, delta, branch, False, target, problem, work)
+    if f < math.inf:
+        return -1.0, status
+    c = problem[0][K_C : K_C + 9]
+    w_norm = work[3][16]  # |w| of closed_form.branch_reach (the arm scratch of ``plane``)
+    if status == STATUS_OUT_OF_REACH:
+        return w_norm - (c[3] + c[5]), status
+    if status == STATUS_FOLDED:
+        return max(abs(c[3] - c[5]), _FOLDED_W_M) - w_norm, status
+    if status == 1 or status == 2:  # singular e_o: no |w|
+        return math.inf, status
+    return 0.0, status
+
+
+@jit
+def close_triangle(kind, branch, points, target, problem, work, gaps):
+    """A feasible azimuth on one branch whose grid had no feasible sample, or nan.
+
+    Near the workspace boundary the feasible arc of a branch shrinks to a point (the elbow
+    triangle closes only around the azimuth where ``|w|`` is smallest) and falls between the
+    samples of any grid. The gap of the triangle (:func:`_triangle_gap`) is continuous in the
+    azimuth: every sample of a grid of ``points`` azimuths that is a local minimum of the
+    gap is refined by golden section on the gap between its neighbours, and the first
+    feasible point met is returned. The grid is in the azimuths of ``target``'s basis, so two
+    callers with the same target basis get the same answer bit for bit. ``gaps`` is scratch
+    of at least ``points`` floats.
+
+    Returns:
+        delta [rad] in [-pi, pi), or nan when nothing feasible was found.
+    """
+    step = _TWO_PI / points
+    for j in range(points):
+        gap, _ = _triangle_gap(kind, -math.pi + j * step, branch, target, problem, work)
+        if gap < 0.0:
+            return -math.pi + j * step
+        gaps[j] = gap
+    for j in range(points):
+        g = gaps[j]
+        if not (0.0 < g < math.inf) or g > gaps[j - 1] or g > gaps[(j + 1) % points]:
+            continue
+        a = -math.pi + (j - 1) * step
+        b = -math.pi + (j + 1) * step
+        c1 = b - _GOLDEN * (b - a)
+        c2 = a + _GOLDEN * (b - a)
+        f1, _ = _triangle_gap(kind, c1, branch, target, problem, work)
+        f2, _ = _triangle_gap(kind, c2, branch, target, problem, work)
+        for _ in range(_REFINE_BUDGET):
+            if f1 < 0.0:
+                return wrap_to_window(c1, -math.pi, _TWO_PI)
+            if f2 < 0.0:
+                return wrap_to_window(c2, -math.pi, _TWO_PI)
+            if b - a < 1e-15:
+                break
+            if f1 <= f2:
+                b = c2
+                c2 = c1
+                f2 = f1
+                c1 = b - _GOLDEN * (b - a)
+                f1, _ = _triangle_gap(kind, c1, branch, target, problem, work)
+            else:
+                a = c1
+                c1 = c2
+                f1 = f2
+                c2 = a + _GOLDEN * (b - a)
+                f2, _ = _triangle_gap(kind, c2, branch, target, problem, work)
+    return math.nan

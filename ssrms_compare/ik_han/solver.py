@@ -31,7 +31,13 @@ Search rules, the same for both optimisers:
 4. If the current branch has nothing feasible, the step *reconfigures*: every branch is
    searched on the grid with any representation within the limits, and the best fitness
    wins (a branch switch or a joint wrap, reported in ``info``).
-5. If nothing is feasible the step fails with per-status counts of the grid samples.
+5. If still nothing is feasible, the reachability scan of :func:`feasibility_scan` runs (the
+   same absolute azimuths, then golden section between the samples on how far the elbow
+   triangle is from closing): near the workspace boundary the feasible arc is narrower than
+   the grid step, and this makes the step find a solution whenever the scan (and so
+   :func:`ssrms_compare.model.analytic.unreachable_reason`) says there is one. The normal
+   path never gets here, so its numbers are those of the grid and the PSO.
+6. If nothing is feasible the step fails with per-status counts of the grid samples.
 
 Infeasible candidates (singular e_o, open or folded elbow triangle, a joint without an allowed
 value, a collision when X2 is on) have fitness ``+inf``.
@@ -48,6 +54,7 @@ from ssrms_compare.ik_han.closed_form import (
     BRANCH_COUNT,
     azimuth_on_circle,
     circle_basis,
+    orientation_on_circle,
     paper_basis,
     prepare_frames,
     target_circle,
@@ -78,6 +85,7 @@ from ssrms_compare.ik_han.layout import (
     K_C,
     K_GRID,
     K_TASK_ON,
+    K_WEIGHT,
     K_XI,
     K_XI0,
     KIND_FITNESS,
@@ -89,7 +97,13 @@ from ssrms_compare.ik_han.layout import (
     STATUS_JOINT_LIMITS,
 )
 from ssrms_compare.ik_han.pso import wrap_to_window
-from ssrms_compare.ik_han.search import branch_search, grid_search, polish
+from ssrms_compare.ik_han.search import (
+    FALLBACK_GRID_POINTS,
+    branch_search,
+    close_triangle,
+    grid_search,
+    polish,
+)
 
 __all__ = [
     "configuration_azimuth",
@@ -226,6 +240,20 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
                 best_f = f_other
                 best = d_other
                 branch = other
+    # 3. Still nothing: the reachability scan (absolute azimuths, then between the samples),
+    #    so that the step finds a solution whenever feasibility_scan says there is one.
+    chosen = target
+    scan_delta = math.nan
+    if best_f == math.inf:
+        scan = _scan_target(target, problem, work)
+        found, scan_branch, delta0 = _scan(KIND_FITNESS, scan, problem, work, np.zeros(8))
+        if found:
+            chosen = scan
+            best = delta0
+            branch = scan_branch
+            best_f = 0.0
+            orientation_on_circle(target[1], scan[2], delta0, work[0])
+            scan_delta = azimuth_on_circle(target[2], work[0])
     info[I_GRID_FALLBACK] = grid_fallback
     info[I_RECONFIGURED] = reconfigured
     info[I_EVALUATIONS] = evaluations
@@ -245,11 +273,15 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
         if status == 0 or status == STATUS_COLLISION:
             for k in range(distances.shape[0]):
                 kept_inside = kept_inside or distances[k] < safety_distance
-    fitness, status = evaluate(KIND_FITNESS, best, branch, True, target, problem, work)
+    fitness, status = evaluate(KIND_FITNESS, best, branch, True, chosen, problem, work)
     if status != 0:  # cannot happen: the same candidate was feasible in the search
         info[I_RESULT] = RESULT_NO_FEASIBLE
         return
     tasks_out = work[8]
+    if scan_delta == scan_delta:  # X1 and delta in the step's own azimuth reference
+        fitness += constants[K_WEIGHT] * (scan_delta * scan_delta - tasks_out[0])
+        tasks_out[0] = scan_delta * scan_delta
+        best = scan_delta
     out_q[:] = work[5]
     info[I_RESULT] = RESULT_FOUND
     info[I_DELTA] = wrap_to_window(best, -math.pi, _TWO_PI)
@@ -317,7 +349,9 @@ def nearest_solution(H, q_ref, constants, fixed, offsets, lower, upper, out_q, c
 
     On each of the 8 branches a grid of ``constants[K_GRID]`` azimuths, golden section on its
     local minima and Newton steps on the best (:func:`polish`); the best branch wins. The
-    result is reproducible to about 1e-10 rad.
+    result is reproducible to about 1e-10 rad. When no grid sample is feasible (a target at
+    the workspace boundary), the solution at the azimuth found by the scan of
+    :func:`feasibility_scan`.
 
     Args:
         H: Target pose, 4x4 homogeneous.
@@ -349,14 +383,61 @@ def nearest_solution(H, q_ref, constants, fixed, offsets, lower, upper, out_q, c
             evaluate(KIND_NEAREST, delta, branch, True, target, problem, work)
             best_cost = cost
             out_q[:] = work[5]
+    if best_cost == math.inf:  # the feasible arcs are narrower than the grid step
+        scan = _scan_target(target, problem, work)
+        found, branch, delta = _scan(KIND_NEAREST, scan, problem, work, np.zeros(8))
+        if found:
+            best_cost, _ = evaluate(KIND_NEAREST, delta, branch, True, scan, problem, work)
+            out_q[:] = work[5]
     return best_cost
+
+
+@jit(allocates=True)
+def _scan_target(target, problem, work):
+    """``target`` with the azimuth basis of q = 0 (the absolute azimuths of the scan)."""
+    info = np.empty(INFO_COUNT)
+    zero, _, _ = _target(target[0], np.zeros(7), False, problem, work, info)
+    return (target[0], target[1], zero[2], target[3], target[4])
+
+
+@jit(allocates=True)
+def _scan(kind, target, problem, work, counts):
+    """The reachability scan: a feasible (branch, delta) on the 8 branches, if there is one.
+
+    :data:`~ssrms_compare.ik_han.search.FALLBACK_GRID_POINTS` azimuths
+    ``delta = -pi + j 2 pi / FALLBACK_GRID_POINTS`` of ``target``'s basis per branch, whatever
+    the caller's grid, until one is feasible (``counts[status]`` incremented per sample); when
+    none is, :func:`~ssrms_compare.ik_han.search.close_triangle` looks between the samples of
+    each branch (the feasible arc near the workspace boundary is narrower than the grid step).
+
+    Returns:
+        (found, branch, delta [rad]).
+    """
+    points = FALLBACK_GRID_POINTS
+    step = _TWO_PI / points
+    for branch in range(BRANCH_COUNT):
+        for j in range(points):
+            delta = -math.pi + j * step
+            _, status = evaluate(kind, delta, branch, False, target, problem, work)
+            counts[status] += 1
+            if status == 0:
+                return True, branch, delta
+    gaps = np.empty(points)
+    for branch in range(BRANCH_COUNT):
+        delta = close_triangle(kind, branch, points, target, problem, work, gaps)
+        if delta == delta:
+            return True, branch, delta
+    return False, 0, 0.0
 
 
 @jit(allocates=True)
 def feasibility_scan(H, constants, fixed, offsets, lower, upper, counts):
     """Sample azimuths on the 8 branches (joint limits included) until one is feasible.
 
-    ``constants[K_GRID]`` azimuths per branch.
+    :data:`~ssrms_compare.ik_han.search.FALLBACK_GRID_POINTS` azimuths per branch, measured
+    from the reference of q = 0, then golden section between them (:func:`_scan`). The steps
+    of :func:`solve_pose` and :func:`nearest_solution` run the same scan when their own grids
+    find nothing, so they find a solution whenever this scan does.
 
     Args:
         H: Target pose, 4x4 homogeneous.
@@ -379,13 +460,7 @@ def feasibility_scan(H, constants, fixed, offsets, lower, upper, counts):
     target, _, has_circle = _target(H, q_ref, False, problem, work, info)
     if not has_circle:
         return False
-    points = int(constants[K_GRID])
-    step = _TWO_PI / points
-    for branch in range(BRANCH_COUNT):
-        for j in range(points):
-            delta = -math.pi + j * step
-            _, status = evaluate(KIND_NEAREST, delta, branch, False, target, problem, work)
-            counts[status] += 1
-            if status == 0:
-                return True
+    found, _, _ = _scan(KIND_NEAREST, target, problem, work, counts)
+    if found and counts[0] == 0.0:  # found between the grid samples
+        counts[0] = 1.0
     return True
