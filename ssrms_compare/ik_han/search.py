@@ -8,8 +8,9 @@ Every search minimises a score of :mod:`ssrms_compare.ik_han.fitness` over the a
 * :func:`polish`: Newton steps on a golden-section minimum (the nearest configuration);
 * :func:`branch_search`: the method's optimiser on one branch, the PSO falling back to the grid
   when no particle is feasible;
+* :func:`triangle_gap`: how far the elbow triangle of a candidate is from closing;
 * :func:`close_triangle`: a feasible azimuth on an arc narrower than the grid step (near the
-  workspace boundary), by golden section on how far the elbow triangle is from closing.
+  workspace boundary), by golden section on that gap.
 
 The step and solve drivers that combine them over the branches are
 :mod:`ssrms_compare.ik_han.solver`. Array layouts: :mod:`ssrms_compare.ik_han.layout`.
@@ -47,6 +48,7 @@ __all__ = [
     "grid_search",
     "polish",
     "swarm_search",
+    "triangle_gap",
 ]
 
 #: Grid size per branch of the PSO's fallback search and of the feasibility scan.
@@ -270,7 +272,7 @@ _FOLDED_W_M = 1e-12
 
 
 @jit
-def _triangle_gap(kind, delta, branch, target, problem, work):
+def triangle_gap(kind, delta, branch, target, problem, work):
     """How far the elbow triangle at (delta, branch) is from closing [m], and the status.
 
     ``|w| - (c3 + c5)`` when open, ``max(|c3 - c5|, 1e-12) - |w|`` when folded (both > 0 and
@@ -278,8 +280,8 @@ def _triangle_gap(kind, delta, branch, target, problem, work):
     collision) makes the candidate infeasible, ``-1`` when it is feasible, ``+inf`` at a
     singular e_o.
     """
-    f, status = evaluate(kind, delta, branch, False, target, problem, work)
-    if f < math.inf:
+    _, status = evaluate(kind, delta, branch, False, target, problem, work)
+    if status == 0:
         return -1.0, status
     c = problem[0][K_C : K_C + 9]
     w_norm = work[3][16]  # |w| of closed_form.branch_reach (the arm scratch of ``plane``)
@@ -298,22 +300,25 @@ def close_triangle(kind, branch, points, target, problem, work, gaps):
 
     Near the workspace boundary the feasible arc of a branch shrinks to a point (the elbow
     triangle closes only around the azimuth where ``|w|`` is smallest) and falls between the
-    samples of any grid. The gap of the triangle (:func:`_triangle_gap`) is continuous in the
+    samples of any grid. The gap of the triangle (:func:`triangle_gap`) is continuous in the
     azimuth: every sample of a grid of ``points`` azimuths that is a local minimum of the
     gap is refined by golden section on the gap between its neighbours, and the first
     feasible point met is returned. The grid is in the azimuths of ``target``'s basis, so two
-    callers with the same target basis get the same answer bit for bit. ``gaps`` is scratch
-    of at least ``points`` floats.
+    callers with the same target basis get the same answer bit for bit.
+
+    Args:
+        kind: The score (``KIND_*``) whose feasibility counts.
+        branch: The branch 0..7.
+        points: Grid size; sample j is ``delta = -pi + j 2 pi / points``.
+        target: The ``target`` tuple.
+        problem: The ``problem`` tuple.
+        work: The ``work`` tuple.
+        gaps: The gap of every grid sample (:func:`triangle_gap`; none feasible) [m].
 
     Returns:
         delta [rad] in [-pi, pi), or nan when nothing feasible was found.
     """
     step = _TWO_PI / points
-    for j in range(points):
-        gap, _ = _triangle_gap(kind, -math.pi + j * step, branch, target, problem, work)
-        if gap < 0.0:
-            return -math.pi + j * step
-        gaps[j] = gap
     for j in range(points):
         g = gaps[j]
         if not (0.0 < g < math.inf) or g > gaps[j - 1] or g > gaps[(j + 1) % points]:
@@ -322,8 +327,8 @@ def close_triangle(kind, branch, points, target, problem, work, gaps):
         b = -math.pi + (j + 1) * step
         c1 = b - _GOLDEN * (b - a)
         c2 = a + _GOLDEN * (b - a)
-        f1, _ = _triangle_gap(kind, c1, branch, target, problem, work)
-        f2, _ = _triangle_gap(kind, c2, branch, target, problem, work)
+        f1, _ = triangle_gap(kind, c1, branch, target, problem, work)
+        f2, _ = triangle_gap(kind, c2, branch, target, problem, work)
         for _ in range(_REFINE_BUDGET):
             if f1 < 0.0:
                 return wrap_to_window(c1, -math.pi, _TWO_PI)
@@ -336,11 +341,11 @@ def close_triangle(kind, branch, points, target, problem, work, gaps):
                 c2 = c1
                 f2 = f1
                 c1 = b - _GOLDEN * (b - a)
-                f1, _ = _triangle_gap(kind, c1, branch, target, problem, work)
+                f1, _ = triangle_gap(kind, c1, branch, target, problem, work)
             else:
                 a = c1
                 c1 = c2
                 f1 = f2
                 c2 = a + _GOLDEN * (b - a)
-                f2, _ = _triangle_gap(kind, c2, branch, target, problem, work)
+                f2, _ = triangle_gap(kind, c2, branch, target, problem, work)
     return math.nan

@@ -103,6 +103,7 @@ from ssrms_compare.ik_han.search import (
     close_triangle,
     grid_search,
     polish,
+    triangle_gap,
 )
 
 __all__ = [
@@ -415,16 +416,17 @@ def _scan(kind, target, problem, work, counts):
     """
     points = FALLBACK_GRID_POINTS
     step = _TWO_PI / points
+    gaps = np.empty((BRANCH_COUNT, points))
     for branch in range(BRANCH_COUNT):
         for j in range(points):
             delta = -math.pi + j * step
-            _, status = evaluate(kind, delta, branch, False, target, problem, work)
+            gap, status = triangle_gap(kind, delta, branch, target, problem, work)
             counts[status] += 1
-            if status == 0:
+            if gap < 0.0:
                 return True, branch, delta
-    gaps = np.empty(points)
+            gaps[branch, j] = gap
     for branch in range(BRANCH_COUNT):
-        delta = close_triangle(kind, branch, points, target, problem, work, gaps)
+        delta = close_triangle(kind, branch, points, target, problem, work, gaps[branch])
         if delta == delta:
             return True, branch, delta
     return False, 0, 0.0
