@@ -215,10 +215,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_table(args: argparse.Namespace) -> int:
+    from ssrms_compare.report.sweep_tables import is_sweep_dir, load_sweep, sweep_table
     from ssrms_compare.report.tables import run_table
     from ssrms_compare.rundir.read import load_run
 
-    print(run_table(load_run(Path(args.run), steps=False)).render(args.format), end="")
+    if is_sweep_dir(args.run):
+        sweep = load_sweep(args.run)
+        table = sweep_table(f"sweep_{sweep.name}", f"sweep {sweep.name}", sweep.rows)
+    else:
+        table = run_table(load_run(Path(args.run), steps=False))
+    print(table.render(args.format), end="")
     return 0
 
 
@@ -464,12 +470,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p_table = sub.add_parser(
         "table",
-        help="print the per-case table of a run",
+        help="print the per-case table of a run, or the statistics of a sweep",
         description="The per-case table of RUN (one row per method of RUN/summary.csv), "
         "exactly as the report writes it to <case>_summary.md/.csv/.tex: Markdown, CSV or "
-        "LaTeX.",
+        "LaTeX. On a sweep directory (ssrms-compare sweep): one row per point x method, the "
+        "median and [5 %%, 95 %%] range over the seeds of the error, the time per step, the "
+        "minimum clearance and the fitness gap to ik-han-grid.",
     )
-    p_table.add_argument("run", metavar="RUN", help="a run directory")
+    p_table.add_argument("run", metavar="RUN", help="a run directory or a sweep directory")
     p_table.add_argument("--format", choices=("md", "csv", "latex"), default="md")
     p_table.set_defaults(func=_cmd_table)
 
@@ -528,9 +536,13 @@ def build_parser() -> argparse.ArgumentParser:
     p_report = sub.add_parser(
         "report",
         help="write a report (tables, figures) from run directories",
-        description="Write report.md with its tables and figures from one or more runs.",
+        description="Write report.md with its tables and figures from one or more runs; "
+        "sweep directories (ssrms-compare sweep) add a sensitivity section: a metric "
+        "against the swept parameter, the [5 %%, 95 %%] range over seeds as error bars.",
     )
-    p_report.add_argument("runs", nargs="+", metavar="RUN", help="run directories")
+    p_report.add_argument(
+        "runs", nargs="+", metavar="RUN", help="run, complexity or sweep directories"
+    )
     p_report.add_argument("--out", metavar="DIR", default="report", help="default: report")
     p_report.set_defaults(func=_cmd_report)
 

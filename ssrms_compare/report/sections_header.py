@@ -13,6 +13,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from ssrms_compare.report.document import Document, method_title
+from ssrms_compare.report.sections_sweep import seed_table_of
+from ssrms_compare.report.sweep_tables import SweepData
 from ssrms_compare.report.table2 import MeasuredMethod, table2
 from ssrms_compare.report.tables import Cell, Table, parse_float
 from ssrms_compare.rundir.read import RunData
@@ -36,6 +38,8 @@ def header_section(
         "step.",
         "",
     )
+    if not runs and complexity is None:
+        return  # a report of sweeps only: each sweep's section names its machine
     rows = []
     for run, label in zip(runs, labels, strict=True):
         rows.append(
@@ -144,8 +148,13 @@ def table2_section(
     runs: Sequence[RunData],
     labels: Sequence[str],
     complexity: ComplexityResults | None,
+    seeds: SweepData | None = None,
 ) -> None:
-    """Table 2 of the paper, measured on the dynamic-obstacles run (else the first SSRMS run)."""
+    """Table 2 of the paper, measured on the dynamic-obstacles run (else the first SSRMS run).
+
+    With a sweep over seeds that has that run's case as a base, Table 2 is followed by the
+    same columns over the seeds (``table2_seeds``: median and [5 %, 95 %]).
+    """
     w.add("## Table 2 of the paper, reproduced", "")
     index = _table2_run(runs)
     measured_complexity = _complexity_column(complexity)
@@ -203,6 +212,16 @@ def table2_section(
     w.table(
         table2(measured, run_label, notes, _measured_on(runs[index]) if index is not None else "")
     )
+    if seeds is not None and index is not None:
+        table = seed_table_of(
+            seeds,
+            runs[index].experiment,
+            "table2_seeds",
+            f"Table 2's measured columns on {runs[index].experiment} over the seeds of sweep "
+            f"{seeds.name}",
+        )
+        if table is not None:
+            w.table(table)
 
 
 def _measured_on(run: RunData) -> str:

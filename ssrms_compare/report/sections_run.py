@@ -11,6 +11,8 @@ from ssrms_compare.report.sections_figures import (
     ik_han_figures,
     time_series_figures,
 )
+from ssrms_compare.report.sections_sweep import seed_table_of
+from ssrms_compare.report.sweep_tables import SweepData
 from ssrms_compare.report.tables import run_table
 from ssrms_compare.rundir.read import RunData
 
@@ -46,11 +48,28 @@ def _describe_run(w: Document, run: RunData) -> None:
         w.add(f"Obstacles: {desc}.{extra}", "")
 
 
-def run_section(w: Document, run: RunData, label: str) -> None:
-    """The section of one run: what ran, its per-case table (:func:`run_table`), figures."""
+def run_section(w: Document, run: RunData, label: str, seeds: SweepData | None = None) -> None:
+    """The section of one run: what ran, its per-case table (:func:`run_table`), figures.
+
+    Args:
+        w: The report.
+        run: The run.
+        label: Its label.
+        seeds: A sweep over seeds; when it has this case as a base, the case's table over
+            its seeds (median and [5 %, 95 %]) follows the run's own table.
+    """
     w.add(f"## Case `{label}`", "")
     _describe_run(w, run)
     w.table(run_table(run, label))
+    if seeds is not None:
+        table = seed_table_of(
+            seeds, run.experiment, f"{label}_seeds", f"{label} over the seeds of sweep {seeds.name}"
+        )
+        if table is not None:
+            w.table(table)
+    # MEDIA HOOK (E2): the case's GIF and HTML viewer. E2's function in
+    # report/sections_media.py renders them and returns Markdown lines; call it here, e.g.
+    #     w.add(*media_lines(w, run, label))
     w.add("### Figures", "")
     if run.mode == "track":
         configuration_figures(w, run, label)

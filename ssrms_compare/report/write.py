@@ -35,6 +35,8 @@ from ssrms_compare.report.document import Document, run_labels
 from ssrms_compare.report.sections_complexity import complexity_section
 from ssrms_compare.report.sections_header import header_section, table2_section
 from ssrms_compare.report.sections_run import run_section
+from ssrms_compare.report.sections_sweep import base_case, sensitivity_section
+from ssrms_compare.report.sweep_tables import SweepData, is_sweep_dir, load_sweep
 from ssrms_compare.rundir.read import RunData, load_run, read_json
 from ssrms_compare.study.results import ComplexityResults, load_complexity
 
@@ -65,8 +67,10 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
     """Write ``report.md``, its PNG figures and its tables (CSV, LaTeX, Markdown).
 
     Args:
-        run_dirs: Run directories (and at most one complexity results directory), in the
-            order the report shows them.
+        run_dirs: Run directories, at most one complexity results directory and sweep
+            directories (``ssrms-compare sweep``: a sensitivity section; the one named
+            ``seeds`` also gives the spread over seeds under Table 2 and each case's table),
+            in the order the report shows them.
         out_dir: Where to write: absent (created; removed again, with the parents created,
             if the report fails), empty, or a previous report (it holds ``index.json``).
 
@@ -82,8 +86,12 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
     out = Path(out_dir)
     check_report_dir(out)
     runs: list[RunData] = []
+    sweeps: list[SweepData] = []
     complexity: ComplexityResults | None = None
     for directory in run_dirs:
+        if is_sweep_dir(directory):
+            sweeps.append(load_sweep(directory))
+            continue
         manifest_path = Path(directory) / "manifest.json"
         mode = read_json(manifest_path).get("mode") if manifest_path.is_file() else None
         if mode == "complexity":
@@ -102,7 +110,7 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
         current = current.parent
     out.mkdir(parents=True, exist_ok=True)
     try:
-        return _write(out, runs, complexity)
+        return _write(out, runs, complexity, sweeps)
     except BaseException:
         if created:
             shutil.rmtree(created[0], ignore_errors=True)  # out, created by this call
@@ -133,19 +141,32 @@ def _never_run_note(runs: Sequence[RunData]) -> str:
     return f"**Not compared in this report** (skipped in every run): {listed}."
 
 
-def _write(out: Path, runs: list[RunData], complexity: ComplexityResults | None) -> Path:
+def seeds_sweep(sweeps: Sequence[SweepData]) -> SweepData | None:
+    """The sweep over seeds the case tables use: the one named ``seeds``, else none."""
+    return next((s for s in sweeps if s.name == "seeds"), None)
+
+
+def _write(
+    out: Path,
+    runs: list[RunData],
+    complexity: ComplexityResults | None,
+    sweeps: Sequence[SweepData] = (),
+) -> Path:
     labels = run_labels(runs)
+    seeds = seeds_sweep(sweeps)
     w = Document(out)
     w.label_of = {id(run): label for run, label in zip(runs, labels, strict=True)}
     header_section(w, runs, labels, complexity)
     note = _never_run_note(runs)
     if note:  # right under the title: a method the report does not compare is said up front
         w.lines[2:2] = [note, ""]
-    table2_section(w, runs, labels, complexity)
+    if runs or not sweeps:
+        table2_section(w, runs, labels, complexity, seeds)
     for run, label in zip(runs, labels, strict=True):
-        run_section(w, run, label)
+        run_section(w, run, label, seeds)
     if complexity is not None:
         complexity_section(w, complexity)
+    sensitivity_section(w, sweeps)
     if w.skipped:
         w.add("## Skipped figures", "")
         w.add(*(f"- {line}" for line in w.skipped), "")
@@ -153,6 +174,10 @@ def _write(out: Path, runs: list[RunData], complexity: ComplexityResults | None)
         "runs": [
             {"label": label, "directory": run.path.name, "experiment": run.experiment}
             for run, label in zip(runs, labels, strict=True)
+        ],
+        "sweeps": [
+            {"directory": sweep.name, "bases": sorted({base_case(r["base"]) for r in sweep.rows})}
+            for sweep in sweeps
         ],
         "items": w.index,
         "skipped": w.skipped,
