@@ -53,6 +53,19 @@ def test_reproduce_quick_end_to_end(tmp_path):
     assert len(measured) == len(methods)
     timing = json.loads((tmp_path / "out" / "reproduce.json").read_text())
     assert timing["quick"] is True and set(timing["wall_time_s"]) >= {"complexity", "report"}
+    # The sweeps: Table 2 and the paper cases over the seeds of the quick seeds spec, and the
+    # sensitivity section with one figure per sweep and base.
+    assert "## Sensitivity: seeds, PSO size, weights, start branch" in text
+    assert "over the seeds of sweep seeds (median [5 %, 95 %] over 3 seeds)" in text
+    with (report.parent / "table2_seeds.csv").open(newline="") as handle:
+        seed_rows = list(csv.DictReader(handle))
+    assert [r["method"] for r in seed_rows] == ["ik-han", "ik-han-grid", "rbf-nn"]
+    assert all(r["seeds"] == "3" for r in seed_rows)
+    for case in ("free_motion", "dynamic_obstacles"):
+        assert (report.parent / f"{case}_seeds.csv").is_file()
+        for sweep in ("pso_size", "weights", "start_branches"):
+            assert (report.parent / f"sweep_{sweep}_{case}.png").is_file()
+    assert set(timing["sweeps"]) == set(module.SWEEPS)
 
 
 @pytest.mark.slow
@@ -89,6 +102,7 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     monkeypatch.setattr(module, "run_experiment", run_experiment)
     cases = (module.ReproduceCase("free_motion", ""), module.ReproduceCase("dynamic_obstacles", ""))
     monkeypatch.setattr(module, "CASES", cases)
+    monkeypatch.setattr(module, "SWEEPS", ())
     tiny = ComplexitySettings(
         particles=(5,),
         iterations=(5, 10),
@@ -134,3 +148,33 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     (experiments / "dynamic_obstacles.toml").unlink()
     with pytest.raises(ConfigError, match=r"dynamic_obstacles\.toml' does not exist"):
         module.reproduce(tmp_path / "again", quick=True, experiments_dir=experiments)
+
+
+def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
+    """The quick specs in quick mode, the full ones otherwise, all on one open executor."""
+    calls = []
+
+    def run_sweep(spec, out_dir, executor="local", workers=1, yes=False, progress=False):
+        calls.append((spec, out_dir, executor, workers, yes))
+        return module_sweep_result(out_dir)
+
+    def module_sweep_result(out_dir):
+        from ssrms_compare.study.sweep import SweepResult
+
+        return SweepResult(out_dir)
+
+    monkeypatch.setattr(module, "run_sweep", run_sweep)
+    for quick, folder in ((True, "quick"), (False, "")):
+        calls.clear()
+        stages: dict[str, float] = {}
+        dirs = module._run_sweeps(tmp_path / "sweeps", quick, stages, print, False)
+        assert dirs == [tmp_path / "sweeps" / name for name in module.SWEEPS]
+        assert [c[0] for c in calls] == [
+            module.SHIPPED_EXPERIMENTS / "sweeps" / folder / f"{name}.toml"
+            for name in module.SWEEPS
+        ]
+        assert all(c[0].is_file() for c in calls)
+        executors = {id(c[2]) for c in calls}
+        assert len(executors) == 1 and not isinstance(calls[0][2], str)
+        assert all(c[3] == module.SWEEP_WORKERS and c[4] for c in calls)
+        assert set(stages) == {"sweeps_pool_start", *(f"sweep_{n}" for n in module.SWEEPS)}

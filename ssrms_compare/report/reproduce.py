@@ -6,12 +6,16 @@ the report. Layout of ``out_dir``::
 
     runs/<case>/...        one run directory per case (run_experiment)
     complexity/            the complexity study (ssrms_compare.study.complexity)
+    sweeps/<name>/         the sweeps of SWEEPS (ssrms_compare.study.sweep): the spread over
+                           seeds of Table 2 and the case tables, the sensitivity section
     report/report.md       the report, its figures and tables
     reproduce.json         wall time of every stage [s] (kept out of the report, so reports diff)
 
 ``--quick`` (<= 60 s on a 2-core machine) uses ``experiments/quick/<case>.toml`` when it
 exists (shorter trajectories, fewer random poses), the full config otherwise, and the small
-grid of :meth:`~ssrms_compare.study.complexity.ComplexitySettings.quick`.
+grid of :meth:`~ssrms_compare.study.complexity.ComplexitySettings.quick`, and the quick sweep
+specs (``experiments/sweeps/quick/``). The sweeps run on one shared pool of
+:data:`SWEEP_WORKERS` processes (one per core of the 2-core reference machine).
 
 :func:`export_paper_figures` copies the figures that reproduce the paper's into ``paper_figs/``
 with an index; ``ssrms-compare reproduce --out runs/reproduce --paper-figs paper_figs``
@@ -32,11 +36,15 @@ from ssrms_compare.experiment import run_experiment
 from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
+from ssrms_compare.study.sweep import run_sweep
+from ssrms_compare.study.sweep_executors import open_executor
 
 __all__ = [
     "CASES",
     "PAPER_FIGS_FILES",
     "REGENERATE_COMMAND",
+    "SWEEPS",
+    "SWEEP_WORKERS",
     "ReproduceCase",
     "default_experiments_dir",
     "export_paper_figures",
@@ -71,6 +79,13 @@ CASES: tuple[ReproduceCase, ...] = (
     ),
     ReproduceCase("panda_generality", "Franka Panda, numerical methods only"),
 )
+
+#: The shipped sweep specs reproduce runs (``experiments/sweeps/[quick/]<name>.toml``), in
+#: the order of the report's sensitivity section; ``seeds`` also gives the spread over seeds
+#: of Table 2 and of the case tables.
+SWEEPS: tuple[str, ...] = ("seeds", "pso_size", "weights", "start_branches")
+#: Processes of the one pool the sweeps share.
+SWEEP_WORKERS = 2
 
 #: ``paper_figs/`` file -> (report file, paper figure, what it shows).
 PAPER_FIGS_FILES: dict[str, tuple[str, str, str]] = {
@@ -226,9 +241,10 @@ def reproduce(
     say("reproduce: complexity study", flush=True)
     complexity_dir = run_complexity_study(out / "complexity", quick=quick)
     stages["complexity"] = time.perf_counter() - start
+    sweep_dirs = _run_sweeps(out / "sweeps", quick, stages, say, progress)
     start = time.perf_counter()
     say("reproduce: report", flush=True)
-    report = write_report([*run_dirs, complexity_dir], out / "report")
+    report = write_report([*run_dirs, complexity_dir, *sweep_dirs], out / "report")
     stages["report"] = time.perf_counter() - start
     if paper_figs_dir is not None:
         export_paper_figures(report.parent, paper_figs_dir, quick=quick)
@@ -238,6 +254,7 @@ def reproduce(
             {
                 "quick": quick,
                 "configs": {c.name: str(p) for c, p in configs},
+                "sweeps": {name: str(_sweep_spec(name, quick)) for name in SWEEPS},
                 "wall_time_s": {k: round(v, 3) for k, v in stages.items()},
             },
             indent=2,
@@ -247,6 +264,32 @@ def reproduce(
     )
     say(f"reproduce: done in {stages['total']:.1f} s; report at {report}", flush=True)
     return report
+
+
+def _sweep_spec(name: str, quick: bool) -> Path:
+    return SHIPPED_EXPERIMENTS / "sweeps" / ("quick" if quick else "") / f"{name}.toml"
+
+
+def _run_sweeps(
+    out: Path, quick: bool, stages: dict[str, float], say, progress: bool
+) -> list[Path]:
+    """Run every sweep of :data:`SWEEPS` on one pool; their wall times go into ``stages``."""
+    directories: list[Path] = []
+    if not SWEEPS:
+        return directories
+    start = time.perf_counter()
+    with open_executor("local", SWEEP_WORKERS) as (pool, _):
+        stages["sweeps_pool_start"] = time.perf_counter() - start
+        for name in SWEEPS:
+            start = time.perf_counter()
+            spec = _sweep_spec(name, quick)
+            say(f"reproduce: sweep {name} ({spec})", flush=True)
+            result = run_sweep(
+                spec, out / name, executor=pool, workers=SWEEP_WORKERS, yes=True, progress=progress
+            )
+            directories.append(result.out_dir)
+            stages[f"sweep_{name}"] = time.perf_counter() - start
+    return directories
 
 
 def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool = False) -> Path:
@@ -278,8 +321,9 @@ def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool =
         REGENERATE_COMMAND,
         "```",
         "",
-        "It runs every experiment, the complexity study and the report "
-        "(`runs/reproduce/report/report.md`), then copies the files below."
+        "It runs every experiment, the complexity study, the sweeps (seeds, PSO size, "
+        "weights, start branch) and the report (`runs/reproduce/report/report.md`), then "
+        "copies the files below."
         + (" These files come from `--quick` runs (short trajectories)." if quick else ""),
         "",
         "| file | paper | what was measured |",
