@@ -99,6 +99,15 @@ def _axes_of(rows: Sequence[Mapping[str, Any]]) -> tuple[str, list[str]]:
     return x_key, split
 
 
+#: A split value that does not apply to a method (see :func:`_applies`).
+ANY = "*"
+
+
+def _applies(key: str, method: str) -> bool:
+    """Whether an override key can change a method (another method's option cannot)."""
+    return not key.startswith("options.") or key.startswith(f"options.{method}.")
+
+
 def _short(key: str) -> str:
     return key.rsplit(".", 1)[-1]
 
@@ -123,10 +132,20 @@ def _figure(w: Document, sweep: SweepData, rows: list[dict[str, str]], tag: str)
         order = sorted(range(len(xs)), key=lambda i: float(numbers[i]))
         xs, values = [xs[i] for i in order], [float(numbers[i]) for i in order]
     methods = list(dict.fromkeys(s["method"] for s in stats))
-    line_keys = list(dict.fromkeys((s["method"], tuple(str(s[k]) for k in split)) for s in stats))
+    # A split key that is another method's option does not split this method's line: its
+    # runs at the split's values are the same config (ik-han-grid in a grid of ik-han's
+    # particles x iterations); the first one is drawn.
+    line_keys = list(
+        dict.fromkeys(
+            (s["method"], tuple(str(s[k]) if _applies(k, s["method"]) else ANY for k in split))
+            for s in stats
+        )
+    )
 
     def line_label(method: str, rest: tuple[str, ...]) -> str:
-        return ", ".join([method, *(f"{_short(k)} {v}" for k, v in zip(split, rest, strict=True))])
+        return ", ".join(
+            [method, *(f"{_short(k)} {v}" for k, v in zip(split, rest, strict=True) if v != ANY)]
+        )
 
     panels = []
     for key, log_y in _PANELS:
@@ -136,7 +155,7 @@ def _figure(w: Document, sweep: SweepData, rows: list[dict[str, str]], tag: str)
     if not panels:
         w.skip(f"sensitivity figure of sweep `{sweep.name}` ({tag})", "no metric has a value")
         return
-    fig = new_figure(4.2 * len(panels), 4.0)
+    fig = new_figure(3.8 * len(panels) + 1.6, 3.6)
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
     base_colors = method_colors(methods)
     labels = [line_label(m, rest) for m, rest in line_keys]
@@ -153,7 +172,7 @@ def _figure(w: Document, sweep: SweepData, rows: list[dict[str, str]], tag: str)
                     for s in stats
                     if s["method"] == method
                     and str(s[x_key]) == x
-                    and tuple(str(s[k]) for k in split) == rest
+                    and all(v in (ANY, str(s[k])) for k, v in zip(split, rest, strict=True))
                 ]
                 found = match[0] if match else None
                 for out, suffix in ((med, "median"), (lo, "p5"), (hi, "p95")):
@@ -168,8 +187,11 @@ def _figure(w: Document, sweep: SweepData, rows: list[dict[str, str]], tag: str)
             ylabel=metric.title,
             log_y=log_y,
             colors=colors,
+            legend=False,
             ax=ax,
         )
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside right upper", fontsize=7)
     n_seeds = sorted({int(s["n_seeds"]) for s in stats})
     caption = (
         f"Sweep `{sweep.name}` ({tag}): {', '.join(m.title for m, _ in panels)} against "

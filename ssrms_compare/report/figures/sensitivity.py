@@ -37,6 +37,7 @@ def sensitivity_plot(
     title: str = "",
     log_y: bool = False,
     colors: Mapping[str, str] | None = None,
+    legend: bool = True,
     ax=None,
 ) -> Figure:
     """A metric against a parameter, one line per method, the seed range as error bars.
@@ -52,6 +53,7 @@ def sensitivity_plot(
         title: Axes title.
         log_y: Log y axis (non-positive values are not drawn).
         colors: A colour per line label (by default :func:`method_colors` in order).
+        legend: Draw the legend in the axes (``False``: the caller draws one for the figure).
         ax: The axes to draw on; a new figure without one.
 
     Returns:
@@ -94,6 +96,6 @@ def sensitivity_plot(
     if title:
         ax.set_title(title, fontsize=9)
     ax.grid(True, alpha=0.3)
-    if lines:
+    if lines and legend:
         ax.legend(fontsize=7)
     return figure_of(ax)
