@@ -24,6 +24,7 @@ from ssrms_compare.report.reproduce import (
     reproduce,
 )
 from ssrms_compare.study import ComplexitySettings
+from ssrms_compare.study.sweep import SweepResult
 
 
 @pytest.mark.slow
@@ -156,11 +157,6 @@ def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
 
     def run_sweep(spec, out_dir, executor="local", workers=1, yes=False, progress=False):
         calls.append((spec, out_dir, executor, workers, yes))
-        return module_sweep_result(out_dir)
-
-    def module_sweep_result(out_dir):
-        from ssrms_compare.study.sweep import SweepResult
-
         return SweepResult(out_dir)
 
     monkeypatch.setattr(module, "run_sweep", run_sweep)

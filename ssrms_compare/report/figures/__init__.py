@@ -8,7 +8,8 @@ so labels are not clipped. Units are in every axis label; errors are drawn in mm
 times in us or ms.
 
 One module per kind: ``base`` (plumbing), ``configurations`` (3-D arm), ``time_series``,
-``convergence``, ``comparisons`` (every method of a run) and ``complexity``.
+``convergence``, ``comparisons`` (every method of a run), ``complexity`` and ``sensitivity``
+(a metric of a sweep against a parameter, with the spread over seeds).
 """
 
 from ssrms_compare.report.figures.base import (
@@ -32,6 +33,7 @@ from ssrms_compare.report.figures.configurations import (
     plot_configurations,
 )
 from ssrms_compare.report.figures.convergence import convergence_figure
+from ssrms_compare.report.figures.sensitivity import Spread, sensitivity_plot
 from ssrms_compare.report.figures.time_series import (
     eo_joints_figure,
     error_histograms_figure,
@@ -46,6 +48,7 @@ __all__ = [
     "LOG_FLOOR",
     "OBSTACLE_COLOR",
     "ObstacleSphere",
+    "Spread",
     "clearance_figure",
     "configurations_figure",
     "convergence_figure",
@@ -62,6 +65,7 @@ __all__ = [
     "plot_configurations",
     "readable_log_axis",
     "save_figure",
+    "sensitivity_plot",
     "swarm_scaling_figure",
     "x2_active_figure",
 ]
