@@ -67,9 +67,10 @@ def run_section(w: Document, run: RunData, label: str, seeds: SweepData | None =
         )
         if table is not None:
             w.table(table)
-    # MEDIA HOOK (E2): the case's GIF and HTML viewer. E2's function in
-    # report/sections_media.py renders them and returns Markdown lines; call it here, e.g.
-    #     w.add(*media_lines(w, run, label))
+    # MEDIA HOOK (E2): the case's GIF and HTML viewer go here, after the case's tables and
+    # before its figures. On merging E2's report/sections_media.py, replace this comment by
+    #     media_section(w, run, label)
+    # (from ssrms_compare.report.sections_media import media_section).
     w.add("### Figures", "")
     if run.mode == "track":
         configuration_figures(w, run, label)
