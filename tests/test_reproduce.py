@@ -38,7 +38,7 @@ def test_reproduce_quick_end_to_end(tmp_path):
     assert "Measured on run `dynamic_obstacles`" in text
     index = json.loads((report.parent / "index.json").read_text())
     for item in index["items"]:
-        files = [item["file"]] if item["kind"] == "figure" else item["files"]
+        files = item["files"] if "files" in item else [item["file"]]
         for name in files:
             assert (report.parent / name).stat().st_size > 0, name
     for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
@@ -96,7 +96,9 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     """With a stand-in runner (tiny runs from the fixture): configs, layout, report, timing."""
     calls = []
 
-    def run_experiment(config, out_dir, methods=None, seed=None, jobs=1, progress=False):
+    def run_experiment(
+        config, out_dir, methods=None, seed=None, jobs=1, progress=False, exclude=()
+    ):
         calls.append(config)
         return write_tiny_run(out_dir / "run-0", experiment=config.stem, n_steps=10)
 

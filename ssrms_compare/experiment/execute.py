@@ -369,6 +369,7 @@ def run_experiment(
     progress: bool = False,
     executor: Executor | None = None,
     overwrite: bool = True,
+    exclude: Sequence[str] = (),
 ) -> Path:
     """Run an experiment and write its run directory (``docs/results_format.md``).
 
@@ -383,6 +384,7 @@ def run_experiment(
         executor: Run on this :class:`concurrent.futures.Executor` (``jobs`` is then ignored).
         overwrite: Whether a previous run in ``out_dir`` may be replaced (files no run
             writes are never deleted).
+        exclude: Leave these methods out of the config's list (see :func:`plan_experiment`).
 
     Returns:
         The run directory.
@@ -390,7 +392,7 @@ def run_experiment(
     Raises:
         SsrmsCompareError: a config, method or start problem (nothing is written).
     """
-    plan = plan_experiment(config, methods=methods, seed=seed)
+    plan = plan_experiment(config, methods=methods, seed=seed, exclude=exclude)
     return execute_plan(
         plan, out_dir, jobs=jobs, progress=progress, executor=executor, overwrite=overwrite
     )

@@ -215,6 +215,7 @@ def _resolve_methods(
     config: ExperimentConfig,
     robot: Robot,
     override: Sequence[str] | None,
+    exclude: tuple[str, ...] = (),
 ) -> tuple[list[tuple[str, dict[str, Any], dict[str, Any]]], list[tuple[str, str]]]:
     """``(name, options given to make_method, resolved options)`` per method, and the skipped."""
     from ssrms_compare.methods import get_method_class, make_method, method_names
@@ -236,7 +237,7 @@ def _resolve_methods(
         key = "experiment.methods"
     chosen: list[tuple[str, dict[str, Any], dict[str, Any]]] = []
     skipped: list[tuple[str, str]] = []
-    for name in names:
+    for name in (n for n in names if n not in exclude):
         label = key if key == "--methods" else f"{where}: key '{key}'"
         try:
             cls = get_method_class(name)
@@ -273,6 +274,7 @@ def plan_experiment(
     config: ExperimentConfig | str | Path,
     methods: Sequence[str] | None = None,
     seed: int | None = None,
+    exclude: Sequence[str] = (),
 ) -> ExperimentPlan:
     """Validate an experiment completely and build its tasks; writes nothing.
 
@@ -280,6 +282,8 @@ def plan_experiment(
         config: An :class:`ExperimentConfig` or the path of a TOML config.
         methods: Run these methods instead of the config's (each must run).
         seed: Use this seed instead of the config's.
+        exclude: Leave these methods out of the config's list (``reproduce`` leaves the
+            slowest reference out of its longest cases); a name the list lacks is ignored.
 
     Raises:
         SsrmsCompareError: any problem, one line naming file, key and value.
@@ -293,7 +297,7 @@ def plan_experiment(
     if methods is not None:
         config = config.replace(methods=tuple(methods))
     robot = load_robot(config.robot)
-    chosen, skipped = _resolve_methods(config, robot, methods)
+    chosen, skipped = _resolve_methods(config, robot, methods, tuple(exclude))
     warnings = [f"skipped method {name!r}: {reason}" for name, reason in skipped]
     if config.mode == "track":
         assert config.trajectory is not None

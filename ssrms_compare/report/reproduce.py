@@ -62,20 +62,31 @@ class ReproduceCase:
         config_stem: The stem of the config the default (non-quick) reproduce runs, when it is
             not ``name`` (the 10,000-pose benchmark takes about 20 min with every method, so
             ``reproduce`` runs the 500-pose one).
+        skip_methods: Methods of the config the default (non-quick) reproduce leaves out, to
+            keep it within 5 min on 2 cores (the quick runs keep every method).
     """
 
     name: str
     description: str
     config_stem: str | None = None
+    skip_methods: tuple[str, ...] = ()
 
 
 #: The experiments, in the order they run and appear in the report.
 CASES: tuple[ReproduceCase, ...] = (
     ReproduceCase("free_motion", "paper Section V-A, Figs. 14-16"),
     ReproduceCase("static_obstacles", "the paper's static-obstacles case (designed: no data)"),
-    ReproduceCase("dynamic_obstacles", "paper Section V-B, Figs. 17-21 and Table 2"),
     ReproduceCase(
-        "random_poses", "solve-mode benchmark on random reachable poses", "random_poses_500"
+        "dynamic_obstacles",
+        "paper Section V-B, Figs. 17-21 and Table 2 (ik-locked-grid left out: 62 s on the 2,000 "
+        "steps; it is compared on the two other paper cases)",
+        skip_methods=("ik-locked-grid",),
+    ),
+    ReproduceCase(
+        "random_poses",
+        "solve-mode benchmark on random reachable poses (ik-locked-grid left out: 21 ms a pose)",
+        "random_poses_500",
+        skip_methods=("ik-locked-grid",),
     ),
     ReproduceCase("panda_generality", "Franka Panda, numerical methods only"),
 )
@@ -174,6 +185,21 @@ PAPER_FIGS_FILES: dict[str, tuple[str, str, str]] = {
         "Sec. V-C-2",
         "jpi / qp / dls step time vs DOF",
     ),
+    "anim_free_motion.gif": (
+        "free_motion_motion.gif",
+        "14 (moving)",
+        "free motion: the arm of ik-han, jpi and qp in motion",
+    ),
+    "anim_static_obstacles.gif": (
+        "static_obstacles_motion.gif",
+        "-",
+        "static obstacles: the arm of ik-han, jpi and qp in motion",
+    ),
+    "anim_dynamic_obstacles.gif": (
+        "dynamic_obstacles_motion.gif",
+        "17 (moving)",
+        "dynamic obstacles: the arm of ik-han, jpi and qp in motion",
+    ),
     "table2.md": ("table2.md", "Table 2", "Table 2, printed and measured (also .csv, .tex)"),
     "table2.csv": ("table2.csv", "Table 2", "the same as CSV"),
     "table2.tex": ("table2.tex", "Table 2", "the same as a LaTeX tabular"),
@@ -235,7 +261,12 @@ def reproduce(
     for case, config in configs:
         start = time.perf_counter()
         say(f"reproduce: {case.name} ({config})", flush=True)
-        run_dirs.append(Path(run_experiment(config, out / "runs" / case.name, progress=progress)))
+        exclude = () if quick else case.skip_methods
+        run_dirs.append(
+            Path(
+                run_experiment(config, out / "runs" / case.name, progress=progress, exclude=exclude)
+            )
+        )
         stages[case.name] = time.perf_counter() - start
     start = time.perf_counter()
     say("reproduce: complexity study", flush=True)
@@ -310,7 +341,9 @@ def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool =
     dest.mkdir(parents=True, exist_ok=True)
     index = json.loads((report_dir / "index.json").read_text(encoding="utf-8"))
     captions = {
-        item["file"]: item["caption"] for item in index["items"] if item["kind"] == "figure"
+        item["file"]: item["caption"]
+        for item in index["items"]
+        if item["kind"] in ("figure", "animation")
     }
     lines = [
         "# paper_figs: the paper's figures, regenerated from run data",

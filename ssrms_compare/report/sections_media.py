@@ -33,7 +33,7 @@ __all__ = ["GIF_FRAMES", "MEDIA_CASES", "VIEWER_METHOD", "media_lines", "media_s
 #: The experiments whose motion the report shows (the paper's tracking cases).
 MEDIA_CASES: tuple[str, ...] = ("free_motion", "static_obstacles", "dynamic_obstacles")
 #: Frames of each GIF (steps evenly spaced over the run, first and last included).
-GIF_FRAMES = 60
+GIF_FRAMES = 40
 #: The method the HTML viewer plays.
 VIEWER_METHOD = "ik-han"
 

@@ -11,6 +11,7 @@ from ssrms_compare.report.sections_figures import (
     ik_han_figures,
     time_series_figures,
 )
+from ssrms_compare.report.sections_media import media_section
 from ssrms_compare.report.sections_sweep import seed_table_of
 from ssrms_compare.report.sweep_tables import SweepData
 from ssrms_compare.report.tables import run_table
@@ -67,10 +68,7 @@ def run_section(w: Document, run: RunData, label: str, seeds: SweepData | None =
         )
         if table is not None:
             w.table(table)
-    # MEDIA HOOK (E2): the case's GIF and HTML viewer go here, after the case's tables and
-    # before its figures. On merging E2's report/sections_media.py, replace this comment by
-    #     media_section(w, run, label)
-    # (from ssrms_compare.report.sections_media import media_section).
+    media_section(w, run, label)  # the paper cases' GIF and HTML viewer
     w.add("### Figures", "")
     if run.mode == "track":
         configuration_figures(w, run, label)
