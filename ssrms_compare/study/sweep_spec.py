@@ -199,7 +199,7 @@ def resolve_point(
 
 # ---------------------------------------------------------------------- reading
 def _base(name: Any, where: str, spec_dir: Path) -> BaseExperiment:
-    from ssrms_compare.cli import find_experiment
+    from ssrms_compare.experiment.catalog import find_experiment
 
     if not isinstance(name, str) or not name:
         raise ConfigError(

@@ -1,0 +1,213 @@
+"""The subcommands: one ``_cmd_<name>(args) -> exit code`` each (the parser is in ``parser``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ssrms_compare.cli._common import PANDA_Q0, PROG
+from ssrms_compare.errors import InvalidInputError
+from ssrms_compare.experiment.catalog import (
+    configs_in,
+    default_run_dir,
+    describe,
+    experiment_dirs,
+    experiment_name,
+    find_experiment,
+    find_sweep_spec,
+)
+from ssrms_compare.model.paper import THETA_INI
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from ssrms_compare.methods import method_descriptions
+
+    del args  # Unused: no options.
+    print("methods:")
+    for name, description in method_descriptions().items():
+        print(f"  {name:<14} {description}")
+    for directory in experiment_dirs():
+        print(f"experiments ({directory}):")
+        for path in configs_in(directory):
+            print(f"  {experiment_name(path, directory):<24} {describe(path)}")
+    return 0
+
+
+def _robot(name: str):
+    from ssrms_compare.experiment import load_robot
+
+    return load_robot(name)
+
+
+def _cmd_fk(args: argparse.Namespace) -> int:
+    from ssrms_compare.model.poses import pose_to_paper
+
+    robot = _robot(args.robot)
+    if len(args.q) != robot.nq:
+        raise InvalidInputError(
+            f"fk: robot {robot.name!r} has {robot.nq} joints: give {robot.nq} angles "
+            f"q1..q{robot.nq} [rad], got {len(args.q)}"
+        )
+    q = robot.check_q(np.array(args.q, dtype=float), "q")
+    pose = pose_to_paper(robot.fk(q))
+    if args.json:
+        print(json.dumps({"robot": robot.name, "q": q.tolist(), "pose": pose.tolist()}))
+    else:
+        print("position [m]:         " + " ".join(f"{v:.9f}" for v in pose[:3]))
+        print("quaternion (w x y z): " + " ".join(f"{v:.9f}" for v in pose[3:]))
+    return 0
+
+
+def _cmd_ik(args: argparse.Namespace) -> int:
+    from ssrms_compare.methods import make_method
+    from ssrms_compare.model.poses import orientation_error, pose_from_paper, position_error
+
+    robot = _robot(args.robot)
+    method_name = args.method
+    if method_name is None:
+        method_name = "ik-han" if robot.is_ssrms else "dls"
+    target = pose_from_paper(args.pose, "--pose", normalize=True)
+    default_seed = THETA_INI if robot.is_ssrms else PANDA_Q0
+    seed = robot.check_q(np.array(args.seed_q or default_seed, dtype=float), "--seed-q")
+    method = make_method(method_name, robot)
+    if type(method).NEEDS_PREPARE:
+        raise InvalidInputError(
+            f"ik: method {method_name!r} learns from the waypoints of an experiment and cannot "
+            f"solve a lone pose; run it in one: ssrms-compare run smoke --methods {method_name}"
+        )
+    result = method.solve(target, seed)
+    reached = robot.fk(result.q)
+    pos_err = position_error(target, reached)
+    rot_err = orientation_error(target, reached)
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "method": method_name,
+                    "robot": robot.name,
+                    "found": bool(result.found),
+                    "q": np.asarray(result.q).tolist(),
+                    "iterations": int(result.iterations),
+                    "solve_time_s": float(result.solve_time_s),
+                    "pos_err_xyz_m": pos_err.tolist(),
+                    "pos_err_m": float(np.linalg.norm(pos_err)),
+                    "rot_err_rad": float(rot_err),
+                    "reason": None if result.found else result.extras.get("reason"),
+                }
+            )
+        )
+    else:
+        print(f"method:            {method_name} ({robot.name})")
+        print(
+            f"found:             {'yes' if result.found else 'no'} "
+            f"({result.iterations} iterations, {result.solve_time_s * 1e6:.0f} us)"
+        )
+        if not result.found and result.extras.get("reason"):
+            print(f"reason:            {result.extras['reason']}")
+        print("q [rad]:           " + " ".join(f"{v:.9f}" for v in result.q))
+        print(
+            f"position error:    {np.linalg.norm(pos_err):.3e} m  "
+            f"(x y z: {' '.join(f'{v:.3e}' for v in pos_err)})"
+        )
+        print(f"orientation error: {rot_err:.3e} rad ({math.degrees(rot_err):.3e} deg)")
+    return 0 if result.found else 1
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from ssrms_compare.experiment import execute_plan, plan_experiment
+    from ssrms_compare.report.tables import run_table
+    from ssrms_compare.rundir.read import load_run
+
+    path = find_experiment(args.config)
+    methods = None
+    if args.methods is not None:
+        methods = [name.strip() for name in args.methods.split(",") if name.strip()]
+    plan = plan_experiment(path, methods=methods, seed=args.seed)
+    for warning in plan.warnings:
+        print(f"{PROG}: warning: {warning}", file=sys.stderr)
+    out = Path(args.out) if args.out is not None else default_run_dir(path, plan.config.name)
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress, overwrite=args.overwrite)
+    print(run_table(load_run(run_dir, steps=False)).to_markdown(), end="")
+    print(f"run directory: {run_dir}")
+    return 0
+
+
+def _cmd_table(args: argparse.Namespace) -> int:
+    from ssrms_compare.report.sweep_tables import is_sweep_dir, load_sweep, sweep_table
+    from ssrms_compare.report.tables import run_table
+    from ssrms_compare.rundir.read import load_run
+
+    if is_sweep_dir(args.run):
+        sweep = load_sweep(args.run)
+        table = sweep_table(f"sweep_{sweep.name}", f"sweep {sweep.name}", sweep.rows)
+    else:
+        table = run_table(load_run(Path(args.run), steps=False))
+    print(table.render(args.format), end="")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from ssrms_compare.report.write import write_report
+
+    for run in args.runs:
+        if not Path(run).is_dir():
+            raise InvalidInputError(f"run directory not found: {run!r}")
+    print(write_report([Path(run) for run in args.runs], Path(args.out)))
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from ssrms_compare.report.reproduce import reproduce
+
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    paper_figs = {} if args.paper_figs is None else {"paper_figs_dir": Path(args.paper_figs)}
+    print(reproduce(Path(args.out), args.quick, progress=progress, **paper_figs))
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from ssrms_compare.report.viewer import view
+
+    if not Path(args.run).is_dir():
+        raise InvalidInputError(f"run directory not found: {args.run!r}")
+    if args.html is not None:
+        info = view(args.run, method=args.method, html=Path(args.html))
+        print(f"{info['path']}: {info['method']}, {info['frames']} frames")
+        return 0
+    info = view(args.run, method=args.method, open_browser=args.open)
+    print(f"meshcat: {info['url']}  ({info['method']}, {info['frames']} frames; Ctrl-C to stop)")
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from ssrms_compare.study.sweep import run_sweep
+
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    result = run_sweep(
+        find_sweep_spec(args.spec),
+        Path(args.out),
+        executor=args.executor,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        yes=args.yes,
+        progress=progress,
+    )
+    for run_id, reason in result.failed:
+        print(f"{PROG}: warning: run {run_id} failed: {reason}", file=sys.stderr)
+    print(
+        f"sweep directory: {result.out_dir} ({len(result.done)} runs done, "
+        f"{len(result.skipped)} already complete, {len(result.failed)} failed; "
+        f"{result.wall_time_s:.1f} s)"
+    )
+    return 1 if result.failed else 0
