@@ -115,7 +115,8 @@ def joint_limit_gradient(
     span = upper - lower
     normalized = (q - 0.5 * (upper + lower)) / span
     if order == 2.0:
-        norm = float(np.sqrt(normalized @ normalized))
+        with np.errstate(over="ignore"):  # a seed of 1e200 rad: the norm is inf, the gradient 0
+            norm = float(np.sqrt(normalized @ normalized))
         if norm == 0.0:
             return np.zeros_like(q)
         return normalized / (norm * span)
