@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -139,7 +140,7 @@ def write_animation(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.animation import PillowWriter
 
     run = load_run(run_dir)
     if run.mode != "track":
@@ -170,43 +171,60 @@ def write_animation(
     stamp = fig.suptitle("", fontsize=10)
     errors = {m: run.steps[m].get("pos_err_m", np.full(n_steps, np.nan)) for m in chosen}
 
-    def draw(frame: int) -> list:
+    # What does not move is drawn once; a frame replaces the arm's surfaces, extends the tool's
+    # path and rewrites the titles (clearing and redrawing everything costs 3x the time).
+    tool_lines: dict[str, Any] = {}
+    arm_surfaces: dict[str, list] = {m: [] for m in chosen}
+    titles: dict[str, Any] = {}
+    for ax, method in zip(axes, chosen, strict=True):
+        ax.plot(*path.T, color="0.2", lw=3.0, zorder=10)
+        (tool_lines[method],) = ax.plot([], [], [], color="orange", lw=1.2, zorder=11)
+        for ob in obstacles:
+            c = np.asarray(ob["center_m"], dtype=float)
+            r = float(ob.get("radius_m", 0.0))
+            ax.scatter(*c, color="k", s=10, depthshade=False)
+            if r > 0:
+                ax.plot_surface(*_sphere(c, r), color="0.3", alpha=0.6, linewidth=0)
+            if r + margin > 0:
+                ax.plot_surface(*_sphere(c, r + margin), color="red", alpha=0.3, lw=0)
+        ax.set_xlim(centre[0] - half, centre[0] + half)
+        ax.set_ylim(centre[1] - half, centre[1] + half)
+        ax.set_zlim(centre[2] - half, centre[2] + half)
+        ax.set_box_aspect((1, 1, 1))
+        ax.view_init(elev=view[0], azim=view[1])
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_zticks([])
+        titles[method] = ax.set_title("", fontsize=8)
+
+    def draw(frame: int) -> None:
         step = int(picks[frame])
         for k, (ax, method) in enumerate(zip(axes, chosen, strict=True)):
-            ax.cla()
             colour = _COLOURS[k % len(_COLOURS)]
-            ax.plot(*path.T, color="0.2", lw=3.0, zorder=10)
-            ax.plot(*tools[method][: step + 1].T, color="orange", lw=1.2, zorder=11)
-            for ob in obstacles:
-                c = np.asarray(ob["center_m"], dtype=float)
-                r = float(ob.get("radius_m", 0.0))
-                ax.scatter(*c, color="k", s=10, depthshade=False)
-                if r > 0:
-                    ax.plot_surface(*_sphere(c, r), color="0.3", alpha=0.6, linewidth=0)
-                if r + margin > 0:
-                    ax.plot_surface(*_sphere(c, r + margin), color="red", alpha=0.3, lw=0)
-            for start, end, radius in arms[method][frame]:
+            for surface in arm_surfaces[method]:
+                surface.remove()
+            arm_surfaces[method] = [
                 ax.plot_surface(*_cylinder(start, end, radius), color=colour, alpha=0.85, lw=0)
-            ax.set_xlim(centre[0] - half, centre[0] + half)
-            ax.set_ylim(centre[1] - half, centre[1] + half)
-            ax.set_zlim(centre[2] - half, centre[2] + half)
-            ax.set_box_aspect((1, 1, 1))
-            ax.view_init(elev=view[0], azim=view[1])
-            ax.set_xticks([])
-            ax.set_yticks([])
-            ax.set_zticks([])
+                for start, end, radius in arms[method][frame]
+            ]
+            tool = tools[method][: step + 1]
+            tool_lines[method].set_data_3d(tool[:, 0], tool[:, 1], tool[:, 2])
             error_mm = 1e3 * float(errors[method][step])
-            ax.set_title(f"{method}\n|e_p| = {error_mm:.2g} mm", fontsize=8)
+            titles[method].set_text(f"{method}\n|e_p| = {error_mm:.2g} mm")
         stamp.set_text(f"{run.experiment}   t = {trajectories[chosen[0]][0][step]:.1f} s")
-        return axes
 
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.0, top=0.84, wspace=0.0)
-    animation = FuncAnimation(fig, draw, frames=len(picks), blit=False)
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = out.with_name(out.name + ".partial.gif")
+    writer = PillowWriter(fps=fps)
     try:
-        animation.save(partial, writer=PillowWriter(fps=fps))
+        # matplotlib's Pillow writer frame by frame: one draw a frame (FuncAnimation.save
+        # draws every frame twice, 2x the time for the same GIF).
+        with writer.saving(fig, str(partial), dpi):
+            for frame in range(len(picks)):
+                draw(frame)
+                writer.grab_frame()
         partial.replace(out)
     finally:
         plt.close(fig)

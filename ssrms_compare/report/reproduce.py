@@ -62,8 +62,8 @@ class ReproduceCase:
         config_stem: The stem of the config the default (non-quick) reproduce runs, when it is
             not ``name`` (the 10,000-pose benchmark takes about 20 min with every method, so
             ``reproduce`` runs the 500-pose one).
-        skip_methods: Methods of the config the default (non-quick) reproduce leaves out, to
-            keep it within 5 min on 2 cores (the quick runs keep every method).
+        skip_methods: Methods of the config reproduce leaves out, to keep it within 5 min on
+            2 cores (60 s with ``--quick``).
     """
 
     name: str
@@ -261,12 +261,10 @@ def reproduce(
     for case, config in configs:
         start = time.perf_counter()
         say(f"reproduce: {case.name} ({config})", flush=True)
-        exclude = () if quick else case.skip_methods
-        run_dirs.append(
-            Path(
-                run_experiment(config, out / "runs" / case.name, progress=progress, exclude=exclude)
-            )
+        run_dir = run_experiment(
+            config, out / "runs" / case.name, progress=progress, exclude=case.skip_methods
         )
+        run_dirs.append(Path(run_dir))
         stages[case.name] = time.perf_counter() - start
     start = time.perf_counter()
     say("reproduce: complexity study", flush=True)
