@@ -2,9 +2,9 @@
 
 EAIK returns, for one locked angle, the solutions of the 6R sub-arm as rows of a (n, 7) array
 (the locked joint at the value the robot was built with, 0). :func:`score_solutions` puts the
-locked angle in, takes every joint's representation (the continuity rule of IK-HAN, see
-:func:`representation`), computes the D-H frames, the branch 0..7 of IK-HAN's closed form
-(shoulder, elbow and wrist signs) and the tasks X1-X4 of :mod:`ssrms_compare.ik_han.tasks`,
+locked angle in, takes every joint's representation (the continuity rule of IK-HAN,
+:func:`ssrms_compare.ik_han.limits.representation`), computes the D-H frames, the branch 0..7
+of IK-HAN's closed form (shoulder, elbow and wrist signs) and the tasks X1-X4 of :mod:`ssrms_compare.ik_han.tasks`,
 and returns the best admissible solution:
 
 * ``branch >= 0`` (the branch is kept): the solution on that branch nearest ``q_prev``
@@ -26,6 +26,7 @@ import math
 
 from ssrms_compare.ik_han._jit import jit
 from ssrms_compare.ik_han.forward import branch_of_frames, forward_frames
+from ssrms_compare.ik_han.limits import representation
 from ssrms_compare.ik_han.tasks import (
     exact_distances,
     obstacle_penalty,
@@ -41,7 +42,6 @@ __all__ = [
     "STATUS_NO_SOLUTION",
     "STATUS_SINGULAR",
     "STATUS_TEXT",
-    "representation",
     "score_solutions",
 ]
 
@@ -80,30 +80,6 @@ O_BRANCH = 2
 O_X = 3  # X1..X4 at 3..6
 O_MIN_DISTANCE = 7  # smallest obstacle distance d_i [m] (inf: no obstacle)
 OUT_COUNT = 8
-
-
-@jit
-def representation(angle, reference, lower, upper, continuous):
-    """The value ``angle + 2 pi k`` a joint takes, or nan when none is allowed [rad].
-
-    The rule of ``ik-han``: in tracking (``continuous``) the representation nearest
-    ``reference`` (within pi of it), allowed only inside the limits; otherwise the
-    representation inside the limits nearest ``reference``.
-    """
-    two_pi = 2.0 * math.pi
-    nearest = angle + math.floor((reference - angle) / two_pi + 0.5) * two_pi
-    if continuous:
-        if lower <= nearest <= upper:
-            return nearest
-        return math.nan
-    best = math.inf
-    value = math.nan
-    for dk in range(-4, 5):
-        candidate = nearest + dk * two_pi
-        if lower <= candidate <= upper and abs(candidate - reference) < best:
-            best = abs(candidate - reference)
-            value = candidate
-    return value
 
 
 @jit(allocates=True)
