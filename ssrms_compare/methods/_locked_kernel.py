@@ -4,8 +4,8 @@ EAIK returns, for one locked angle, the solutions of the 6R sub-arm as rows of a
 (the locked joint at the value the robot was built with, 0). :func:`score_solutions` puts the
 locked angle in, takes every joint's representation (the continuity rule of IK-HAN,
 :func:`ssrms_compare.ik_han.limits.representation`), computes the D-H frames, the branch 0..7
-of IK-HAN's closed form (shoulder, elbow and wrist signs) and the tasks X1-X4 of :mod:`ssrms_compare.ik_han.tasks`,
-and returns the best admissible solution:
+of IK-HAN's closed form (shoulder, elbow and wrist signs) and the tasks X1-X4 of
+:mod:`ssrms_compare.ik_han.tasks`, and returns the best admissible solution:
 
 * ``branch >= 0`` (the branch is kept): the solution on that branch nearest ``q_prev``
   (largest joint change), since two solutions of one branch can exist at one locked angle
