@@ -64,7 +64,7 @@ from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.dh import BOOM_RADIUS_M
 from ssrms_compare.model.poses import ROUNDED_QUATERNION_TOLERANCE, pose_from_paper
 
-__all__ = ["load_config", "parse_config"]
+__all__ = ["load_config", "parse_config", "read_toml"]
 
 
 # ---------------------------------------------------------------------- reading
@@ -416,16 +416,27 @@ def load_config(path: str | Path) -> ExperimentConfig:
             the wrong type or out of range, an unknown method or a bad method option; the
             message is one line naming the file, the key and the value.
     """
-    file = Path(path)
+    return parse_config(read_toml(path, "config file"), str(path), Path(path).stem)
+
+
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """The dict of a TOML file, or one line naming the file (configs and sweep specs).
+
+    Args:
+        path: The file.
+        what: What the file is, for the messages (``"config file"``, ``"sweep spec"``).
+
+    Raises:
+        ConfigError: the file is missing, unreadable or malformed TOML.
+    """
     where = str(path)
     try:
-        text = file.read_text(encoding="utf-8")
+        text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError(f"{where}: config file not found") from None
+        raise ConfigError(f"{where}: {what} not found") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{where}: cannot read the config file: {exc}") from None
+        raise ConfigError(f"{where}: cannot read the {what}: {exc}") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{where}: malformed TOML: {exc}") from None
-    return parse_config(data, where, file.stem)

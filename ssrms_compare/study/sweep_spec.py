@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from ssrms_compare.errors import ConfigError, InvalidInputError
-from ssrms_compare.experiment.parsing import parse_config
+from ssrms_compare.experiment.parsing import parse_config, read_toml
 from ssrms_compare.experiment.schema import ExperimentConfig
 
 __all__ = [
@@ -409,14 +409,5 @@ def load_spec(path: str | Path) -> SweepSpec:
     """
     file = Path(path)
     where = str(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{where}: sweep spec not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{where}: cannot read the sweep spec: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{where}: malformed TOML: {exc}") from None
+    data = read_toml(file, "sweep spec")
     return parse_spec(data, where, file.stem, file.resolve().parent)
