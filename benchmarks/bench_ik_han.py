@@ -22,7 +22,7 @@ What is measured:
   miss is ``(F_pso - F_grid) / F_grid``. Also on 2,000 random poses solved from nearby seeds.
   The convergence index of eq. (52) uses the grid optimum as Gamma^opt.
 * **Random poses**: 10,000 FK of uniform random configurations within limits, solved by
-  :func:`ssrms_compare.methods.ik_han.solve_batch` from independent random seeds; success is
+  :func:`ssrms_compare.methods.han.solve_batch` from independent random seeds; success is
   ``found`` with FK within 1e-9 m and 1e-9 rad.
 """
 
@@ -38,8 +38,8 @@ import pinocchio as pin
 from ssrms_compare import SphereObstacle, load_ssrms, make_method, pose_from_paper
 from ssrms_compare.experiment.machine import machine_line
 from ssrms_compare.experiment.trajectories import interpolate_pose
-from ssrms_compare.methods.ik_han import solve_batch
-from ssrms_compare.model.analytic import nearest_configuration
+from ssrms_compare.ik_han.queries import nearest_configuration
+from ssrms_compare.methods.han import solve_batch
 from ssrms_compare.model.paper import THETA_INI as PAPER_THETA_INI
 from ssrms_compare.model.paper import X_INI
 

@@ -36,8 +36,8 @@ from ssrms_compare import load_ssrms, make_method, pose_from_paper
 from ssrms_compare.experiment.machine import machine_line
 from ssrms_compare.experiment.trajectories import interpolate_pose
 from ssrms_compare.ik_han.geometry import branch_of, elbow_circle, solve_branch
+from ssrms_compare.ik_han.queries import nearest_configuration
 from ssrms_compare.methods.ik_locked import Locked6R
-from ssrms_compare.model.analytic import nearest_configuration
 from ssrms_compare.model.paper import THETA_INI, X_INI
 
 X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]

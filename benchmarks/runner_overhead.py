@@ -25,7 +25,7 @@ from ssrms_compare.experiment.execute import run_method
 from ssrms_compare.experiment.machine import machine_info
 from ssrms_compare.experiment.metrics import StepMeter
 from ssrms_compare.experiment.schema import StartConfig
-from ssrms_compare.rundir.write import write_steps
+from ssrms_compare.rundir.files import write_steps
 
 REPO = Path(__file__).resolve().parents[1]
 REPEATS = 5

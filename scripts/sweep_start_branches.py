@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from ssrms_compare.experiment.plan import load_robot
-from ssrms_compare.model.analytic import all_branch_solutions as solve_all_branches
-from ssrms_compare.model.analytic import branch_of, nearest_configuration
+from ssrms_compare.ik_han.queries import all_branch_solutions as solve_all_branches
+from ssrms_compare.ik_han.queries import branch_of, nearest_configuration
 from ssrms_compare.model.paper import THETA_INI, X_INI
 from ssrms_compare.model.poses import orientation_error, pose_from_paper
 

@@ -16,6 +16,7 @@ use (the report pulls in matplotlib), so ``import ssrms_compare`` stays light.
 from __future__ import annotations
 
 import importlib
+from importlib import metadata as _metadata
 from typing import TYPE_CHECKING, Any
 
 from ssrms_compare.errors import (
@@ -52,7 +53,7 @@ if TYPE_CHECKING:
     from ssrms_compare.report.reproduce import reproduce
     from ssrms_compare.report.write import write_report
 
-__version__ = "0.1.0"
+__version__ = _metadata.version("ssrms_compare")
 
 #: The names imported on first use, and their modules.
 _LAZY = {

@@ -10,7 +10,7 @@ perpendicular to z2 (z2 = s_s [e_o x e_b]); with q7 fixed, z6 is fixed in the wo
 solution has e_o perpendicular to z6 (z6 = s_w [e_o x e_e]). So e_o is where the target's
 circle of elbow orientations meets the plane perpendicular to that axis: at most two azimuths,
 ``A cos(phi) + B sin(phi) = -C``. At each, the 8 branches of
-:func:`ssrms_compare.model.analytic.all_branch_solutions` are taken, and those whose locked
+:func:`ssrms_compare.ik_han.queries.all_branch_solutions` are taken, and those whose locked
 joint equals the true value (the other shoulder or wrist sign turns it by pi) form the set.
 """
 
@@ -22,7 +22,7 @@ import math
 import numpy as np
 import pytest
 
-from ssrms_compare.model.analytic import all_branch_solutions, elbow_circle
+from ssrms_compare.ik_han.queries import all_branch_solutions, elbow_circle
 
 pytestmark = pytest.mark.skipif(
     importlib.util.find_spec("eaik") is None,

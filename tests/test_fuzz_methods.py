@@ -123,7 +123,7 @@ def test_panda_methods_with_extreme_targets(panda, name, target):
 def test_far_targets_are_invalid_for_every_method(ssrms):
     """> 1000 x the reach bound: InvalidInputError, before the method runs."""
     from ssrms_compare.errors import InvalidInputError
-    from ssrms_compare.experiment.reach import reach_bound_m
+    from ssrms_compare.ik_han.reach import reach_bound_m
 
     limit = 1e3 * reach_bound_m(ssrms)
     base = ssrms.fk(np.zeros(7))  # any rotation
@@ -137,7 +137,7 @@ def test_far_targets_are_invalid_for_every_method(ssrms):
 
 def test_the_reach_bound_holds(ssrms, panda, rng):
     """No configuration puts the tool farther from the first joint than the reach bound."""
-    from ssrms_compare.experiment.reach import reach_bound_m
+    from ssrms_compare.ik_han.reach import reach_bound_m
 
     for robot in (ssrms, panda):
         data = robot.new_data()

@@ -1,4 +1,4 @@
-"""The closed form of IK-HAN (ik_han.closed_form, forward, limits, geometry; model.analytic).
+"""The closed form of IK-HAN (ik_han.closed_form, forward, limits, geometry; ik_han.queries).
 
 Complete, exact, and without NaN where singular.
 
@@ -18,7 +18,7 @@ from ssrms_compare import InvalidInputError
 from ssrms_compare.ik_han import closed_form as cf
 from ssrms_compare.ik_han import forward, limits
 from ssrms_compare.ik_han import geometry as geo
-from ssrms_compare.model import analytic
+from ssrms_compare.ik_han import queries as analytic
 
 TWO_PI = 2.0 * math.pi
 
@@ -228,7 +228,7 @@ def test_representation_rules():
 
 
 def test_model_analytic_answers_what_the_configuration_was(ssrms):
-    """model.analytic on T = FK(q): e_o(q) is on the circle, q's branch returns q, q is nearest."""
+    """ik_han.queries on T = FK(q): e_o(q) is on the circle, q's branch returns q, q is nearest."""
     rng = np.random.default_rng(7)
     for _ in range(20):
         q = ssrms.random_q(rng)

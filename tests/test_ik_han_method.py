@@ -25,8 +25,8 @@ from ssrms_compare import (
 )
 from ssrms_compare.ik_han import geometry as geo
 from ssrms_compare.ik_han import limits
-from ssrms_compare.methods.ik_han import solve_batch
-from ssrms_compare.model.analytic import nearest_configuration, unreachable_reason
+from ssrms_compare.ik_han.queries import nearest_configuration, unreachable_reason
+from ssrms_compare.methods.han import solve_batch
 from ssrms_compare.model.robot import Robot, SsrmsGeometry
 
 REPO = Path(__file__).resolve().parents[1]

@@ -16,7 +16,7 @@ import pytest
 from baselines_helpers import paper_segment, start_configuration
 
 from ssrms_compare import InvalidInputError, SolverNotInstalledError, make_method
-from ssrms_compare.model.analytic import branch_of
+from ssrms_compare.ik_han.queries import branch_of
 from ssrms_compare.model.robot import Robot
 
 requires_eaik = pytest.mark.skipif(

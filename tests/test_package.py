@@ -86,8 +86,8 @@ def test_import_is_light_and_has_no_cycles():
     # Each entry point imports on its own, first, in a fresh interpreter (no import cycle).
     for module in (
         "ssrms_compare.methods.base",
-        "ssrms_compare.experiment.values",
-        "ssrms_compare.rundir.write",
+        "ssrms_compare.model.values",
+        "ssrms_compare.rundir.files",
         "ssrms_compare.experiment.execute",
     ):
         _python(f"import {module}")

@@ -8,7 +8,7 @@ from typing import Any, NoReturn
 
 from ssrms_compare.cli import commands
 from ssrms_compare.cli._common import PROG
-from ssrms_compare.experiment import values
+from ssrms_compare.model import values
 
 
 class _Parser(argparse.ArgumentParser):
@@ -19,9 +19,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _version() -> str:
-    from ssrms_compare import __version__
+    from importlib import metadata
 
-    return __version__
+    return metadata.version("ssrms_compare")
 
 
 def _argument(

@@ -8,7 +8,7 @@
 * :mod:`~.metrics` (the one measuring function, summaries), :mod:`~.machine` (the manifest's
   machine record) and :mod:`~.catalog` (where the shipped configs are).
 
-The names below are imported on first use, so ``ssrms_compare.experiment.values`` (which the
+The names below are imported on first use, so ``ssrms_compare.model.values`` (which the
 methods import) does not pull in the runner.
 """
 

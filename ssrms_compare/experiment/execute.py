@@ -4,7 +4,7 @@
 :class:`concurrent.futures.Executor` (in this process, one method after the other, by default;
 a process pool with ``jobs > 1``; any other executor, e.g. a cluster's, through ``executor=``),
 then writes the run directory of ``docs/results_format.md`` through
-:mod:`ssrms_compare.rundir.write` (staged, published only when complete).
+:mod:`ssrms_compare.rundir.files` (staged, published only when complete).
 :func:`run_experiment` is the whole job, plan then execute::
 
     from ssrms_compare.experiment import run_experiment
@@ -40,10 +40,11 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
+from ssrms_compare.experiment import record
 from ssrms_compare.experiment.metrics import StepMeter, summarize
-from ssrms_compare.experiment.plan import ExperimentPlan, MethodTask, load_robot, plan_experiment
+from ssrms_compare.experiment.plan import ExperimentPlan, MethodJob, load_robot, plan_experiment
 from ssrms_compare.experiment.schema import ExperimentConfig
-from ssrms_compare.rundir import write
+from ssrms_compare.rundir import files as write
 
 __all__ = [
     "MethodOutcome",
@@ -110,7 +111,7 @@ def _scalar(value: Any) -> bool | int | float:
 ProgressCallback = Callable[[str, int], None]
 
 
-def run_method(task: MethodTask, progress: ProgressCallback | None = None) -> MethodOutcome:
+def run_method(task: MethodJob, progress: ProgressCallback | None = None) -> MethodOutcome:
     """Run one method on its task and measure the result (the unit of work of an executor).
 
     Args:
@@ -278,7 +279,7 @@ def execute_plan(
     """Run a plan and write its run directory.
 
     The run directory is built in a hidden staging directory beside ``out_dir`` and renamed to
-    ``out_dir`` at the end (:func:`ssrms_compare.rundir.write.staged`): an interrupted or
+    ``out_dir`` at the end (:func:`ssrms_compare.rundir.files.staged`): an interrupted or
     failed run leaves nothing half-written, and a previous run in ``out_dir`` is replaced only
     by a complete one.
 
@@ -326,7 +327,7 @@ def execute_plan(
     try:
         with write.staged(out_dir) as staging:
             write.write_waypoints(staging, plan.tasks[0].times_s, plan.waypoint_poses)
-            completed: Iterable[tuple[Future, MethodTask]]
+            completed: Iterable[tuple[Future, MethodJob]]
             if serial:  # one method after the other, each written as soon as it is done
                 completed = (
                     (executor.submit(run_method, task, callback), task) for task in plan.tasks
@@ -339,7 +340,7 @@ def execute_plan(
                 outcome = future.result()
                 outcomes[task.method] = outcome
                 steps = staging / "steps" / f"{task.method}.csv"
-                write.write_steps(steps, outcome, task, solve_tol)
+                write.write_steps(steps, *record.steps_table(outcome, task, solve_tol))
                 write.write_traces(staging / "traces", task.method, outcome.traces, task.times_s)
                 if bar is not None and not serial:
                     bar.method_progress(task.method, plan.n_steps)
@@ -348,7 +349,9 @@ def execute_plan(
             write.write_summary(
                 staging, [outcomes[name].summary for name in plan.methods], solve_tol is not None
             )
-            manifest = write.build_manifest(plan, outcomes, jobs, executor, started_utc, wall_clock)
+            manifest = record.build_manifest(
+                plan, outcomes, jobs, executor, started_utc, wall_clock
+            )
             write.write_manifest(staging, manifest)
     except BaseException:
         if bar is not None:

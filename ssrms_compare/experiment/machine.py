@@ -1,6 +1,6 @@
 """What a measurement ran on: the machine, the package versions and the git commit.
 
-Run manifests (:mod:`ssrms_compare.rundir.write`), the complexity study
+Run manifests (:mod:`ssrms_compare.rundir.files`), the complexity study
 (:mod:`ssrms_compare.study.complexity`) and the benchmark scripts record the same facts, so
 the report can name the machine and the versions behind every number.
 """
@@ -56,9 +56,7 @@ def package_versions() -> dict[str, str]:
 
     Packages that are not installed are left out.
     """
-    import ssrms_compare
-
-    versions = {"ssrms_compare": ssrms_compare.__version__, "pinocchio": pin.__version__}
+    versions = {"ssrms_compare": metadata.version("ssrms_compare"), "pinocchio": pin.__version__}
     for key, distribution in _DISTRIBUTIONS.items():
         try:
             versions[key] = metadata.version(distribution)

@@ -2,7 +2,7 @@
 
 :func:`load_config` reads one file and checks everything that can be checked without running:
 TOML syntax, every key (an unknown key is an error, so a typo never passes silently), every
-type and range (the checks of :mod:`ssrms_compare.experiment.values`), method names against
+type and range (the checks of :mod:`ssrms_compare.model.values`), method names against
 the registry and method options against each method's ``Options``
 (:func:`ssrms_compare.methods.base.build_options`). Every error is one
 :class:`~ssrms_compare.errors.ConfigError` line naming the file, the key and the value::
@@ -48,7 +48,10 @@ from ssrms_compare.experiment.sizes import (
     MAX_TIME_S,
     check_count,
 )
-from ssrms_compare.experiment.values import (
+from ssrms_compare.model.collision import SphereObstacle
+from ssrms_compare.model.dh import BOOM_RADIUS_M
+from ssrms_compare.model.poses import ROUNDED_QUATERNION_TOLERANCE, pose_from_paper
+from ssrms_compare.model.values import (
     at_most,
     boolean,
     choice,
@@ -60,9 +63,6 @@ from ssrms_compare.experiment.values import (
     string,
     vector,
 )
-from ssrms_compare.model.collision import SphereObstacle
-from ssrms_compare.model.dh import BOOM_RADIUS_M
-from ssrms_compare.model.poses import ROUNDED_QUATERNION_TOLERANCE, pose_from_paper
 
 __all__ = ["load_config", "parse_config", "read_toml"]
 

@@ -8,7 +8,7 @@ every waypoint (:mod:`~.reach`; on unless ``check_reachability = false``). Any
 problem is one :class:`~ssrms_compare.errors.SsrmsCompareError` line and no run directory.
 
 The start configuration and the reachability check ask the SSRMS geometry
-(:mod:`ssrms_compare.model.analytic`), never a method's internals. Phase 2 is
+(:mod:`ssrms_compare.ik_han.queries`), never a method's internals. Phase 2 is
 :func:`ssrms_compare.experiment.execute.execute_plan`.
 """
 
@@ -34,7 +34,6 @@ from ssrms_compare.errors import (
     UnreachableTargetError,
 )
 from ssrms_compare.experiment.parsing import load_config
-from ssrms_compare.experiment.reach import unreachable_waypoint
 from ssrms_compare.experiment.schema import ExperimentConfig
 from ssrms_compare.experiment.sizes import check_size, size_warning
 from ssrms_compare.experiment.trajectories import (
@@ -43,7 +42,8 @@ from ssrms_compare.experiment.trajectories import (
     random_configurations,
     sample_trajectory,
 )
-from ssrms_compare.model.analytic import nearest_configuration
+from ssrms_compare.ik_han.queries import nearest_configuration
+from ssrms_compare.ik_han.reach import unreachable_waypoint
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.poses import orientation_error, pose_from_paper, pose_to_paper
 from ssrms_compare.model.robot import Robot
@@ -52,7 +52,7 @@ __all__ = [
     "SHARED_OPTIONS",
     "START_POSE_TOLERANCE",
     "ExperimentPlan",
-    "MethodTask",
+    "MethodJob",
     "load_robot",
     "plan_experiment",
 ]
@@ -84,7 +84,7 @@ def load_robot(name: str) -> Robot:
 
 # ---------------------------------------------------------------------- the plan
 @dataclass(frozen=True)
-class MethodTask:
+class MethodJob:
     """Everything one method's run needs; picklable, so it can go to another process.
 
     Attributes:
@@ -127,7 +127,7 @@ class ExperimentPlan:
     """
 
     config: ExperimentConfig
-    tasks: tuple[MethodTask, ...]
+    tasks: tuple[MethodJob, ...]
     method_options: dict[str, dict[str, Any]]
     skipped: tuple[tuple[str, str], ...]
     warnings: tuple[str, ...]
@@ -359,7 +359,7 @@ def plan_experiment(
             previous = row[3:]
     poses += 0.0  # no negative zeros in waypoints.csv
     tasks = tuple(
-        MethodTask(
+        MethodJob(
             robot=config.robot,
             method=name,
             options=options,

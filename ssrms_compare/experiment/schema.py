@@ -52,7 +52,7 @@ class StartConfig:
         pose: The start pose ``[x, y, z, eta0, etax, etay, etaz]`` (quaternion normalised);
             ``None`` when the start is ``q0`` alone (the pose is then FK(q0)).
         q_ref: Reference configuration [rad]: without ``q0`` the start is the exact solution
-            of ``pose`` nearest to it (``model.analytic.nearest_configuration``).
+            of ``pose`` nearest to it (``ik_han.queries.nearest_configuration``).
         q0: Explicit start configuration [rad]; overrides the nearest solution.
         wrap_to_pi: Move every joint of the nearest solution by a multiple of 2 pi into
             (-pi, pi] (same pose, farthest from the +-270 deg limits); see docs/experiments.md.
@@ -204,8 +204,8 @@ class ExperimentConfig:
         methods: ``"all"`` (every registered method that applies) or the names to run.
         seed: Seed of the random poses and of every method with a ``seed`` option.
         check_reachability: Check every waypoint before the run (on by default):
-            :func:`ssrms_compare.experiment.reach.unreachable_waypoint` - the SSRMS closed
-            form (:func:`ssrms_compare.model.analytic.unreachable_reason`), the reach bound
+            :func:`ssrms_compare.ik_han.reach.unreachable_waypoint` - the SSRMS closed
+            form (:func:`ssrms_compare.ik_han.queries.unreachable_reason`), the reach bound
             (sum of the link lengths) on any other robot.
         start: ``[start]`` (track mode).
         trajectory: ``[trajectory]`` (track mode).

@@ -6,5 +6,5 @@ eqs. 29-38 and the exact branches), ``forward`` (frames and branch of a configur
 ``pso`` (the swarm update of eq. 39), ``search`` (PSO and grid on one branch), ``solver`` (the
 step and solve drivers) and ``layout`` (their array layouts). Python API: ``geometry`` (the
 closed form for a Robot) and ``analytic`` (nearest configuration, reachability). The
-registered methods are :mod:`ssrms_compare.methods.ik_han`.
+registered methods are :mod:`ssrms_compare.methods.han`.
 """

@@ -6,7 +6,7 @@
 * :func:`failure_reason`: the one-line reason of a failed step or search, from its ``info``.
 
 Both searches are one compiled call of :mod:`ssrms_compare.ik_han.solver`. Other parts of the
-toolkit ask :mod:`ssrms_compare.model.analytic`, which calls this module.
+toolkit ask :mod:`ssrms_compare.ik_han.queries`, which calls this module.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ Table 1) and answers the questions of one pose in Python types: the circle of el
 orientations of a target (:func:`elbow_circle`), the joint angles of one branch or of all 8
 at an elbow orientation (:func:`solve_branch`, :func:`solve_all_branches`) and the branch of a
 configuration (:func:`branch_of`). Other parts of the toolkit ask
-:mod:`ssrms_compare.model.analytic`, which calls this module.
+:mod:`ssrms_compare.ik_han.queries`, which calls this module.
 """
 
 from __future__ import annotations

@@ -35,7 +35,7 @@ Search rules, the same for both optimisers:
    same absolute azimuths, then golden section between the samples on how far the elbow
    triangle is from closing): near the workspace boundary the feasible arc is narrower than
    the grid step, and this makes the step find a solution whenever the scan (and so
-   :func:`ssrms_compare.model.analytic.unreachable_reason`) says there is one. The normal
+   :func:`ssrms_compare.ik_han.queries.unreachable_reason`) says there is one. The normal
    path never gets here, so its numbers are those of the grid and the PSO.
 6. If nothing is feasible the step fails with per-status counts of the grid samples.
 

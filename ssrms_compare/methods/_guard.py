@@ -2,7 +2,7 @@
 
 Whatever a method's own code says, :func:`guarded` makes sure that
 
-* a target absurdly far away (:func:`ssrms_compare.experiment.reach.far_pose_reason`) is an
+* a target absurdly far away (:func:`ssrms_compare.ik_han.reach.far_pose_reason`) is an
   :class:`~ssrms_compare.errors.InvalidInputError` before the method runs;
 * an exception of a third-party solver (``osqp.OSQPException``, ``numpy.linalg.LinAlgError``,
   an overflow...) becomes a :class:`~ssrms_compare.errors.SolverError` with its message;
@@ -62,7 +62,7 @@ def check_target(method: str, robot: Robot, target: pin.SE3) -> None:
     Raises:
         InvalidInputError: naming the method and the target.
     """
-    from ssrms_compare.experiment.reach import far_pose_reason
+    from ssrms_compare.ik_han.reach import far_pose_reason
 
     if isinstance(target, pin.SE3):
         entries = np.abs(target.rotation)

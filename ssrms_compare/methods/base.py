@@ -34,8 +34,8 @@ from ssrms_compare.errors import (
     UnknownMethodError,
     UnknownOptionError,
 )
-from ssrms_compare.experiment import values
 from ssrms_compare.methods import _guard
+from ssrms_compare.model import values
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.robot import Robot
 
@@ -85,7 +85,7 @@ def _hints(options_cls: type) -> dict[str, Any]:
 def _check_type(method: str, key: str, value: Any, expected: Any) -> Any:
     """Check (and mildly coerce: int to float, list to tuple) one option value.
 
-    The check is :func:`ssrms_compare.experiment.values.by_annotation`; this names the option.
+    The check is :func:`ssrms_compare.model.values.by_annotation`; this names the option.
     """
     try:
         return values.by_annotation(value, expected)

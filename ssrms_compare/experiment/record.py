@@ -1,74 +1,33 @@
-"""Writing a run directory: staged, every file atomic, published only when complete.
+"""What a run records: the rows of ``steps/<method>.csv`` and the content of ``manifest.json``.
 
-The layout and the columns are those of ``docs/results_format.md``. :func:`staged` (from
-:mod:`ssrms_compare.rundir.staging`, which has the rules) builds the directory in a hidden
-staging directory beside ``out_dir`` (``summary.csv`` and ``manifest.json`` are written last)
-and renames it to ``out_dir`` at the end: an interrupted or failed run leaves nothing
-half-written, and a previous run in ``out_dir`` is replaced only by a complete one. The files
-themselves are written by
-:func:`ssrms_compare.rundir.atomic.write_csv` and ``write_json`` (temporary file, then
-``os.replace``).
+Built here, in the runner's layer, as plain data; :mod:`ssrms_compare.rundir.files` writes it.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping
 from concurrent.futures import Executor
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from ssrms_compare.rundir.atomic import write_csv, write_json
-from ssrms_compare.rundir.format import (
-    FORMAT_VERSION,
-    SOLVE_SUMMARY_COLUMNS,
-    SUMMARY_COLUMNS,
-    TRACE_COLUMNS,
-    WAYPOINT_COLUMNS,
-    steps_columns,
-)
-from ssrms_compare.rundir.staging import check_out_dir, staged
+from ssrms_compare.experiment.machine import git_commit, machine_info, package_versions
+from ssrms_compare.experiment.metrics import solve_success
+from ssrms_compare.experiment.plan import ExperimentPlan, MethodJob
+from ssrms_compare.experiment.schema import config_to_dict
+from ssrms_compare.rundir.format import FORMAT_VERSION, steps_columns
 
 if TYPE_CHECKING:
     from ssrms_compare.experiment.execute import MethodOutcome
-    from ssrms_compare.experiment.plan import ExperimentPlan, MethodTask
 
-__all__ = [
-    "build_manifest",
-    "check_out_dir",
-    "staged",
-    "write_manifest",
-    "write_steps",
-    "write_summary",
-    "write_traces",
-    "write_waypoints",
-]
+__all__ = ["build_manifest", "steps_table"]
 
 
-# ---------------------------------------------------------------------- the files
-def write_waypoints(directory: Path, times_s: np.ndarray, poses: np.ndarray) -> None:
-    """``waypoints.csv``: step, time [s] and ``[x, y, z, qw, qx, qy, qz]`` of every target."""
-    write_csv(
-        directory / "waypoints.csv",
-        WAYPOINT_COLUMNS,
-        (
-            [k, t, *pose]
-            for k, (t, pose) in enumerate(zip(times_s.tolist(), poses.tolist(), strict=True))
-        ),
-    )
-
-
-def write_steps(
-    path: Path,
+def steps_table(
     outcome: MethodOutcome,
-    task: MethodTask,
+    task: MethodJob,
     solve_tol: tuple[float, float] | None,
-) -> None:
-    """``steps/<method>.csv``: one row per step, measured columns then ``extra_<key>``."""
-    from ssrms_compare.experiment.metrics import solve_success
-
+) -> tuple[list[str], Iterator[list[Any]]]:
+    """The columns and rows of ``steps/<method>.csv``: measured columns then ``extra_<key>``."""
     measured = outcome.measured
     extra_keys = list(outcome.extras)
     solve = task.mode == "solve"
@@ -87,12 +46,12 @@ def write_steps(
     jump = measured["joint_jump_rad"].tolist()
     eo = measured["eo"].tolist()
     extras = [outcome.extras[key] for key in extra_keys]
-    success = None
+    success: list[Any] = []
     if solve:
         assert solve_tol is not None
         success = solve_success(measured, solve_tol).tolist()
 
-    def rows():
+    def rows() -> Iterator[list[Any]]:
         for k in range(len(times)):
             row = [k, times[k], *qs[k], *pos_xyz[k], pos[k], rot[k], step_time[k]]
             row += [iterations[k], found[k], clearance[k], manipulability[k], margin[k], jump[k]]
@@ -102,47 +61,7 @@ def write_steps(
             row += [column[k] for column in extras]
             yield row
 
-    write_csv(path, columns, rows())
-
-
-def write_traces(
-    directory: Path,
-    method: str,
-    traces: Mapping[str, Sequence[tuple[int, int, float]]],
-    times_s: np.ndarray,
-) -> None:
-    """``traces/<method>.csv``: the per-step arrays a method declared, in long format.
-
-    Args:
-        directory: The ``traces`` directory (created when there is something to write).
-        method: The method's name.
-        traces: Per declared key (``IKMethod.TRACE_EXTRAS``, in order): ``(step, index,
-            value)`` rows. The first key goes to ``<method>.csv`` (columns ``step, t,
-            generation, best_fitness``), any further key to ``<method>.<key>.csv``; a key
-            without rows writes no file.
-        times_s: The time of every step [s].
-    """
-    times = times_s.tolist()
-    for position, (key, rows) in enumerate(traces.items()):
-        if not rows:
-            continue
-        name = method if position == 0 else f"{method}.{key}"
-        write_csv(
-            directory / f"{name}.csv",
-            TRACE_COLUMNS,
-            ((step, times[step], index, value) for step, index, value in rows),
-        )
-
-
-def write_summary(directory: Path, rows: Sequence[Mapping[str, Any]], solve: bool) -> None:
-    """``summary.csv``: one row per method (solve mode adds its two columns)."""
-    columns = list(SUMMARY_COLUMNS) + (list(SOLVE_SUMMARY_COLUMNS) if solve else [])
-    write_csv(directory / "summary.csv", columns, ([row.get(c) for c in columns] for row in rows))
-
-
-def write_manifest(directory: Path, data: dict[str, Any]) -> None:
-    """``manifest.json`` (written last: its presence marks a complete run)."""
-    write_json(directory / "manifest.json", data)
+    return columns, rows()
 
 
 def build_manifest(
@@ -163,9 +82,6 @@ def build_manifest(
         started_utc: When the run started (ISO 8601, UTC).
         wall_clock: ``time.perf_counter()`` at the start (gives ``wall_time_s``).
     """
-    from ssrms_compare.experiment.machine import git_commit, machine_info, package_versions
-    from ssrms_compare.experiment.schema import config_to_dict
-
     config = plan.config
     manifest: dict[str, Any] = {
         "format": FORMAT_VERSION,

@@ -15,7 +15,7 @@ becomes infeasible (and report every switch) and measure the azimuth from the pr
 ``info`` into a :class:`~ssrms_compare.methods.base.StepResult`.
 
 Also :func:`solve_batch`, many independent poses in one compiled call. The nearest configuration
-and reachability are :mod:`ssrms_compare.model.analytic`. See ``docs/ik_han.md`` for the
+and reachability are :mod:`ssrms_compare.ik_han.queries`. See ``docs/ik_han.md`` for the
 derivation and every reading of the paper.
 """
 

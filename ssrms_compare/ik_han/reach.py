@@ -6,7 +6,7 @@ placement): no point the tool can reach is farther than this from the first join
 whatever the joint angles. It is exact only for a stretched arm, and cheap.
 
 :func:`unreachable_waypoint` is the check of ``experiment.check_reachability`` (on by
-default): the closed form of :func:`ssrms_compare.model.analytic.unreachable_reason` on the
+default): the closed form of :func:`ssrms_compare.ik_han.queries.unreachable_reason` on the
 SSRMS arm (within the joint limits), the reach bound elsewhere (a necessary condition only).
 
 :data:`FAR_POSE_FACTOR`: a target farther than ``FAR_POSE_FACTOR * reach_bound_m(robot)`` from
@@ -91,7 +91,7 @@ def unreachable_waypoint(robot: Robot, target: pin.SE3) -> str | None:
             f"(sum of the link lengths)"
         )
     if robot.is_ssrms:
-        from ssrms_compare.model.analytic import unreachable_reason
+        from ssrms_compare.ik_han.queries import unreachable_reason
 
         return unreachable_reason(robot, target)
     return None
