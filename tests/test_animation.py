@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from rundir_fixture import write_tiny_run, write_tiny_solve_run
 
@@ -40,10 +42,25 @@ def test_capsules_are_the_collision_model_at_q(ssrms):
     q = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
     segments = arm_segments(ssrms, q)
     assert len(segments) == len(ssrms.collision_model.geometryObjects)
-    # The wrist capsule ends near the tool: its far end is within one capsule length of FK.
+    # Each segment is its capsule's axis: placement -+ halfLength along the placement's z
+    # (Pinocchio's geometry placements, not the animation's code).
+    data = ssrms.new_data()
+    geometry = pin.GeometryData(ssrms.collision_model)
+    pin.framesForwardKinematics(ssrms.model, data, q)
+    pin.updateGeometryPlacements(ssrms.model, data, ssrms.collision_model, geometry)
+    for k, (start, end, radius) in enumerate(segments):
+        placement = geometry.oMg[k]
+        capsule = ssrms.collision_model.geometryObjects[k].geometry
+        half = capsule.halfLength * placement.rotation[:, 2]
+        np.testing.assert_allclose(start, placement.translation - half, atol=1e-12)
+        np.testing.assert_allclose(end, placement.translation + half, atol=1e-12)
+        assert radius == pytest.approx(capsule.radius, abs=1e-15)
+    # The capsules chain from the base to the tool: each starts where the previous one ends,
+    # and the last ends at FK's tool point (a distance of exactly 0, to rounding).
+    for (_, end, _), (start, _, _) in itertools.pairwise(segments):
+        np.testing.assert_allclose(start, end, atol=1e-12)
     tool = ssrms.fk(q).translation
-    nearest = min(min(np.linalg.norm(s - tool), np.linalg.norm(e - tool)) for s, e, _ in segments)
-    assert nearest < 0.7
+    assert np.linalg.norm(segments[-1][1] - tool) < 1e-12
     assert all(abs(r - 0.11325) < 1e-12 for _, _, r in segments)
 
 

@@ -160,9 +160,15 @@ def test_configurations_draw_one_line_per_arm_and_one_sphere_per_obstacle(ssrms)
         np.testing.assert_allclose(np.column_stack([xs, ys, zs]), points)
         assert to_rgba(line.get_color())[:3] != to_rgba(figures.OBSTACLE_COLOR)[:3]
     assert len(ax.collections) - 2 * len(arms) - 1 == len(obstacles)  # joints, tools, base
-    # The sphere is drawn with its radius: the surface spans centre +- radius.
+    # The sphere is drawn with its radius: every vertex of the surface is at the radius from
+    # the centre, and the surface spans centre +- radius from pole to pole.
     surface = [c for c in ax.collections if c.__class__.__name__ == "Poly3DCollection"]
     assert len(surface) == 2
+    for mesh, ob in zip(surface, obstacles, strict=True):
+        points = np.asarray(mesh._faces, dtype=float).reshape(-1, 3)  # 3D vertices (mpl 3.11)
+        radii = np.linalg.norm(points - np.array(ob.center_m), axis=1)
+        np.testing.assert_allclose(radii, ob.radius_m, rtol=1e-12)
+        assert np.ptp(points[:, 2]) == pytest.approx(2 * ob.radius_m, rel=1e-12)
     # The view keeps equal scales on the three axes (spheres look like spheres).
     spans = [np.ptp(lim) for lim in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())]
     np.testing.assert_allclose(spans, spans[0])
@@ -197,6 +203,14 @@ def test_convergence_bands_are_percentiles_of_the_index():
     fig = figures.convergence_figure({"all": c}, threshold=None)
     median = fig.axes[0].get_lines()[0].get_ydata()
     np.testing.assert_allclose(median, np.median(c, axis=0))
+    # 21 rows sorted by construction: the 5/25/50/75/95th percentiles are rows 1, 5, 10, 15, 19
+    np.testing.assert_allclose(median, c[10])
+    outer, inner = (band.get_paths()[0].vertices for band in fig.axes[0].collections[:2])
+    for vertices, (low, high) in ((outer, (c[1], c[19])), (inner, (c[5], c[15]))):
+        for g in range(6):
+            ys = vertices[np.isclose(vertices[:, 0], g), 1]
+            assert ys.min() == pytest.approx(low[g], abs=1e-12)
+            assert ys.max() == pytest.approx(high[g], abs=1e-12)
 
 
 def test_method_colours_are_stable_and_distinct():

@@ -55,9 +55,15 @@ def test_every_method_rejects_non_finite_targets(name, ssrms):
         method.solve(bad, q0)
 
 
+#: The methods that solve the pose exactly in one step (closed form, or iterated to convergence).
+_POSITION_LEVEL = {"dls", "ik-han", "ik-han-grid", "ik-locked", "ik-locked-grid"}
+
+
 @pytest.mark.parametrize("name", method_names())
 def test_every_method_follows_a_small_motion(name, ssrms):
-    """One step to a target 1 mm away: position error below 1 mm, time measured, q valid."""
+    """One step to a target 1 mm away: the method moves the tool there (to rounding for the
+    position-level methods; within 10 % of the 1 mm for the differential ones, whose one step
+    lags: measured 2e-7 m, rbf-nn 4e-5 m), time measured, q valid."""
     method = _build(name, ssrms)
     q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
     method.reset(q0)
@@ -68,8 +74,11 @@ def test_every_method_follows_a_small_motion(name, ssrms):
     assert result.q.shape == (7,)
     assert np.all(np.isfinite(result.q))
     np.testing.assert_array_equal(method.q, result.q)
-    err = np.linalg.norm(position_error(target, ssrms.fk(result.q)))
-    assert err < 1e-3
+    reached = ssrms.fk(result.q)
+    err = np.linalg.norm(position_error(target, reached))
+    assert result.found
+    assert err < (1e-9 if name in _POSITION_LEVEL else 1e-4)  # a method that stays: 1e-3
+    assert np.linalg.norm(pin.log3(target.rotation @ reached.rotation.T)) < 1e-3
 
 
 def test_step_before_reset_is_a_clear_error(ssrms):

@@ -116,17 +116,25 @@ def test_tables_are_the_summary_numbers_in_a_fixed_format(report, runs):
     summary = _read_csv(runs["track"] / "summary.csv")
     table = _read_csv(report.parent / "dynamic_obstacles_summary.csv")
     assert [row["method"] for row in table] == [row["method"] for row in summary]
+    # (summary column, scale, tolerance of the printed rule): 4 or 3 significant digits are
+    # half a unit of the last digit relative (values of 1e-8 to 1e-2 mm keep their digits),
+    # one decimal is 0.05 absolute.
+    sig4, sig3, f1 = (
+        {"rel": 5.0001e-4, "abs": 0.0},
+        {"rel": 5.0001e-3, "abs": 0.0},
+        {"abs": 0.05001},
+    )
     pairs = {
-        "pos. max [mm]": ("pos_err_max_mm", 1.0),
-        "rot. mean [deg]": ("rot_err_mean_deg", 1.0),
-        "time median [us]": ("step_time_median_us", 1.0),
-        "min. clearance [mm]": ("min_clearance_m", 1e3),
-        "min. manipulability": ("manipulability_min", 1.0),
+        "pos. max [mm]": ("pos_err_max_mm", 1.0, sig4),
+        "rot. mean [deg]": ("rot_err_mean_deg", 1.0, sig4),
+        "time median [us]": ("step_time_median_us", 1.0, f1),
+        "min. clearance [mm]": ("min_clearance_m", 1e3, f1),
+        "min. manipulability": ("manipulability_min", 1.0, sig3),
     }
     for printed, source in zip(table, summary, strict=True):
-        for title, (key, scale) in pairs.items():
+        for title, (key, scale, tolerance) in pairs.items():
             expected = float(source[key]) * scale
-            assert float(printed[title]) == pytest.approx(expected, rel=1e-3, abs=0.051), title
+            assert float(printed[title]) == pytest.approx(expected, **tolerance), title
         assert printed["found"] == f"{100 * float(source['found_rate']):.1f}%"
     table2 = {row["method"]: row for row in _read_csv(report.parent / "table2.csv")}
     ik_han = table2["IK-HAN (ik-han)"]

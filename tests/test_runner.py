@@ -199,7 +199,8 @@ def test_step_columns_are_the_one_measurement(tmp_path, ssrms):
         np.testing.assert_allclose(err, p_d - tool[:3, 3], atol=1e-12)
         assert float(row["pos_err_m"]) == pytest.approx(np.linalg.norm(err), abs=1e-15)
         angle = (R_d * Rotation.from_matrix(tool[:3, :3]).inv()).magnitude()
-        assert float(row["rot_err_rad"]) == pytest.approx(angle, abs=1e-9)
+        # dls tracks to 1e-11 rad: compare at the rounding of the two FKs, not at 1e-9
+        assert float(row["rot_err_rad"]) == pytest.approx(angle, rel=1e-6, abs=1e-14)
         np.testing.assert_allclose([float(row[f"eo_{c}"]) for c in "xyz"], frames[3][:3, 2])
         # Manipulability from a central-difference Jacobian of the D-H chain.
         J = np.zeros((6, 7))
@@ -377,20 +378,27 @@ def assert_same_run(a: Path, b: Path):
             assert ma == mb
 
 
+def _with_count(path: Path, count: int) -> str:
+    """The config text with ``count = <count>`` (the line must be there: no silent no-op)."""
+    text = path.read_text()
+    lines = [line for line in text.splitlines() if line.startswith("count = ")]
+    assert len(lines) == 1, path
+    return text.replace(lines[0], f"count = {count}")
+
+
 def test_same_config_and_seed_reproduce_every_number_but_the_times(tmp_path):
     first = run_experiment(SMOKE, tmp_path / "a", methods=["dls"])
     second = run_experiment(SMOKE, tmp_path / "b", methods=["dls"])
     assert_same_run(first, second)
     solve = tmp_path / "solve.toml"
-    solve.write_text(
-        (EXPERIMENTS / "quick/random_poses.toml").read_text().replace("count = 200", "count = 30")
-    )
+    solve.write_text(_with_count(EXPERIMENTS / "quick/random_poses.toml", 30))
     first = run_experiment(solve, tmp_path / "c", methods=["dls"], seed=4)
     second = run_experiment(solve, tmp_path / "d", methods=["dls"], seed=4)
     assert_same_run(first, second)
     other = run_experiment(solve, tmp_path / "e", methods=["dls"], seed=5)
     _, poses_4 = read_rows(first / "waypoints.csv")
     _, poses_5 = read_rows(other / "waypoints.csv")
+    assert len(poses_4) == len(poses_5) == 30  # the count was changed
     assert poses_4[0]["x"] != poses_5[0]["x"]
 
 
@@ -407,9 +415,7 @@ def test_process_pool_and_other_executors_give_the_same_numbers(tmp_path):
 # ---------------------------------------------------------------------- solve mode
 def test_solve_mode(tmp_path, ssrms):
     solve = tmp_path / "solve.toml"
-    solve.write_text(
-        (EXPERIMENTS / "quick/random_poses.toml").read_text().replace("count = 200", "count = 40")
-    )
+    solve.write_text(_with_count(EXPERIMENTS / "quick/random_poses.toml", 40))
     run = run_experiment(solve, tmp_path / "run", methods=["dls"])
     manifest = json.loads((run / "manifest.json").read_text())
     assert manifest["mode"] == "solve" and manifest["q_seed"] == list(THETA_INI)
@@ -417,6 +423,7 @@ def test_solve_mode(tmp_path, ssrms):
     assert header[-2:] == ["success_rate", "iterations_median"]
     _, steps = read_rows(run / "steps" / "dls.csv")
     _, poses = read_rows(run / "waypoints.csv")
+    assert len(steps) == len(poses) == 40  # the count was changed
     assert [r["t"] for r in poses[:3]] == ["0.0", "1.0", "2.0"]
     success = (floats(steps, "pos_err_m") <= 1e-6) & (floats(steps, "rot_err_rad") <= 1e-6)
     assert [r["success"] for r in steps] == ["1" if s else "0" for s in success]
