@@ -17,9 +17,11 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from independent_fk import ssrms_tool_pose
 from test_fuzz_configs import mutated
 
 from ssrms_compare.cli import main
@@ -147,35 +149,70 @@ SEVEN = st.lists(NUMBER_TEXT, min_size=7, max_size=7)
 ANY_COUNT = st.lists(NUMBER_TEXT, min_size=0, max_size=9)
 
 
-@FUZZ
-@given(
-    pose=st.one_of(SEVEN, SEVEN, ANY_COUNT),
-    method=st.sampled_from([None, "ik-han", "dls", "jpi", "ik-clo", "rbf-nn", "nope"]),
-    robot=st.sampled_from(["ssrms", "panda"]),
-    as_json=st.booleans(),
-)
-def test_ik_arguments(pose, method, robot, as_json):
-    argv = ["ik", "--robot", robot, "--pose", *pose]
-    argv += [] if method is None else ["--method", method]
-    argv += ["--json"] if as_json else []
-    code, out, err = _call(argv)
-    assert code in (0, 1, 2), (code, err)
-    if code == 2:
-        _one_error_line(err)
-    elif code == 1:
-        assert (json.loads(out)["found"] is False) if as_json else "found:             no" in out
-    assert "Traceback" not in err
+#: A pose the SSRMS reaches (FK of theta_ini, docs/model.md), as text.
+REACHABLE = ["0.5969", "0.4214", "-1.7", "0", "0.53", "-0.848", "0"]
 
 
-@FUZZ
-@given(q=st.one_of(SEVEN, ANY_COUNT), robot=st.sampled_from(["ssrms", "panda"]))
-def test_fk_arguments(q, robot):
-    code, out, err = _call(["fk", "--robot", robot, "--", *q])
-    assert code in (0, 2), (code, err)
-    if code == 2:
-        _one_error_line(err)
-    else:
+def test_ik_arguments():
+    outcomes: dict[int, int] = {}
+
+    @FUZZ
+    @given(
+        pose=st.one_of(SEVEN, SEVEN, ANY_COUNT, st.just(REACHABLE)),
+        method=st.sampled_from([None, "ik-han", "dls", "jpi", "ik-clo", "rbf-nn", "nope"]),
+        robot=st.sampled_from(["ssrms", "panda"]),
+        as_json=st.booleans(),
+    )
+    def run(pose, method, robot, as_json):
+        argv = ["ik", "--robot", robot, "--pose", *pose]
+        argv += [] if method is None else ["--method", method]
+        argv += ["--json"] if as_json else []
+        code, out, err = _call(argv)
+        assert code in (0, 1, 2), (code, err)
+        outcomes[code] = outcomes.get(code, 0) + 1
+        if code == 2:
+            _one_error_line(err)
+        elif code == 1:
+            not_found = "found:             no"
+            assert (json.loads(out)["found"] is False) if as_json else not_found in out
+        elif as_json and robot == "ssrms":  # found: the printed q reaches the pose, by hand FK
+            result = json.loads(out)
+            reached = ssrms_tool_pose(result["q"])[:3, 3]
+            wanted = np.array([float(v) for v in pose[:3]])
+            assert np.linalg.norm(reached - wanted) == pytest.approx(result["pos_err_m"], abs=1e-9)
+            assert result["pos_err_m"] <= 0.5
+        assert "Traceback" not in err
+
+    run()
+    assert sum(outcomes.values()) >= EXAMPLES
+    assert outcomes.get(2, 0) > 0  # the fuzzer reaches the refusals
+
+
+def test_fk_arguments():
+    seen = {"examples": 0, "checked": 0}
+
+    @FUZZ
+    @given(
+        q=st.one_of(SEVEN, ANY_COUNT, st.lists(st.floats(-5, 5).map(repr), min_size=7, max_size=7)),
+        robot=st.sampled_from(["ssrms", "panda"]),
+    )
+    def run(q, robot):
+        seen["examples"] += 1
+        code, out, err = _call(["fk", "--robot", robot, "--", *q])
+        assert code in (0, 2), (code, err)
+        if code == 2:
+            _one_error_line(err)
+            return
         assert out.startswith("position [m]:")
+        if robot == "ssrms":  # the printed position (9 decimals) is the hand D-H chain's
+            printed = np.array([float(v) for v in out.splitlines()[0].split(":")[1].split()])
+            expected = ssrms_tool_pose([float(v) for v in q])[:3, 3]
+            np.testing.assert_allclose(printed, expected, rtol=0, atol=1e-8)
+            seen["checked"] += 1
+
+    run()
+    assert seen["examples"] >= EXAMPLES
+    assert seen["checked"] > 0
 
 
 @pytest.mark.slow

@@ -205,26 +205,46 @@ def test_the_shipped_files_are_found():
     assert {"smoke.toml", "quick/random_poses.toml", "quick/panda_generality.toml"} <= names
 
 
-@FUZZ
-@given(case=mutated(EXPERIMENTS))
-def test_mutated_configs_load_and_plan_or_fail_in_one_line(case):
-    path, data = case
-    _count("config_dict")
-    _check_config(data, str(path))
+def _counted(run: Callable[[], None]) -> dict[str, int]:
+    """Run a Hypothesis test; the example counts it added."""
+    before = dict(COUNTS)
+    run()
+    return {k: v - before.get(k, 0) for k, v in COUNTS.items() if v != before.get(k, 0)}
 
 
-@FUZZ
-@given(case=mutated_text(TOML_FILES))
-def test_truncated_or_retyped_toml_text(tmp_path_factory, case):
+def test_mutated_configs_load_and_plan_or_fail_in_one_line():
+    @FUZZ
+    @given(case=mutated(EXPERIMENTS))
+    def run(case):
+        path, data = case
+        _count("config_dict")
+        _check_config(data, str(path))
+
+    counts = _counted(run)
+    assert counts["config_dict"] >= EXAMPLES  # Hypothesis ran every example asked for
+    # Both outcomes occur: the mutations are refused with one line, or loaded and planned.
+    assert counts.get("refused_by_load", 0) > 0
+    assert counts.get("planned", 0) + counts.get("refused_by_plan", 0) > 0
+
+
+def test_truncated_or_retyped_toml_text(tmp_path_factory):
     """Every shipped TOML file: experiment configs and (once shipped) sweep specs."""
-    path, text = case
-    file = tmp_path_factory.mktemp("fuzz") / path.name
-    file.write_text(text, encoding="utf-8")
-    if _is_sweep(path):
-        _count("sweep_text")
-        _expect_clean(lambda: (_sweep_loader() or load_config)(file))
-        return
-    _count("config_text")
-    config = _expect_clean(lambda: load_config(file))
-    if config is not None:
-        _check_config(tomllib.loads(text), str(file))
+
+    @FUZZ
+    @given(case=mutated_text(TOML_FILES))
+    def run(case):
+        path, text = case
+        file = tmp_path_factory.mktemp("fuzz") / path.name
+        file.write_text(text, encoding="utf-8")
+        if _is_sweep(path):
+            _count("sweep_text")
+            _expect_clean(lambda: (_sweep_loader() or load_config)(file))
+            return
+        _count("config_text")
+        config = _expect_clean(lambda: load_config(file))
+        if config is not None:
+            _check_config(tomllib.loads(text), str(file))
+
+    counts = _counted(run)
+    assert counts.get("sweep_text", 0) + counts["config_text"] >= EXAMPLES
+    assert counts.get("refused_by_load", 0) + counts.get("planned", 0) > 0

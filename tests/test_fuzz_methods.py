@@ -16,6 +16,8 @@ import pinocchio as pin
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from independent_fk import ssrms_tool_pose
+from scipy.spatial.transform import Rotation
 
 from ssrms_compare.errors import SsrmsCompareError
 from ssrms_compare.methods import make_method, method_names
@@ -58,18 +60,48 @@ def targets(draw) -> pin.SE3:
     return pin.SE3(rotation, xyz)
 
 
+#: What the fuzz tests saw, per test: examples run, results found, results not found.
+COUNTS: dict[str, int] = {}
+
+
+def _count(name: str) -> None:
+    COUNTS[name] = COUNTS.get(name, 0) + 1
+
+
 def _check(robot, target, result) -> None:
     q = np.asarray(result.q, dtype=float)
     assert q.shape == (robot.nq,) and np.all(np.isfinite(q)), q
     if result.found:
+        _count("found")
         assert robot.within_limits(q, LIMIT_TOLERANCE_RAD)
         reached = robot.fk(q)
+        if robot.name == "ssrms":  # the tool pose by the hand-written D-H chain, not the URDF
+            by_hand = ssrms_tool_pose(q)
+            np.testing.assert_allclose(reached.homogeneous, by_hand, atol=1e-9)
+            reached = pin.SE3(by_hand[:3, :3], by_hand[:3, 3])
         assert np.linalg.norm(reached.translation - target.translation) <= (
             FOUND_POSITION_TOLERANCE_M
         )
-        assert orientation_error(target, reached) <= FOUND_ROTATION_TOLERANCE_RAD
+        rotation = Rotation.from_matrix(target.rotation @ reached.rotation.T).magnitude()
+        assert rotation <= FOUND_ROTATION_TOLERANCE_RAD
+        assert orientation_error(target, reached) == pytest.approx(rotation, abs=1e-9)
     else:
+        _count("not_found")
         assert result.extras.get("reason")
+
+
+def _counted(run) -> dict[str, int]:
+    before = dict(COUNTS)
+    run()
+    return {k: v - before.get(k, 0) for k, v in COUNTS.items()}
+
+
+#: Targets the arm reaches: FK of a configuration within the limits (a share of every sample).
+@st.composite
+def reachable(draw) -> pin.SE3:
+    q = [draw(st.floats(-3.0, 3.0)) for _ in range(7)]
+    T = ssrms_tool_pose(q)
+    return pin.SE3(T[:3, :3], T[:3, 3])
 
 
 def _one_line(exc: SsrmsCompareError) -> None:
@@ -88,36 +120,55 @@ def _methods(robot_name: str) -> list[str]:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", _methods("ssrms"))
-@FUZZ
-@given(target=targets(), seed=st.lists(JOINT, min_size=7, max_size=7))
-def test_solve_and_step_with_extreme_targets_and_seeds(ssrms, name, target, seed):
+def test_solve_and_step_with_extreme_targets_and_seeds(ssrms, name):
     method = make_method(name, ssrms)
-    seed = np.array(seed)
-    if method.NEEDS_PREPARE:
+
+    @FUZZ
+    @given(
+        target=st.one_of(targets(), reachable()),
+        seed=st.one_of(st.lists(JOINT, min_size=7, max_size=7), st.just(list(SEED))),
+    )
+    def run(target, seed):
+        _count("examples")
+        seed = np.array(seed)
+        if method.NEEDS_PREPARE:
+            try:
+                method.prepare([ssrms.fk(SEED)], SEED)
+            except SsrmsCompareError as exc:
+                _one_line(exc)
         try:
-            method.prepare([ssrms.fk(SEED)], SEED)
+            _check(ssrms, target, method.solve(target, seed))
         except SsrmsCompareError as exc:
             _one_line(exc)
-    try:
-        _check(ssrms, target, method.solve(target, seed))
-    except SsrmsCompareError as exc:
-        _one_line(exc)
-    try:
-        method.reset(seed)
-        _check(ssrms, target, method.step(target, 0.1))
-    except SsrmsCompareError as exc:
-        _one_line(exc)
+        try:
+            method.reset(seed)
+            _check(ssrms, target, method.step(target, 0.1))
+        except SsrmsCompareError as exc:
+            _one_line(exc)
+
+    counts = _counted(run)
+    assert counts["examples"] >= EXAMPLES
+    # Every example ends in a checked result or a one-line error; some results are checked.
+    assert counts.get("found", 0) + counts.get("not_found", 0) > 0
 
 
 @pytest.mark.parametrize("name", _methods("panda"))
-@settings(FUZZ, max_examples=max(EXAMPLES // 2, 3))
-@given(target=targets())
-def test_panda_methods_with_extreme_targets(panda, name, target):
+def test_panda_methods_with_extreme_targets(panda, name):
     method = make_method(name, panda)
-    try:
-        _check(panda, target, method.solve(target, np.zeros(7)))
-    except SsrmsCompareError as exc:
-        _one_line(exc)
+    examples = max(EXAMPLES // 2, 3)
+
+    @settings(FUZZ, max_examples=examples)
+    @given(target=targets())
+    def run(target):
+        _count("examples")
+        try:
+            _check(panda, target, method.solve(target, np.zeros(7)))
+        except SsrmsCompareError as exc:
+            _one_line(exc)
+
+    counts = _counted(run)
+    assert counts["examples"] >= examples
+    assert counts.get("found", 0) + counts.get("not_found", 0) > 0
 
 
 def test_far_targets_are_invalid_for_every_method(ssrms):

@@ -7,40 +7,9 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from independent_fk import ssrms_tool_pose
 
 from ssrms_compare import InvalidInputError, ModelError, load_ssrms, load_urdf
-
-
-def _rot(axis: int, angle: float) -> np.ndarray:
-    T = np.eye(4)
-    c, s = math.cos(angle), math.sin(angle)
-    i, j = [(1, 2), (0, 2), (0, 1)][axis]
-    T[i, i], T[i, j], T[j, i], T[j, j] = c, -s, s, c
-    if axis == 1:
-        T[0, 2], T[2, 0] = s, -s
-    return T
-
-
-def _shift(axis: int, length: float) -> np.ndarray:
-    T = np.eye(4)
-    T[axis, 3] = length
-    return T
-
-
-def _table1_fk(q) -> np.ndarray:
-    """Tool pose of Table 1 by Rx(alpha) Tx(a) Rz(theta) Tz(d), row by row; c0..c8 of Section V
-    (c8 = 0.40 m), home angles of the paper frame; world = frame 0 turned to (-y, -x, -z)."""
-    c = (0.21, 0.2515, 0.24, 1.5, 0.2265, 1.5, 0.24, 0.2515, 0.40)
-    h = math.pi / 2
-    rows = [  # a, alpha, d, home
-        (0.0, -h, c[0], 0.0), (0.0, h, c[1], 0.0), (0.0, -h, c[2], -h), (c[3], 0.0, c[4], 0.0),
-        (c[5], 0.0, c[6], -h), (0.0, -h, c[7], 0.0), (0.0, h, c[8], math.pi),
-    ]  # fmt: skip
-    T = np.eye(4)
-    T[:3, :3] = [[0, -1, 0], [-1, 0, 0], [0, 0, -1]]
-    for (a, alpha, d, home), qi in zip(rows, q, strict=True):
-        T = T @ _rot(0, alpha) @ _shift(0, a) @ _rot(2, home + qi) @ _shift(2, d)
-    return T
 
 
 def test_jacobian_matches_finite_differences(ssrms, rng):
@@ -59,7 +28,7 @@ def test_jacobian_matches_finite_differences(ssrms, rng):
             J_fd[3:, k] = pin.log3(Tp.rotation @ Tm.rotation.T) / (2 * eps)
         assert np.max(np.abs(J - J_fd)) < 1e-7
         # FK itself against the modified D-H chain of Table 1 written out here (paper frame).
-        np.testing.assert_allclose(T0.homogeneous, _table1_fk(q), atol=1e-12)
+        np.testing.assert_allclose(T0.homogeneous, ssrms_tool_pose(q), atol=1e-12)
 
 
 def test_manipulability_is_sqrt_det_and_zero_at_home(ssrms, rng):
