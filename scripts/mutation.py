@@ -41,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @dataclass(frozen=True)
 class Module:
-    """One module to mutate and the test files that must kill its mutants."""
+    """One module to mutate and the test files (pytest arguments) that must kill its mutants."""
 
     path: str
     tests: tuple[str, ...]
@@ -52,15 +52,15 @@ class Module:
 MODULES: dict[str, Module] = {
     "poses": Module(
         "ssrms_compare/model/poses.py",
-        ("tests/test_poses.py", "tests/test_independent.py"),
+        ("tests/test_poses.py", "tests/test_independent.py", "-k", "not fitness and not seeded"),
     ),
     "guard": Module(
         "ssrms_compare/methods/_guard.py",
-        ("tests/test_methods_contract.py", "tests/test_independent.py"),
+        ("tests/test_mutation_kills.py", "tests/test_independent.py", "-k", "guard or found"),
     ),
     "collision": Module(
         "ssrms_compare/model/collision.py",
-        ("tests/test_collision.py", "tests/test_independent.py"),
+        ("tests/test_collision.py", "tests/test_independent.py", "-k", "penetration or static"),
     ),
     "trajectories": Module(
         "ssrms_compare/experiment/trajectories.py",
@@ -68,33 +68,33 @@ MODULES: dict[str, Module] = {
     ),
     "metrics": Module(
         "ssrms_compare/experiment/metrics.py",
-        ("tests/test_metrics.py",),
+        ("tests/test_metrics.py", "tests/test_mutation_kills.py"),
     ),
     "analysis": Module(  # the convergence index (52)
         "ssrms_compare/report/analysis.py",
-        ("tests/test_report.py",),
+        ("tests/test_mutation_kills.py", "tests/test_figures.py"),
     ),
     "sweep_stats": Module(
         "ssrms_compare/study/sweep_stats.py",
-        ("tests/test_sweep.py",),
+        ("tests/test_sweep.py", "tests/test_mutation_kills.py"),
     ),
     "table2": Module(
         "ssrms_compare/report/table2.py",
-        ("tests/test_report.py",),
+        ("tests/test_mutation_kills.py",),
     ),
     "tasks": Module(
         "ssrms_compare/ik_han/tasks.py",
-        ("tests/test_independent.py",),
+        ("tests/test_ik_han_tasks.py", "tests/test_mutation_kills.py"),
         jit=True,
     ),
     "fitness": Module(
         "ssrms_compare/ik_han/fitness.py",
-        ("tests/test_independent.py",),
+        ("tests/test_independent.py", "-k", "fitness"),
         jit=True,
     ),
     "closed_form": Module(
         "ssrms_compare/ik_han/closed_form.py",
-        ("tests/test_independent.py",),
+        ("tests/test_ik_han_geometry.py",),
         jit=True,
     ),
 }
@@ -137,7 +137,11 @@ def _configure(scratch: Path, module: Module) -> None:
     pyproject = scratch / "pyproject.toml"
     text = pyproject.read_text()
     text = text.split("\n[tool.mutmut]")[0].rstrip() + "\n"
-    tests = ", ".join(json.dumps(t) for t in module.tests if (scratch / t).is_file())
+    tests = ", ".join(
+        json.dumps(t)
+        for t in module.tests
+        if not t.startswith("tests/") or (scratch / t.split("::")[0]).is_file()
+    )
     text += (
         "\n[tool.mutmut]\n"
         'source_paths = ["ssrms_compare/"]\n'

@@ -146,3 +146,18 @@ def test_check_pose_rejects_every_reflection_and_names_what_is_wrong():
     expected = str(bad.homogeneous[:3].tolist()).replace("[", r"\[").replace("]", r"\]")
     with pytest.raises(InvalidInputError, match=rf"goal has a non-finite entry: {expected}$"):
         check_pose(bad, "goal")
+
+
+def test_default_names_in_the_messages():
+    from ssrms_compare.model.poses import check_pose
+
+    with pytest.raises(InvalidInputError, match=r"^pose must be \[x, y, z"):
+        pose_from_paper([0, 0, 0, 1, 0, 0])
+    with pytest.raises(InvalidInputError, match=r"^pose has a non-finite entry"):
+        pose_from_paper([0, 0, np.nan, 1, 0, 0, 0])
+    with pytest.raises(InvalidInputError, match=r"^pose: quaternion"):
+        pose_from_paper([0, 0, 0, 2, 0, 0, 0])
+    with pytest.raises(InvalidInputError, match=r"^target: rotation is not orthonormal"):
+        check_pose(pin.SE3(np.diag([1.0, 1.0, -1.0]), np.zeros(3)))
+    with pytest.raises(InvalidInputError, match=r"^target has a non-finite entry"):
+        check_pose(pin.SE3(np.eye(3), np.array([np.inf, 0.0, 0.0])))
