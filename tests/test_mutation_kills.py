@@ -28,7 +28,7 @@ def robot():
 
 # ----------------------------------------------------------------- methods/_guard.py
 def test_guard_run_solver_names_third_party_failures():
-    class OSQPException(Exception):
+    class OSQPException(Exception):  # noqa: N818 (the name osqp gives it)
         pass
 
     OSQPException.__module__ = "osqp"
