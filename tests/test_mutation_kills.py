@@ -116,3 +116,75 @@ def test_guard_found_at_the_limit_tolerance(robot):
         if not found:
             assert result.extras["reason"] == f"joints outside their limits by {excess:.3g} rad"
     assert math.isclose(robot.lower_rad[2], -math.radians(270.0)) or robot.lower_rad[2] < 0
+
+
+# ----------------------------------------------------------------- the convergence index (52)
+def test_convergence_index_52_by_hand():
+    """c_g = (F_g - F_last) / (F_0 - F_last) per step; rows in step order whatever the trace's
+    order; a flat step (F_0 == F_last to 1e-12 relative) and a step with a missing or
+    non-finite generation are undefined and counted."""
+    from ssrms_compare.report.analysis import convergence_index, signed_extreme
+
+    rows = [  # (step, generation, best fitness), shuffled
+        (5, 2, 1.0), (2, 0, 4.0), (2, 2, 1.0), (2, 1, 2.5), (5, 0, 3.0), (5, 1, 1.5),
+        (7, 0, 2.0), (7, 1, 2.0), (7, 2, 2.0 + 1e-13),  # flat: undefined
+        (9, 0, 2.0), (9, 1, math.inf), (9, 2, 1.0),  # a non-finite generation: undefined
+        (11, 0, 1e6), (11, 1, 1e6 - 4.0), (11, 2, 1e6 - 8.0),  # a large fitness
+        (13, 0, 1e15), (13, 1, 1e15 - 4.0), (13, 2, 1e15 - 8.0),  # flat to 1e-12 relative
+    ]  # fmt: skip
+    step, generation, fitness = (np.array(c) for c in zip(*rows, strict=True))
+    ci = convergence_index({"step": step, "generation": generation, "best_fitness": fitness})
+    np.testing.assert_array_equal(ci.steps, [2, 5, 7, 9, 11, 13])
+    np.testing.assert_allclose(ci.index[0], [1.0, 0.5, 0.0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ci.index[1], [1.0, 0.25, 0.0], rtol=0, atol=1e-15)
+    assert np.all(np.isnan(ci.index[2])) and np.all(np.isnan(ci.index[3]))
+    np.testing.assert_allclose(ci.index[4], [1.0, 0.5, 0.0], rtol=0, atol=1e-15)
+    assert np.all(np.isnan(ci.index[5]))
+    assert ci.undefined == 3
+    # a step that lacks its last generation is padded with NaN and undefined
+    short = convergence_index(
+        {"step": [0, 0, 0, 1, 1], "generation": [0, 1, 2, 0, 1], "best_fitness": [3, 2, 1, 3, 2]}
+    )
+    np.testing.assert_allclose(short.index[0], [1.0, 0.5, 0.0])
+    assert np.all(np.isnan(short.index[1])) and short.undefined == 1
+    assert signed_extreme(np.array([0.5, -2.0, np.nan, 1.5, -np.inf])) == -2.0
+    assert signed_extreme(np.array([0.5, 2.0, -1.0])) == 2.0
+    assert math.isnan(signed_extreme(np.array([np.nan, np.inf])))
+
+
+# ----------------------------------------------------------------- Table 2's assembly
+def test_table2_rows_are_the_papers_print_beside_the_measured():
+    """The paper's Table 2 (as printed, its text's figure for ref. [1]) with every measured
+    value in its column, 4 significant digits; methods not run, not implemented, extra ones."""
+    from ssrms_compare.report.table2 import TABLE2_HEADER, MeasuredMethod, table2
+
+    measured = [
+        MeasuredMethod("dls", "dls", 1.234567e-5, 2.5e-7, 0.0123456, 0.0111, "O(n)", "$O(n)$"),
+        MeasuredMethod("ik-han", "ik-han", 0.7315, 0.05912, 2.91749, 2.5, "o(n)", "$o(n)$"),
+        MeasuredMethod("jpi", "jpi", 28.96, 1.0, 3.6001, 3.5, ""),
+    ]
+    table = table2(measured, "dyn", notes=("mine",), measured_on="seed 0")
+    assert table.name == "table2"
+    assert table.header == TABLE2_HEADER and len(table.header) == 11
+    assert table.title == (
+        "Table 2 of the paper (computational performance), printed and measured on run dyn (seed 0)"
+    )
+    assert table.notes[0] == "mine" and len(table.notes) == 2
+    text = [[cell.text for cell in row] for row in table.rows]
+    ik_han, jpi, clo, clo_text, rbf, dls = text
+    # the paper's printed values (ik-han.txt, Table 2 and Section V-C-1)
+    assert ik_han[:3] == ["IK-HAN (ik-han)", ik_han[1], "0.731"]
+    assert (ik_han[4], ik_han[6]) == ("0.059", "2.917")
+    assert ik_han[3:9:2] == ["0.7315", "0.05912", "2.917"]  # 4 significant digits
+    assert ik_han[8] == "2.5" and ik_han[9:] == ["o(n_H)", "o(n)"]
+    assert jpi[0] == "IK-JPI (jpi)"
+    assert (jpi[2], jpi[6]) == ("29", "3.6") and jpi[3] == "28.96"
+    assert clo[0] == "IK-CLO" and (clo[2], clo[6]) == ("1", ">30")
+    assert clo[3] == clo[5] == clo[7] == clo[8] == "not implemented"
+    assert clo_text[2] == "25" and clo_text[6].startswith("75 %")
+    assert rbf[0] == "RBF-NN (rbf-nn)" and (rbf[2], rbf[6]) == ("3.41", ">100")
+    assert rbf[3] == rbf[5] == rbf[7] == rbf[8] == "not run"
+    # a method of the run that is not a paper row comes last, without paper cells
+    assert dls == ["dls", "", "", "1.235e-05", "", "2.500e-07", "", "0.01235", "0.0111", "", "O(n)"]
+    assert table.rows[-1][-1].latex == "$O(n)$"
+    assert table2([], None).title.endswith("printed and measured")
