@@ -53,14 +53,22 @@ MODULES: dict[str, Module] = {
     "poses": Module(
         "ssrms_compare/model/poses.py",
         ("tests/test_poses.py", "tests/test_independent.py", "-k", "not fitness and not seeded"),
+        # -k applies to every file: test_poses has neither word
     ),
     "guard": Module(
         "ssrms_compare/methods/_guard.py",
-        ("tests/test_mutation_kills.py", "tests/test_independent.py", "-k", "guard or found"),
+        (
+            "tests/test_mutation_kills.py",
+            "tests/test_independent.py::test_found_means_within_half_a_metre_and_half_a_radian",
+            "tests/test_independent.py::test_found_is_refused_outside_the_joint_limits",
+        ),
     ),
     "collision": Module(
         "ssrms_compare/model/collision.py",
-        ("tests/test_collision.py", "tests/test_independent.py", "-k", "penetration or static"),
+        (
+            "tests/test_collision.py",
+            "tests/test_independent.py::test_penetration_depths_are_the_capsule_sphere_distance",
+        ),
     ),
     "trajectories": Module(
         "ssrms_compare/experiment/trajectories.py",
@@ -89,7 +97,7 @@ MODULES: dict[str, Module] = {
     ),
     "fitness": Module(
         "ssrms_compare/ik_han/fitness.py",
-        ("tests/test_independent.py", "-k", "fitness"),
+        ("tests/test_independent.py::test_fitness_41_with_the_papers_weights_by_hand",),
         jit=True,
     ),
     "closed_form": Module(
@@ -156,6 +164,30 @@ def _configure(scratch: Path, module: Module) -> None:
         path.write_text(_JIT_DECORATOR.sub("", path.read_text()))
 
 
+#: The statuses that count as killed (a timeout is a mutant the tests do not let through).
+_KILLED = ("killed", "timeout", "caught by type check", "segfault")
+
+_DIFFS = """
+import json, sys
+from mutmut.mutation.diff_apply import get_diff_for_mutant
+print(json.dumps({name: get_diff_for_mutant(name) for name in sys.argv[1:]}))
+"""
+
+
+def _diffs(scratch: Path, env: dict[str, str], mutants: list[str]) -> dict[str, str]:
+    """Each mutant's diff, in one process (``mutmut show`` reloads everything per mutant)."""
+    if not mutants:
+        return {}
+    done = subprocess.run(
+        [sys.executable, "-c", _DIFFS, *mutants], cwd=scratch, env=env, capture_output=True,
+        text=True,
+    )  # fmt: skip
+    try:
+        return json.loads(done.stdout.strip().splitlines()[-1])
+    except (json.JSONDecodeError, IndexError):
+        return {}
+
+
 def _statuses(scratch: Path, module: Module) -> dict[str, str]:
     meta = scratch / "mutants" / (module.path + ".meta")
     if not meta.is_file():
@@ -192,22 +224,18 @@ def run_module(name: str, scratch_root: Path, sample: int | None, show: bool) ->
     if done.returncode != 0 and not statuses:
         print(f"{name}: mutmut failed (exit {done.returncode}):\n{done.stderr[-2000:]}")
         return 0, 0
-    killed = sum(v in ("killed", "timeout", "caught by type check") for v in statuses.values())
+    killed = sum(v in _KILLED for v in statuses.values())
     tested = len(statuses)
     rate = 100.0 * killed / tested if tested else float("nan")
     print(f"{name:14s} {module.path:42s} {killed:4d}/{tested:<4d} killed {rate:5.1f} %  "
           f"({elapsed:.0f} s)")  # fmt: skip
-    for mutant, status in sorted(statuses.items()):
-        if status in ("killed", "timeout", "caught by type check"):
-            continue
-        print(f"    {status}: {mutant}")
-        if show:
-            diff = subprocess.run(
-                ["mutmut", "show", mutant], cwd=scratch, env=env, capture_output=True, text=True
-            ).stdout
-            for line in diff.splitlines():
-                if line.startswith(("-  ", "+  ")):
-                    print(f"        {line}")
+    survivors = [m for m, v in sorted(statuses.items()) if v not in _KILLED]
+    diffs = _diffs(scratch, env, survivors) if show else {}
+    for mutant in survivors:
+        print(f"    {statuses[mutant]}: {mutant}")
+        for line in diffs.get(mutant, "").splitlines():
+            if line.startswith(("-", "+")) and not line.startswith(("---", "+++")):
+                print(f"        {line}")
     return killed, tested
 
 

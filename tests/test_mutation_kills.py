@@ -188,3 +188,64 @@ def test_table2_rows_are_the_papers_print_beside_the_measured():
     assert dls == ["dls", "", "", "1.235e-05", "", "2.500e-07", "", "0.01235", "0.0111", "", "O(n)"]
     assert table.rows[-1][-1].latex == "$O(n)$"
     assert table2([], None).title.endswith("printed and measured")
+
+
+# ----------------------------------------------------------------- study/sweep_stats.py
+def _write_steps(path, fitness):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cells = ["" if f is None else f for f in fitness]
+    lines = ["step,extra_fitness"] + [f"{k},{cell}" for k, cell in enumerate(cells)]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_fitness_mean_and_gap_to_the_grid_by_hand(tmp_path):
+    from ssrms_compare.study.sweep_stats import fitness_columns
+
+    _write_steps(tmp_path / "steps" / "ik-han-grid.csv", [1.0, 2.0, None, 4.0])
+    _write_steps(tmp_path / "steps" / "ik-han.csv", [1.5, 2.0, 3.0, None])
+    _write_steps(tmp_path / "steps" / "ik-locked.csv", [1.0, 2.0])  # another length: no gap
+    (tmp_path / "steps" / "dls.csv").write_text("step,pos_err_m\n0,1e-9\n")
+    columns = fitness_columns(tmp_path, ["ik-han", "ik-locked", "dls", "absent"])
+    # mean over the finite steps; the gap over the steps where both found: (0.5 + 0) / 2
+    assert columns["ik-han"] == {"fitness_mean": pytest.approx(6.5 / 3), "fitness_gap": 0.25}
+    assert columns["ik-locked"] == {"fitness_mean": 1.5, "fitness_gap": None}
+    assert columns["dls"] == columns["absent"] == {"fitness_mean": None, "fitness_gap": None}
+    _write_steps(tmp_path / "nogrid" / "steps" / "ik-han.csv", [None, None])
+    assert fitness_columns(tmp_path / "nogrid", ["ik-han"])["ik-han"]["fitness_mean"] is None
+
+
+def test_seed_statistics_are_order_statistics_by_hand():
+    """21 seeds: numpy's linear percentiles are exactly the 2nd, 11th and 20th smallest values;
+    5 seeds: p5 = v0 + 0.2 (v1 - v0), p95 = v3 + 0.8 (v4 - v3)."""
+    from ssrms_compare.study.sweep_stats import key_columns, seed_statistics, spread
+
+    rng = np.random.default_rng(2)
+    values = rng.permutation(np.arange(21.0) ** 2)
+    rows = [
+        {"point": "p0", "dt_s": "0.1", "seed": str(s), "method": "dls", "status": "done",
+         "pos_err_max_mm": repr(float(v)), "rot_err_max_deg": ""}
+        for s, v in enumerate(values)
+    ]  # fmt: skip
+    rows.append({**rows[0], "status": "failed", "pos_err_max_mm": "1e9"})
+    five = [3.0, 1.0, 4.0, 1.5, 9.0]
+    rows += [
+        {"point": "p1", "dt_s": "0.5", "seed": str(s), "method": "qp", "status": "done",
+         "pos_err_max_mm": repr(v), "rot_err_max_deg": "x"}
+        for s, v in enumerate(five)
+    ]  # fmt: skip
+    assert key_columns(list(rows[0])) == ["point", "dt_s"]
+    table = seed_statistics(rows, metrics=("pos_err_max_mm", "rot_err_max_deg"))
+    assert [(r["point"], r["dt_s"], r["method"], r["n_seeds"]) for r in table] == [
+        ("p0", "0.1", "dls", 21),
+        ("p1", "0.5", "qp", 5),
+    ]
+    first, second = table
+    assert (first["pos_err_max_mm_median"], first["pos_err_max_mm_p5"]) == (100.0, 1.0)
+    assert first["pos_err_max_mm_p95"] == 361.0
+    assert first["rot_err_max_deg_median"] is None and first["rot_err_max_deg_p95"] is None
+    ordered = sorted(five)
+    assert second["pos_err_max_mm_median"] == 3.0
+    assert second["pos_err_max_mm_p5"] == pytest.approx(ordered[0] + 0.2 * (ordered[1] - 1.0))
+    assert second["pos_err_max_mm_p95"] == pytest.approx(4.0 + 0.8 * (9.0 - 4.0))
+    assert spread([None, math.nan, 2.0, math.inf]) == (2.0, 2.0, 2.0)
+    assert spread([]) is None and seed_statistics([]) == []
