@@ -249,3 +249,21 @@ def test_seed_statistics_are_order_statistics_by_hand():
     assert second["pos_err_max_mm_p95"] == pytest.approx(4.0 + 0.8 * (9.0 - 4.0))
     assert spread([None, math.nan, 2.0, math.inf]) == (2.0, 2.0, 2.0)
     assert spread([]) is None and seed_statistics([]) == []
+
+
+def test_guard_returns_float_vectors_whatever_the_method_gave(robot):
+    """A list, a (1, 7) row or integers: the result's q is a float (7,) array, found kept."""
+    q_int = np.zeros(7, dtype=int)
+    for given, expected in ((list(Q), Q), (Q.reshape(1, 7), Q), (q_int, np.zeros(7))):
+        target = robot.fk(np.asarray(expected, dtype=float))
+        result = checked_result(robot, target, StepResult(q=given, found=True), Q - 0.1)
+        assert result.found, result.extras
+        assert isinstance(result.q, np.ndarray) and result.q.dtype == np.float64
+        assert result.q.shape == (7,)
+        np.testing.assert_array_equal(result.q, expected)
+    # outside the limits: not found, and the configuration is the method's
+    q = Q.copy()
+    q[0] = robot.upper_rad[0] + 1e-3
+    result = checked_result(robot, robot.fk(q), StepResult(q=q, found=True), Q.copy())
+    assert not result.found
+    np.testing.assert_array_equal(result.q, q)
