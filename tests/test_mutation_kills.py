@@ -267,3 +267,93 @@ def test_guard_returns_float_vectors_whatever_the_method_gave(robot):
     result = checked_result(robot, robot.fk(q), StepResult(q=q, found=True), Q.copy())
     assert not result.found
     np.testing.assert_array_equal(result.q, q)
+
+
+# ----------------------------------------------------------------- experiment/metrics.py
+def test_step_meter_columns_by_hand(robot):
+    """Errors by the hand D-H chain and scipy, manipulability from a finite-difference
+    Jacobian, limit margins, jumps (chained and from the seed), e_o, clearance by hand."""
+    from independent_fk import ssrms_tool_pose
+    from scipy.spatial.transform import Rotation
+
+    from ssrms_compare.experiment.metrics import StepMeter
+    from ssrms_compare.model.collision import SphereObstacle
+
+    rng = np.random.default_rng(4)
+    qs = Q + rng.normal(0.0, 0.3, (4, 7))
+    targets = [robot.fk(Q + rng.normal(0.0, 0.05, 7)) for _ in range(4)]
+    obstacle = SphereObstacle((-0.714, 0.129, -1.725), 0.1, "s1")
+    meter = StepMeter(robot, [obstacle])
+    q_before = Q - 0.05
+    columns = meter.measure(targets, qs, q_before)
+    seeded = meter.measure(targets, qs, q_before, chained=False)
+    lower, upper = robot.lower_rad, robot.upper_rad
+    for k, (q, target) in enumerate(zip(qs, targets, strict=True)):
+        tool = ssrms_tool_pose(q)
+        np.testing.assert_allclose(
+            columns["pos_err_xyz_m"][k], target.translation - tool[:3, 3], atol=1e-12
+        )
+        assert columns["pos_err_m"][k] == pytest.approx(
+            np.linalg.norm(target.translation - tool[:3, 3])
+        )
+        angle = Rotation.from_matrix(target.rotation @ tool[:3, :3].T).magnitude()
+        assert columns["rot_err_rad"][k] == pytest.approx(angle, abs=1e-9)
+        J = np.zeros((6, 7))
+        for j in range(7):
+            dq = np.zeros(7)
+            dq[j] = 1e-6
+            Tp, Tm = ssrms_tool_pose(q + dq), ssrms_tool_pose(q - dq)
+            J[:3, j] = (Tp[:3, 3] - Tm[:3, 3]) / 2e-6
+            J[3:, j] = pin.log3(Tp[:3, :3] @ Tm[:3, :3].T) / 2e-6
+        assert columns["manipulability"][k] == pytest.approx(
+            math.sqrt(np.linalg.det(J @ J.T)), rel=1e-6
+        )
+        assert columns["limit_margin_rad"][k] == pytest.approx(
+            min(np.min(q - lower), np.min(upper - q))
+        )
+        previous = q_before if k == 0 else qs[k - 1]
+        assert columns["joint_jump_rad"][k] == pytest.approx(np.linalg.norm(q - previous))
+        assert seeded["joint_jump_rad"][k] == pytest.approx(np.linalg.norm(q - q_before))
+        np.testing.assert_allclose(columns["eo"][k], robot.elbow_orientation(q), atol=1e-12)
+        assert columns["min_clearance_m"][k] == pytest.approx(
+            meter.clearance(q).min_distance_m, abs=1e-12
+        )
+    assert np.all(np.isnan(StepMeter(robot).measure(targets, qs, q_before)["min_clearance_m"]))
+
+
+def test_summary_row_by_hand():
+    from ssrms_compare.experiment.metrics import summarize
+
+    columns = {
+        "pos_err_m": np.array([1e-3, 3e-3, 2e-3, 0.0]),
+        "rot_err_rad": np.array([0.0, 0.01, math.pi / 180, 0.02]),
+        "step_time_s": np.array([1e-6, 3e-6, 2e-6, 10e-6]),
+        "min_clearance_m": np.array([0.2, -0.01, 0.0, np.nan]),
+        "joint_jump_rad": np.array([0.1, 0.4, 0.2, 0.3]),
+        "manipulability": np.array([2.0, 1.5, 3.0, 2.5]),
+        "limit_margin_rad": np.array([0.5, 0.2, -0.1, 0.3]),
+        "found": np.array([True, True, False, True]),
+        "iterations": np.array([3, 5, 4, 10]),
+        "extra_branch_switch": np.array([0.0, 1.0, np.nan, 1.0]),
+    }
+    row = summarize("m", columns, solve_tolerances=(2.5e-3, 0.015))
+    expected = {
+        "method": "m", "n_steps": 4, "found_rate": 0.75,
+        "pos_err_max_mm": 3.0, "pos_err_mean_mm": 1.5,
+        "pos_err_rms_mm": math.sqrt((1 + 9 + 4) / 4),
+        "rot_err_max_deg": math.degrees(0.02),
+        "rot_err_mean_deg": math.degrees(0.03 + math.pi / 180) / 4,
+        "step_time_median_us": 2.5, "step_time_p95_us": 3.0 + 0.85 * 7.0, "step_time_max_us": 10.0,
+        "collisions": 2, "min_clearance_m": -0.01, "max_joint_jump_rad": 0.4,
+        "manipulability_min": 1.5, "limit_margin_min_rad": -0.1, "branch_switches": 2,
+        # success: within 2.5 mm, 0.015 rad and the limits: step 0 only (1 fails on the
+        # position, 2 on the limits, 3 on the rotation)
+        "success_rate": 0.25, "iterations_median": 4.5,
+    }  # fmt: skip
+    assert row.keys() == expected.keys()
+    assert row.pop("method") == expected.pop("method")
+    for key, value in expected.items():
+        assert row[key] == pytest.approx(value, rel=1e-12), key
+    tracking = summarize("m", {**columns, "min_clearance_m": np.full(4, np.nan)})
+    assert tracking["collisions"] == 0 and tracking["min_clearance_m"] is None
+    assert "success_rate" not in tracking
