@@ -357,3 +357,52 @@ def test_summary_row_by_hand():
     tracking = summarize("m", {**columns, "min_clearance_m": np.full(4, np.nan)})
     assert tracking["collisions"] == 0 and tracking["min_clearance_m"] is None
     assert "success_rate" not in tracking
+
+
+# ----------------------------------------------------------------- experiment/trajectories.py
+def test_normal_orientation_by_hand_and_its_refusals():
+    from ssrms_compare.experiment.trajectories import normal_orientation
+
+    e_b = np.array([0.0, 1.0, 0.0])
+    n = np.array([-0.0995, 0.0, -0.9950])
+    unit = n / np.linalg.norm(n)
+    x = np.cross(e_b, unit) / np.linalg.norm(np.cross(e_b, unit))
+    expected = np.column_stack([x, np.cross(unit, x), unit])
+    for given, base in ((n, e_b), (3.0 * n, [0, 1, 0]), ([0, 0, -2], [0, 2, 0])):
+        rotation = normal_orientation(list(given), base)
+        np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), atol=1e-15)
+        assert np.linalg.det(rotation) == pytest.approx(1.0, abs=1e-15)
+        np.testing.assert_allclose(rotation[:, 2], np.asarray(given) / np.linalg.norm(given))
+    np.testing.assert_allclose(normal_orientation(n, e_b), expected, atol=1e-15)
+    np.testing.assert_allclose(
+        normal_orientation([0, 0, -2], [0, 1, 0]), [[-1, 0, 0], [0, 1, 0], [0, 0, -1]], atol=1e-15
+    )
+    for bad in ([0, 0, 0], [1, 0], [np.nan, 0, 1], [np.inf, 0, 0]):
+        with pytest.raises(InvalidInputError, match=r"^normal must be 3 finite numbers, not all"):
+            normal_orientation(bad, e_b)
+    with pytest.raises(InvalidInputError, match=r"is parallel to the base axis \[0.0, 1.0, 0.0\]"):
+        normal_orientation([0, -3, 0], e_b)
+    nearly = normal_orientation([1e-8, 1, 0], e_b)  # |e_b x n| = 1e-8: still a rotation
+    np.testing.assert_allclose(nearly[:, 0], [0, 0, -1], atol=1e-12)
+
+
+def test_circle_start_keeps_or_sets_the_orientation_and_dt_is_checked():
+    from ssrms_compare.experiment.trajectories import CircleSegment, HoldSegment, sample_trajectory
+
+    turned = pin.exp3(np.array([0.0, 0.0, 0.5]))
+    keep = CircleSegment(10.0, (1.0, 0.0, 0.0), (0.2, 0.0, 0.0), (0.0, 0.2, 0.0), 0.1)
+    fixed = CircleSegment(10.0, (1.0, 0.0, 0.0), (0.2, 0.0, 0.0), (0.0, 0.2, 0.0), 0.1, turned)
+    np.testing.assert_array_equal(keep.start_pose(np.eye(3)).rotation, np.eye(3))
+    np.testing.assert_array_equal(fixed.start_pose(np.eye(3)).rotation, turned)
+    np.testing.assert_allclose(fixed.start_pose(np.eye(3)).translation, [1.2, 0.0, 0.0])
+    start = pin.SE3.Identity()
+    for dt in (0.0, -0.1, math.nan, math.inf):
+        with pytest.raises(InvalidInputError, match=r"^trajectory: dt_s must be finite and > 0"):
+            sample_trajectory([HoldSegment(1.0)], start, dt)
+    with pytest.raises(InvalidInputError, match=r"^trajectory: no segment"):
+        sample_trajectory([], start, 0.1)
+    waypoints = sample_trajectory([HoldSegment(1.0)], start, 0.25)
+    assert len(waypoints.poses) == 4
+    stack = waypoints.homogeneous()
+    assert stack.shape == (4, 4, 4) and len(waypoints) == 4
+    np.testing.assert_array_equal(stack[2], np.eye(4))
