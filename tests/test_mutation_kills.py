@@ -7,6 +7,7 @@ from the documented rule, not from the code under test.
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pinocchio as pin
@@ -406,3 +407,82 @@ def test_circle_start_keeps_or_sets_the_orientation_and_dt_is_checked():
     stack = waypoints.homogeneous()
     assert stack.shape == (4, 4, 4) and len(waypoints) == 4
     np.testing.assert_array_equal(stack[2], np.eye(4))
+
+
+def test_line_circle_hold_waypoints_by_hand(robot):
+    """hold to 1 s, a line without 'to' to 3 s (it ends where the circle starts), a circle to
+    5 s, a hold to 6 s, every 0.5 s: each waypoint from the segment formulas written here."""
+    from ssrms_compare.experiment.trajectories import (
+        CircleSegment,
+        HoldSegment,
+        LineSegment,
+        interpolate_pose,
+        random_configurations,
+        sample_trajectory,
+    )
+
+    start = pin.SE3(np.eye(3), np.array([0.5, 0.0, 0.0]))
+    c, a, b, w = np.array([1.0, 0.0, 0.0]), np.array([0.2, 0.0, 0.0]), np.array([0, 0.2, 0]), 0.7
+    turned = pin.exp3(np.array([0.0, 0.0, 0.4]))
+    circle = CircleSegment(5.0, tuple(c), tuple(a), tuple(b), w, turned)
+    segments = [HoldSegment(1.0), LineSegment(3.0), circle, HoldSegment(6.0)]
+    waypoints = sample_trajectory(segments, start, 0.5)
+    assert len(waypoints) == 12
+    np.testing.assert_allclose(waypoints.times_s, 0.5 * np.arange(1, 13))
+    np.testing.assert_array_equal(waypoints.segment_index, [0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3])
+    assert waypoints.segment_index.dtype.kind == "i"
+    circle_start = c + a
+    end_of_circle = c + a * math.cos(2 * w) + b * math.sin(2 * w)
+    for t, pose in zip(waypoints.times_s, waypoints.poses, strict=True):
+        if t <= 1.0:
+            expected_p, expected_angle = start.translation, 0.0
+        elif t <= 3.0:
+            s = (t - 1.0) / 2.0
+            expected_p, expected_angle = (1 - s) * start.translation + s * circle_start, 0.4 * s
+        elif t <= 5.0:
+            tau = t - 3.0
+            expected_p = c + a * math.cos(w * tau) + b * math.sin(w * tau)
+            expected_angle = 0.4
+        else:
+            expected_p, expected_angle = end_of_circle, 0.4
+        np.testing.assert_allclose(pose.translation, expected_p, atol=1e-12, err_msg=str(t))
+        angle = np.linalg.norm(pin.log3(pose.rotation))
+        assert angle == pytest.approx(expected_angle, abs=1e-12), t
+    # one waypoint is allowed; a duration off the grid, an end not after the last, not a
+    # segment, a circle away from where the arm is, a line without 'to' before no circle
+    assert len(sample_trajectory([HoldSegment(1.0)], start, 1.0)) == 1
+    with pytest.raises(InvalidInputError, match=r"^t: the last end_s \(1.0 s\) must be a multiple"):
+        sample_trajectory([HoldSegment(1.0)], start, 0.3, "t")
+    with pytest.raises(InvalidInputError, match=r"segments\[1\].end_s must be > 1.0 \[s\]"):
+        sample_trajectory([HoldSegment(1.0), HoldSegment(1.0)], start, 0.5)
+    with pytest.raises(InvalidInputError, match=r"^t: segments\[0\] is not a segment: namesp"):
+        sample_trajectory([SimpleNamespace(end_s=1.0)], start, 0.5, "t")
+    moved = pin.SE3(np.eye(3), circle_start + np.array([0.0, 0.0, 1e-3]))
+    with pytest.raises(InvalidInputError, match=r"segments\[0\] \(circle\) starts 0.001 m and 0.4"):
+        sample_trajectory([circle], moved, 0.5)
+    rotated = pin.SE3(np.eye(3), circle_start)  # the right place, the wrong orientation
+    with pytest.raises(InvalidInputError, match=r"\(circle\) starts 0 m and 0.4 rad"):
+        sample_trajectory([circle], rotated, 0.5)
+    keep = CircleSegment(5.0, tuple(c), tuple(a), tuple(b), w)
+    kept = sample_trajectory([LineSegment(1.0), keep], pin.SE3(turned, start.translation), 1.0)
+    np.testing.assert_allclose(kept.poses[-1].rotation, turned, atol=1e-15)
+    with pytest.raises(InvalidInputError, match=r"segments\[0\] \(line\) has no 'to'"):
+        sample_trajectory([LineSegment(1.0), HoldSegment(2.0)], start, 0.5)
+    with pytest.raises(InvalidInputError, match=r"segments\[0\] \(line\) has no 'to'"):
+        sample_trajectory([LineSegment(1.0)], start, 0.5)
+    # slerp clamps the fraction to [0, 1]
+    end = pin.SE3(turned, np.array([1.0, 1.0, 1.0]))
+    beyond = interpolate_pose(start, end, 1.7)
+    np.testing.assert_allclose(beyond.homogeneous, end.homogeneous, atol=1e-15)
+    before = interpolate_pose(start, end, -0.5)
+    np.testing.assert_allclose(before.homogeneous, start.homogeneous, atol=1e-15)
+    # random configurations: within the shrunk limits; refusals
+    rng = np.random.default_rng(0)
+    qs = random_configurations(robot, 1, rng, margin_rad=0.1)
+    assert qs.shape == (1, 7)
+    assert np.all(qs >= robot.lower_rad + 0.1) and np.all(qs <= robot.upper_rad - 0.1)
+    with pytest.raises(InvalidInputError, match=r"^count must be >= 1, got 0$"):
+        random_configurations(robot, 0, rng)
+    half = float(np.min(robot.upper_rad - robot.lower_rad)) / 2
+    with pytest.raises(InvalidInputError, match=r"leaves no range within the limits"):
+        random_configurations(robot, 3, rng, margin_rad=half)
