@@ -67,12 +67,13 @@ MODULES: dict[str, Module] = {
         "ssrms_compare/model/collision.py",
         (
             "tests/test_collision.py",
+            "tests/test_mutation_kills.py::test_clearance_pairs_name_their_link_joint_and_obstacle",
             "tests/test_independent.py::test_penetration_depths_are_the_capsule_sphere_distance",
         ),
     ),
     "trajectories": Module(
         "ssrms_compare/experiment/trajectories.py",
-        ("tests/test_trajectories.py",),
+        ("tests/test_trajectories.py", "tests/test_mutation_kills.py"),
     ),
     "metrics": Module(
         "ssrms_compare/experiment/metrics.py",

@@ -486,3 +486,51 @@ def test_line_circle_hold_waypoints_by_hand(robot):
     half = float(np.min(robot.upper_rad - robot.lower_rad)) / 2
     with pytest.raises(InvalidInputError, match=r"leaves no range within the limits"):
         random_configurations(robot, 3, rng, margin_rad=half)
+
+
+# ----------------------------------------------------------------- model/collision.py
+def test_clearance_pairs_name_their_link_joint_and_obstacle(robot):
+    from ssrms_compare.model.collision import (
+        Clearance,
+        ClearanceQuery,
+        SphereObstacle,
+        capsule_sphere_distance,
+    )
+
+    ob = SphereObstacle([1, 2, 3], 0, "far")  # a list of integers, radius 0
+    assert ob.center_m == (1.0, 2.0, 3.0) and isinstance(ob.center_m[0], float)
+    assert isinstance(ob.radius_m, float) and ob.radius_m == 0.0
+    np.testing.assert_array_equal(ob.center, [1.0, 2.0, 3.0])
+    with pytest.raises(InvalidInputError, match=r"^obstacle 'b': radius must be finite and >= 0"):
+        SphereObstacle((0, 0, 0), math.inf, "b")
+    with pytest.raises(
+        InvalidInputError, match=r"^obstacle names must be unique, got \['a', 'a'\]"
+    ):
+        ClearanceQuery(robot, [SphereObstacle((0, 0, 0), 0.1, "a")] * 2)
+    geoms = robot.collision_model.ngeoms
+    near = SphereObstacle((-1.2297, 0.1267, -1.205), 0.05, "near")
+    query = ClearanceQuery(robot, [near, SphereObstacle((5.0, 5.0, 5.0), 0.2, "far")])
+    assert robot.collision_model.ngeoms == geoms  # the robot's model is not changed
+    assert len(query.geometry_model.collisionPairs) == 2 * geoms  # link-obstacle pairs only
+    clearance = query(Q)
+    assert isinstance(clearance, Clearance) and len(clearance.pairs) == 2 * geoms
+    names = [g.name for g in robot.collision_model.geometryObjects]
+    joints = [g.parentJoint for g in robot.collision_model.geometryObjects]
+    assert [p.link for p in clearance.pairs[::2]] == names
+    assert [p.joint_id for p in clearance.pairs[::2]] == joints
+    assert {p.obstacle for p in clearance.pairs} == {"near", "far"}
+    closest = clearance.closest
+    assert (
+        closest.distance_m == clearance.min_distance_m == min(p.distance_m for p in clearance.pairs)
+    )
+    assert closest.obstacle == "near"
+    for pair in clearance.pairs:
+        centre = near.center if pair.obstacle == "near" else np.array([5.0, 5.0, 5.0])
+        radius = 0.05 if pair.obstacle == "near" else 0.2
+        assert np.linalg.norm(pair.point_on_obstacle_m - centre) == pytest.approx(radius, abs=1e-9)
+        assert np.linalg.norm(pair.normal) == pytest.approx(1.0, abs=1e-9)
+    empty = ClearanceQuery(robot, [])(Q)
+    assert empty.min_distance_m == math.inf and empty.pairs == () and empty.closest is None
+    assert capsule_sphere_distance([0, 0, 0], [1, 0, 0], 0.1, [0.5, 1.0, 0], 0.2) == pytest.approx(
+        0.7
+    )
