@@ -81,15 +81,20 @@ MODULES: dict[str, Module] = {
     ),
     "analysis": Module(  # the convergence index (52)
         "ssrms_compare/report/analysis.py",
-        ("tests/test_mutation_kills.py", "tests/test_figures.py"),
+        ("tests/test_mutation_kills.py::test_convergence_index_52_by_hand",),
     ),
     "sweep_stats": Module(
         "ssrms_compare/study/sweep_stats.py",
-        ("tests/test_sweep.py", "tests/test_mutation_kills.py"),
+        (  # test_sweep.py runs whole sweeps: minutes per mutant
+            "tests/test_mutation_kills.py::test_fitness_mean_and_gap_to_the_grid_by_hand",
+            "tests/test_mutation_kills.py::test_seed_statistics_are_order_statistics_by_hand",
+        ),
     ),
     "table2": Module(
-        "ssrms_compare/report/table2.py",
-        ("tests/test_mutation_kills.py",),
+        "ssrms_compare/report/table2.py",  # test_report.py builds a whole report: minutes
+        (
+            "tests/test_mutation_kills.py::test_table2_rows_are_the_papers_print_beside_the_measured",
+        ),
     ),
     "tasks": Module(
         "ssrms_compare/ik_han/tasks.py",
