@@ -160,9 +160,11 @@ def test_table2_rows_are_the_papers_print_beside_the_measured():
     from ssrms_compare.report.table2 import TABLE2_HEADER, MeasuredMethod, table2
 
     measured = [
-        MeasuredMethod("dls", "dls", 1.234567e-5, 2.5e-7, 0.0123456, 0.0111, "O(n)", "$O(n)$"),
         MeasuredMethod("ik-han", "ik-han", 0.7315, 0.05912, 2.91749, 2.5, "o(n)", "$o(n)$"),
-        MeasuredMethod("jpi", "jpi", 28.96, 1.0, 3.6001, 3.5, ""),
+        MeasuredMethod("dls", "dls", 1.234567e-5, 2.5e-7, 0.0123456, 0.0111, "O(n)", "$O(n)$"),
+        MeasuredMethod("jpi", "jpi (pinv)", 28.96, 1.0, 3.6001, 3.5, ""),
+        MeasuredMethod("ik-clo", "ik-clo", 20.0, 2.0, 2.0, 2.0, "O(n^2)", "$O(n^2)$"),
+        MeasuredMethod("qp", "qp (daqp)", 1.0, 1.0, 1.0, 1.0, ""),
     ]
     table = table2(measured, "dyn", notes=("mine",), measured_on="seed 0")
     assert table.name == "table2"
@@ -172,22 +174,31 @@ def test_table2_rows_are_the_papers_print_beside_the_measured():
     )
     assert table.notes[0] == "mine" and len(table.notes) == 2
     text = [[cell.text for cell in row] for row in table.rows]
-    ik_han, jpi, clo, clo_text, rbf, dls = text
+    ik_han, jpi, clo, clo_text, rbf, dls, qp = text
     # the paper's printed values (ik-han.txt, Table 2 and Section V-C-1)
-    assert ik_han[:3] == ["IK-HAN (ik-han)", ik_han[1], "0.731"]
+    assert ik_han[:3] == [
+        "IK-HAN (ik-han)", "own experiment: dynamic obstacles (V-B, Fig. 19)", "0.731"
+    ]  # fmt: skip
     assert (ik_han[4], ik_han[6]) == ("0.059", "2.917")
     assert ik_han[3:9:2] == ["0.7315", "0.05912", "2.917"]  # 4 significant digits
     assert ik_han[8] == "2.5" and ik_han[9:] == ["o(n_H)", "o(n)"]
-    assert jpi[0] == "IK-JPI (jpi)"
+    assert (table.rows[0][9].latex, table.rows[0][10].latex) == ("$o(n_H)$", "$o(n)$")
+    assert jpi[0] == "IK-JPI (jpi (pinv))"
     assert (jpi[2], jpi[6]) == ("29", "3.6") and jpi[3] == "28.96"
+    # ik-clo implements ref. [1], not the printed row's [3]: that row is only quoted
     assert clo[0] == "IK-CLO" and (clo[2], clo[6]) == ("1", ">30")
     assert clo[3] == clo[5] == clo[7] == clo[8] == "not implemented"
-    assert clo_text[2] == "25" and clo_text[6].startswith("75 %")
+    assert clo[10] == "" and table.rows[2][10].latex is None
+    assert clo_text[0] == "IK-CLO of ref. [1], text of V-C-1 (ik-clo)"
+    assert clo_text[2] == "25" and clo_text[6].startswith("75 %") and clo_text[3] == "20"
+    assert clo_text[10] == "O(n^2)" and table.rows[3][10].latex == "$O(n^2)$"
     assert rbf[0] == "RBF-NN (rbf-nn)" and (rbf[2], rbf[6]) == ("3.41", ">100")
     assert rbf[3] == rbf[5] == rbf[7] == rbf[8] == "not run"
-    # a method of the run that is not a paper row comes last, without paper cells
+    assert rbf[10] == "" and table.rows[4][10].latex is None
+    # the methods of the run that are not paper rows come last, in run order
     assert dls == ["dls", "", "", "1.235e-05", "", "2.500e-07", "", "0.01235", "0.0111", "", "O(n)"]
-    assert table.rows[-1][-1].latex == "$O(n)$"
+    assert table.rows[5][-1].latex == "$O(n)$"
+    assert qp[0] == "qp (daqp)" and qp[3] == "1"
     assert table2([], None).title.endswith("printed and measured")
 
 
