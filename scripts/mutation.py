@@ -81,7 +81,7 @@ MODULES: dict[str, Module] = {
     ),
     "analysis": Module(  # the convergence index (52)
         "ssrms_compare/report/analysis.py",
-        ("tests/test_mutation_kills.py::test_convergence_index_52_by_hand",),
+        ("tests/test_mutation_kills.py", "-k", "convergence_index"),
     ),
     "sweep_stats": Module(
         "ssrms_compare/study/sweep_stats.py",

@@ -545,3 +545,27 @@ def test_clearance_pairs_name_their_link_joint_and_obstacle(robot):
     assert capsule_sphere_distance([0, 0, 0], [1, 0, 0], 0.1, [0.5, 1.0, 0], 0.2) == pytest.approx(
         0.7
     )
+
+
+def test_convergence_index_reads_csv_text_in_numeric_order_and_small_spans():
+    """Columns read from a CSV as text: steps and generations in numeric order (10 after 9,
+    not after 1); a span of 1.5e-12 at |F_0| < 1 is defined (the tolerance is 1e-12 there)."""
+    from ssrms_compare.report.analysis import convergence_index
+
+    generations = 12
+    steps = [3, 10, 2]
+    rows = [(s, g, 1.0 + s - g / (generations - 1)) for s in steps for g in range(generations)]
+    rows += [(20, g, 0.5 - 1.5e-12 * g / (generations - 1)) for g in range(generations)]
+    step, generation, fitness = zip(*rows, strict=True)
+    trace = {
+        "step": [str(s) for s in step],
+        "generation": [str(g) for g in generation],
+        "best_fitness": [repr(f) for f in fitness],
+    }
+    ci = convergence_index(trace)
+    np.testing.assert_array_equal(ci.steps, [2, 3, 10, 20])
+    expected = 1.0 - np.arange(generations) / (generations - 1)
+    for row in ci.index[:3]:
+        np.testing.assert_allclose(row, expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ci.index[3], expected, rtol=0, atol=1e-3)
+    assert ci.undefined == 0
