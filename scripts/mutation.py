@@ -88,6 +88,7 @@ MODULES: dict[str, Module] = {
         (  # test_sweep.py runs whole sweeps: minutes per mutant
             "tests/test_mutation_kills.py::test_fitness_mean_and_gap_to_the_grid_by_hand",
             "tests/test_mutation_kills.py::test_seed_statistics_are_order_statistics_by_hand",
+            "tests/test_mutation_kills.py::test_seed_statistics_of_rows_without_status_and_single_seeds",
         ),
     ),
     "table2": Module(

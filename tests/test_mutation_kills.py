@@ -569,3 +569,21 @@ def test_convergence_index_reads_csv_text_in_numeric_order_and_small_spans():
         np.testing.assert_allclose(row, expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(ci.index[3], expected, rtol=0, atol=1e-3)
     assert ci.undefined == 0
+
+
+def test_seed_statistics_of_rows_without_status_and_single_seeds():
+    from ssrms_compare.study.sweep_stats import seed_statistics
+
+    rows = [{"point": "p", "seed": "0", "method": "dls", "pos_err_max_mm": "2.0"}]
+    (only,) = seed_statistics(rows, metrics=("pos_err_max_mm",))
+    assert only == {
+        "point": "p", "method": "dls", "n_seeds": 1,
+        "pos_err_max_mm_median": 2.0, "pos_err_max_mm_p5": 2.0, "pos_err_max_mm_p95": 2.0,
+    }  # fmt: skip
+    rows.append({"point": "q", "seed": "0", "method": "dls", "pos_err_max_mm": "3.0"})
+    rows.append({"point": "p", "seed": "1", "method": "dls", "pos_err_max_mm": "4.0"})
+    table = seed_statistics(rows, metrics=("pos_err_max_mm",))
+    assert [(r["point"], r["n_seeds"], r["pos_err_max_mm_median"]) for r in table] == [
+        ("p", 2, 3.0),
+        ("q", 1, 3.0),
+    ]
