@@ -587,3 +587,35 @@ def test_seed_statistics_of_rows_without_status_and_single_seeds():
         ("p", 2, 3.0),
         ("q", 1, 3.0),
     ]
+
+
+def test_metrics_edges_home_configuration_panda_nan_and_exact_tolerances(robot):
+    from ssrms_compare import load_panda
+    from ssrms_compare.experiment.metrics import StepMeter, solve_success, summarize
+
+    meter = StepMeter(robot)
+    home = meter.measure([robot.fk(np.zeros(7))], [[0, 0, 0, 0, 0, 0, 0]], [0, 0, 0, 0, 0, 0, 1])
+    assert home["manipulability"][0] < 1e-9  # singular at home (rank 3): sqrt(det) = 0, not 1
+    assert home["pos_err_m"][0] < 1e-12 and home["joint_jump_rad"][0] == 1.0
+    panda = load_panda()
+    q = np.zeros(7)
+    assert np.all(np.isnan(StepMeter(panda).measure([panda.fk(q)], q[None, :], q)["eo"]))
+    exact = {
+        "pos_err_m": np.array([1e-6, 1e-6]),
+        "rot_err_rad": np.array([2e-6, 2e-6 + 1e-12]),
+        "limit_margin_rad": np.array([0.0, 0.0]),
+    }
+    np.testing.assert_array_equal(solve_success(exact, (1e-6, 2e-6)), [True, False])
+    columns = {
+        "pos_err_m": np.array([1e-3]),
+        "rot_err_rad": np.array([0.0]),
+        "step_time_s": np.array([1e-6]),
+        "min_clearance_m": np.array([np.nan]),
+        "joint_jump_rad": np.array([0.1]),
+        "manipulability": np.array([np.nan]),
+        "limit_margin_rad": np.array([0.5]),
+        "found": np.array([True]),
+    }
+    row = summarize("m", columns)
+    assert row["manipulability_min"] is None  # NaN becomes an empty cell
+    assert row["pos_err_max_mm"] == 1.0 and row["branch_switches"] is None
