@@ -619,3 +619,18 @@ def test_metrics_edges_home_configuration_panda_nan_and_exact_tolerances(robot):
     row = summarize("m", columns)
     assert row["manipulability_min"] is None  # NaN becomes an empty cell
     assert row["pos_err_max_mm"] == 1.0 and row["branch_switches"] is None
+
+
+# ----------------------------------------------------------------- ik_han/tasks.py
+def test_x2_sums_eq_47_over_the_obstacles():
+    """X2 over three obstacles, by hand: 1/(d - xi_0)^2 - 1/xi^2 inside the safety distance,
+    0 outside, inf at contact."""
+    from ssrms_compare.ik_han.tasks import x2_obstacles
+
+    xi0, xi = 0.11325, 0.05
+    d = np.array([0.14, 0.15, 0.5])
+    expected = sum(1.0 / (v - xi0) ** 2 - 1.0 / xi**2 for v in d[:2])
+    assert x2_obstacles(d, xi0, xi) == pytest.approx(expected, rel=1e-12)
+    assert x2_obstacles(d[::-1].copy(), xi0, xi) == pytest.approx(expected, rel=1e-12)
+    assert x2_obstacles(np.array([0.5, 0.11]), xi0, xi) == math.inf
+    assert x2_obstacles(np.array([0.5, xi0 + xi]), xi0, xi) == 0.0
