@@ -94,9 +94,9 @@ def test_clo_tracks_the_paper_segment(ssrms):
 
 
 def test_weights_of_the_wrong_shape_are_clear_errors(ssrms):
-    with pytest.raises(InvalidInputError, match="state_weights must be 6 numbers > 0"):
+    with pytest.raises(InvalidInputError, match="'state_weights' must be a list of 6 finite"):
         make_method("ik-clo", ssrms, state_weights=(1.0, 1.0))
-    with pytest.raises(InvalidInputError, match="input_weight must be > 0"):
+    with pytest.raises(InvalidInputError, match="'input_weight' must be a finite number > 0"):
         make_method("ik-clo", ssrms, input_weight=0.0)
     with pytest.raises(UnknownOptionError, match="'dare_solver' must be one of"):
         make_method("ik-clo", ssrms, dare_solver="newton")

@@ -47,11 +47,14 @@ def test_free_motion_config():
         )
     assert config.obstacles == ()
     # The paper's counts for this case: 5 particles x 10 generations (docs/experiments.md).
-    assert config.options_for("ik-han") == {
-        "tasks": ["X1", "X3", "X4"],
+    assert config.method_options["ik-han"].values() == {
+        "tasks": ("X1", "X3", "X4"),
         "particles": 5,
         "iterations": 9,
     }
+    options = config.options_for("ik-han")  # the typed options, [safety] filled in
+    assert (options.particles, options.iterations, options.inertia) == (5, 9, 0.79)
+    assert options.safety_margin_m == config.safety.safety_margin_m
 
 
 def test_dynamic_obstacles_config():
@@ -75,7 +78,7 @@ def test_dynamic_obstacles_config():
     ]
     assert config.safety.collision_distance_m == pytest.approx(0.2265 / 2, abs=1e-15)
     assert config.safety.safety_margin_m == 0.05
-    assert config.options_for("ik-han")["tasks"] == ["X1", "X2", "X3", "X4"]
+    assert config.options_for("ik-han").tasks == ("X1", "X2", "X3", "X4")
 
 
 def test_solve_and_panda_configs():
@@ -265,11 +268,34 @@ def test_minimal_config_and_its_defaults(tmp_path):
         ),
         (
             ("[start]", "[options.dls]\nmax_iterations = 'ten'\n[start]"),
-            r"key 'options\.dls': dls: option 'max_iterations' must be an integer, got 'ten'",
+            r"key 'options\.dls\.max_iterations' must be an integer, got \"ten\"$",
         ),
         (
             ("[start]", "[options.dls]\nstep_size = 3.0\n[start]"),
-            r"key 'options\.dls': dls: step_size must be in \(0, 1\], got 3\.0",
+            r"key 'options\.dls\.step_size' must be a finite number in \(0, 1\], got 3\.0$",
+        ),
+        (
+            ("[start]", "[options.dls]\ndamping = nan\n[start]"),
+            r"key 'options\.dls\.damping' must be a finite number >= 0, got nan$",
+        ),
+        (
+            ("[start]", "[options.jpi]\nkp_per_s = inf\n[start]"),
+            r"key 'options\.jpi\.kp_per_s' must be a finite number > 0 \[1/s\], got inf$",
+        ),
+        (
+            ("[start]", "[options.ik-han]\nweights = [0.1, 0.2, nan, 0.3]\n[start]"),
+            r"key 'options\.ik-han\.weights' must be a list of 4 finite numbers >= 0, got "
+            r"\[0\.1, 0\.2, nan, 0\.3\]$",
+        ),
+        (
+            ("[start]", "[options.ik-han]\ntasks = ['X1', 'X5']\n[start]"),
+            r"key 'options\.ik-han\.tasks' must be a list, each one of \['X1', 'X2', 'X3', "
+            r"'X4'\], got \[\"X1\", \"X5\"\]$",
+        ),
+        (
+            ("[start]", "[options.qp]\nsafety_margin_m = 0.5\n[start]"),
+            r"key 'options\.qp': qp: need safety_margin_m < influence_distance_m, got 0\.5 and "
+            r"0\.3 \[m\]$",
         ),
         (
             ("[start]", "[options.nope]\nx = 1\n[start]"),

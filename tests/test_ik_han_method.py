@@ -459,15 +459,15 @@ def test_bad_input_gets_a_clear_error(ssrms, panda):
         solve_batch(ssrms, [ssrms.fk(THETA_INI)], THETA_INI, method="dls")
     with pytest.raises(UnknownOptionError, match=r"unknown option\(s\) \['particle'\]"):
         make_method("ik-han", ssrms, particle=15)
-    with pytest.raises(InvalidInputError, match=r"unknown task\(s\) \['X5'\]"):
+    with pytest.raises(UnknownOptionError, match=r"'tasks' must be a list, each one of"):
         make_method("ik-han", ssrms, tasks=["X1", "X5"])
     with pytest.raises(UnknownOptionError, match="'obstacle_model' must be one of"):
         make_method("ik-han", ssrms, obstacle_model="box")
-    with pytest.raises(InvalidInputError, match="weights must be 4 finite numbers"):
+    with pytest.raises(InvalidInputError, match="'weights' must be a list of 4 finite numbers"):
         make_method("ik-han", ssrms, weights=[0.1, 0.2])
-    with pytest.raises(InvalidInputError, match="particles must be >= 1, got 0"):
+    with pytest.raises(InvalidInputError, match="'particles' must be an integer >= 1, got 0"):
         make_method("ik-han", ssrms, particles=0)
-    with pytest.raises(InvalidInputError, match="grid_points must be >= 8"):
+    with pytest.raises(InvalidInputError, match="'grid_points' must be an integer >= 8"):
         make_method("ik-han-grid", ssrms, grid_points=4)
     for name in ("ik-han", "ik-han-grid"):
         with pytest.raises(MethodNotApplicableError, match="not SSRMS-type"):

@@ -15,7 +15,8 @@ import pinocchio as pin
 import pytest
 from baselines_helpers import paper_segment, start_configuration
 
-from ssrms_compare import InvalidInputError, SolverNotInstalledError, make_method
+from ssrms_compare import SolverNotInstalledError, make_method
+from ssrms_compare.errors import UnknownOptionError
 from ssrms_compare.ik_han.queries import branch_of
 from ssrms_compare.model.robot import Robot
 
@@ -185,7 +186,7 @@ def test_unreachable_and_excluded_targets_fail_with_a_reason(ssrms):
 
 @requires_eaik
 def test_bad_options(ssrms):
-    with pytest.raises(InvalidInputError, match="locked_joint must be 1 or 7, got 3"):
+    with pytest.raises(UnknownOptionError, match=r"'locked_joint' must be one of \[1, 7\], got 3"):
         make_method("ik-locked", ssrms, locked_joint=3)
 
 

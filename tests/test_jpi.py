@@ -119,9 +119,9 @@ def test_jpi_has_no_hard_joint_limit(ssrms):
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"kp_per_s": 0.0}, "kp_per_s must be > 0"),
-        ({"null_space_gain": -1.0}, "null_space_gain must be >= 0"),
-        ({"limit_norm_order": 0.5}, "limit_norm_order must be >= 1"),
+        ({"kp_per_s": 0.0}, "option 'kp_per_s' must be a finite number > 0"),
+        ({"null_space_gain": -1.0}, "option 'null_space_gain' must be a finite number >= 0"),
+        ({"limit_norm_order": 0.5}, "option 'limit_norm_order' must be a finite number >= 1"),
     ],
 )
 def test_bad_options_are_clear_errors(ssrms, options, message):

@@ -32,7 +32,7 @@ def test_unknown_method_names_the_known_ones(ssrms):
 def test_unknown_and_badly_typed_options(ssrms):
     with pytest.raises(UnknownOptionError, match=r"unknown option\(s\) \['dampng'\]"):
         make_method("dls", ssrms, dampng=1e-3)
-    with pytest.raises(UnknownOptionError, match="'max_iterations' must be an integer, got 'ten'"):
+    with pytest.raises(UnknownOptionError, match='max_iterations. must be an integer, got "ten"'):
         make_method("dls", ssrms, max_iterations="ten")
 
 

@@ -183,8 +183,8 @@ def test_missing_solver_names_the_pip_extra(ssrms, monkeypatch, solver, module, 
     ("options", "message"),
     [
         ({"safety_margin_m": 0.3, "influence_distance_m": 0.2}, "safety_margin_m < influence"),
-        ({"regularization": 0.0}, "regularization must be > 0"),
-        ({"damper_gain_m_s": -1.0}, "damper_gain_m_s must be > 0"),
+        ({"regularization": 0.0}, "option 'regularization' must be a finite number > 0"),
+        ({"damper_gain_m_s": -1.0}, "option 'damper_gain_m_s' must be a finite number > 0"),
     ],
 )
 def test_bad_options_are_clear_errors(ssrms, options, message):

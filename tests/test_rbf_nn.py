@@ -141,5 +141,5 @@ def test_bad_prepare_input_is_a_clear_error(ssrms):
         method.prepare([ssrms.fk(q0), bad], q0)
     with pytest.raises(InvalidInputError, match="q0 has a non-finite entry"):
         method.prepare([ssrms.fk(q0)], np.full(7, np.nan))
-    with pytest.raises(InvalidInputError, match="samples_per_waypoint must be >= 16"):
+    with pytest.raises(InvalidInputError, match="'samples_per_waypoint' must be an integer >= 16"):
         make_method("rbf-nn", ssrms, samples_per_waypoint=4)

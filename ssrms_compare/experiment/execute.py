@@ -123,7 +123,7 @@ def run_method(task: MethodJob, progress: ProgressCallback | None = None) -> Met
     robot = load_robot(task.robot)
     targets = [pin.SE3(np.array(T)) for T in task.targets]
     q_start = np.array(task.q_start, dtype=float)
-    method = make_method(task.method, robot, obstacles=task.obstacles, **task.options)
+    method = make_method(task.method, robot, obstacles=task.obstacles, options=task.options)
     trace_keys = type(method).TRACE_EXTRAS
     clock = time.perf_counter()
     prepared = method.prepare(targets, q_start.copy()) or {}

@@ -3,8 +3,8 @@
 :func:`load_config` reads one file and checks everything that can be checked without running:
 TOML syntax, every key (an unknown key is an error, so a typo never passes silently), every
 type and range (the checks of :mod:`ssrms_compare.model.values`), method names against
-the registry and method options against each method's ``Options``
-(:func:`ssrms_compare.methods.base.build_options`). Every error is one
+the registry and method options built into each method's ``Options`` (the one check of an
+option, :mod:`ssrms_compare.model.options`). Every error is one
 :class:`~ssrms_compare.errors.ConfigError` line naming the file, the key and the value::
 
     experiments/x.toml: key 'trajectory.dt_s' must be a number > 0 [s], got -0.1
@@ -28,13 +28,14 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ssrms_compare.errors import ConfigError, SsrmsCompareError
+from ssrms_compare.errors import ConfigError, InvalidInputError, SsrmsCompareError
 from ssrms_compare.experiment.schema import (
     ROBOTS,
     CircleConfig,
     ExperimentConfig,
     HoldConfig,
     LineConfig,
+    OptionsTable,
     PosesConfig,
     SafetyConfig,
     SegmentConfig,
@@ -48,6 +49,7 @@ from ssrms_compare.experiment.sizes import (
     MAX_TIME_S,
     check_count,
 )
+from ssrms_compare.experiment.trajectories import waypoint_count
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.dh import BOOM_RADIUS_M
 from ssrms_compare.model.poses import ROUNDED_QUATERNION_TOLERANCE, pose_from_paper
@@ -244,11 +246,13 @@ def _read_trajectory(table: _Table) -> TrajectoryConfig:
     trajectory = TrajectoryConfig(dt_s=dt_s, segments=tuple(segments))
     count = trajectory.duration_s / dt_s
     check_count(count, table.where, table.path("dt_s"), f"waypoints (end {previous_end:g} s / dt)")
-    if abs(count - round(count)) > 1e-9 * max(1.0, count):
+    try:
+        waypoint_count(trajectory.duration_s, dt_s)
+    except InvalidInputError:
         raise ConfigError(
             f"{table.where}: key '{table.path('segments')}[{len(segments) - 1}].end_s' must be "
             f"a multiple of dt_s = {dt_s} s, got {shown(trajectory.duration_s)}"
-        )
+        ) from None
     for index, segment in enumerate(segments):
         if isinstance(segment, LineConfig) and segment.to is None:
             following = segments[index + 1] if index + 1 < len(segments) else None
@@ -324,26 +328,22 @@ def _read_methods(table: _Table) -> Literal["all"] | tuple[str, ...]:
     return tuple(value)
 
 
-def _read_method_options(root: _Table) -> dict[str, dict[str, Any]]:
-    from ssrms_compare.methods import get_method_class
-    from ssrms_compare.methods.base import build_options
-
+def _read_method_options(root: _Table) -> dict[str, OptionsTable]:
+    """``[options.<method>]`` built into each method's ``Options`` (their one check)."""
     table = root.table("options", {})
-    result: dict[str, dict[str, Any]] = {}
+    result: dict[str, OptionsTable] = {}
     for name in table.data:
         options = table.raw(name)
         key = table.path(name)
         if not isinstance(options, dict):
             raise table.error(f"must be a table of options, got {shown(options)}", key)
         try:
-            cls = get_method_class(name)
+            result[name] = OptionsTable.build(name, options)
         except SsrmsCompareError as exc:
+            option, problem = getattr(exc, "option", None), getattr(exc, "problem", None)
+            if option is not None and problem is not None:
+                raise ConfigError(f"{table.where}: key '{key}.{option}' {problem}") from None
             raise ConfigError(f"{table.where}: key '{key}': {exc}") from None
-        try:
-            build_options(cls.Options, options, name)
-        except SsrmsCompareError as exc:
-            raise ConfigError(f"{table.where}: key '{key}': {exc}") from None
-        result[name] = dict(options)
     return result
 
 

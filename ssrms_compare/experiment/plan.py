@@ -34,7 +34,7 @@ from ssrms_compare.errors import (
     UnreachableTargetError,
 )
 from ssrms_compare.experiment.parsing import load_config
-from ssrms_compare.experiment.schema import ExperimentConfig
+from ssrms_compare.experiment.schema import SHARED_OPTIONS, ExperimentConfig
 from ssrms_compare.experiment.sizes import check_size, size_warning
 from ssrms_compare.experiment.trajectories import (
     Waypoints,
@@ -59,9 +59,6 @@ __all__ = [
 
 #: FK(q0) and an explicit start pose must agree to this [m] and [rad].
 START_POSE_TOLERANCE = 1e-6
-#: Options the runner fills from ``[safety]`` and the run seed when a method has them and the
-#: config does not set them: every method then avoids the same obstacles with the same margins.
-SHARED_OPTIONS = ("collision_distance_m", "safety_margin_m", "seed")
 
 
 # ---------------------------------------------------------------------- robots
@@ -90,7 +87,8 @@ class MethodJob:
     Attributes:
         robot: Robot name (rebuilt in the worker).
         method: Method name.
-        options: Its options (as passed to ``make_method``).
+        options: Its ``Options`` dataclass, built once from the config (``make_method``'s
+            ``options=``).
         obstacles: The obstacles.
         mode: ``track`` or ``solve``.
         times_s: Time (track) or pose index (solve) of every target, shape (N,).
@@ -102,7 +100,7 @@ class MethodJob:
 
     robot: str
     method: str
-    options: dict[str, Any]
+    options: Any
     obstacles: tuple[SphereObstacle, ...]
     mode: str
     times_s: np.ndarray
@@ -216,8 +214,8 @@ def _resolve_methods(
     robot: Robot,
     override: Sequence[str] | None,
     exclude: tuple[str, ...] = (),
-) -> tuple[list[tuple[str, dict[str, Any], dict[str, Any]]], list[tuple[str, str]]]:
-    """``(name, options given to make_method, resolved options)`` per method, and the skipped."""
+) -> tuple[list[tuple[str, Any]], list[tuple[str, str]]]:
+    """``(name, options)`` per method (its ``Options`` dataclass), and the skipped."""
     from ssrms_compare.methods import get_method_class, make_method, method_names
 
     where = config.where
@@ -235,7 +233,7 @@ def _resolve_methods(
     else:
         names = list(config.methods)
         key = "experiment.methods"
-    chosen: list[tuple[str, dict[str, Any], dict[str, Any]]] = []
+    chosen: list[tuple[str, Any]] = []
     skipped: list[tuple[str, str]] = []
     for name in (n for n in names if n not in exclude):
         label = key if key == "--methods" else f"{where}: key '{key}'"
@@ -243,18 +241,9 @@ def _resolve_methods(
             cls = get_method_class(name)
         except SsrmsCompareError as exc:
             raise type(exc)(f"{label}: {exc}") from None
-        fields = {f.name for f in dataclasses.fields(cls.Options)}
-        options = config.options_for(name)
-        shared = {
-            "collision_distance_m": config.safety.collision_distance_m,
-            "safety_margin_m": config.safety.safety_margin_m,
-            "seed": config.seed,
-        }
-        for option in SHARED_OPTIONS:
-            if option in fields and option not in options:
-                options[option] = shared[option]
         try:
-            method = make_method(name, robot, obstacles=config.obstacles, **options)
+            options = config.options_for(cls.name)
+            make_method(name, robot, obstacles=config.obstacles, options=options)
         except (MethodNotApplicableError, SolverNotInstalledError) as exc:
             if explicit:
                 raise type(exc)(f"{label}: {exc}") from None
@@ -262,8 +251,7 @@ def _resolve_methods(
             continue
         except SsrmsCompareError as exc:
             raise ConfigError(f"{where}: key 'options.{name}': {exc}") from None
-        resolved = dataclasses.asdict(method.options)
-        chosen.append((name, options, resolved))
+        chosen.append((name, options))
     if not chosen:
         reasons = "; ".join(f"{name}: {reason}" for name, reason in skipped) or "none registered"
         raise ConfigError(f"{where}: no method can run on robot {robot.name!r} ({reasons})")
@@ -371,12 +359,12 @@ def plan_experiment(
             dt_s=dt_s,
             solve_tolerances=None if config.mode == "track" else solve_tolerances,
         )
-        for name, options, _ in chosen
+        for name, options in chosen
     )
     return ExperimentPlan(
         config=config,
         tasks=tasks,
-        method_options={name: resolved for name, _, resolved in chosen},
+        method_options={name: dataclasses.asdict(options) for name, options in chosen},
         skipped=tuple(skipped),
         warnings=tuple(warnings),
         start=start_record,

@@ -21,16 +21,19 @@ from ssrms_compare.experiment.trajectories import (
     Segment,
     normal_orientation,
 )
+from ssrms_compare.methods.base import build_options, get_method_class
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.dh import BOOM_RADIUS_M
 from ssrms_compare.model.poses import pose_from_paper
 
 __all__ = [
     "ROBOTS",
+    "SHARED_OPTIONS",
     "CircleConfig",
     "ExperimentConfig",
     "HoldConfig",
     "LineConfig",
+    "OptionsTable",
     "PosesConfig",
     "SafetyConfig",
     "SegmentConfig",
@@ -38,6 +41,11 @@ __all__ = [
     "TrajectoryConfig",
     "config_to_dict",
 ]
+
+#: Options filled from ``[safety]`` and the run seed when a method has them and its
+#: ``[options.<method>]`` does not set them: every method then avoids the same obstacles with
+#: the same margins and draws from the run's seed.
+SHARED_OPTIONS = ("collision_distance_m", "safety_margin_m", "seed")
 
 #: Robots a config can name, with their number of joints.
 ROBOTS: dict[str, int] = {"ssrms": 7, "ssrms-table1": 7, "panda": 7}
@@ -193,6 +201,35 @@ class SafetyConfig:
 
 
 @dataclass(frozen=True)
+class OptionsTable:
+    """``[options.<method>]``: the method's options, built (and checked) once, and what was given.
+
+    Attributes:
+        options: The method's ``Options`` dataclass (defaults where the table is silent).
+        given: The keys the table sets.
+    """
+
+    options: Any
+    given: tuple[str, ...]
+
+    @classmethod
+    def build(cls, method: str, table: dict[str, Any]) -> OptionsTable:
+        """Build the options of ``method`` from a table (the one check of every value).
+
+        Raises:
+            UnknownMethodError: ``method`` is not registered.
+            UnknownOptionError, InvalidInputError: as
+                :func:`ssrms_compare.methods.base.build_options`.
+        """
+        options = build_options(get_method_class(method).Options, table, method)
+        return cls(options, tuple(table))
+
+    def values(self) -> dict[str, Any]:
+        """The given keys with their (checked) values."""
+        return {key: getattr(self.options, key) for key in self.given}
+
+
+@dataclass(frozen=True)
 class ExperimentConfig:
     """One experiment, validated.
 
@@ -212,7 +249,8 @@ class ExperimentConfig:
         poses: ``[poses]`` (solve mode).
         obstacles: ``[[obstacles]]``.
         safety: ``[safety]``.
-        method_options: ``[options.<method>]`` tables, as given (validated).
+        method_options: ``[options.<method>]`` tables (a plain dict of a table is built into
+            an :class:`OptionsTable` on construction).
         path: The file it was read from (``None`` when built in code).
     """
 
@@ -228,12 +266,40 @@ class ExperimentConfig:
     poses: PosesConfig | None = None
     obstacles: tuple[SphereObstacle, ...] = ()
     safety: SafetyConfig = field(default_factory=SafetyConfig)
-    method_options: dict[str, dict[str, Any]] = field(default_factory=dict)
+    method_options: dict[str, OptionsTable] = field(default_factory=dict)
     path: str | None = None
 
-    def options_for(self, method: str) -> dict[str, Any]:
-        """The options the config gives ``method`` (a copy; empty when none)."""
-        return dict(self.method_options.get(method, {}))
+    def __post_init__(self) -> None:
+        tables = {
+            name: table if isinstance(table, OptionsTable) else OptionsTable.build(name, table)
+            for name, table in self.method_options.items()
+        }
+        object.__setattr__(self, "method_options", tables)
+
+    def options_for(self, method: str) -> Any:
+        """The options ``method`` runs with (its ``Options`` dataclass).
+
+        Those of its table; the :data:`SHARED_OPTIONS` it has and the table does not set are
+        filled from ``[safety]`` and ``seed``.
+
+        Raises:
+            UnknownMethodError: ``method`` is not registered.
+            InvalidInputError: a shared value breaks a rule of the method's options.
+        """
+        table = self.method_options.get(method)
+        if table is None:
+            table = OptionsTable.build(method, {})
+        options, given = table.options, table.given
+        shared = {
+            "collision_distance_m": self.safety.collision_distance_m,
+            "safety_margin_m": self.safety.safety_margin_m,
+            "seed": self.seed,
+        }
+        names = {f.name for f in dataclasses.fields(options)}
+        fill = {k: shared[k] for k in SHARED_OPTIONS if k in names and k not in given}
+        if not fill:
+            return options
+        return build_options(type(options), {**_fields(options), **fill}, method)
 
     @property
     def where(self) -> str:
@@ -260,8 +326,19 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _fields(options: Any) -> dict[str, Any]:
+    return {f.name: getattr(options, f.name) for f in dataclasses.fields(options)}
+
+
 def config_to_dict(config: ExperimentConfig) -> dict[str, Any]:
-    """The resolved config as plain JSON-ready data (the ``config`` of ``manifest.json``)."""
+    """The resolved config as plain JSON-ready data (the ``config`` of ``manifest.json``).
+
+    ``method_options`` holds what the tables give (checked); the options each method ran with
+    are the manifest's own ``method_options``.
+    """
     data = _plain(config)
     data.pop("path", None)
+    data["method_options"] = {
+        name: _plain(table.values()) for name, table in config.method_options.items()
+    }
     return data

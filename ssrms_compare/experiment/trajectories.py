@@ -41,6 +41,7 @@ import pinocchio as pin
 
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.model.robot import Robot
+from ssrms_compare.model.values import ValueCheckError, positive
 
 __all__ = [
     "CircleSegment",
@@ -53,6 +54,7 @@ __all__ = [
     "normal_orientation",
     "random_configurations",
     "sample_trajectory",
+    "waypoint_count",
 ]
 
 #: Largest position jump [m] and rotation jump [rad] allowed where two segments meet.
@@ -204,6 +206,27 @@ def _junction_gap(a: pin.SE3, b: pin.SE3) -> tuple[float, float]:
     return gap_m, gap_rad
 
 
+def waypoint_count(duration_s: float, dt_s: float) -> int:
+    """The number of waypoints ``duration_s / dt_s``, which must be a whole number >= 1.
+
+    The one check of a time step (configs and :func:`sample_trajectory`).
+
+    Raises:
+        InvalidInputError: ``dt_s`` not a finite number > 0, or ``duration_s`` not a multiple
+            of it (to 1e-9 relative).
+    """
+    try:
+        dt_s = positive(dt_s)
+    except ValueCheckError:
+        raise InvalidInputError(f"dt_s must be a finite number > 0 [s], got {dt_s!r}") from None
+    count = round(duration_s / dt_s)
+    if count < 1 or abs(count * dt_s - duration_s) > 1e-9 * max(1.0, duration_s):
+        raise InvalidInputError(
+            f"the last end_s ({duration_s} s) must be a multiple of dt_s ({dt_s} s)"
+        )
+    return count
+
+
 def sample_trajectory(
     segments: Sequence[Segment], start: pin.SE3, dt_s: float, name: str = "trajectory"
 ) -> Waypoints:
@@ -225,8 +248,6 @@ def sample_trajectory(
     """
     if not segments:
         raise InvalidInputError(f"{name}: no segment")
-    if not (math.isfinite(dt_s) and dt_s > 0):
-        raise InvalidInputError(f"{name}: dt_s must be finite and > 0 [s], got {dt_s!r}")
     starts_s: list[float] = []
     previous_end = 0.0
     for index, segment in enumerate(segments):
@@ -238,11 +259,10 @@ def sample_trajectory(
         starts_s.append(previous_end)
         previous_end = segment.end_s
     duration_s = segments[-1].end_s
-    count = round(duration_s / dt_s)
-    if count < 1 or abs(count * dt_s - duration_s) > 1e-9 * max(1.0, duration_s):
-        raise InvalidInputError(
-            f"{name}: the last end_s ({duration_s} s) must be a multiple of dt_s ({dt_s} s)"
-        )
+    try:
+        count = waypoint_count(duration_s, dt_s)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{name}: {exc}") from None
 
     # The pose every segment starts and ends with.
     start_poses: list[pin.SE3] = []

@@ -28,7 +28,6 @@ from ssrms_compare.methods._differential import pose_error_norms
 __all__ = [
     "Iterated",
     "SolveOptions",
-    "check_solve_options",
     "iterate_to_tolerance",
     "within_tolerance",
 ]
@@ -50,20 +49,6 @@ class SolveOptions(Protocol):
     @property
     def max_iterations(self) -> int:
         """The iteration budget."""
-
-
-def check_solve_options(options: SolveOptions) -> None:
-    """Raise ``ValueError`` unless the tolerances are > 0 and ``max_iterations`` >= 1.
-
-    ``solve_time_step_s`` [s] is checked to be > 0 when the options have it.
-    """
-    if not (options.position_tolerance_m > 0 and options.orientation_tolerance_rad > 0):
-        raise ValueError("tolerances must be > 0")
-    if options.max_iterations < 1:
-        raise ValueError(f"max_iterations must be >= 1, got {options.max_iterations}")
-    time_step_s = getattr(options, "solve_time_step_s", 1.0)
-    if not time_step_s > 0:
-        raise ValueError(f"solve_time_step_s must be > 0 [s], got {time_step_s}")
 
 
 def within_tolerance(

@@ -7,8 +7,9 @@ An IK method is built on a :class:`~ssrms_compare.model.robot.Robot` with
   per trajectory waypoint (the paper's "efficiency": the time between adjacent waypoints);
 * position level: :meth:`IKMethod.solve` iterates from a seed to tolerance.
 
-Options of a method are a frozen dataclass (``Options``) declared on its class; an unknown
-option name or a value of the wrong type is an error that names it. Methods register
+Options of a method are a frozen dataclass (``Options``, a
+:class:`~ssrms_compare.model.options.MethodOptions`) declared on its class; building it checks
+every value once, and an error names the option. Methods register
 themselves with :func:`register`; every module of :mod:`ssrms_compare.methods` is imported on
 the first registry lookup, so a new method only needs a new module.
 """
@@ -19,7 +20,6 @@ import dataclasses
 import importlib
 import pkgutil
 import time
-import typing
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -31,13 +31,15 @@ import pinocchio as pin
 from ssrms_compare.errors import (
     InvalidInputError,
     MethodNotApplicableError,
+    SsrmsCompareError,
     UnknownMethodError,
     UnknownOptionError,
 )
 from ssrms_compare.methods import _guard
-from ssrms_compare.model import values
 from ssrms_compare.model.collision import SphereObstacle
+from ssrms_compare.model.options import MethodOptions, check_fields
 from ssrms_compare.model.robot import Robot
+from ssrms_compare.model.values import ValueCheckError, positive
 
 __all__ = [
     "IKMethod",
@@ -74,38 +76,21 @@ class StepResult:
 
 
 @dataclass(frozen=True)
-class NoOptions:
+class NoOptions(MethodOptions):
     """Options of a method that has none."""
 
 
-def _hints(options_cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(options_cls)
-
-
-def _check_type(method: str, key: str, value: Any, expected: Any) -> Any:
-    """Check (and mildly coerce: int to float, list to tuple) one option value.
-
-    The check is :func:`ssrms_compare.model.values.by_annotation`; this names the option.
-    """
-    try:
-        return values.by_annotation(value, expected)
-    except values.ValueCheckError as exc:
-        if not exc.what:
-            raise UnknownOptionError(
-                f"{method}: option {key!r} has the wrong type: {value!r}"
-            ) from None
-        raise UnknownOptionError(
-            f"{method}: option {key!r} must be {exc.what}, got {exc.value!r}"
-        ) from None
-
-
 def build_options(options_cls: type, options: dict[str, Any], method: str) -> Any:
-    """Validate ``options`` against the dataclass ``options_cls`` and build it.
+    """Build the options dataclass ``options_cls`` from ``options``, checked once.
+
+    The checks are those of :func:`ssrms_compare.model.options.check_fields` (type, finite,
+    range) and the class's own; a plain dataclass (not a ``MethodOptions``) gets the field
+    checks too.
 
     Raises:
         UnknownOptionError: an unknown name (the message lists the valid ones) or a value of
-            the wrong type; ``ValueError`` raised by the dataclass's own checks is re-raised as
-            :class:`InvalidInputError`.
+            the wrong type; a bad value is :class:`InvalidInputError`. Both name the method and
+            the option, and carry it as ``option`` (``None`` for a rule between options).
     """
     valid = {f.name for f in dataclasses.fields(options_cls)}
     unknown = sorted(set(options) - valid)
@@ -113,12 +98,17 @@ def build_options(options_cls: type, options: dict[str, Any], method: str) -> An
         raise UnknownOptionError(
             f"{method}: unknown option(s) {unknown}; valid options: {sorted(valid) or 'none'}"
         )
-    hints = _hints(options_cls)
-    checked = {k: _check_type(method, k, v, hints.get(k, Any)) for k, v in options.items()}
     try:
-        return options_cls(**checked)
+        built = options_cls(**options)
+        if not isinstance(built, MethodOptions):
+            check_fields(built)
     except (ValueError, TypeError) as exc:
-        raise InvalidInputError(f"{method}: {exc}") from exc
+        kind = type(exc) if isinstance(exc, SsrmsCompareError) else InvalidInputError
+        error: Exception = kind(f"{method}: {exc}")
+        error.option = getattr(exc, "option", None)  # type: ignore[attr-defined]
+        error.problem = getattr(exc, "problem", None)  # type: ignore[attr-defined]
+        raise error from None
+    return built
 
 
 class IKMethod(ABC):
@@ -132,7 +122,8 @@ class IKMethod(ABC):
     Args:
         robot: The robot to solve for.
         obstacles: Sphere obstacles of the scene; methods without a collision term ignore them.
-        **options: Fields of ``Options``.
+        options: An ``Options`` built already (the plan's); ``fields`` then change some.
+        **fields: Fields of ``Options``.
 
     Raises:
         MethodNotApplicableError: the method cannot run on this robot.
@@ -151,7 +142,11 @@ class IKMethod(ABC):
     NEEDS_PREPARE: ClassVar[bool] = False
 
     def __init__(
-        self, robot: Robot, obstacles: Iterable[SphereObstacle] = (), **options: Any
+        self,
+        robot: Robot,
+        obstacles: Iterable[SphereObstacle] = (),
+        options: Any = None,
+        **fields: Any,
     ) -> None:
         reason = self.not_applicable_reason(robot)
         if reason is not None:
@@ -165,8 +160,22 @@ class IKMethod(ABC):
                 raise InvalidInputError(
                     f"{self.name}: obstacles must be SphereObstacle, got {ob!r}"
                 )
-        self.options = build_options(self.Options, options, self.name)
+        self.options = self._options(options, fields)
         self._q: np.ndarray | None = None
+
+    @classmethod
+    def _options(cls, options: Any, fields: dict[str, Any]) -> Any:
+        """``options`` (an ``Options`` built already), with ``fields`` changed, or built anew."""
+        if options is None:
+            return build_options(cls.Options, fields, cls.name)
+        if type(options) is not cls.Options:
+            raise InvalidInputError(
+                f"{cls.name}: options must be {cls.Options.__name__}, got {type(options).__name__}"
+            )
+        if not fields:
+            return options
+        given = {f.name: getattr(options, f.name) for f in dataclasses.fields(cls.Options)}
+        return build_options(cls.Options, {**given, **fields}, cls.name)
 
     @classmethod
     def not_applicable_reason(cls, robot: Robot) -> str | None:
@@ -213,8 +222,12 @@ class IKMethod(ABC):
             SolverError: a third-party solver failed (its message is kept).
         """
         _guard.check_target(self.name, self.robot, target)
-        if not (np.isfinite(dt) and dt > 0.0):
-            raise InvalidInputError(f"{self.name}: dt must be finite and > 0 [s], got {dt!r}")
+        try:
+            dt = positive(dt)
+        except ValueCheckError:
+            raise InvalidInputError(
+                f"{self.name}: dt must be finite and > 0 [s], got {dt!r}"
+            ) from None
         q_prev = self.q
         start = time.perf_counter()
         result = _guard.run_solver(self.name, lambda: self._step(target, float(dt), q_prev))
@@ -316,6 +329,7 @@ def make_method(name: str, robot: Robot, **options: Any) -> IKMethod:
     Args:
         name: A registered name (see :func:`method_names`).
         robot: The robot.
-        **options: ``obstacles=`` (sphere obstacles) and the fields of the method's ``Options``.
+        **options: ``obstacles=`` (sphere obstacles), ``options=`` (the method's ``Options``
+            built already) and the fields of the method's ``Options``.
     """
     return get_method_class(name)(robot, **options)

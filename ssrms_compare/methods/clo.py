@@ -49,14 +49,15 @@ from ssrms_compare.methods._differential import (
     tracking_result,
     wrap_into_limits,
 )
-from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
+from ssrms_compare.methods._iterate import iterate_to_tolerance
 from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.options import MethodOptions, above, at_least, option, within
 
 __all__ = ["CloOptions", "ClosedLoopOptimalIK", "riccati_gain", "riccati_solution"]
 
 
 @dataclass(frozen=True)
-class CloOptions:
+class CloOptions(MethodOptions):
     """Options of ``ik-clo``.
 
     Attributes:
@@ -70,22 +71,13 @@ class CloOptions:
         max_iterations: Iteration budget of ``solve``.
     """
 
-    state_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
-    input_weight: float = 1e-4
+    state_weights: tuple[float, ...] = option((1.0,) * 6, above(0), length=6)
+    input_weight: float = option(1e-4, above(0), unit="1/rad^2")
     dare_solver: Literal["closed-form", "scipy"] = "closed-form"
-    singular_floor: float = 1e-12
-    position_tolerance_m: float = 1e-6
-    orientation_tolerance_rad: float = 1e-6
-    max_iterations: int = 100
-
-    def __post_init__(self) -> None:
-        if len(self.state_weights) != 6 or not all(w > 0 for w in self.state_weights):
-            raise ValueError(f"state_weights must be 6 numbers > 0, got {self.state_weights}")
-        if not self.input_weight > 0:
-            raise ValueError(f"input_weight must be > 0, got {self.input_weight}")
-        if not 0 < self.singular_floor < 1:
-            raise ValueError(f"singular_floor must be in (0, 1), got {self.singular_floor}")
-        check_solve_options(self)
+    singular_floor: float = option(1e-12, within(0, 1, "()"))
+    position_tolerance_m: float = option(1e-6, above(0), unit="m")
+    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
+    max_iterations: int = option(100, at_least(1))
 
 
 def _dare_eigen(scaled: np.ndarray, singular_floor: float) -> tuple[np.ndarray, np.ndarray]:

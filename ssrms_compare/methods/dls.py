@@ -18,10 +18,11 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.options import MethodOptions, above, at_least, option, within
 
 
 @dataclass(frozen=True)
-class DlsOptions:
+class DlsOptions(MethodOptions):
     """Options of ``dls``.
 
     Attributes:
@@ -32,19 +33,11 @@ class DlsOptions:
         max_iterations: Iteration budget of ``solve``.
     """
 
-    damping: float = 1e-10
-    step_size: float = 1.0
-    tolerance: float = 1e-10
-    step_iterations: int = 10
-    max_iterations: int = 200
-
-    def __post_init__(self) -> None:
-        if self.damping < 0:
-            raise ValueError(f"damping must be >= 0, got {self.damping}")
-        if not 0 < self.step_size <= 1:
-            raise ValueError(f"step_size must be in (0, 1], got {self.step_size}")
-        if self.step_iterations < 1 or self.max_iterations < 1:
-            raise ValueError("iteration budgets must be >= 1")
+    damping: float = option(1e-10, at_least(0))
+    step_size: float = option(1.0, within(0, 1, "(]"))
+    tolerance: float = option(1e-10, above(0), unit="m, rad")
+    step_iterations: int = option(10, at_least(1))
+    max_iterations: int = option(200, at_least(1))
 
 
 @register

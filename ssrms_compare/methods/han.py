@@ -35,19 +35,12 @@ from ssrms_compare.ik_han import layout, solver
 from ssrms_compare.ik_han.analytic import check_robot, failure_reason
 from ssrms_compare.ik_han.counterfactual import X2Counterfactual
 from ssrms_compare.ik_han.geometry import KinematicConstants, kinematic_constants, not_ssrms_reason
+from ssrms_compare.ik_han.options import GridOptions, SearchOptions
 from ssrms_compare.ik_han.pso import RandomStream, random_count
 from ssrms_compare.ik_han.search import FALLBACK_GRID_POINTS
-from ssrms_compare.ik_han.tasks import (
-    OBSTACLE_MODELS,
-    PAPER_WEIGHTS,
-    TASK_NAMES,
-    X3_FORMS,
-    capsule_array,
-    obstacle_array,
-)
+from ssrms_compare.ik_han.tasks import TASK_NAMES, capsule_array, obstacle_array
 from ssrms_compare.methods.base import IKMethod, StepResult, build_options, register
 from ssrms_compare.model.collision import SphereObstacle
-from ssrms_compare.model.dh import BOOM_RADIUS_M
 from ssrms_compare.model.poses import check_pose
 from ssrms_compare.model.robot import Robot
 
@@ -62,102 +55,28 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class IkHanOptions:
-    """Options of ``ik-han`` (names of docs/results_format.md).
+class IkHanOptions(SearchOptions):
+    """Options of ``ik-han``: IK-HAN's search (``ik_han.options.SearchOptions``) and these.
 
     Attributes:
-        particles: Swarm size (n_max).
-        iterations: Generations after the initial swarm (r_max).
-        inertia: Inertia weight w of eq. (39).
-        cognitive: Acceleration h1 toward the particle's own best.
-        social: Acceleration h2 toward the swarm best.
-        weights: lambda1..lambda4 of eq. (41).
-        tasks: The tasks switched on, a subset of X1, X2, X3, X4.
-        obstacle_model: Distance model of X2: ``"exact"`` (link capsules) or ``"paper"``
-            (arm-plane box); see :mod:`ssrms_compare.ik_han.tasks`.
-        collision_distance_m: xi_0 [m], measured from a link axis (``exact``) or from the
-            arm-plane box (``paper``); the default c4/2 is the capsule radius.
-        safety_margin_m: xi [m]; X2 acts below d_s = xi_0 + xi (0: X2 is only the
-            collision rule).
-        x3: The form of X3: ``"printed"`` (eq. 49 as printed) or ``"abs"`` (each term with
-            the nearer of +-e_o, the toolkit's form before issue 9); see
-            :mod:`ssrms_compare.ik_han.tasks`.
+        obstacle_model: Distance model of X2: ``"exact"`` (link capsules; xi_0 from a link
+            axis) or ``"paper"`` (arm-plane box); see :mod:`ssrms_compare.ik_han.tasks`.
         x2_counterfactual: Also solve every step without X2 and report ``x2_binding`` (the
             X2-free optimum is inside d_s) and ``x2_free_distance_m``
             (:mod:`ssrms_compare.ik_han.counterfactual`); the re-solve is left out of the
             step's time.
-        seed: Seed of the PSO's random numbers.
     """
 
-    particles: int = 15
-    iterations: int = 15
-    inertia: float = 0.79
-    cognitive: float = 1.532
-    social: float = 1.49
-    weights: tuple[float, ...] = PAPER_WEIGHTS
-    tasks: tuple[str, ...] = ("X1", "X3", "X4")
     obstacle_model: Literal["paper", "exact"] = "exact"
-    collision_distance_m: float = BOOM_RADIUS_M
-    safety_margin_m: float = 0.05
-    x3: Literal["printed", "abs"] = "printed"
     x2_counterfactual: bool = False
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if self.particles < 1:
-            raise ValueError(f"particles must be >= 1, got {self.particles}")
-        if self.iterations < 0:
-            raise ValueError(f"iterations must be >= 0, got {self.iterations}")
-        for name in ("inertia", "cognitive", "social", "collision_distance_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-        if not (math.isfinite(self.safety_margin_m) and self.safety_margin_m >= 0.0):
-            raise ValueError(
-                f"safety_margin_m must be finite and >= 0, got {self.safety_margin_m!r}"
-            )
-        if len(self.weights) != 4 or not all(math.isfinite(w) and w >= 0.0 for w in self.weights):
-            raise ValueError(
-                f"weights must be 4 finite numbers >= 0 (lambda1..lambda4), got {self.weights!r}"
-            )
-        unknown = [t for t in self.tasks if t not in TASK_NAMES]
-        if unknown:
-            raise ValueError(f"unknown task(s) {unknown}; tasks are {list(TASK_NAMES)}")
-        if not self.tasks or len(set(self.tasks)) != len(self.tasks):
-            raise ValueError(f"tasks must be a non-empty list without repeats, got {self.tasks}")
-        if self.obstacle_model not in OBSTACLE_MODELS:
-            raise ValueError(
-                f"obstacle_model must be one of {list(OBSTACLE_MODELS)}, "
-                f"got {self.obstacle_model!r}"
-            )
-        if self.x3 not in X3_FORMS:
-            raise ValueError(f"x3 must be one of {list(X3_FORMS)}, got {self.x3!r}")
-        if self.seed < 0:
-            raise ValueError(f"seed must be >= 0, got {self.seed}")
 
 
 @dataclass(frozen=True)
-class IkHanGridOptions(IkHanOptions):
-    """Options of ``ik-han-grid``: those of ``ik-han`` plus the grid.
+class IkHanGridOptions(GridOptions, IkHanOptions):
+    """Options of ``ik-han-grid``: those of ``ik-han`` plus the grid (``GridOptions``).
 
     The PSO options are accepted and unused, so one option table can drive both.
-
-    Attributes:
-        grid_points: Azimuth samples over the full circle per branch.
-        refine_tolerance_rad: Golden-section refinement stops at this bracket width [rad].
     """
-
-    grid_points: int = 720
-    refine_tolerance_rad: float = 1e-9
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.grid_points < 8:
-            raise ValueError(f"grid_points must be >= 8, got {self.grid_points}")
-        if not (math.isfinite(self.refine_tolerance_rad) and self.refine_tolerance_rad > 0.0):
-            raise ValueError(
-                f"refine_tolerance_rad must be finite and > 0, got {self.refine_tolerance_rad}"
-            )
 
 
 @dataclass(frozen=True)

@@ -43,18 +43,12 @@ import pinocchio as pin
 from ssrms_compare.errors import SolverNotInstalledError
 from ssrms_compare.ik_han.forward import branch_of_frames, forward_frames
 from ssrms_compare.ik_han.geometry import kinematic_constants
+from ssrms_compare.ik_han.options import GridOptions, SearchOptions
 from ssrms_compare.ik_han.pso import RandomStream, random_count, swarm_velocity, wrap_to_window
-from ssrms_compare.ik_han.tasks import (
-    PAPER_WEIGHTS,
-    TASK_NAMES,
-    X3_FORMS,
-    capsule_array,
-    obstacle_array,
-)
+from ssrms_compare.ik_han.tasks import TASK_NAMES, capsule_array, obstacle_array
 from ssrms_compare.methods import _locked_kernel as kernel
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 from ssrms_compare.model.collision import SphereObstacle
-from ssrms_compare.model.dh import BOOM_RADIUS_M
 from ssrms_compare.model.robot import Robot
 
 __all__ = ["IkLocked", "IkLockedGrid", "IkLockedGridOptions", "IkLockedOptions", "import_eaik"]
@@ -78,80 +72,21 @@ def import_eaik() -> Any:
 
 
 @dataclass(frozen=True)
-class IkLockedOptions:
-    """Options of ``ik-locked`` (those of ``ik-han`` with the same defaults, plus the lock).
+class IkLockedOptions(SearchOptions):
+    """Options of ``ik-locked``: IK-HAN's search (``SearchOptions``, same defaults), the lock.
 
     Attributes:
         locked_joint: The locked joint, 1 (shoulder roll) or 7 (wrist roll).
-        particles: Swarm size.
-        iterations: Generations after the initial swarm.
-        inertia: Inertia weight w of eq. (39).
-        cognitive: Acceleration h1.
-        social: Acceleration h2.
-        weights: lambda1..lambda4 of eq. (41).
-        tasks: The tasks switched on, a subset of X1, X2, X3, X4.
         obstacle_model: X2 distance model; only ``"exact"`` (link capsules).
-        collision_distance_m: xi_0 [m] from a link axis.
-        safety_margin_m: xi [m].
-        x3: The form of X3, as ``ik-han``'s: ``"printed"`` (eq. 49 as printed) or ``"abs"``
-            (each term with the nearer of +-e_o).
-        seed: Seed of the PSO's random numbers.
     """
 
-    locked_joint: int = 1
-    particles: int = 15
-    iterations: int = 15
-    inertia: float = 0.79
-    cognitive: float = 1.532
-    social: float = 1.49
-    weights: tuple[float, ...] = PAPER_WEIGHTS
-    tasks: tuple[str, ...] = ("X1", "X3", "X4")
+    locked_joint: Literal[1, 7] = 1
     obstacle_model: Literal["exact"] = "exact"
-    collision_distance_m: float = BOOM_RADIUS_M
-    safety_margin_m: float = 0.05
-    x3: Literal["printed", "abs"] = "printed"
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if self.locked_joint not in (1, 7):
-            raise ValueError(f"locked_joint must be 1 or 7, got {self.locked_joint!r}")
-        if self.particles < 1 or self.iterations < 0:
-            raise ValueError("particles must be >= 1 and iterations >= 0")
-        for name in (
-            "inertia", "cognitive", "social", "collision_distance_m", "safety_margin_m"
-        ):  # fmt: skip
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-        if len(self.weights) != 4 or not all(math.isfinite(w) and w >= 0.0 for w in self.weights):
-            raise ValueError(f"weights must be 4 finite numbers >= 0, got {self.weights!r}")
-        unknown = [t for t in self.tasks if t not in TASK_NAMES]
-        if unknown or not self.tasks or len(set(self.tasks)) != len(self.tasks):
-            raise ValueError(f"tasks must be distinct names of {list(TASK_NAMES)}: {self.tasks}")
-        if self.x3 not in X3_FORMS:
-            raise ValueError(f"x3 must be one of {list(X3_FORMS)}, got {self.x3!r}")
-        if self.seed < 0:
-            raise ValueError(f"seed must be >= 0, got {self.seed}")
 
 
 @dataclass(frozen=True)
-class IkLockedGridOptions(IkLockedOptions):
-    """Options of ``ik-locked-grid``: those of ``ik-locked`` plus the grid.
-
-    Attributes:
-        grid_points: Samples of the locked angle over the full turn.
-        refine_tolerance_rad: Golden-section refinement stops at this bracket width [rad].
-    """
-
-    grid_points: int = 720
-    refine_tolerance_rad: float = 1e-9
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.grid_points < 8:
-            raise ValueError(f"grid_points must be >= 8, got {self.grid_points}")
-        if not (math.isfinite(self.refine_tolerance_rad) and self.refine_tolerance_rad > 0.0):
-            raise ValueError(f"refine_tolerance_rad must be > 0, got {self.refine_tolerance_rad}")
+class IkLockedGridOptions(GridOptions, IkLockedOptions):
+    """Options of ``ik-locked-grid``: those of ``ik-locked`` plus the grid (``GridOptions``)."""
 
 
 class Locked6R:

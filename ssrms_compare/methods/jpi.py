@@ -47,14 +47,15 @@ from ssrms_compare.methods._differential import (
     tracking_result,
     wrap_into_limits,
 )
-from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
+from ssrms_compare.methods._iterate import iterate_to_tolerance
 from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.options import MethodOptions, above, at_least, option, within
 
 __all__ = ["JacobianPseudoInverse", "JpiOptions", "joint_limit_gradient"]
 
 
 @dataclass(frozen=True)
-class JpiOptions:
+class JpiOptions(MethodOptions):
     """Options of ``jpi``.
 
     Attributes:
@@ -73,28 +74,15 @@ class JpiOptions:
             down in proportion [m, rad].
     """
 
-    kp_per_s: float = 10.0
-    null_space_gain: float = 0.1
-    limit_norm_order: float = 2.0
-    rcond: float = 1e-10
-    position_tolerance_m: float = 1e-6
-    orientation_tolerance_rad: float = 1e-6
-    max_iterations: int = 100
-    solve_time_step_s: float = 0.1
-    null_space_fade_error: float = 1e-2
-
-    def __post_init__(self) -> None:
-        if not self.kp_per_s > 0:
-            raise ValueError(f"kp_per_s must be > 0 [1/s], got {self.kp_per_s}")
-        if self.null_space_gain < 0:
-            raise ValueError(f"null_space_gain must be >= 0, got {self.null_space_gain}")
-        if not self.limit_norm_order >= 1:
-            raise ValueError(f"limit_norm_order must be >= 1, got {self.limit_norm_order}")
-        if not 0 < self.rcond < 1:
-            raise ValueError(f"rcond must be in (0, 1), got {self.rcond}")
-        check_solve_options(self)
-        if not (self.solve_time_step_s > 0 and self.null_space_fade_error > 0):
-            raise ValueError("solve_time_step_s and null_space_fade_error must be > 0")
+    kp_per_s: float = option(10.0, above(0), unit="1/s")
+    null_space_gain: float = option(0.1, at_least(0), unit="rad^2/s")
+    limit_norm_order: float = option(2.0, at_least(1))
+    rcond: float = option(1e-10, within(0, 1, "()"))
+    position_tolerance_m: float = option(1e-6, above(0), unit="m")
+    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
+    max_iterations: int = option(100, at_least(1))
+    solve_time_step_s: float = option(0.1, above(0), unit="s")
+    null_space_fade_error: float = option(1e-2, above(0))
 
 
 def joint_limit_gradient(

@@ -36,10 +36,11 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import SolverNotInstalledError
-from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
+from ssrms_compare.methods._iterate import iterate_to_tolerance
 from ssrms_compare.methods._qp_backends import QpSolverName, require_qp_solver, solver_settings
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 from ssrms_compare.model.collision import ClearanceQuery
+from ssrms_compare.model.options import MethodOptions, above, at_least, option, within
 
 __all__ = ["PinkOptions", "PinkPeer", "import_pink"]
 
@@ -56,7 +57,7 @@ def import_pink() -> Any:
 
 
 @dataclass(frozen=True)
-class PinkOptions:
+class PinkOptions(MethodOptions):
     """Options of ``pink``.
 
     Attributes:
@@ -81,38 +82,21 @@ class PinkOptions:
     """
 
     solver: QpSolverName = "osqp"
-    position_cost: float = 1.0
-    orientation_cost: float = 1.0
-    frame_gain: float = 1.0
-    lm_damping: float = 0.0
-    posture_cost: float = 1e-4
-    damping: float = 1e-12
-    configuration_limit_gain: float = 0.5
-    safety_margin_m: float = 0.05
-    barrier_gain: float = 1.0
-    safe_displacement_gain: float = 0.0
-    barrier_pairs: int | None = None
-    position_tolerance_m: float = 1e-6
-    orientation_tolerance_rad: float = 1e-6
-    max_iterations: int = 100
-    solve_time_step_s: float = 0.1
-
-    def __post_init__(self) -> None:
-        if not (self.position_cost > 0 and self.orientation_cost > 0):
-            raise ValueError("position_cost and orientation_cost must be > 0")
-        if not 0 < self.frame_gain <= 1:
-            raise ValueError(f"frame_gain must be in (0, 1], got {self.frame_gain}")
-        if min(self.lm_damping, self.posture_cost, self.damping, self.safe_displacement_gain) < 0:
-            raise ValueError("lm_damping, posture_cost, damping, safe_displacement_gain >= 0")
-        if not 0 < self.configuration_limit_gain <= 1:
-            raise ValueError(
-                f"configuration_limit_gain must be in (0, 1], got {self.configuration_limit_gain}"
-            )
-        if not (self.safety_margin_m >= 0 and self.barrier_gain > 0):
-            raise ValueError("safety_margin_m must be >= 0 and barrier_gain > 0")
-        if self.barrier_pairs is not None and self.barrier_pairs < 1:
-            raise ValueError(f"barrier_pairs must be >= 1 or None, got {self.barrier_pairs}")
-        check_solve_options(self)
+    position_cost: float = option(1.0, above(0), unit="cost/m")
+    orientation_cost: float = option(1.0, above(0), unit="cost/rad")
+    frame_gain: float = option(1.0, within(0, 1, "(]"))
+    lm_damping: float = option(0.0, at_least(0))
+    posture_cost: float = option(1e-4, at_least(0), unit="cost/rad")
+    damping: float = option(1e-12, at_least(0))
+    configuration_limit_gain: float = option(0.5, within(0, 1, "(]"))
+    safety_margin_m: float = option(0.05, at_least(0), unit="m")
+    barrier_gain: float = option(1.0, above(0), unit="1/s")
+    safe_displacement_gain: float = option(0.0, at_least(0))
+    barrier_pairs: int | None = option(None, at_least(1))
+    position_tolerance_m: float = option(1e-6, above(0), unit="m")
+    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
+    max_iterations: int = option(100, at_least(1))
+    solve_time_step_s: float = option(0.1, above(0), unit="s")
 
 
 @register

@@ -47,7 +47,7 @@ from ssrms_compare.methods._differential import (
     TwistReference,
     error_gain_per_s,
 )
-from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
+from ssrms_compare.methods._iterate import iterate_to_tolerance
 from ssrms_compare.methods._qp_backends import (
     QpSolverName,
     require_qp_solver,
@@ -56,12 +56,13 @@ from ssrms_compare.methods._qp_backends import (
 )
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 from ssrms_compare.model.collision import ClearanceQuery
+from ssrms_compare.model.options import MethodOptions, above, at_least, option
 
 __all__ = ["QpOptions", "QuadraticProgramIK"]
 
 
 @dataclass(frozen=True)
-class QpOptions:
+class QpOptions(MethodOptions):
     """Options of ``qp``.
 
     Attributes:
@@ -89,33 +90,25 @@ class QpOptions:
     """
 
     solver: QpSolverName = "osqp"
-    kp_per_s: float = 10.0
-    position_weight: float = 1.0
-    orientation_weight: float = 1.0
-    regularization: float = 1e-4
-    safety_margin_m: float = 0.05
-    influence_distance_m: float = 0.3
-    damper_gain_m_s: float = 0.5
-    position_tolerance_m: float = 1e-6
-    orientation_tolerance_rad: float = 1e-6
-    max_iterations: int = 100
-    solve_time_step_s: float = 0.1
+    kp_per_s: float = option(10.0, above(0), unit="1/s")
+    position_weight: float = option(1.0, above(0), unit="(s/m)^2")
+    orientation_weight: float = option(1.0, above(0), unit="(s/rad)^2")
+    regularization: float = option(1e-4, above(0), unit="(s/rad)^2")
+    safety_margin_m: float = option(0.05, at_least(0), unit="m")
+    influence_distance_m: float = option(0.3, above(0), unit="m")
+    damper_gain_m_s: float = option(0.5, above(0), unit="m/s")
+    position_tolerance_m: float = option(1e-6, above(0), unit="m")
+    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
+    max_iterations: int = option(100, at_least(1))
+    solve_time_step_s: float = option(0.1, above(0), unit="s")
 
-    def __post_init__(self) -> None:
-        if not self.kp_per_s > 0:
-            raise ValueError(f"kp_per_s must be > 0 [1/s], got {self.kp_per_s}")
-        if not (self.position_weight > 0 and self.orientation_weight > 0):
-            raise ValueError("position_weight and orientation_weight must be > 0")
-        if not self.regularization > 0:
-            raise ValueError(f"regularization must be > 0, got {self.regularization}")
-        if not 0 <= self.safety_margin_m < self.influence_distance_m:
+    def check(self) -> None:
+        """``safety_margin_m < influence_distance_m``."""
+        if not self.safety_margin_m < self.influence_distance_m:
             raise ValueError(
-                "need 0 <= safety_margin_m < influence_distance_m, got "
+                "need safety_margin_m < influence_distance_m, got "
                 f"{self.safety_margin_m} and {self.influence_distance_m} [m]"
             )
-        if not self.damper_gain_m_s > 0:
-            raise ValueError(f"damper_gain_m_s must be > 0 [m/s], got {self.damper_gain_m_s}")
-        check_solve_options(self)
 
 
 @dataclass(frozen=True)

@@ -53,6 +53,7 @@ import scipy.spatial
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.methods._differential import pose_error_norms
 from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.options import MethodOptions, above, at_least, option
 from ssrms_compare.model.poses import check_pose
 
 __all__ = ["RbfNetwork", "RbfNeuralNetworkIK", "RbfNnOptions"]
@@ -61,7 +62,7 @@ _BATCH = 16
 
 
 @dataclass(frozen=True)
-class RbfNnOptions:
+class RbfNnOptions(MethodOptions):
     """Options of ``rbf-nn``.
 
     Attributes:
@@ -81,38 +82,25 @@ class RbfNnOptions:
         orientation_tolerance_rad: ... and the rotation angle below this [rad].
     """
 
-    training_samples: int = 4000
-    samples_per_waypoint: int = 64
-    joint_spread_rad: float = 0.02
-    centres: int = 300
+    training_samples: int = option(4000, at_least(_BATCH))
+    samples_per_waypoint: int = option(64, at_least(_BATCH))
+    joint_spread_rad: float = option(0.02, above(0), unit="rad")
+    centres: int = option(300, at_least(2))
     centre_placement: Literal["kmeans", "grid"] = "kmeans"
-    width_factor: float = 5.0
-    regularization: float = 1e-9
-    orientation_scale_m: float = 1.0
-    seed: int = 0
-    position_tolerance_m: float = 1e-6
-    orientation_tolerance_rad: float = 1e-6
+    width_factor: float = option(5.0, above(0))
+    regularization: float = option(1e-9, at_least(0))
+    orientation_scale_m: float = option(1.0, above(0), unit="m")
+    seed: int = option(0, at_least(0))
+    position_tolerance_m: float = option(1e-6, above(0), unit="m")
+    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
 
-    def __post_init__(self) -> None:
-        if self.samples_per_waypoint < _BATCH:
-            raise ValueError(
-                f"samples_per_waypoint must be >= {_BATCH}, got {self.samples_per_waypoint}"
-            )
+    def check(self) -> None:
+        """``training_samples >= samples_per_waypoint``."""
         if self.training_samples < self.samples_per_waypoint:
             raise ValueError(
                 f"training_samples ({self.training_samples}) must be >= samples_per_waypoint "
                 f"({self.samples_per_waypoint})"
             )
-        if not self.joint_spread_rad > 0:
-            raise ValueError(f"joint_spread_rad must be > 0, got {self.joint_spread_rad}")
-        if self.centres < 2:
-            raise ValueError(f"centres must be >= 2, got {self.centres}")
-        if not (self.width_factor > 0 and self.regularization >= 0):
-            raise ValueError("width_factor must be > 0 and regularization >= 0")
-        if not self.orientation_scale_m > 0:
-            raise ValueError(f"orientation_scale_m must be > 0, got {self.orientation_scale_m}")
-        if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
-            raise ValueError("tolerances must be > 0")
 
 
 @dataclass(frozen=True)
