@@ -10,6 +10,7 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.image import imread
 
+from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.report import figures
 
 T = np.linspace(0.0, 10.0, 101)
@@ -26,7 +27,7 @@ def _builders(ssrms):
     q = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
     times = np.linspace(0.0, 10.0, 7)  # 7 snapshots: a two-row legend, as in the report
     arms = [_arm_points(ssrms, q + 0.02 * t) for t in times]
-    obstacles = [figures.ObstacleSphere((-1.0, 0.5, 1.0), 0.2, "b1")]
+    obstacles = [SphereObstacle((-1.0, 0.5, 1.0), 0.2, "b1")]
     c = np.exp(-0.4 * np.arange(16))[None, :] * RNG.uniform(0.5, 1.0, (30, 1))
     c[:, -1] = 0.0
     methods = ("ik-han", "dls", "qp (daqp)")
@@ -147,8 +148,8 @@ def test_configurations_draw_one_line_per_arm_and_one_sphere_per_obstacle(ssrms)
     q = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
     arms = [_arm_points(ssrms, q), _arm_points(ssrms, q + 0.3)]
     obstacles = [
-        figures.ObstacleSphere((-1.0, 0.5, 1.0), 0.2, "b1"),
-        figures.ObstacleSphere((-1.2, 0.4, 0.8), 0.1, "b2"),
+        SphereObstacle((-1.0, 0.5, 1.0), 0.2, "b1"),
+        SphereObstacle((-1.2, 0.4, 0.8), 0.1, "b2"),
     ]
     fig = figures.new_figure()
     ax = fig.add_subplot(projection="3d")

@@ -9,6 +9,7 @@ from typing import Any, NoReturn
 from ssrms_compare.cli import commands
 from ssrms_compare.cli._common import PROG
 from ssrms_compare.model import values
+from ssrms_compare.model.robot import ROBOTS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -138,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_list.set_defaults(func=commands._cmd_list)
 
-    robots = ("ssrms", "ssrms-table1", "panda")
+    robots = tuple(ROBOTS)
     p_fk = sub.add_parser(
         "fk",
         help="forward kinematics of the tool",

@@ -46,7 +46,7 @@ from ssrms_compare.ik_han.queries import nearest_configuration
 from ssrms_compare.ik_han.reach import unreachable_waypoint
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.poses import orientation_error, pose_from_paper, pose_to_paper
-from ssrms_compare.model.robot import Robot
+from ssrms_compare.model.robot import Robot, load_robot_named
 
 __all__ = [
     "SHARED_OPTIONS",
@@ -70,12 +70,7 @@ def load_robot(name: str) -> Robot:
     cache: dict[str, Robot] = getattr(_ROBOTS, "cache", None) or {}
     _ROBOTS.cache = cache
     if name not in cache:
-        from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
-
-        loaders = {"ssrms": load_ssrms, "ssrms-table1": load_ssrms_table1, "panda": load_panda}
-        if name not in loaders:
-            raise InvalidInputError(f"unknown robot {name!r}; known robots: {', '.join(loaders)}")
-        cache[name] = loaders[name]()
+        cache[name] = load_robot_named(name)
     return cache[name]
 
 

@@ -25,6 +25,7 @@ from ssrms_compare.methods.base import build_options, get_method_class
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.dh import BOOM_RADIUS_M
 from ssrms_compare.model.poses import pose_from_paper
+from ssrms_compare.model.robot import ROBOTS as KNOWN_ROBOTS
 
 __all__ = [
     "ROBOTS",
@@ -47,8 +48,8 @@ __all__ = [
 #: the same margins and draws from the run's seed.
 SHARED_OPTIONS = ("collision_distance_m", "safety_margin_m", "seed")
 
-#: Robots a config can name, with their number of joints.
-ROBOTS: dict[str, int] = {"ssrms": 7, "ssrms-table1": 7, "panda": 7}
+#: Robots a config can name, with their number of joints (:data:`ssrms_compare.model.robot.ROBOTS`).
+ROBOTS: dict[str, int] = {name: robot.joints for name, robot in KNOWN_ROBOTS.items()}
 
 
 # ---------------------------------------------------------------------- the dataclasses

@@ -11,8 +11,10 @@ own scratch space call :meth:`Robot.new_data`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -31,10 +33,13 @@ from ssrms_compare.model.dh import (
 )
 
 __all__ = [
+    "ROBOTS",
+    "KnownRobot",
     "Robot",
     "SsrmsGeometry",
     "load_example_robot",
     "load_panda",
+    "load_robot_named",
     "load_ssrms",
     "load_ssrms_table1",
     "load_urdf",
@@ -421,3 +426,34 @@ def load_example_robot(name: str, tool_frame: str | None = None) -> Robot:
 def load_panda() -> Robot:
     """The Franka Panda of example-robot-data, fingers locked (7 arm joints)."""
     return load_example_robot("panda")
+
+
+class KnownRobot(NamedTuple):
+    """A robot a config, a run directory or the command line can name.
+
+    Attributes:
+        load: Builds it.
+        joints: Its number of joints (known without building it).
+    """
+
+    load: Callable[[], Robot]
+    joints: int
+
+
+#: The one table of robot names (configs, run directories, the command line, the report).
+ROBOTS: dict[str, KnownRobot] = {
+    "ssrms": KnownRobot(load_ssrms, 7),
+    "ssrms-table1": KnownRobot(load_ssrms_table1, 7),
+    "panda": KnownRobot(load_panda, 7),
+}
+
+
+def load_robot_named(name: str) -> Robot:
+    """A new robot from :data:`ROBOTS`.
+
+    Raises:
+        InvalidInputError: an unknown name (the message lists the known ones).
+    """
+    if name not in ROBOTS:
+        raise InvalidInputError(f"unknown robot {name!r}; known robots: {', '.join(ROBOTS)}")
+    return ROBOTS[name].load()

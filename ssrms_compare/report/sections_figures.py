@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.report import figures
 from ssrms_compare.report.analysis import convergence_index, signed_extreme
 from ssrms_compare.report.document import (
@@ -28,10 +29,9 @@ from ssrms_compare.rundir.read import RunData
 
 
 def _load_robot(name: str):
-    from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
+    from ssrms_compare.model.robot import ROBOTS
 
-    loaders = {"ssrms": load_ssrms, "ssrms-table1": load_ssrms_table1, "panda": load_panda}
-    return loaders[name]() if name in loaders else None
+    return ROBOTS[name].load() if name in ROBOTS else None
 
 
 def _snapshot_indices(run: RunData, t: np.ndarray) -> list[int]:
@@ -61,9 +61,7 @@ def configuration_figures(w: Document, run: RunData, label: str) -> None:
         frames = robot.joint_frames(q[k])
         points.append(np.vstack([np.zeros(3), *(f.translation for f in frames)]))
     obstacles = [
-        figures.ObstacleSphere(
-            tuple(o["center_m"]), float(o["radius_m"]), o.get("name", "obstacle")
-        )
+        SphereObstacle(tuple(o["center_m"]), float(o["radius_m"]), o.get("name", "obstacle"))
         for o in run.manifest.get("obstacles") or []
     ]
     path = None

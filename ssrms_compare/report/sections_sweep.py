@@ -26,11 +26,10 @@ from ssrms_compare.report.figures.sensitivity import Spread, sensitivity_plot
 from ssrms_compare.report.sweep_tables import (
     SWEEP_METRICS,
     SweepData,
-    SweepMetric,
     sweep_table,
     varying_keys,
 )
-from ssrms_compare.report.tables import Table, case_label
+from ssrms_compare.report.tables import Column, Table, case_label
 from ssrms_compare.study.sweep_stats import seed_statistics
 
 __all__ = ["base_case", "seed_table_of", "sensitivity_section"]
@@ -112,7 +111,7 @@ def _short(key: str) -> str:
     return key.rsplit(".", 1)[-1]
 
 
-def _metric(key: str) -> SweepMetric:
+def _metric(key: str) -> Column:
     return next(m for m in SWEEP_METRICS if m.key == key)
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ssrms_compare.errors import InvalidInputError
-from ssrms_compare.report.tables import Cell, Table, number_cell
+from ssrms_compare.report.tables import Cell, Column, Table, number_cell
 from ssrms_compare.rundir.read import read_csv, read_json
 from ssrms_compare.study.sweep_stats import key_columns, seed_statistics
 
@@ -32,23 +32,13 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class SweepMetric:
-    """A metric of the statistics table: its ``sweep.csv`` column, title, format and scale."""
-
-    key: str
-    title: str
-    style: str
-    scale: float = 1.0
-
-
 #: The metrics of the table and of the sensitivity figures.
-SWEEP_METRICS: tuple[SweepMetric, ...] = (
-    SweepMetric("pos_err_max_mm", "pos. max [mm]", "sig3"),
-    SweepMetric("rot_err_max_deg", "rot. max [deg]", "sig3"),
-    SweepMetric("step_time_median_us", "time median [us]", "f1"),
-    SweepMetric("min_clearance_m", "min. clearance [mm]", "f1", 1e3),
-    SweepMetric("fitness_gap", "fitness gap to ik-han-grid", "sig3"),
+SWEEP_METRICS: tuple[Column, ...] = (
+    Column("pos_err_max_mm", "pos. max [mm]", "sig3"),
+    Column("rot_err_max_deg", "rot. max [deg]", "sig3"),
+    Column("step_time_median_us", "time median [us]", "f1"),
+    Column("min_clearance_m", "min. clearance [mm]", "f1", 1e3),
+    Column("fitness_gap", "fitness gap to ik-han-grid", "sig3"),
 )
 
 
@@ -148,7 +138,7 @@ def sweep_table(
     title: str,
     rows: Sequence[Mapping[str, Any]],
     notes: Sequence[str] = (),
-    metrics: Sequence[SweepMetric] = SWEEP_METRICS,
+    metrics: Sequence[Column] = SWEEP_METRICS,
 ) -> Table:
     """The statistics table of the rows of a ``sweep.csv``.
 

@@ -23,6 +23,7 @@ from ssrms_compare.rundir.read import RunData
 
 __all__ = [
     "Cell",
+    "Column",
     "Table",
     "case_label",
     "case_table",
@@ -240,7 +241,16 @@ def method_label(method: str, options: Mapping[str, object] | None = None) -> st
 
 # ---------------------------------------------------------------------- per-case tables
 @dataclass(frozen=True)
-class _Column:
+class Column:
+    """A column of a results table: its ``summary.csv``/``sweep.csv`` key, title, format, scale.
+
+    Attributes:
+        key: The column of the CSV.
+        title: The title, with units in brackets.
+        style: The format of :func:`number_cell` (``sig4``, ``f1``, ``pct``, ``int``...).
+        scale: Factor applied before formatting (1e3: m to mm).
+    """
+
     key: str
     title: str
     style: str
@@ -248,25 +258,25 @@ class _Column:
 
 
 _TRACK_COLUMNS = (
-    _Column("found_rate", "found", "pct"),
-    _Column("pos_err_max_mm", "pos. max [mm]", "sig4"),
-    _Column("pos_err_mean_mm", "pos. mean [mm]", "sig4"),
-    _Column("pos_err_rms_mm", "pos. RMS [mm]", "sig4"),
-    _Column("rot_err_max_deg", "rot. max [deg]", "sig4"),
-    _Column("rot_err_mean_deg", "rot. mean [deg]", "sig4"),
-    _Column("step_time_median_us", "time median [us]", "f1"),
-    _Column("step_time_p95_us", "time p95 [us]", "f1"),
-    _Column("step_time_max_us", "time max [us]", "f1"),
-    _Column("collisions", "collisions", "int"),
-    _Column("min_clearance_m", "min. clearance [mm]", "f1", 1e3),
-    _Column("max_joint_jump_rad", "max joint jump [rad]", "sig3"),
-    _Column("manipulability_min", "min. manipulability", "sig3"),
-    _Column("limit_margin_min_rad", "min. limit margin [rad]", "f3"),
-    _Column("branch_switches", "branch switches", "int"),
+    Column("found_rate", "found", "pct"),
+    Column("pos_err_max_mm", "pos. max [mm]", "sig4"),
+    Column("pos_err_mean_mm", "pos. mean [mm]", "sig4"),
+    Column("pos_err_rms_mm", "pos. RMS [mm]", "sig4"),
+    Column("rot_err_max_deg", "rot. max [deg]", "sig4"),
+    Column("rot_err_mean_deg", "rot. mean [deg]", "sig4"),
+    Column("step_time_median_us", "time median [us]", "f1"),
+    Column("step_time_p95_us", "time p95 [us]", "f1"),
+    Column("step_time_max_us", "time max [us]", "f1"),
+    Column("collisions", "collisions", "int"),
+    Column("min_clearance_m", "min. clearance [mm]", "f1", 1e3),
+    Column("max_joint_jump_rad", "max joint jump [rad]", "sig3"),
+    Column("manipulability_min", "min. manipulability", "sig3"),
+    Column("limit_margin_min_rad", "min. limit margin [rad]", "f3"),
+    Column("branch_switches", "branch switches", "int"),
 )
 _SOLVE_COLUMNS = (
-    _Column("success_rate", "success", "pct"),
-    _Column("iterations_median", "iterations median", "f1"),
+    Column("success_rate", "success", "pct"),
+    Column("iterations_median", "iterations median", "f1"),
 )
 
 

@@ -99,10 +99,9 @@ def scene_html(commands: list[bytes]) -> str:
 
 def _robot_for(run: RunData):
     """The run's robot by its name (``ssrms``, ``ssrms-table1``, ``panda``)."""
-    from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
+    from ssrms_compare.model.robot import ROBOTS
 
-    loaders = {"ssrms-table1": load_ssrms_table1, "panda": load_panda}
-    return loaders.get(run.robot, load_ssrms)()
+    return ROBOTS.get(run.robot, ROBOTS["ssrms"]).load()
 
 
 def _trajectory(run: RunData, method: str | None) -> tuple[str, np.ndarray, np.ndarray]:

@@ -28,7 +28,6 @@ from ssrms_compare.report.figures.comparisons import (
 from ssrms_compare.report.figures.complexity import dof_scaling_figure, swarm_scaling_figure
 from ssrms_compare.report.figures.configurations import (
     CONFIGURATION_VIEWS,
-    ObstacleSphere,
     configurations_figure,
     plot_configurations,
 )
@@ -47,7 +46,6 @@ __all__ = [
     "CONFIGURATION_VIEWS",
     "LOG_FLOOR",
     "OBSTACLE_COLOR",
-    "ObstacleSphere",
     "Spread",
     "clearance_figure",
     "configurations_figure",

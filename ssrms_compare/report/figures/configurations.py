@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from matplotlib import colormaps
@@ -13,26 +12,12 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
+from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.report.figures.base import (
     OBSTACLE_COLOR,
     figure_of,
     new_figure,
 )
-
-
-@dataclass(frozen=True)
-class ObstacleSphere:
-    """A sphere to draw.
-
-    Attributes:
-        center_m: Centre [m].
-        radius_m: Radius [m].
-        name: Legend name.
-    """
-
-    center_m: tuple[float, float, float]
-    radius_m: float
-    name: str = "obstacle"
 
 
 def _sphere_mesh(center: np.ndarray, radius: float, n: int = 24):
@@ -48,7 +33,7 @@ def _draw_configurations(
     ax,
     link_points_m: Sequence[np.ndarray],
     times_s: Sequence[float] | np.ndarray,
-    obstacles: Sequence[ObstacleSphere] = (),
+    obstacles: Sequence[SphereObstacle] = (),
     *,
     target_path_m: np.ndarray | None = None,
     elevation_deg: float = 20.0,
@@ -136,7 +121,7 @@ def plot_configurations(
     ax,
     link_points_m: Sequence[np.ndarray],
     times_s: Sequence[float] | np.ndarray,
-    obstacles: Sequence[ObstacleSphere] = (),
+    obstacles: Sequence[SphereObstacle] = (),
     **kwargs,
 ) -> Figure:
     """Stick figures of arm configurations among sphere obstacles on a 3-D axes, with a legend.
@@ -174,7 +159,7 @@ CONFIGURATION_VIEWS: tuple[tuple[str, float, float], ...] = (
 def configurations_figure(
     link_points_m: Sequence[np.ndarray],
     times_s: Sequence[float] | np.ndarray,
-    obstacles: Sequence[ObstacleSphere] = (),
+    obstacles: Sequence[SphereObstacle] = (),
     *,
     target_path_m: np.ndarray | None = None,
     method: str = "",
