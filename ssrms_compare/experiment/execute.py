@@ -1,24 +1,9 @@
 """Phase 2 of a run: every method on exactly the same work, measured by one function.
 
-:func:`execute_plan` runs one task per method (:func:`run_method`) on a
-:class:`concurrent.futures.Executor` (in this process, one method after the other, by default;
-a process pool with ``jobs > 1``; any other executor, e.g. a cluster's, through ``executor=``),
-then writes the run directory of ``docs/results_format.md`` through
-:mod:`ssrms_compare.rundir.files` (staged, published only when complete).
-:func:`run_experiment` is the whole job, plan then execute::
-
-    from ssrms_compare.experiment import run_experiment
-    run_dir = run_experiment("experiments/free_motion.toml", "runs/free_motion")
-
-Every method gets the same waypoints (rebuilt from the same 4x4 matrices in every process),
-``dt``, start configuration and obstacles. Per method: ``prepare(waypoints, q0)`` (untimed,
-its return is recorded in the manifest), ``reset(q0)``, then ``step(target, dt)`` per waypoint
-(track mode) or ``solve(target, q_seed)`` per pose (solve mode). The time of a step is the
-method's own ``StepResult.solve_time_s``; the runner measures every configuration afterwards,
-outside every clock, with :class:`ssrms_compare.experiment.metrics.StepMeter`. Scalar extras
-become ``extra_<key>`` columns; the per-step arrays a method declares in
-:attr:`~ssrms_compare.methods.base.IKMethod.TRACE_EXTRAS` become ``traces/<method>.csv``.
-The same config and seed reproduce every number except the times.
+:func:`execute_plan` runs each :class:`~.plan.MethodJob` (:func:`run_method`: ``prepare``,
+``reset``, then one ``step`` per waypoint or ``solve`` per pose, timed by the method's own
+``solve_time_s`` and measured afterwards by :class:`~.metrics.StepMeter`) on an executor, then
+writes the run directory (docs/results_format.md). :func:`run_experiment` is plan + execute.
 """
 
 from __future__ import annotations

@@ -1,33 +1,9 @@
 """Desired tool trajectories: lines with slerp, holds, the circle of eq. (55), random poses.
 
-A tracking experiment is a sequence of segments laid end to end in time; each ends at an
-absolute time ``end_s`` [s] and starts where (and when) the previous one ended:
-
-* :class:`LineSegment` - position linear in time, orientation by slerp (the paper's "linear
-  difference between the current pose and the target pose", Section V-A);
-* :class:`HoldSegment` - the last pose, unchanged;
-* :class:`CircleSegment` - ``p(tau) = c + a cos(w tau) + b sin(w tau)`` with ``tau`` the time
-  since the segment started, at a fixed orientation (eq. (55) of Section V-B).
-
-:func:`sample_trajectory` samples them every ``dt`` [s]: waypoint ``k`` (``k = 1..N``) is the
-desired pose at ``t_k = k dt``; the start pose is at ``t = 0`` and is not a waypoint (the arm
-is there in its start configuration), so 100 s at 0.1 s are 1,000 waypoints.
-
-Interpretations of the paper, written down here and in ``docs/experiments.md``:
-
-* Eq. (55) is taken as printed: centre ``[0.8260, 0, -2.7398]``, ``a = [-0.1760, 0, -0.0176]``,
-  ``b = [0, -0.1769, 0]``, ``f_omega = 0.0088`` rad/s with ``t`` in seconds. The text calls the
-  centre ``x^tc = [0.8260, 0, -2.799]``; the printed formula's centre has z = -2.7398 (0.059 m
-  away), and the plane of the printed circle has the normal ``[0.0995, 0, -0.9950]``, 11.4 deg
-  from the printed ``n^tc = [-0.0995, 0, -0.9950]`` (a sign of ``a_z`` or ``n_x`` is probably
-  misprinted). Neither matters for IK: the waypoints are the formula's.
-* ``tau`` is the time since the circle started (the arm arrives at the circle's start
-  ``c + a`` at ``t_s = 24.9`` s, then follows the circle), so the trajectory is continuous.
-* The orientation ``dcm2quat([e_b x n, ..., n])`` is read as the rotation whose columns are
-  ``x = (e_b x n) / |e_b x n|``, ``y = n x x``, ``z = n`` (:func:`normal_orientation`), with
-  ``e_b`` the base axis (the axis of joint 1: +y of the world for the SSRMS arm). MATLAB's
-  ``dcm2quat`` takes a direction-cosine matrix whose *rows* are the body axes, i.e. the same
-  axes as the columns here; the tool's z axis (the approach axis) is ``n``.
+Segments laid end to end in time (:class:`LineSegment`, :class:`HoldSegment`,
+:class:`CircleSegment`) are sampled every ``dt`` by :func:`sample_trajectory`: waypoint k is
+the pose at ``t_k = k dt`` (k = 1..N; the start pose at t = 0 is not a waypoint).
+:func:`waypoint_count` is the one check of a time step. Readings of eq. (55): docs/experiments.md.
 """
 
 from __future__ import annotations

@@ -1,50 +1,9 @@
 """The exact, complete closed form of Section II: joint angles from the elbow orientation.
 
-Notation (world frame = D-H frame 0; the paper's link lengths a_0..a_8 are c0..c8)::
-
-    e_b = z1 = (0, 1, 0)            O1 = c0 e_b
-    z2 = s_s [e_o x e_b]            O2 = O1 + c1 z2          (shoulder sign s_s = +-1)
-    z3 = z4 = z5 = e_o              O3 = O2 + c2 e_o
-                                    O4 = O3 + c3 x3 + c4 e_o
-                                    O5 = O4 + c5 x4 + c6 e_o
-    z6 = s_w [e_o x e_e]            O6 = O5 + c7 z6          (wrist sign s_w = +-1)
-    z7 = e_e                        O7 = O6 + c8 e_e
-
-``[v]`` is v / |v|. The target gives O7 and e_e, hence O6 = O7 - c8 e_e and, for every sign
-s_w, O5 = O6 - c7 z6. Because z2, x3, x4 and z6 are all perpendicular to e_o,
-``(O6 - O1) . e_o = c2 + c4 + c6 = D`` (eq. 31): e_o lies on a circle of the unit sphere,
-``e_o(phi) = d p + rho (cos(phi) r + sin(phi) s)`` with ``p = [O6 - O1]``,
-``d = D / |O6 - O1|``, ``rho = sqrt(1 - d^2)`` and ``(r, s)`` an orthonormal basis of the plane
-perpendicular to p (eqs. 33-38; the choice of r, the azimuth reference, is the caller's).
-
-For one e_o the planar vector ``w = O5 - O3 - (c4 + c6) e_o = c3 x3 + c5 x4`` is perpendicular
-to e_o and closes the triangle (c3, c5, |w|) (the paper's triangle O3-O4'-O5', eqs. 10-12):
-``x3 = (a w_hat + s_e h n) / c3`` and ``x4 = ((|w| - a) w_hat - s_e h n) / c5`` with
-``n = e_o x w_hat``, a the projection of c3 on w and h the height of the triangle (elbow sign
-s_e = +-1). All frames follow:
-
-    frame 1: z = e_b, y = -z2          frame 5: z = e_o, y = z6
-    frame 2: z = z2,  y = e_o          frame 6: z = z6,  y = -e_e
-    frame 3: z = e_o, x = x3           frame 7: the target
-    frame 4: z = e_o, x = x4
-
-and every joint angle is ``atan2(x_i . v_i, x_i . u_i)``, where (u_i, v_i) are the x and y axes
-of frame i-1 turned by the fixed part ``RotX(alpha_{i-1}) RotZ(theta_i^home)`` of joint i. So the
-three signs give the 8 branches (``branch = b_s + 2 b_e + 4 b_w`` with bit 1 for the sign -1),
-each an exact solution. This replaces the paper's arccos-and-sign rules (eqs. 15-28), which
-keep one sign per joint (losing solutions) and are ill-conditioned near 0 and pi.
-
-Singularities are infeasible, never NaN: e_o parallel to e_b (z2 undefined) or to e_e (z6
-undefined), |w| >= c3 + c5 (the elbow cannot reach) and |w| <= |c3 - c5| (folded). z2 is built
-from ``e_o x e_b = (-e_oz, 0, e_ox)`` and z6 in the target frame (where e_e = (0, 0, 1)), so both
-are perpendicular to their two axes to rounding even close to the singularity; the solution
-stays exact to rounding for every feasible e_o.
-
-The functions are compiled (numba, :func:`~ssrms_compare.ik_han._jit.jit`) and work on
-preallocated arrays. Their Python API for a :class:`~ssrms_compare.model.robot.Robot` is
-:mod:`ssrms_compare.ik_han.geometry`; the forward direction (the frames and the branch of a
-configuration) is :mod:`ssrms_compare.ik_han.forward`, the joint-limit rule (which turn
-``angle + 2 pi k`` a joint takes) :mod:`ssrms_compare.ik_han.limits`.
+For one elbow orientation e_o on the target's circle and the three signs (shoulder, elbow,
+wrist: 8 branches) every D-H frame and joint angle follows exactly (atan2 of frame axes, not
+the paper's arccos rules); singular or unreachable cases are statuses, never NaN. Compiled
+(numba), on preallocated arrays. Derivation and notation: docs/ik_han.md, section 1.
 """
 
 from __future__ import annotations

@@ -1,18 +1,9 @@
 """The X2-free counterfactual of a step: would the arm be inside d_s without the obstacle task?
 
-The toolkit's ``x2_active`` (:mod:`ssrms_compare.ik_han.solver`) counts a step when X2 is a task
-and the arm keeping its elbow orientation, or the chosen solution, is inside the safety
-distance d_s = xi_0 + xi. With X2 on, the arm rides the boundary d = d_s and the previous
-azimuth re-solved on the next target stays outside, so the count stays near 0 even when X2
-shapes the whole motion (the paper's dynamic case: 0 of 2,000 steps, the paper reports 182).
-
-The clearer definition measured here (issue 9): a step is *X2-binding* when the optimum of the
-same search **without X2** (the same target, the same previous configuration, the same random
-numbers) is inside d_s of an obstacle, i.e. when X2 changed the solution. Distances are the
-``exact`` model (link axes, :func:`~ssrms_compare.ik_han.tasks.exact_distances`) in D-H frame 0.
-It costs a second search per step (about the time of the step again), so it is an option of
-``ik-han`` (``x2_counterfactual = true``), off by default and on in the paper's dynamic case;
-the step's reported time leaves the re-solve out.
+A step is *X2-binding* when the optimum of the same search without X2 (same target, previous
+configuration and random numbers) is inside d_s = xi_0 + xi of an obstacle: X2 changed the
+solution. Option ``x2_counterfactual`` of ``ik-han``; why ``x2_active`` alone undercounts:
+docs/ik_han.md.
 """
 
 from __future__ import annotations

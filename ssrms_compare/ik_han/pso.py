@@ -1,22 +1,10 @@
 """A seeded one-dimensional particle swarm on a periodic variable (eq. 39 of the paper).
 
-The update of particle n in generation g (synchronous: the swarm best is updated after the
-whole generation, the paper's "global optimization after the r-th generation")::
-
-    v <- w v + h1 r1 (phi_best_own - phi) + h2 r2 (phi_best_swarm - phi)
-    phi <- phi + v
-
-with r1, r2 uniform in [0, 1). Choices the paper leaves open, made here:
-
-* the initial swarm is uniform in the search window, velocities zero;
-* the variable is an angle: a particle leaving the window re-enters on the other side
-  (``wrap``), and a speed is limited to the window width (a larger step is a full turn);
-* the random numbers are drawn *outside* the compiled loop by a ``numpy.random.Generator``
-  (:func:`draw_random`) and passed in, so a seed gives the same swarm bit for bit whether
-  the loop runs compiled or as plain Python.
-
-Layout of the random numbers of one search (:func:`random_count` floats): ``particles``
-initial positions, then for every generation and particle the pair (r1, r2).
+The velocity update :func:`swarm_velocity` (limited to the window width), :func:`wrap_to_window`
+and the random numbers, drawn outside the compiled code (:func:`draw_random`,
+:class:`RandomStream`; layout: ``particles`` initial positions, then (r1, r2) per generation and
+particle) so a seed gives the same swarm compiled or not. The choices the paper leaves open:
+docs/ik_han.md, section 2.
 """
 
 from __future__ import annotations

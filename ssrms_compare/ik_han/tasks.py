@@ -1,45 +1,9 @@
 """The additional tasks X1-X4 of IK-HAN (Sections III-B and IV), compiled.
 
-The fitness (41) that weighs them, ``lambda1 X1 + lambda2 X2 + lambda3 X3 + lambda4 X4`` over
-the tasks switched on, is :mod:`ssrms_compare.ik_han.fitness`. The tasks:
-
-* **X1** (eq. 40) ``(phi - phi_prev)^2``: phi_prev is the previous solution's e_o projected on
-  the new circle, and the difference is wrapped to [-pi, pi) (the search window is centred on
-  it), so X1 measures the turn of the elbow orientation and never jumps with a basis flip.
-* **X2** (eqs. 43-47), obstacle avoidance, summed over the obstacles:
-  ``X2(d) = 0`` for ``d >= d_s = xi_0 + xi``, ``+inf`` (infeasible) for ``d <= xi_0``, else
-  ``1/(d - xi_0)^2 - 1/xi^2``. Eq. (47) prints ``- 1/(xi - xi_0)^2``; the penalty is continuous
-  at ``d = d_s`` only with ``(d_s - xi_0)^2 = xi^2``, so the constant is ``1/xi^2``.
-  The distance d_i of obstacle i has two models:
-
-  - ``"exact"``: ``d_i = min over the link capsules of |centre_i - link axis segment| - r_i``,
-    the distance from the obstacle surface to the nearest link *axis*. The capsules are
-    :func:`ssrms_compare.model.dh.ssrms_capsules` (radius c4/2 = the paper's xi_0 = a4/2), so with
-    ``xi_0`` = the capsule radius ``d_i - xi_0`` is exactly the coal clearance of
-    :class:`~ssrms_compare.model.collision.ClearanceQuery` and ``d_i <= xi_0`` is contact.
-  - ``"paper"``: the arm-plane model of Fig. 8. Eq. (43) as printed,
-    ``(p34 - p45)/|p34 - p45| . p_b``, is the projection of the obstacle centre on one
-    direction (not a distance, and not even translation invariant). The text describes a box
-    ("cube") whose faces are parallel to the arm plane, one face spanned by O3-O5' and the
-    height of the triangle O3-O4'-O5', the two faces a4 apart. Here: the box
-    ``{O3 + u w_hat + v m_hat + t e_o : 0 <= u <= |w|, 0 <= v <= h, 0 <= t <= c4}`` (w_hat along
-    O3-O5', m_hat toward the elbow O4', h the height, the far face in the plane of the second
-    boom) and ``d_i = distance(centre_i, box) - r_i``. Contact is again ``d_i <= xi_0``.
-
-  The obstacle radius r_i is a configuration value (the paper's sphere radius Upsilon of
-  eq. 42 is never given).
-* **X3** (eq. 49) ``1/|e_b - e_o| + 1/|e_e - e_o| = 1/sqrt(2 - 2 e_b.e_o) +
-  1/sqrt(2 - 2 e_e.e_o)``, as printed, by default (option ``x3 = "printed"``). It keeps e_o
-  away from e_b and e_e, but not from -e_b and -e_e: a term is finite (1/2) and *minimal* at
-  the anti-parallel singularity, so where a dot product is negative eq. (49) pushes e_o toward
-  it. Option ``x3 = "abs"`` (the toolkit's variant before issue 9): each term
-  ``1 / min(|e_b - e_o|, |e_b + e_o|) = 1/sqrt(2 - 2 |e_b.e_o|)`` (likewise for e_e), which
-  keeps e_o away from both signs (the text: "when e_o is parallel with e_b or e_e"); equal to
-  eq. (49) whenever ``e_o . e_b >= 0`` and ``e_o . e_e >= 0``.
-* **X4** (eq. 50) ``((e_b + e_e) . e_o)^2``, as printed.
-
-Every task is evaluated in D-H frame 0, where e_b = z1 = (0, 1, 0) (rotation-invariant: the
-same value as in the world); the caller turns targets and obstacles into frame 0.
+X1 (eq. 40) the turn of the elbow orientation, X2 (eqs. 43-47) obstacle avoidance with the
+``exact`` (link capsules) or ``paper`` (arm-plane box) distance, X3 (eq. 49, ``printed`` or
+``abs``) and X4 (eq. 50), all in D-H frame 0. The fitness (41) that weighs them is
+:mod:`ssrms_compare.ik_han.fitness`; every reading of the paper is in docs/ik_han.md, section 2.
 """
 
 from __future__ import annotations

@@ -1,11 +1,10 @@
 """IK methods, one module each, all behind :class:`~ssrms_compare.methods.base.IKMethod`.
 
-* :mod:`~.base`: the interface, :class:`StepResult`, the option checks and the registry
-  (every public module here registers its methods on the first lookup);
-* ``ik_han`` (the paper's method), ``jpi``, ``qp``, ``clo`` (ik-clo), ``rbf_nn``, ``dls``,
-  ``pink_peer`` (pink): one module per method;
-* ``_differential`` (the shared differential-IK step), ``_iterate`` (the one
-  iterate-to-tolerance loop of ``solve``), ``_qp_backends`` (qpsolvers settings).
+* :mod:`~.base`: the interface, :class:`StepResult`, :func:`~.base.build_options` and the
+  registry (every public module here registers its methods on the first lookup);
+* ``han`` (ik-han, the paper's), ``ik_locked``, ``jpi``, ``qp``, ``clo`` (ik-clo), ``rbf_nn``,
+  ``dls``, ``pink_peer`` (pink): the methods, each with its options dataclass;
+* ``_differential``, ``_iterate``, ``_qp_backends``, ``_guard``, ``_locked_kernel``: shared parts.
 """
 
 from ssrms_compare.methods.base import (

@@ -1,23 +1,10 @@
 """The compiled part of ``ik-locked``: the fitness of one locked angle from EAIK's solutions.
 
-EAIK returns, for one locked angle, the solutions of the 6R sub-arm as rows of a (n, 7) array
-(the locked joint at the value the robot was built with, 0). :func:`score_solutions` puts the
-locked angle in, takes every joint's representation (the continuity rule of IK-HAN,
-:func:`ssrms_compare.ik_han.limits.representation`), computes the D-H frames, the branch 0..7
-of IK-HAN's closed form (shoulder, elbow and wrist signs) and the tasks X1-X4 of
-:mod:`ssrms_compare.ik_han.tasks`, and returns the best admissible solution:
-
-* ``branch >= 0`` (the branch is kept): the solution on that branch nearest ``q_prev``
-  (largest joint change), since two solutions of one branch can exist at one locked angle
-  (the two elbow orientations the locked joint allows);
-* ``branch == -1`` (reconfiguration): the solution of smallest fitness on any branch.
-
-The frames are those of :func:`ssrms_compare.ik_han.forward.forward_frames`, in D-H frame 0
-(e_b = (0, 1, 0)), so X2 uses the same link capsules
-(:func:`ssrms_compare.ik_han.tasks.exact_distances`) as ``ik-han`` and, like ``ik-han``, needs
-the obstacles in frame 0 (:func:`ssrms_compare.ik_han.tasks.obstacle_array` with the robot's
-base rotation); X3 (in the form of ``settings[S_X3_ABS]``) and X4 are rotation-invariant.
-EAIK's solutions are joint angles, the same in either frame.
+:func:`score_solutions` takes EAIK's 6R solutions at one locked angle, gives every joint
+IK-HAN's representation rule, computes the D-H frames, IK-HAN's branch and the tasks X1-X4
+(:mod:`ssrms_compare.ik_han.tasks`, in D-H frame 0), and returns the admissible solution kept:
+on the previous branch the one nearest ``q_prev``, else (``branch == -1``) the fittest. See
+docs/ik_locked.md.
 """
 
 from __future__ import annotations

@@ -1,36 +1,9 @@
 """IK-CLO: the optimal controller of the linearised task-error dynamics, DARE at every step.
 
-The paper's closed-loop optimisation family (ref. [1], eq. (58)) writes the task error as a
-discrete-time system ``X(k+1) = h(X(k)) + g(X(k)) U(k)`` and drives it with the optimal control
-of ``f = 1/2 sum_k X'QX + U'RU``, ``U(k) = -R^-1 g' lambda*(k+1)``. Ref. [1] learns the costate
-``lambda*`` with a single-network adaptive critic (SNAC) over a Takagi-Sugeno fuzzy model. We
-cannot reproduce that network (its structure, training data and weights are not given), so
-``ik-clo`` **stands in for the neural critic with the exact optimal controller of the
-linearised system**: with the 6-D pose error ``X = log6(T_tool^-1 T_desired)`` (tool frame)
-and the joint increment ``U`` [rad]::
-
-    X(k+1) = X(k) - J U(k)            (h(X) = X, g = -J, J the tool-frame Jacobian)
-
-the infinite-horizon cost is minimised by ``U = -K X`` with ``P`` the stabilising solution of
-the discrete algebraic Riccati equation (DARE) for ``A = I, B = -J`` and
-``K = (R + B'PB)^-1 B'PA``. ``J`` changes with the configuration, so the DARE is solved again
-at every step (the costate of the paper is ``lambda*(k+1) = P X(k+1)``).
-
-The DARE with ``A = I`` has a closed form, used by default (``dare_solver="closed-form"``):
-with ``Q = L L'`` (Cholesky), ``R = S S'`` and the eigen-decomposition
-``L' J R^-1 J' L = V diag(g) V'``, every eigen-direction is a scalar DARE
-``p = p / (1 + g p) + 1``, whose positive root is ``p = 1/2 + sqrt(1/4 + 1/g)``, and
-``P = L V diag(p) V' L'``. By the push-through identity and the DARE itself,
-``(R + J'PJ)^-1 J'P = R^-1 J' (P^-1 + J R^-1 J')^-1 = R^-1 J' (P - Q)``, so the control is
-``U = R^-1 J' L V diag(p - 1) V' L' X`` from one 6x6 symmetric eigen-decomposition.
-``dare_solver="scipy"`` calls :func:`scipy.linalg.solve_discrete_are` instead (slower; the tests
-check that both agree). At a singular J (an eigenvalue ``g = 0``) the DARE has no stabilising
-solution; eigenvalues below ``singular_floor * max(g)`` are raised to it, which keeps the gain
-finite (it then barely moves along the lost direction).
-
-Tracking runs one controller update per waypoint (``q_k = q_{k-1} + U``, X measured against the
-new waypoint); ``solve`` repeats it toward a fixed pose until the tolerances are met. There is
-no joint-limit or collision term, as in [1]; nothing clips the result.
+Stands in for ref. [1]'s neural critic (eq. 58) with the exact optimal control ``U = -K X`` of
+``X(k+1) = X(k) - J U(k)`` (X the 6-D tool-frame pose error), the DARE with ``A = I`` solved in
+closed form (:func:`riccati_gain`; ``dare_solver="scipy"`` as a check) at every step. No
+joint-limit or collision term. Derivation: docs/baselines.md.
 """
 
 from __future__ import annotations

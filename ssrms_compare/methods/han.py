@@ -1,22 +1,10 @@
 """IK-HAN (the paper's method) and its deterministic grid reference, as registered methods.
 
-* ``ik-han``: the elbow-orientation IK of the paper: the azimuth of e_o on the target's
-  circle is chosen by the PSO of eq. (39) with the fitness (41) of the tasks X1-X4, then the
-  joint angles follow in closed form. Paper settings by default: 15 particles, 15 iterations,
-  w = 0.79, h1 = 1.532, h2 = 1.49, lambda = (0.09, 0.89, 0.01, 0.009), tasks X1, X3, X4.
-* ``ik-han-grid``: the same fitness evaluated on a dense azimuth grid and refined by golden
-  section: the global optimum the PSO is measured against.
-
-Both are exact to rounding (the closed form of :mod:`ssrms_compare.ik_han.closed_form`),
-respect the joint limits as a hard rule, keep the branch of the previous configuration unless it
-becomes infeasible (and report every switch) and measure the azimuth from the previous solution
-(a continuous reference). The search itself is one compiled call
-(:mod:`ssrms_compare.ik_han.solver`); this module turns options into its arrays and its
-``info`` into a :class:`~ssrms_compare.methods.base.StepResult`.
-
-Also :func:`solve_batch`, many independent poses in one compiled call. The nearest configuration
-and reachability are :mod:`ssrms_compare.ik_han.queries`. See ``docs/ik_han.md`` for the
-derivation and every reading of the paper.
+``ik-han`` chooses the elbow orientation's azimuth by the PSO of eq. (39) on the fitness (41),
+the joints follow in closed form; ``ik-han-grid`` searches a dense grid refined by golden
+section (the optimum the PSO is measured against). One compiled call per step
+(:mod:`ssrms_compare.ik_han.solver`); :func:`solve_batch` solves many poses in one call. See
+docs/ik_han.md.
 """
 
 from __future__ import annotations

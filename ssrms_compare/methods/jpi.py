@@ -1,35 +1,9 @@
 """IK-JPI: Jacobian pseudo-inverse with joint-limit avoidance in the null space, eq. (56).
 
-The paper's eq. (56)::
-
-    dtheta = J^+ (xdot_d + Kp (x_d - x)) + (I - J^+ J) dtheta_0
-
-with ``dtheta_0`` from the gradient of the joint-limit distance printed after (56)::
-
-    vartheta(theta) = || (theta - theta_mid) / (theta_max - theta_min) ||_p
-
-How it is read here (also in ``docs/baselines.md``):
-
-* **Sign of dtheta_0.** ``vartheta`` grows as joints move away from the middle of their range,
-  so the printed ``dtheta_0 = +d vartheta / d theta`` would push the joints *toward* their
-  limits. We use ``dtheta_0 = -k0 d vartheta / d theta`` (gradient descent), which moves them
-  toward the middle in the null space of the task and so avoids the limits.
-* **x_d - x** is the full 6-D pose error ``log6(T_tool^-1 T_desired)`` (eq. (56) prints a
-  position difference), and ``xdot_d = log6(T_prev^-1 T_k) / dt`` from the previous waypoint,
-  both in the tool frame with the tool-frame Jacobian (see
-  :class:`~ssrms_compare.methods._differential.TwistReference`).
-* **J^+** is the Moore-Penrose pseudo-inverse from the SVD of J (singular values below
-  ``rcond * sigma_max`` are dropped), the computation eq. (61) counts.
-
-Tracking integrates one velocity-level update per waypoint: ``q_k = q_{k-1} + dt dtheta``.
-The method has no collision term (obstacles are ignored) and no hard joint limit: the null-space
-gradient is its only protection, and nothing clips the result.
-
-``solve`` iterates the same update toward a fixed pose with ``xdot_d = 0`` and ``Kp dt = 1``
-(a Gauss-Newton step on the 6-D error); the null-space motion is scaled by
-``min(1, |e| / null_space_fade_error)`` so that it fades out as the error vanishes and the
-iteration converges to the tolerance instead of stalling on the second-order task error that a
-null-space motion of constant size causes.
+``dtheta = J^+ (xdot_d + Kp (x_d - x)) - k0 (I - J^+ J) d vartheta / d theta`` with the 6-D
+tool-frame pose error, integrated once per waypoint (``q_k = q_{k-1} + dt dtheta``); no
+collision term, no hard limit. ``solve`` iterates it toward a fixed pose. The sign of the
+null-space term and the other readings: docs/baselines.md.
 """
 
 from __future__ import annotations

@@ -1,28 +1,9 @@
 """Pink (PyPI ``pin-pink``) as an outside peer: the library used as its users use it.
 
-Each step sets the targets and calls :func:`pink.solve_ik` once:
-
-* ``FrameTask`` on the tool frame, target = the waypoint (gain 1: the task velocity corrects the
-  whole pose error in one ``dt``, Pink's usual set-up; no feed-forward twist);
-* ``PostureTask`` toward the start configuration (``reset``'s q0, ``solve``'s seed), a small
-  cost that resolves the redundancy;
-* ``ConfigurationLimit`` (Pink's joint position limits, with its gain) and ``VelocityLimit``;
-* with obstacles, Pink's ``SelfCollisionBarrier`` on a collision model whose pairs are the
-  link-obstacle pairs of :class:`~ssrms_compare.model.collision.ClearanceQuery`: a control-barrier
-  constraint ``dh/dq v + gain h >= 0`` with ``h = d - d_min`` per pair.
-
-``safe_displacement_gain`` of Pink's barrier defaults to 0 here: Pink's term adds a cost
-``gain / |J_h|^2 |dq|^2`` that damps every motion as much as the frame task weighs, which
-would make the tracking error Pink's barrier weight rather than Pink's IK.
-
-The integration is Pink's ``Configuration.integrate``. A ``NoSolutionFound`` or a configuration
-outside the limits gives ``found=False`` with Pink's message and keeps the configuration.
-``solve`` repeats the step toward a fixed pose (dt = ``solve_time_step_s``) until the
-tolerances are met.
-
-Pink is optional: without it, building the method raises
-:class:`~ssrms_compare.errors.SolverNotInstalledError` naming the extra
-``ssrms_compare[pink]``.
+One :func:`pink.solve_ik` per step: a ``FrameTask`` on the tool, a small ``PostureTask`` toward
+the start, Pink's configuration and velocity limits and, with obstacles, its collision barrier
+on the link-obstacle pairs. Optional (``pip install 'ssrms_compare[pink]'``). Set-up and
+choices: docs/baselines.md.
 """
 
 from __future__ import annotations

@@ -1,34 +1,10 @@
 """QP differential IK: twist tracking under joint, velocity and collision constraints.
 
-Each step solves, through :func:`qpsolvers.solve_problem` only, the QP in the joint velocity
-``v`` [rad/s]::
-
-    minimise    1/2 |J v - V|_W^2 + 1/2 lambda |v|^2
-    subject to  (q_min - q) / dt <= v <= (q_max - q) / dt          joint position limits
-                -v_max <= v <= v_max                               joint velocity limits
-                n_j^T J_j v <= xi' (d_j - d_s) / (d_i - d_s)        every pair j with d_j < d_i
-
-* ``V = xdot_d + Kp (x_d - x)`` is the desired tool twist, the bracket of eq. (56), in the tool
-  frame with the tool-frame Jacobian ``J`` (see
-  :class:`~ssrms_compare.methods._differential.TwistReference`); ``W`` weighs its linear and
-  angular rows; ``lambda`` is a small Tikhonov regularisation.
-* The collision rows are the velocity damper of Faverjon and Tournassoud,
-  ``d_dot >= -xi (d - d_s) / (d_i - d_s)``, for every link-obstacle pair closer than the
-  influence distance ``d_i``. ``d``, the witness point ``p`` on the link and the unit normal ``n``
-  from the link to the obstacle come from coal through the geometry model of
-  :class:`~ssrms_compare.model.collision.ClearanceQuery` (the toolkit's one clearance measurement);
-  for a static obstacle ``d_dot = -n^T J_p(p) v`` with ``J_p`` the Jacobian of the point ``p``
-  moving with the link. The gain is capped, ``xi' = min(xi, (d_i - d_s) / dt)``, so that one
-  step cannot carry a pair past ``d_s`` to first order: ``d_{k+1} - d_s >= (1 - xi' dt /
-  (d_i - d_s)) (d_k - d_s) >= 0``.
-
-The new configuration is ``q + dt v``, clipped to the joint limits to absorb the solver's
-feasibility tolerance (the position rows already keep it inside). When the QP has no solution
-(e.g. a pair already inside ``d_s`` that no joint can move away) the step returns
-``found=False`` with the solver's status and keeps the previous configuration.
-
-``solve`` iterates the same QP toward a fixed pose with ``V = (x_d - x) / dt_solve`` (a
-constrained Gauss-Newton step) until the position and orientation tolerances are met.
+Each step solves, through :func:`qpsolvers.solve_problem`, ``min 1/2 |J v - V|_W^2 +
+1/2 lambda |v|^2`` in the joint velocity v under the joint position and velocity limits and a
+velocity damper per link-obstacle pair closer than ``influence_distance_m`` (coal, through
+:class:`~ssrms_compare.model.collision.ClearanceQuery`); no solution: ``found=False``, the
+configuration kept. ``solve`` iterates it toward a fixed pose. Formulation: docs/baselines.md.
 """
 
 from __future__ import annotations

@@ -1,41 +1,9 @@
 """RBF-NN: a Gaussian radial-basis-function network from tool pose to joint angles, eq. (57).
 
-The network of eq. (57)::
-
-    theta_j = sum_i w_ij exp(-1/2 (|x - o_i| / sigma_i)^2) + b_j,      j = 1..7
-
-maps a pose feature ``x`` to the joint angles. It is trained offline in :meth:`prepare` on the
-waypoints of the experiment (outside every clock) and then evaluated once per waypoint: no
-Newton polishing, no Jacobian, so the error is the network's own.
-
-* **Input.** ``x = [p, l_o log3(R_ref^T R)]`` [m]: the tool position and the rotation vector
-  relative to the first waypoint's orientation, scaled by ``orientation_scale_m`` so that both
-  parts are lengths.
-* **Training set** (how it is sampled; the labels are exact because they come from FK, and no
-  IK method is used). The sampler walks along the trajectory in joint space. It starts at
-  ``q0``. For each of ``min(N_waypoints, training_samples / samples_per_waypoint)`` waypoints
-  spread evenly along the trajectory, it draws its share of the ``training_samples``
-  configurations in batches of 16 from a Gaussian of standard deviation ``joint_spread_rad``
-  around its current centre (clipped to the joint limits) and computes their FK; whenever a
-  drawn configuration's pose is closer to the waypoint than the centre's, it becomes the
-  centre (a (1+16) random search on FK distances only). The last waypoint gets a second share,
-  so that the end of the trajectory lies inside a cloud too. Every drawn configuration is a
-  training pair ``(x(FK(q)), q)``. The clouds overlap from one waypoint to the next, so the
-  redundancy of the labels varies smoothly along the path (a network cannot learn a
-  one-to-many map; a Gaussian cloud in joint space averages the self-motion locally).
-* **Centres** ``o_i``: k-means on the training inputs (``centre_placement="kmeans"``) or the
-  occupied cells of a regular grid over their bounding box (``"grid"``).
-  ``sigma_i = width_factor *`` the distance from ``o_i`` to its nearest other centre (k-means)
-  or ``width_factor *`` the grid step (grid).
-* **Output weights** ``w`` by regularised least squares,
-  ``(Phi'Phi + lambda I) w = Phi'(theta - b)``, ``lambda = regularization * trace(Phi'Phi) / m``,
-  with ``b`` the mean of the labels (a constant output term the printed eq. (57) omits; without
-  it the Gaussians would have to carry the mean joint angles, which they cannot far from the
-  centres).
-
-The network is trained for the SSRMS arm of the paper only (``not_applicable_reason``). Without
-:meth:`prepare`, :meth:`reset` trains it around the start pose only (enough for small motions;
-``extras['trained_on']`` says so). The network's output is clipped to the joint limits.
+Trained offline in :meth:`~RbfNeuralNetworkIK.prepare` on FK samples along the experiment's
+waypoints (outside every clock; k-means or grid centres, ridge least squares with a bias), then
+evaluated once per waypoint, clipped to the joint limits: no Jacobian, no polishing, so the
+error is the network's own. SSRMS only. Sampler and readings of eq. (57): docs/baselines.md.
 """
 
 from __future__ import annotations

@@ -1,42 +1,9 @@
 """Table 1 of the paper (modified D-H parameters) and the URDF generator.
 
-The SSRMS-type arm of the paper is described by one table and one base rotation. Two readings
-of Table 1 are kept (docs/model.md):
-
-* **the paper frame** (the default, :data:`SSRMS_DH` with :data:`BASE_ROTATION`): Table 1's a,
-  alpha, d and home angles, except joint 5's home angle -90 deg (printed +90) and joint 7's
-  180 deg (printed 0); the world is D-H frame 0 turned by 180 deg about (1, -1, 0)/sqrt 2,
-  ``(x, y, z)_world = (-y, -x, -z)_frame0``, so e_b (joint 1) is -x of the world; c8 = 0.40 m
-  (:data:`SSRMS_PARAMS_M`). Under this reading FK(theta_ini) is x_ini to 0.9 mm / 0.25 deg
-  and the obstacles b1, b2 sit at round offsets from O4(theta_ini);
-* **the literal reading** (:data:`SSRMS_DH_TABLE1`, world = frame 0, home angles as printed,
-  c8 = 0.6245 m: :data:`SSRMS_PARAMS_TABLE1_M`), the robot ``ssrms-table1``.
-
-Everything else derives from a table: the URDFs committed as ``robots/ssrms.urdf`` and
-``robots/ssrms_table1.urdf`` (:func:`ssrms_urdf`), the capsules of the collision model
-(:func:`ssrms_capsules`) and the constants used by IK-HAN.
-
-Interpretations of the paper, written down here once:
-
-* Section V prints ``c_7 = 0.2515, c_7 = 0.6245``; the second value is c8 (the last row of
-  Table 1 uses c8 and ``c_7`` is already given). The literal reading takes 0.6245 m; the paper
-  frame takes c8 = 0.40 m, the value that makes FK(theta_ini) = x_ini (0.6245 leaves z 224 mm
-  short, all along the tool axis; the rounding of theta_ini allows [0.391, 0.409] m).
-* The modified (Craig) convention of eq. (13):
-  ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)``.
-  The home angles theta_i are folded into the fixed origins of the URDF joints, so ``q = 0``
-  is the home configuration. The base rotation is a fixed joint from ``world`` to
-  ``base_link`` (frame 0).
-* Joint limits: +-270 deg on every joint, the range of the flight SSRMS joints.
-* Velocity limits: 0.35 rad/s (about 20 deg/s) on every joint. This is a value of the toolkit,
-  not of the flight arm (whose rated joint rates are a few deg/s): it is chosen so that the
-  paper's trajectories need only a fraction of it, while the QP baseline still has a
-  meaningful velocity constraint.
-* Collision geometry: every non-zero link segment (the two 1.5 m booms c3, c5 and the offsets
-  c0, c1, c2, c4, c6, c7, c8) is a capsule of radius c4/2 = 0.11325 m around the segment
-  joining consecutive D-H origins. The paper's collision distance xi_0 = a_4/2 = c4/2 measured
-  from the link axis is therefore the capsule surface: a clearance of 0 from the coal query is
-  the paper's ``d_i = xi_0``.
+Two readings of Table 1: the paper frame (:data:`SSRMS_DH`, :data:`BASE_ROTATION`,
+c8 = 0.40 m; the default) and the literal one (:data:`SSRMS_DH_TABLE1`, robot
+``ssrms-table1``). The URDFs in ``robots/``, the collision capsules (radius c4/2, the paper's
+xi_0) and IK-HAN's constants derive from a table. Readings and limits: docs/model.md.
 """
 
 from __future__ import annotations

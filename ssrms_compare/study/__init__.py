@@ -1,8 +1,11 @@
-"""Studies that measure more than one run: the complexity study of the paper's Section V-C-2.
+"""Studies of more than one run: the complexity study (Section V-C-2) and parameter sweeps.
 
-``complexity`` runs the study and writes its results directory; ``formulas`` holds the paper's
-flop counts (eqs. 59-61) and the log-log fits; ``chains`` builds the synthetic serial chains of
-the DOF sweep; ``results`` reads a results directory back and judges the paper's O() claims.
+* the complexity study: ``complexity`` runs it and writes its results directory, ``formulas``
+  holds the flop counts (eqs. 59-61) and the log-log fits, ``chains`` the synthetic chains of
+  the DOF sweep, ``results`` reads the results back and judges the paper's O() claims;
+* sweeps: ``sweep_spec`` reads a sweep spec (a grid of config overrides x seeds), ``sweep``
+  runs every point as a run directory, ``sweep_executors`` spreads them over processes and
+  ``sweep_stats`` gives the statistics over seeds (docs/sweeps.md).
 """
 
 from ssrms_compare.study.chains import synthetic_chain

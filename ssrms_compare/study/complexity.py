@@ -1,28 +1,9 @@
 """The complexity study: the paper's Section V-C-2, measured instead of asserted.
 
-Two measurements, both of the method's own work only (``StepResult.solve_time_s``), as the
-median over many tracking steps after untimed warm-up steps:
-
-* **Swarm size.** IK-HAN's step time on the SSRMS arm for every (particles, iterations) of a
-  grid from 5x5 to 60x60. Eq. (59) says the work is
-  ``N_H1 n_H + N_H2 n_H log(n_H) + N_Hd N_Hg n_AA``: a constant plus a term linear in
-  iterations x particles.
-* **Degrees of freedom.** ``jpi``, ``ik-clo``, ``qp`` and ``dls`` on synthetic serial chains
-  of 7 to 50 revolute joints built in Pinocchio
-  (:func:`~ssrms_compare.study.chains.synthetic_chain`).
-  The paper claims o(n^3) for IK-JPI (eq. 61) and o(n^2) for IK-CLO (eq. 60).
-
-Beside the times the flop counts of eqs. (59)-(61) are evaluated
-(:mod:`ssrms_compare.study.formulas`); reading the results back, the log-log fits and one
-sentence per method on whether the measurement agrees with the paper's claim are in
-:mod:`ssrms_compare.study.results`.
-
-Methods that are not registered (or cannot run on a chain) are skipped with a note recorded in
-the results.
-
-The results directory of the study is not a run directory: its ``manifest.json`` has
-``"mode": "complexity"``, and ``swarm.csv`` / ``dof.csv`` hold one row per measured point
-(columns :data:`SWARM_COLUMNS`, :data:`DOF_COLUMNS`).
+IK-HAN's step time over a grid of swarm sizes (eq. 59), and ``jpi``, ``ik-clo``, ``qp``,
+``dls`` over synthetic chains of 7 to 50 joints (eqs. 60-61), each the median of the method's
+own time over many steps; the flop counts are :mod:`~ssrms_compare.study.formulas`, the fits
+:mod:`~ssrms_compare.study.results`. Output: ``swarm.csv``, ``dof.csv`` (docs/report.md).
 """
 
 from __future__ import annotations
