@@ -1,34 +1,10 @@
 """QP differential IK: twist tracking under joint, velocity and collision constraints.
 
-Each step solves, through :func:`qpsolvers.solve_problem` only, the QP in the joint velocity
-``v`` [rad/s]::
-
-    minimise    1/2 |J v - V|_W^2 + 1/2 lambda |v|^2
-    subject to  (q_min - q) / dt <= v <= (q_max - q) / dt          joint position limits
-                -v_max <= v <= v_max                               joint velocity limits
-                n_j^T J_j v <= xi' (d_j - d_s) / (d_i - d_s)        every pair j with d_j < d_i
-
-* ``V = xdot_d + Kp (x_d - x)`` is the desired tool twist, the bracket of eq. (56), in the tool
-  frame with the tool-frame Jacobian ``J`` (see
-  :class:`~ssrms_compare.methods._differential.TwistReference`); ``W`` weighs its linear and
-  angular rows; ``lambda`` is a small Tikhonov regularisation.
-* The collision rows are the velocity damper of Faverjon and Tournassoud,
-  ``d_dot >= -xi (d - d_s) / (d_i - d_s)``, for every link-obstacle pair closer than the
-  influence distance ``d_i``. ``d``, the witness point ``p`` on the link and the unit normal ``n``
-  from the link to the obstacle come from coal through the geometry model of
-  :class:`~ssrms_compare.model.collision.ClearanceQuery` (the toolkit's one clearance measurement);
-  for a static obstacle ``d_dot = -n^T J_p(p) v`` with ``J_p`` the Jacobian of the point ``p``
-  moving with the link. The gain is capped, ``xi' = min(xi, (d_i - d_s) / dt)``, so that one
-  step cannot carry a pair past ``d_s`` to first order: ``d_{k+1} - d_s >= (1 - xi' dt /
-  (d_i - d_s)) (d_k - d_s) >= 0``.
-
-The new configuration is ``q + dt v``, clipped to the joint limits to absorb the solver's
-feasibility tolerance (the position rows already keep it inside). When the QP has no solution
-(e.g. a pair already inside ``d_s`` that no joint can move away) the step returns
-``found=False`` with the solver's status and keeps the previous configuration.
-
-``solve`` iterates the same QP toward a fixed pose with ``V = (x_d - x) / dt_solve`` (a
-constrained Gauss-Newton step) until the position and orientation tolerances are met.
+Each step solves, through :func:`qpsolvers.solve_problem`, ``min 1/2 |J v - V|_W^2 +
+1/2 lambda |v|^2`` in the joint velocity v under the joint position and velocity limits and a
+velocity damper per link-obstacle pair closer than ``influence_distance_m`` (coal, through
+:class:`~ssrms_compare.model.collision.ClearanceQuery`); no solution: ``found=False``, the
+configuration kept. ``solve`` iterates it toward a fixed pose. Formulation: docs/baselines.md.
 """
 
 from __future__ import annotations
@@ -47,7 +23,7 @@ from ssrms_compare.methods._differential import (
     TwistReference,
     error_gain_per_s,
 )
-from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
+from ssrms_compare.methods._iterate import iterate_to_tolerance
 from ssrms_compare.methods._qp_backends import (
     QpSolverName,
     require_qp_solver,
@@ -56,12 +32,13 @@ from ssrms_compare.methods._qp_backends import (
 )
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 from ssrms_compare.model.collision import ClearanceQuery
+from ssrms_compare.model.options import MethodOptions, above, at_least, option
 
 __all__ = ["QpOptions", "QuadraticProgramIK"]
 
 
 @dataclass(frozen=True)
-class QpOptions:
+class QpOptions(MethodOptions):
     """Options of ``qp``.
 
     Attributes:
@@ -89,33 +66,25 @@ class QpOptions:
     """
 
     solver: QpSolverName = "osqp"
-    kp_per_s: float = 10.0
-    position_weight: float = 1.0
-    orientation_weight: float = 1.0
-    regularization: float = 1e-4
-    safety_margin_m: float = 0.05
-    influence_distance_m: float = 0.3
-    damper_gain_m_s: float = 0.5
-    position_tolerance_m: float = 1e-6
-    orientation_tolerance_rad: float = 1e-6
-    max_iterations: int = 100
-    solve_time_step_s: float = 0.1
+    kp_per_s: float = option(10.0, above(0), unit="1/s")
+    position_weight: float = option(1.0, above(0), unit="(s/m)^2")
+    orientation_weight: float = option(1.0, above(0), unit="(s/rad)^2")
+    regularization: float = option(1e-4, above(0), unit="(s/rad)^2")
+    safety_margin_m: float = option(0.05, at_least(0), unit="m")
+    influence_distance_m: float = option(0.3, above(0), unit="m")
+    damper_gain_m_s: float = option(0.5, above(0), unit="m/s")
+    position_tolerance_m: float = option(1e-6, above(0), unit="m")
+    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
+    max_iterations: int = option(100, at_least(1))
+    solve_time_step_s: float = option(0.1, above(0), unit="s")
 
-    def __post_init__(self) -> None:
-        if not self.kp_per_s > 0:
-            raise ValueError(f"kp_per_s must be > 0 [1/s], got {self.kp_per_s}")
-        if not (self.position_weight > 0 and self.orientation_weight > 0):
-            raise ValueError("position_weight and orientation_weight must be > 0")
-        if not self.regularization > 0:
-            raise ValueError(f"regularization must be > 0, got {self.regularization}")
-        if not 0 <= self.safety_margin_m < self.influence_distance_m:
+    def check(self) -> None:
+        """``safety_margin_m < influence_distance_m``."""
+        if not self.safety_margin_m < self.influence_distance_m:
             raise ValueError(
-                "need 0 <= safety_margin_m < influence_distance_m, got "
+                "need safety_margin_m < influence_distance_m, got "
                 f"{self.safety_margin_m} and {self.influence_distance_m} [m]"
             )
-        if not self.damper_gain_m_s > 0:
-            raise ValueError(f"damper_gain_m_s must be > 0 [m/s], got {self.damper_gain_m_s}")
-        check_solve_options(self)
 
 
 @dataclass(frozen=True)
