@@ -48,3 +48,10 @@ class ConfigError(SsrmsCompareError):
 
 class SolverError(SsrmsCompareError):
     """A third-party solver (OSQP, a LAPACK routine...) failed; the message is the solver's."""
+
+
+class PublishConflictError(SsrmsCompareError):
+    """A result could not be put in place: its destination changed while it was computed.
+
+    The message names the destination and where the new result was kept instead.
+    """

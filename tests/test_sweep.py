@@ -235,11 +235,11 @@ def test_an_interrupted_sweep_keeps_the_finished_runs(tmp_path, monkeypatch):
     publish = sweep_module._publish
     calls = []
 
-    def interrupt_third(points_dir, run_id, files):
+    def interrupt_third(points_dir, run_id, *args):
         calls.append(run_id)
         if len(calls) == 3:
             raise KeyboardInterrupt
-        publish(points_dir, run_id, files)
+        publish(points_dir, run_id, *args)
 
     monkeypatch.setattr(sweep_module, "_publish", interrupt_third)
     with pytest.raises(KeyboardInterrupt):

@@ -301,6 +301,7 @@ def execute_plan(
     out_dir = Path(out_dir)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidInputError(f"--jobs must be an integer >= 1, got {jobs!r}")
+    before = write.snapshot(out_dir)  # published only if out_dir still holds this
     write.check_out_dir(out_dir, overwrite)
     config = plan.config
     solve_tol = plan.tasks[0].solve_tolerances
@@ -325,7 +326,9 @@ def execute_plan(
     callback = bar.method_progress if (bar is not None and serial) else None
 
     try:
-        with write.staged(out_dir) as staging:
+        with write.staged(
+            out_dir, expected=before, check=lambda path: write.check_out_dir(path, overwrite)
+        ) as staging:
             write.write_waypoints(staging, plan.tasks[0].times_s, plan.waypoint_poses)
             completed: Iterable[tuple[Future, MethodJob]]
             if serial:  # one method after the other, each written as soon as it is done

@@ -26,7 +26,6 @@ Interpretations (also in ``docs/report.md``):
 from __future__ import annotations
 
 import json
-import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from ssrms_compare.report.sections_run import run_section
 from ssrms_compare.report.sections_sweep import base_case, sensitivity_section
 from ssrms_compare.report.sweep_tables import SweepData, is_sweep_dir, load_sweep
 from ssrms_compare.rundir.read import RunData, load_run, read_json
+from ssrms_compare.rundir.staging import Layout, foreign_entries, snapshot, staged
 from ssrms_compare.study.results import ComplexityResults, load_complexity
 
 __all__ = ["REPORT_MARKER", "check_report_dir", "write_report"]
@@ -46,20 +46,46 @@ __all__ = ["REPORT_MARKER", "check_report_dir", "write_report"]
 REPORT_MARKER = "index.json"
 
 
+def _report_files(out: Path) -> frozenset[str]:
+    """The files a previous report in ``out`` wrote (its index, report.md, every item's)."""
+    try:
+        index = json.loads((out / REPORT_MARKER).read_text(encoding="utf-8"))
+        files = {REPORT_MARKER, "report.md"}
+        for item in index.get("items") or []:
+            files.update(str(name) for name in item.get("files") or [])
+        return frozenset(files)
+    except (OSError, ValueError, AttributeError, TypeError):
+        return frozenset({REPORT_MARKER, "report.md"})
+
+
 def check_report_dir(out: Path) -> None:
-    """Raise unless ``out`` is absent, empty or a previous report (it holds ``index.json``).
+    """Raise unless ``out`` is absent, empty or a previous report holding only its own files.
+
+    A previous report is replaced as a whole (:func:`ssrms_compare.rundir.staging.staged`);
+    its own files are ``index.json``, ``report.md`` and those its index lists.
 
     Raises:
-        InvalidInputError: ``out`` is a file, or a non-empty directory that is not a report.
+        InvalidInputError: ``out`` is a file, a non-empty directory that is not a report, or a
+            report beside files it did not write.
     """
+    out = Path(out)
     if not out.exists():
         return
     if not out.is_dir():
         raise InvalidInputError(f"report output {str(out)!r} exists and is not a directory")
-    if any(out.iterdir()) and not (out / REPORT_MARKER).is_file():
+    if not any(out.iterdir()):
+        return
+    if not (out / REPORT_MARKER).is_file():
         raise InvalidInputError(
             f"report output {str(out)!r} is a non-empty directory that holds no previous "
             f"report (no {REPORT_MARKER}); choose another --out or an empty directory"
+        )
+    foreign = foreign_entries(out, Layout(_report_files(out)))
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" * (len(foreign) > 3))
+        raise InvalidInputError(
+            f"report output {str(out)!r} holds files the report did not write ({shown}); a "
+            f"report never deletes them: move them, or choose another --out"
         )
 
 
@@ -71,8 +97,10 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
             directories (``ssrms-compare sweep``: a sensitivity section; the one named
             ``seeds`` also gives the spread over seeds under Table 2 and each case's table),
             in the order the report shows them.
-        out_dir: Where to write: absent (created; removed again, with the parents created,
-            if the report fails), empty, or a previous report (it holds ``index.json``).
+        out_dir: Where to write: absent, empty, or a previous report holding only its own
+            files. The report is built in staging beside it and put in place by one rename,
+            only if ``out_dir`` still holds what it held at the start; nothing is left if the
+            report fails.
 
     Returns:
         The path of ``report.md``.
@@ -80,10 +108,17 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
     Raises:
         InvalidInputError: no directory given, one is not a complete run directory, or
             ``out_dir`` is a non-empty directory that is not a report.
+        PublishConflictError: ``out_dir`` changed while the report was written (the new
+            report is kept beside it, under the name the message gives).
     """
+    if isinstance(run_dirs, str | Path) or not isinstance(run_dirs, Sequence):
+        raise InvalidInputError(
+            f"write_report: run_dirs must be a list of directories, got {run_dirs!r}"
+        )
     if not run_dirs:
         raise InvalidInputError("write_report needs at least one run directory")
     out = Path(out_dir)
+    before = snapshot(out)  # replaced only if out still holds this at the end
     check_report_dir(out)
     runs: list[RunData] = []
     sweeps: list[SweepData] = []
@@ -103,23 +138,9 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
             complexity = load_complexity(directory)
         else:
             runs.append(load_run(directory))
-    created = []
-    current = out
-    while not current.exists() and current.parent != current:
-        created.append(current)
-        current = current.parent
-    out.mkdir(parents=True, exist_ok=True)
-    try:
-        return _write(out, runs, complexity, sweeps)
-    except BaseException:
-        if created:
-            shutil.rmtree(created[0], ignore_errors=True)  # out, created by this call
-            for directory in created[1:]:  # its parents, deepest first, if empty
-                try:
-                    directory.rmdir()
-                except OSError:
-                    break
-        raise
+    with staged(out, expected=before, check=check_report_dir, layout=None, what="report") as tmp:
+        path = _write(tmp, runs, complexity, sweeps)
+    return out / path.name
 
 
 def _never_run_note(runs: Sequence[RunData]) -> str:

@@ -25,10 +25,11 @@ from ssrms_compare.rundir.format import (
     TRACE_COLUMNS,
     WAYPOINT_COLUMNS,
 )
-from ssrms_compare.rundir.staging import check_out_dir, staged
+from ssrms_compare.rundir.staging import check_out_dir, snapshot, staged
 
 __all__ = [
     "check_out_dir",
+    "snapshot",
     "staged",
     "write_manifest",
     "write_steps",

@@ -27,10 +27,12 @@ The results directory of the study is not a run directory: its ``manifest.json``
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -40,6 +42,7 @@ from ssrms_compare.experiment.machine import git_commit, machine_info, package_v
 from ssrms_compare.model.paper import THETA_INI
 from ssrms_compare.model.robot import Robot
 from ssrms_compare.rundir.atomic import write_csv, write_json
+from ssrms_compare.rundir.staging import COMPLEXITY_LAYOUT, foreign_entries, snapshot, staged
 from ssrms_compare.study.chains import synthetic_chain
 from ssrms_compare.study.formulas import flops_eq59, flops_eq60, flops_eq61
 
@@ -262,7 +265,8 @@ def run_complexity_study(
     if settings is None:
         settings = ComplexitySettings.quick() if quick else ComplexitySettings()
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    before = snapshot(out)  # put in place only if out still holds this at the end
+    check_complexity_dir(out)
     notes: list[str] = []
     say = progress or (lambda line: None)
 
@@ -322,6 +326,55 @@ def run_complexity_study(
             )
             say(f"{name} n={n}: {timing.step_time_median_s * 1e6:.1f} us")
 
+    staging = staged(
+        out,
+        expected=before,
+        check=check_complexity_dir,
+        layout=COMPLEXITY_LAYOUT,
+        what="complexity results",
+    )
+    with staging as tmp:
+        _write_results(tmp, settings, notes, swarm_rows, dof_rows)
+    return out
+
+
+def check_complexity_dir(out: Path) -> None:
+    """Raise unless ``out`` is absent, empty or a previous study holding only its own files.
+
+    Raises:
+        InvalidInputError: ``out`` is a file, another directory, or holds foreign files.
+    """
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise InvalidInputError(f"complexity output {str(out)!r} exists and is not a directory")
+    if not any(out.iterdir()):
+        return
+    try:
+        mode = json.loads((out / "manifest.json").read_text(encoding="utf-8")).get("mode")
+    except (OSError, ValueError, AttributeError):
+        mode = None
+    if mode != "complexity":
+        raise InvalidInputError(
+            f"complexity output {str(out)!r} is a non-empty directory that holds no previous "
+            f"complexity study; choose another directory"
+        )
+    foreign = foreign_entries(out, COMPLEXITY_LAYOUT)
+    if foreign:
+        raise InvalidInputError(
+            f"complexity output {str(out)!r} holds files the study did not write "
+            f"({', '.join(foreign[:3])}); move them, or choose another directory"
+        )
+
+
+def _write_results(
+    out: Path,
+    settings: ComplexitySettings,
+    notes: list[str],
+    swarm_rows: list[dict[str, Any]],
+    dof_rows: list[dict[str, Any]],
+) -> None:
+    """``swarm.csv``, ``dof.csv`` and ``manifest.json`` of the study into ``out``."""
     _write_rows(out / "swarm.csv", SWARM_COLUMNS, swarm_rows)
     _write_rows(out / "dof.csv", DOF_COLUMNS, dof_rows)
     manifest = {
@@ -338,7 +391,6 @@ def run_complexity_study(
         "git_commit": git_commit(),
     }
     write_json(out / "manifest.json", manifest)
-    return out
 
 
 _TIMING_COLUMNS = (

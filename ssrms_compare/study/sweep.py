@@ -34,8 +34,6 @@ import contextlib
 import datetime
 import hashlib
 import json
-import os
-import shutil
 import tempfile
 import time
 from collections.abc import Iterable
@@ -44,7 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from ssrms_compare.errors import ConfigError, InvalidInputError
+from ssrms_compare.errors import ConfigError, InvalidInputError, SsrmsCompareError
 from ssrms_compare.experiment.execute import SerialExecutor, execute_plan
 from ssrms_compare.experiment.machine import git_commit, machine_info, package_versions
 from ssrms_compare.experiment.parsing import parse_config
@@ -53,8 +51,15 @@ from ssrms_compare.experiment.schema import config_to_dict
 from ssrms_compare.rundir.atomic import format_cell, write_csv, write_json, write_text_atomic
 from ssrms_compare.rundir.format import SOLVE_SUMMARY_COLUMNS, SUMMARY_COLUMNS
 from ssrms_compare.rundir.read import read_csv
+from ssrms_compare.rundir.staging import Snapshot, foreign_entries, snapshot, staged
 from ssrms_compare.study.sweep_executors import PointProgress, open_executor
-from ssrms_compare.study.sweep_spec import SweepSpec, expand_points, load_spec, resolve_point
+from ssrms_compare.study.sweep_spec import (
+    SweepSpec,
+    expand_points,
+    load_spec,
+    resolve_point,
+    too_many_runs,
+)
 from ssrms_compare.study.sweep_stats import fitness_columns
 
 __all__ = [
@@ -149,14 +154,21 @@ class SweepResult:
     wall_time_s: float = 0.0
 
 
-def plan_sweep(spec: SweepSpec | str | Path) -> SweepPlan:
+def plan_sweep(spec: SweepSpec | str | Path, max_runs: int | None = None) -> SweepPlan:
     """Expand a spec into its runs (a spec path is read with :func:`load_spec`).
+
+    Args:
+        spec: The spec or its path.
+        max_runs: Refuse a spec of more runs, counted from its shape before it is expanded.
 
     Raises:
         ConfigError: a bad spec; two runs that resolve to the same config.
+        InvalidInputError: more than ``max_runs`` runs.
     """
     if not isinstance(spec, SweepSpec):
-        spec = load_spec(spec)
+        spec = load_spec(spec, max_runs)
+    elif max_runs is not None and spec.n_runs > max_runs:
+        raise too_many_runs(spec.path, spec.n_runs, len(spec.seeds), max_runs)
     runs: list[SweepRun] = []
     seen: dict[str, SweepRun] = {}
     for point in expand_points(spec):
@@ -225,27 +237,28 @@ def _complete(run_dir: Path, full_hash: str) -> bool:
     return "config" in manifest and config_hash(manifest["config"]) == full_hash
 
 
-def _publish(points_dir: Path, run_id: str, files: dict[str, str]) -> None:
-    """Write a run's files into a staging directory, then rename it to ``points/<run_id>``."""
-    target = points_dir / run_id
-    staging = points_dir / f".{run_id}.partial-{os.getpid()}-{time.monotonic_ns()}"
-    try:
+def _check_point_dir(path: Path) -> None:
+    if path.is_dir() and foreign_entries(path):
+        raise InvalidInputError(
+            f"sweep point {str(path)!r} holds files a run did not write "
+            f"({', '.join(foreign_entries(path)[:3])}); it is not replaced"
+        )
+
+
+def _publish(points_dir: Path, run_id: str, files: dict[str, str], expected: Snapshot) -> None:
+    """Write a run's files into staging, then rename it to ``points/<run_id>``.
+
+    Published only if ``points/<run_id>`` still holds ``expected`` (its state when the sweep
+    started: :func:`ssrms_compare.rundir.staging.staged`).
+    """
+    with staged(
+        points_dir / run_id, expected=expected, check=_check_point_dir, what="sweep point"
+    ) as staging:
         for relative, text in files.items():
             path = Path(relative)
             if path.is_absolute() or ".." in path.parts:
                 raise InvalidInputError(f"a worker returned a file outside its run: {relative!r}")
-            path = staging / path
-            write_text_atomic(path, text)
-        if target.exists():
-            old = points_dir / f".{run_id}.old-{os.getpid()}-{time.monotonic_ns()}"
-            os.replace(target, old)
-            os.replace(staging, target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(staging, target)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+            write_text_atomic(staging / path, text)
 
 
 def _check_out_dir(out_dir: Path) -> None:
@@ -338,13 +351,8 @@ def run_sweep(
         SsrmsCompareError: a bad spec, too many runs without ``yes``, a bad ``out_dir`` or
             executor; nothing is written then.
     """
-    plan = plan_sweep(spec)
+    plan = plan_sweep(spec, None if yes else MAX_RUNS_WITHOUT_YES)
     out_dir = Path(out_dir)
-    if len(plan.runs) > MAX_RUNS_WITHOUT_YES and not yes:
-        raise InvalidInputError(
-            f"{plan.spec.path}: the sweep has {len(plan.runs)} runs ({plan.n_points} points x "
-            f"{len(plan.spec.seeds)} seeds), more than {MAX_RUNS_WITHOUT_YES}: pass --yes"
-        )
     _check_out_dir(out_dir)
     started_utc = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     clock = time.perf_counter()
@@ -353,12 +361,14 @@ def run_sweep(
     status: dict[str, str] = {}
     reasons: dict[str, str] = {}
     todo = []
+    before: dict[str, Snapshot] = {}
     for run in plan.runs:
         if _complete(points_dir / run.run_id, run.config_hash):
             status[run.run_id] = "done"
             result.skipped.append(run.run_id)
         else:
             todo.append(run)
+            before[run.run_id] = snapshot(points_dir / run.run_id)
     opened = (
         contextlib.nullcontext(
             (executor, {"executor": type(executor).__name__, "workers": workers})
@@ -431,9 +441,14 @@ def run_sweep(
                     result.failed.append((run.run_id, reason))
                     status[run.run_id], reasons[run.run_id] = "failed", reason
                 else:
-                    _publish(points_dir, run.run_id, files)
-                    result.done.append(run.run_id)
-                    status[run.run_id] = "done"
+                    try:
+                        _publish(points_dir, run.run_id, files, before[run.run_id])
+                    except SsrmsCompareError as exc:  # its place changed: kept, not replaced
+                        result.failed.append((run.run_id, str(exc)))
+                        status[run.run_id], reasons[run.run_id] = "failed", str(exc)
+                    else:
+                        result.done.append(run.run_id)
+                        status[run.run_id] = "done"
                 if bar is not None:
                     bar.update(failed=status[run.run_id] == "failed")
                 manifest("running")

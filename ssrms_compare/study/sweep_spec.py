@@ -31,6 +31,7 @@ from __future__ import annotations
 import copy
 import itertools
 import json
+import math
 import re
 import tomllib
 from dataclasses import dataclass
@@ -47,6 +48,7 @@ __all__ = [
     "Point",
     "SweepSpec",
     "apply_override",
+    "count_runs",
     "expand_points",
     "load_spec",
     "parse_spec",
@@ -104,6 +106,11 @@ class SweepSpec:
     raw: dict[str, Any]
 
     @property
+    def n_runs(self) -> int:
+        """Runs of the sweep (points x seeds), from the grid's shape alone."""
+        return count_runs(len(self.bases), self.grid, self.zip, len(self.seeds))
+
+    @property
     def override_keys(self) -> tuple[str, ...]:
         """Every override key: the grid's, then the zip group's."""
         return tuple(key for key, _ in self.grid) + tuple(key for key, _ in self.zip)
@@ -122,6 +129,25 @@ class Point:
     base: BaseExperiment
     overrides: tuple[tuple[str, Any], ...]
     label: str | None = None
+
+
+def count_runs(
+    n_bases: int,
+    grid: tuple[tuple[str, tuple[Any, ...]], ...],
+    zipped: tuple[tuple[str, tuple[Any, ...]], ...],
+    n_seeds: int,
+) -> int:
+    """Runs of a sweep from its shape: bases x every grid axis x zip rows x seeds."""
+    n_rows = len(zipped[0][1]) if zipped else 1
+    return n_bases * math.prod(len(values) for _, values in grid) * n_rows * n_seeds
+
+
+def too_many_runs(where: str, n_runs: int, n_seeds: int, limit: int) -> InvalidInputError:
+    """The error of a sweep of more than ``limit`` runs without ``--yes``."""
+    return InvalidInputError(
+        f"{where}: the sweep has {n_runs} runs ({n_runs // max(n_seeds, 1)} points x {n_seeds} "
+        f"seeds), more than {limit}: pass --yes"
+    )
 
 
 def _shown(value: Any) -> str:
@@ -281,17 +307,24 @@ def _axes(table: Any, section: str, where: str) -> tuple[tuple[str, tuple[Any, .
     return tuple(axes)
 
 
-def parse_spec(data: dict[str, Any], where: str, stem: str, spec_dir: Path) -> SweepSpec:
+def parse_spec(
+    data: dict[str, Any], where: str, stem: str, spec_dir: Path, max_runs: int | None = None
+) -> SweepSpec:
     """Validate a spec given as its TOML dict, every override against every base.
+
+    The runs are counted from the grid's shape first: over ``max_runs`` is refused before any
+    base is read or any point is expanded or validated.
 
     Args:
         data: The parsed TOML.
         where: The spec file (named in errors).
         stem: The spec's name.
         spec_dir: Where a base given as a relative ``.toml`` path is looked up first.
+        max_runs: Refuse a spec of more runs (``None``: no limit).
 
     Raises:
         ConfigError: one line naming the spec file, the key and the value.
+        InvalidInputError: more than ``max_runs`` runs.
     """
     unknown = sorted(set(data) - {"sweep", "grid", "zip"})
     if unknown:
@@ -317,11 +350,15 @@ def parse_spec(data: dict[str, Any], where: str, stem: str, spec_dir: Path) -> S
         raise ConfigError(
             f"{where}: key 'sweep.base' must name distinct experiments, got {_shown(names)}"
         )
-    bases = tuple(_base(name, where, spec_dir) for name in names)
-    methods = _methods(sweep.get("methods"), where)
     seeds = _seeds(sweep.get("seeds", 1), where)
     grid = _axes(data.get("grid"), "grid", where)
     zipped = _axes(data.get("zip"), "zip", where)
+    if max_runs is not None:  # count first: a huge grid is refused before it is expanded
+        n_runs = count_runs(len(names), grid, zipped, len(seeds))
+        if n_runs > max_runs:
+            raise too_many_runs(where, n_runs, len(seeds), max_runs)
+    bases = tuple(_base(name, where, spec_dir) for name in names)
+    methods = _methods(sweep.get("methods"), where)
     labels = None
     if isinstance(data.get("zip"), dict) and "label" in data["zip"]:
         labels = data["zip"]["label"]
@@ -400,14 +437,19 @@ def expand_points(spec: SweepSpec) -> list[Point]:
     return points
 
 
-def load_spec(path: str | Path) -> SweepSpec:
+def load_spec(path: str | Path, max_runs: int | None = None) -> SweepSpec:
     """Read and validate a sweep spec (TOML); see the module docstring.
+
+    Args:
+        path: The spec file.
+        max_runs: Refuse a spec of more runs, counted before anything is validated.
 
     Raises:
         ConfigError: a missing or malformed file, an unknown key, an override the config
             rejects; one line naming the file, the key and the value.
+        InvalidInputError: more than ``max_runs`` runs.
     """
     file = Path(path)
     where = str(path)
     data = read_toml(file, "sweep spec")
-    return parse_spec(data, where, file.stem, file.resolve().parent)
+    return parse_spec(data, where, file.stem, file.resolve().parent, max_runs)
