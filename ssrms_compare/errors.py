@@ -55,3 +55,7 @@ class PublishConflictError(SsrmsCompareError):
 
     The message names the destination and where the new result was kept instead.
     """
+
+
+class WorkerDiedError(SsrmsCompareError):
+    """A worker process of a pool died (killed, out of memory) while it held a task."""

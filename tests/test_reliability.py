@@ -2,8 +2,18 @@
 
 from __future__ import annotations
 
+import concurrent.futures.process
+import contextlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
 import time
 import tracemalloc
+from pathlib import Path
 
 import pytest
 
@@ -45,3 +55,289 @@ def test_count_runs_is_the_number_of_expanded_points(tmp_path):
 
     spec = load_spec(_huge_spec(tmp_path, 3))
     assert spec.n_runs == len(expand_points(spec)) * len(spec.seeds) == 27
+
+
+# ---------------------------------------------------------------------- readers validate
+REPO = Path(__file__).resolve().parents[1]
+SMOKE = REPO / "experiments" / "smoke.toml"
+
+
+@pytest.fixture(scope="module")
+def real_run(tmp_path_factory):
+    """A real two-method run of the smoke config (with its manifest's checksums)."""
+    from ssrms_compare.experiment import run_experiment
+
+    return run_experiment(SMOKE, tmp_path_factory.mktemp("real") / "run", methods=["dls", "jpi"])
+
+
+def _copy(run: Path, tmp_path: Path) -> Path:
+    target = tmp_path / "run"
+    shutil.copytree(run, target)
+    return target
+
+
+def _cli(capsys, *argv):
+    from ssrms_compare.cli import main
+
+    code = main(list(argv))
+    return code, capsys.readouterr().err
+
+
+def _one_line(code, err, *fragments):
+    assert code == 2, err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    for fragment in fragments:
+        assert fragment in err, err
+
+
+def _cut(path: Path, fraction: float) -> None:
+    data = path.read_bytes()
+    path.write_bytes(data[: int(len(data) * fraction)])
+
+
+def test_cut_summary_is_refused_by_table_report_and_view(capsys, real_run, tmp_path):
+    run = _copy(real_run, tmp_path)
+    _cut(run / "summary.csv", 0.6)
+    for argv in (
+        ["table", str(run)],
+        ["report", str(run), "--out", str(tmp_path / "rep")],
+        ["view", str(run), "--html", str(tmp_path / "v.html")],
+    ):
+        code, err = _cli(capsys, *argv)
+        _one_line(code, err, "summary.csv: line 2, column 'max_joint_jump_rad'", "cut short")
+    assert not (tmp_path / "rep").exists() and not (tmp_path / "v.html").exists()
+
+
+def test_summary_row_with_a_missing_column(capsys, real_run, tmp_path):
+    run = _copy(real_run, tmp_path)
+    lines = (run / "summary.csv").read_text().splitlines()
+    lines[1] = ",".join(lines[1].split(",")[:5])  # dls: 5 of 17 cells, still a whole line
+    (run / "summary.csv").write_text("\n".join(lines) + "\n")
+    code, err = _cli(capsys, "table", str(run))
+    _one_line(code, err, "summary.csv: line 2: no column 'pos_err_rms_mm' (has 5 of 17)")
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ("", "empty file (no header row)"),
+        ("header-only", "no row for 'dls'"),
+    ],
+)
+def test_empty_or_header_only_summary(capsys, real_run, tmp_path, text, fragment):
+    run = _copy(real_run, tmp_path)
+    if text == "header-only":
+        text = (run / "summary.csv").read_text().splitlines()[0] + "\n"
+    (run / "summary.csv").write_text(text)
+    code, err = _cli(capsys, "table", str(run))
+    _one_line(code, err, "summary.csv", fragment)
+
+
+def test_non_numeric_summary_cell(capsys, real_run, tmp_path):
+    run = _copy(real_run, tmp_path)
+    lines = (run / "summary.csv").read_text().splitlines()
+    cells = lines[2].split(",")
+    cells[4] = "abc"
+    lines[2] = ",".join(cells)
+    (run / "summary.csv").write_text("\n".join(lines) + "\n")
+    for argv in (["table", str(run)], ["report", str(run), "--out", str(tmp_path / "r")]):
+        code, err = _cli(capsys, *argv)
+        _one_line(code, err, "summary.csv: line 3, column 'pos_err_mean_mm': 'abc' is not a number")
+
+
+def test_cut_or_non_utf8_steps_file(capsys, real_run, tmp_path):
+    run = _copy(real_run, tmp_path)
+    steps = run / "steps" / "jpi.csv"
+    lines = steps.read_text().splitlines(keepends=True)
+    steps.write_text("".join(lines[:12]))  # 11 of 50 rows, whole lines
+    code, err = _cli(capsys, "view", str(run), "--method", "jpi", "--html", str(tmp_path / "v"))
+    _one_line(code, err, "jpi.csv: 11 rows, the run has 50 steps")
+    steps.write_bytes(b"step,t\n\xff\xfe\n")
+    for argv in (["report", str(run), "--out", str(tmp_path / "r")], ["view", str(run)]):
+        code, err = _cli(capsys, *argv)
+        _one_line(code, err, "jpi.csv: not UTF-8 text")
+
+
+def test_an_edited_but_well_formed_file_fails_its_checksum(capsys, real_run, tmp_path):
+    run = _copy(real_run, tmp_path)
+    steps = run / "steps" / "dls.csv"
+    steps.write_text(steps.read_text().replace(",0.1,", ",0.2,", 1))
+    code, err = _cli(capsys, "report", str(run), "--out", str(tmp_path / "r"))
+    _one_line(code, err, "dls.csv: its SHA-256 differs from the one in manifest.json")
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "fragment"),
+    [
+        ("obstacles", 7, "key 'obstacles' must be a list of {name, center_m"),
+        ("dt_s", "fast", "key 'dt_s' must be a number >= 0 or null, got \"fast\""),
+        ("methods", "dls", "key 'methods' must be a list of method names"),
+        ("q0", [1, "a"], "key 'q0' must be a list of numbers"),
+    ],
+)
+def test_manifest_values_of_the_wrong_type(capsys, real_run, tmp_path, key, value, fragment):
+    run = _copy(real_run, tmp_path)
+    manifest = json.loads((run / "manifest.json").read_text())
+    manifest[key] = value
+    (run / "manifest.json").write_text(json.dumps(manifest))
+    for argv in (["table", str(run)], ["view", str(run), "--html", str(tmp_path / "v")]):
+        code, err = _cli(capsys, *argv)
+        _one_line(code, err, "manifest.json: " + fragment)
+
+
+def _dls_spec(tmp_path: Path) -> Path:
+    spec = tmp_path / "dls.toml"
+    spec.write_text(
+        '[sweep]\nbase = "smoke"\nmethods = ["dls", "jpi"]\nseeds = 1\n'
+        '[grid]\n"options.dls.damping" = [1e-10, 1e-8]\n'
+    )
+    return spec
+
+
+@pytest.mark.slow
+def test_resume_reruns_a_damaged_point_instead_of_trusting_it(tmp_path):
+    from ssrms_compare.rundir.read import read_csv
+    from ssrms_compare.study.sweep import run_sweep
+
+    spec, out = _dls_spec(tmp_path), tmp_path / "sweep"
+    first = run_sweep(spec, out)
+    assert len(first.done) == 2
+    truth = {(r["run"], r["method"]): r["pos_err_rms_mm"] for r in read_csv(out / "sweep.csv")}
+    damaged = out / "points" / first.done[0]
+    _cut(damaged / "summary.csv", 0.7)
+    again = run_sweep(spec, out)
+    assert again.done == [first.done[0]] and again.skipped == [first.done[1]]
+    rows = read_csv(out / "sweep.csv")
+    assert len(rows) == 4 and all(r["status"] == "done" for r in rows)
+    assert {(r["run"], r["method"]): r["pos_err_rms_mm"] for r in rows} == truth
+    # an edit that still parses is caught by the manifest's checksum
+    summary = damaged / "summary.csv"
+    summary.write_text(summary.read_text().replace("dls,50,", "dls,51,"))
+    assert run_sweep(spec, out).done == [first.done[0]]
+
+
+# ---------------------------------------------------------------------- pools
+_ORPHAN_PARENT = textwrap.dedent(
+    """
+    import os, sys, time
+    from ssrms_compare.experiment.pool import LocalPool
+    pool = LocalPool(2)
+    futures = [pool.submit_tracked(k, time.sleep, 60) for k in range(2)]
+    while len(pool._where) < 2:  # both tasks started: both workers set up
+        pool._drain()
+        time.sleep(0.05)
+    print(" ".join(map(str, sorted(pool._where.values()))), flush=True)
+    time.sleep(60)
+    """
+)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with contextlib.suppress(OSError):  # a zombie is dead for us
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
+    return True
+
+
+@pytest.mark.slow
+def test_pool_workers_exit_when_their_parent_is_killed():
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    parent = subprocess.Popen(
+        [sys.executable, "-c", _ORPHAN_PARENT], env=env, stdout=subprocess.PIPE, text=True
+    )
+    workers = [int(pid) for pid in parent.stdout.readline().split()]
+    assert len(workers) == 2 and all(_alive(pid) for pid in workers)
+    for pid in workers:  # they ignore Ctrl-C (the parent decides)
+        os.kill(pid, signal.SIGINT)
+    time.sleep(0.5)
+    assert all(_alive(pid) for pid in workers)
+    parent.kill()
+    parent.wait()
+    deadline = time.monotonic() + 5.0
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in workers)
+
+
+def test_a_dead_worker_is_the_culprit_of_its_task_only():
+    from ssrms_compare.experiment.pool import LocalPool
+
+    pool = LocalPool(2)
+    try:
+        futures = {pool.submit_tracked(key, time.sleep, 30): key for key in ("a", "b")}
+        deadline = time.monotonic() + 20
+        while len(pool._where) < 2 and time.monotonic() < deadline:  # both started
+            pool._drain()
+            time.sleep(0.05)
+        victim = pool._where["a"]
+        os.kill(victim, signal.SIGKILL)
+        for future in futures:
+            with pytest.raises(concurrent.futures.process.BrokenProcessPool):
+                future.result(timeout=20)
+        assert pool.culprits(["a", "b"]) == {"a": "killed by SIGKILL"}
+        pool.rebuild()
+        assert pool.submit(sum, [1, 2]).result(timeout=60) == 3
+    finally:
+        pool.terminate()
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_worker_fails_only_its_run_and_sigterm_ends_the_workers(tmp_path):
+    from ssrms_compare.rundir.read import read_csv
+
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    spec, out = _dls_spec(tmp_path), tmp_path / "sweep"
+    spec.write_text(spec.read_text().replace("[1e-10, 1e-8]", "[1e-10, 1e-9, 1e-8, 1e-7]"))
+    argv = [sys.executable, "-m", "ssrms_compare.cli", "sweep", str(spec), "--out", str(out)]
+    argv += ["--workers", "2", "--no-progress"]
+    proc = subprocess.Popen(
+        argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    deadline = time.monotonic() + 120
+    while not (out / "manifest.json").is_file():
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.1)
+    time.sleep(3.0)  # the runs are on the workers
+    workers = _children(proc.pid)
+    os.kill(workers[-1], signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert "Traceback" not in stderr
+    statuses = [row["status"] for row in read_csv(out / "sweep.csv")]
+    # the run the worker held fails (2 method rows), or none if it was between runs; the
+    # others are run on the rebuilt pool
+    failed = statuses.count("failed") // 2
+    assert failed <= 1 and statuses.count("done") == 8 - 2 * failed, statuses
+    assert proc.returncode == failed, stderr
+    assert (f"{failed} failed" in stdout) and (("killed by SIGKILL" in stderr) == bool(failed))
+    # SIGTERM: the parent stops, its workers end within 5 s, no traceback
+    shutil.rmtree(out)
+    proc = subprocess.Popen(
+        argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    while not (out / "manifest.json").is_file():
+        assert proc.poll() is None
+        time.sleep(0.1)
+    workers = _children(proc.pid)
+    proc.send_signal(signal.SIGTERM)
+    clock = time.monotonic()
+    _, stderr = proc.communicate(timeout=30)
+    while any(_alive(pid) for pid in workers) and time.monotonic() - clock < 5.0:
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in workers)
+    assert proc.returncode == 143 and "Traceback" not in stderr, stderr
+    assert json.loads((out / "manifest.json").read_text())["status"] == "interrupted"
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            with contextlib.suppress(OSError):
+                stat = (entry / "stat").read_text()
+                if int(stat.split(") ")[1].split()[1]) == pid:
+                    found.append(int(entry.name))
+    cmdlines = {p: (Path(f"/proc/{p}/cmdline").read_bytes() if _alive(p) else b"") for p in found}
+    return sorted(p for p in found if b"resource_tracker" not in cmdlines[p])

@@ -226,7 +226,7 @@ def test_incomplete_run_directories_are_refused_by_name(runs, tmp_path):
         write_report([], tmp_path / "report")
     bad = shutil.copytree(runs["track"], tmp_path / "bad")
     (bad / "steps" / "dls.csv").write_text("step,t,q1\n0,0.1,abc\n")
-    with pytest.raises(InvalidInputError, match=r"dls\.csv: column 'q1' is not numeric"):
+    with pytest.raises(InvalidInputError, match=r"dls\.csv: line 2, column 'q1': 'abc' is not a"):
         load_run(bad)
 
 

@@ -151,6 +151,7 @@ def test_run_directory_follows_the_contract(tmp_path):
     for key in keys.split(" "):
         assert key in manifest, key
     assert manifest["format"] == 1 and manifest["experiment"] == "smoke"
+    assert set(manifest["files"]) == {"summary.csv", "waypoints.csv", "steps/dls.csv"}
     assert manifest["methods"] == ["dls"] and manifest["mode"] == "track"
     assert manifest["method_options"]["dls"]["step_iterations"] == 10
     assert manifest["obstacles"] == [
@@ -357,6 +358,7 @@ def test_all_skips_what_cannot_run_and_a_named_method_must_run(tmp_path, monkeyp
 # ---------------------------------------------------------------------- reproducibility
 TIME_COLUMNS = {"step_time_s", "step_time_median_us", "step_time_p95_us", "step_time_max_us"}
 TIME_KEYS = {"started_utc", "wall_time_s", "prepare", "method_wall_time_s", "jobs", "executor"}
+TIME_KEYS |= {"files"}  # the checksums cover the step times
 
 
 def assert_same_run(a: Path, b: Path):

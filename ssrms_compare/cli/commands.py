@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ssrms_compare.cli._common import PANDA_Q0, PROG
-from ssrms_compare.errors import InvalidInputError
+from ssrms_compare.errors import InvalidInputError, WorkerDiedError
 from ssrms_compare.experiment.catalog import (
     configs_in,
     default_run_dir,
@@ -194,15 +194,19 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from ssrms_compare.study.sweep import run_sweep
 
     progress = sys.stderr.isatty() if args.progress is None else args.progress
-    result = run_sweep(
-        find_sweep_spec(args.spec),
-        Path(args.out),
-        executor=args.executor,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        yes=args.yes,
-        progress=progress,
-    )
+    try:
+        result = run_sweep(
+            find_sweep_spec(args.spec),
+            Path(args.out),
+            executor=args.executor,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            yes=args.yes,
+            progress=progress,
+        )
+    except WorkerDiedError as exc:  # the sweep stopped; its finished runs are kept
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 1
     for run_id, reason in result.failed:
         print(f"{PROG}: warning: run {run_id} failed: {reason}", file=sys.stderr)
     print(

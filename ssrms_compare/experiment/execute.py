@@ -24,9 +24,9 @@ The same config and seed reproduce every number except the times.
 from __future__ import annotations
 
 import concurrent.futures
+import concurrent.futures.process
 import datetime
 import math
-import multiprocessing
 import sys
 import threading
 import time
@@ -39,10 +39,11 @@ from typing import Any, TextIO
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
+from ssrms_compare.errors import InvalidInputError, SsrmsCompareError, WorkerDiedError
 from ssrms_compare.experiment import record
 from ssrms_compare.experiment.metrics import StepMeter, summarize
 from ssrms_compare.experiment.plan import ExperimentPlan, MethodJob, load_robot, plan_experiment
+from ssrms_compare.experiment.pool import LocalPool
 from ssrms_compare.experiment.schema import ExperimentConfig
 from ssrms_compare.rundir import files as write
 
@@ -310,13 +311,8 @@ def execute_plan(
 
     own_executor = executor is None
     if executor is None:
-        if jobs == 1:
-            executor = SerialExecutor()
-        else:
-            executor = concurrent.futures.ProcessPoolExecutor(
-                max_workers=min(jobs, len(plan.tasks)),
-                mp_context=multiprocessing.get_context("spawn"),
-            )
+        # jobs > 1: a LocalPool, started by spawn (the reason is in experiment/pool.py)
+        executor = SerialExecutor() if jobs == 1 else LocalPool(min(jobs, len(plan.tasks)))
     serial = isinstance(executor, SerialExecutor)
     bar = (
         ProgressBar(plan.n_steps * len(plan.tasks), progress_stream, f"{config.name} ")
@@ -340,7 +336,13 @@ def execute_plan(
                 completed = ((f, futures[f]) for f in concurrent.futures.as_completed(futures))
             outcomes: dict[str, MethodOutcome] = {}
             for future, task in completed:
-                outcome = future.result()
+                try:
+                    outcome = future.result()
+                except concurrent.futures.process.BrokenProcessPool:
+                    raise WorkerDiedError(
+                        f"a worker process died while running method {task.method!r} "
+                        f"(killed, or out of memory); nothing was written"
+                    ) from None
                 outcomes[task.method] = outcome
                 steps = staging / "steps" / f"{task.method}.csv"
                 write.write_steps(steps, *record.steps_table(outcome, task, solve_tol))
@@ -359,6 +361,8 @@ def execute_plan(
     except BaseException:
         if bar is not None:
             bar.abort()
+        if own_executor and isinstance(executor, LocalPool):
+            executor.terminate()  # an interrupt or a failure: stop the workers now
         raise
     finally:
         if own_executor:

@@ -25,10 +25,12 @@ from ssrms_compare.rundir.format import (
     TRACE_COLUMNS,
     WAYPOINT_COLUMNS,
 )
-from ssrms_compare.rundir.staging import check_out_dir, snapshot, staged
+from ssrms_compare.rundir.read import sha256_file
+from ssrms_compare.rundir.staging import OWNER_FILE, check_out_dir, snapshot, staged
 
 __all__ = [
     "check_out_dir",
+    "file_checksums",
     "snapshot",
     "staged",
     "write_manifest",
@@ -92,6 +94,22 @@ def write_summary(directory: Path, rows: Sequence[Mapping[str, Any]], solve: boo
     write_csv(directory / "summary.csv", columns, ([row.get(c) for c in columns] for row in rows))
 
 
+def file_checksums(directory: Path) -> dict[str, str]:
+    """SHA-256 of every file of a run directory but the manifest (relative path -> hex)."""
+    directory = Path(directory)
+    return {
+        path.relative_to(directory).as_posix(): sha256_file(path)
+        for path in sorted(directory.rglob("*"))
+        if path.is_file()
+        and path.name not in ("manifest.json", OWNER_FILE)
+        and not path.name.endswith(".tmp")
+    }
+
+
 def write_manifest(directory: Path, data: dict[str, Any]) -> None:
-    """``manifest.json`` (written last: its presence marks a complete run)."""
-    write_json(directory / "manifest.json", data)
+    """``manifest.json`` (written last: its presence marks a complete run).
+
+    Its ``files`` key is set to :func:`file_checksums` of ``directory``: a reader detects a
+    file edited or damaged after the run.
+    """
+    write_json(directory / "manifest.json", {**data, "files": file_checksums(directory)})

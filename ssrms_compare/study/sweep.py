@@ -36,21 +36,28 @@ import hashlib
 import json
 import tempfile
 import time
-from collections.abc import Iterable
+from collections.abc import Iterator
 from concurrent.futures import Executor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from ssrms_compare.errors import ConfigError, InvalidInputError, SsrmsCompareError
+from ssrms_compare.errors import (
+    ConfigError,
+    InvalidInputError,
+    SsrmsCompareError,
+    WorkerDiedError,
+)
 from ssrms_compare.experiment.execute import SerialExecutor, execute_plan
 from ssrms_compare.experiment.machine import git_commit, machine_info, package_versions
 from ssrms_compare.experiment.parsing import parse_config
 from ssrms_compare.experiment.plan import plan_experiment
+from ssrms_compare.experiment.pool import LocalPool
 from ssrms_compare.experiment.schema import config_to_dict
 from ssrms_compare.rundir.atomic import format_cell, write_csv, write_json, write_text_atomic
 from ssrms_compare.rundir.format import SOLVE_SUMMARY_COLUMNS, SUMMARY_COLUMNS
-from ssrms_compare.rundir.read import read_csv
+from ssrms_compare.rundir.read import read_csv, validate_run
 from ssrms_compare.rundir.staging import Snapshot, foreign_entries, snapshot, staged
 from ssrms_compare.study.sweep_executors import PointProgress, open_executor
 from ssrms_compare.study.sweep_spec import (
@@ -227,14 +234,21 @@ def run_point(data: dict[str, Any], where: str, stem: str) -> dict[str, str]:
 
 # ---------------------------------------------------------------------- on disk
 def _complete(run_dir: Path, full_hash: str) -> bool:
-    """A complete run directory whose manifest holds the config of ``full_hash``."""
+    """An intact run directory whose manifest holds the config of ``full_hash``.
+
+    Intact: every file read and checked (:func:`ssrms_compare.rundir.read.validate_run`:
+    every row every column, every number parses, one summary row per method, the step
+    count, the manifest's types and checksums). Anything less is run again.
+    """
     try:
         manifest = json.loads((run_dir / "manifest.json").read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
+    except (OSError, ValueError):
         return False
-    if not (run_dir / "summary.csv").is_file() or not isinstance(manifest, dict):
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("config"), dict):
         return False
-    return "config" in manifest and config_hash(manifest["config"]) == full_hash
+    if config_hash(manifest["config"]) != full_hash:
+        return False
+    return validate_run(run_dir) is None
 
 
 def _check_point_dir(path: Path) -> None:
@@ -320,6 +334,85 @@ def _write_sweep_csv(
                 row: list[Any] = [*head, method, state, reasons.get(run.run_id, "")]
                 rows.append(row + [None] * (len(columns) - len(row)))
     write_csv(out_dir / "sweep.csv", columns, rows)
+
+
+# ---------------------------------------------------------------------- the pool
+#: A local pool that lost workers more often than this stops the sweep (finished runs kept).
+MAX_POOL_REBUILDS = 3
+
+
+def _reason(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}".replace("\n", " ")
+
+
+def _outcomes(
+    pool: Executor, todo: list[SweepRun]
+) -> Iterator[tuple[SweepRun, dict[str, str] | None, str]]:
+    """Run ``todo`` on ``pool``; yields ``(run, files or None, failure reason)`` as they end.
+
+    On a :class:`LocalPool` at most one run per worker is in flight. When a worker dies, only
+    the run it held fails; the other runs in flight are run again on a rebuilt pool (a run in
+    flight at two deaths fails). After :data:`MAX_POOL_REBUILDS` rebuilds, or when another
+    executor's process pool breaks, :class:`WorkerDiedError` stops the sweep.
+    """
+    if isinstance(pool, SerialExecutor):
+        for run in todo:
+            future = pool.submit(run_point, run.data, run.where, run.stem)
+            exc = future.exception()
+            yield (run, None, _reason(exc)) if exc is not None else (run, future.result(), "")
+        return
+    if not isinstance(pool, LocalPool):
+        futures = {pool.submit(run_point, r.data, r.where, r.stem): r for r in todo}
+        for future in concurrent.futures.as_completed(futures):
+            exc = future.exception()
+            if isinstance(exc, BrokenProcessPool):
+                raise WorkerDiedError(
+                    f"a worker process of the executor died while running {futures[future].run_id}"
+                    f"; the sweep stopped (finished runs are kept: run the same command again)"
+                )
+            run = futures[future]
+            yield (run, None, _reason(exc)) if exc is not None else (run, future.result(), "")
+        return
+    queue = list(todo)
+    running: dict[concurrent.futures.Future, SweepRun] = {}
+    strikes: dict[str, int] = {}
+    while queue or running:
+        while queue and len(running) < pool.workers:
+            run = queue.pop(0)
+            running[pool.submit_tracked(run.run_id, run_point, run.data, run.where, run.stem)] = run
+        done, _ = concurrent.futures.wait(running, return_when=concurrent.futures.FIRST_COMPLETED)
+        broken = [f for f in done if isinstance(f.exception(), BrokenProcessPool)]
+        for future in done:
+            if future in broken:
+                continue
+            run = running.pop(future)
+            exc = future.exception()
+            yield (run, None, _reason(exc)) if exc is not None else (run, future.result(), "")
+        if not broken:
+            continue
+        # a worker died: every run still in flight is lost with the pool
+        concurrent.futures.wait(running, timeout=5.0)
+        lost = list(running.values())
+        running.clear()
+        culprits = pool.culprits([run.run_id for run in lost])
+        again = []
+        for run in lost:
+            strikes[run.run_id] = strikes.get(run.run_id, 0) + 1
+            if run.run_id in culprits or strikes[run.run_id] > 1:
+                how = culprits.get(run.run_id, "died")
+                yield run, None, f"WorkerDied: its worker process {how} while running it"
+            else:
+                again.append(run)
+        queue[:0] = again
+        if not queue:
+            break
+        if pool.rebuilds >= MAX_POOL_REBUILDS:
+            raise WorkerDiedError(
+                f"worker processes died {pool.rebuilds + 1} times; the sweep stopped with "
+                f"{len(queue)} runs not done (finished runs are kept: run the same command "
+                f"again to resume)"
+            )
+        pool.rebuild()
 
 
 # ---------------------------------------------------------------------- the sweep
@@ -426,18 +519,9 @@ def run_sweep(
         bar = None
         if progress and todo:
             bar = PointProgress(len(todo), progress_stream, f"{plan.spec.name} ")
-        completed: Iterable[tuple[concurrent.futures.Future, SweepRun]]
-        if isinstance(pool, SerialExecutor):
-            completed = ((pool.submit(run_point, r.data, r.where, r.stem), r) for r in todo)
-        else:
-            futures = {pool.submit(run_point, r.data, r.where, r.stem): r for r in todo}
-            completed = ((f, futures[f]) for f in concurrent.futures.as_completed(futures))
         try:
-            for future, run in completed:
-                try:
-                    files = future.result()
-                except Exception as exc:  # a failed run is recorded; the others go on
-                    reason = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+            for run, files, reason in _outcomes(pool, todo):
+                if files is None:  # a failed run is recorded; the others go on
                     result.failed.append((run.run_id, reason))
                     status[run.run_id], reasons[run.run_id] = "failed", reason
                 else:
@@ -453,6 +537,8 @@ def run_sweep(
                     bar.update(failed=status[run.run_id] == "failed")
                 manifest("running")
         except BaseException:
+            if isinstance(pool, LocalPool):
+                pool.terminate()  # stop the workers now, do not wait for their runs
             if bar is not None:
                 bar.close()
             _write_sweep_csv(out_dir, plan, status, reasons)

@@ -5,14 +5,11 @@ sweep's manifest:
 
 * ``local`` with one worker: the points run one after the other in this process
   (:class:`~ssrms_compare.experiment.execute.SerialExecutor`, no start-up cost);
-* ``local`` with N > 1 workers: a :class:`~concurrent.futures.ProcessPoolExecutor` of N
-  processes, started by ``fork`` on Linux (:data:`POOL_START_METHOD`) and ``spawn`` elsewhere
-  (fork is not safe on macOS). Measured on the 2-core machine with 2 workers: starting the
-  pool and loading the kernels takes 0.36 s with fork, 3.8 s with spawn and 3.9 s with
-  forkserver (each spawned worker imports everything and loads the compiled kernels from
-  numba's cache), and the three give the same numbers: neither numba (no parallel kernels, no
-  threading layer) nor Pinocchio needs a fresh interpreter. ``ProcessPoolExecutor`` forks all
-  its workers before it starts its manager thread.
+* ``local`` with N > 1 workers: a :class:`~ssrms_compare.experiment.pool.LocalPool` of N
+  processes, started by ``spawn`` like the runner's (:data:`POOL_START_METHOD`, the reason is
+  written there). Its workers ignore Ctrl-C, die on SIGTERM without a traceback and exit when
+  the parent dies; an interrupt terminates them at once; a dead worker fails only the run it
+  held and the pool is rebuilt for the rest (:func:`ssrms_compare.study.sweep.run_sweep`).
 * ``dask``: ``distributed.Client.get_executor()`` of a new ``LocalCluster`` of N worker
   processes with one thread each, or of the existing cluster at ``scheduler``
   (``tcp://HOST:PORT``). Dask is an optional extra: ``pip install 'ssrms-compare[dask]'``.
@@ -20,25 +17,23 @@ sweep's manifest:
 
 from __future__ import annotations
 
-import concurrent.futures
 import contextlib
 import logging
-import multiprocessing
 import sys
 import threading
 import time
 from collections.abc import Iterator
 from concurrent.futures import Executor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any, TextIO
 
-from ssrms_compare.errors import InvalidInputError, SolverNotInstalledError
+from ssrms_compare.errors import InvalidInputError, SolverNotInstalledError, WorkerDiedError
 from ssrms_compare.experiment.execute import SerialExecutor
 from ssrms_compare.experiment.machine import machine_info
+from ssrms_compare.experiment.pool import POOL_START_METHOD, LocalPool
 
 __all__ = ["EXECUTORS", "POOL_START_METHOD", "PointProgress", "open_executor", "warm_worker"]
 
-#: How the local pool starts its workers.
-POOL_START_METHOD: str = "fork" if sys.platform.startswith("linux") else "spawn"
 #: The executors of ``ssrms-compare sweep --executor``.
 EXECUTORS: tuple[str, ...] = ("local", "dask")
 
@@ -75,6 +70,21 @@ def warm_worker(hold_s: float = 0.0) -> float:
     return time.perf_counter() - clock
 
 
+def _warm(pool: LocalPool, workers: int) -> None:
+    """Warm every worker; a worker that dies meanwhile: rebuild once, then give up."""
+    for attempt in range(2):
+        try:
+            for future in [pool.submit(warm_worker, 0.3) for _ in range(workers)]:
+                future.result()
+            return
+        except BrokenProcessPool:
+            if attempt:
+                raise WorkerDiedError(
+                    "worker processes of the pool died twice while it started; nothing was run"
+                ) from None
+            pool.rebuild()
+
+
 @contextlib.contextmanager
 def open_executor(
     kind: str, workers: int, scheduler: str | None = None
@@ -103,17 +113,16 @@ def open_executor(
             record = {"executor": "local", "workers": 1, "pool": "in-process"}
             yield SerialExecutor(), {**record, "executor_start_s": time.perf_counter() - clock}
             return
-        pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context(POOL_START_METHOD)
-        )
+        pool = LocalPool(workers)
         try:
             clock = time.perf_counter()
-            for future in [pool.submit(warm_worker, 0.3) for _ in range(workers)]:
-                future.result()
+            _warm(pool, workers)
             record = {"executor": "local", "workers": workers, "pool": POOL_START_METHOD}
             yield pool, {**record, "executor_start_s": time.perf_counter() - clock}
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        except BaseException:
+            pool.terminate()  # an interrupt or an error: stop the workers now, do not wait
+            raise
+        pool.shutdown(wait=True)
         return
     distributed = _dask()
     cluster = None
