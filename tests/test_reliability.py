@@ -341,3 +341,66 @@ def _children(pid: int) -> list[int]:
                     found.append(int(entry.name))
     cmdlines = {p: (Path(f"/proc/{p}/cmdline").read_bytes() if _alive(p) else b"") for p in found}
     return sorted(p for p in found if b"resource_tracker" not in cmdlines[p])
+
+
+# ---------------------------------------------------------------------- one line each
+def test_api_misuse_raises_from_the_error_family_naming_the_argument(tmp_path):
+    import numpy as np
+
+    from ssrms_compare import load_ssrms, make_method
+    from ssrms_compare.errors import SsrmsCompareError
+    from ssrms_compare.experiment import load_config, run_experiment
+    from ssrms_compare.report.write import write_report
+
+    robot = load_ssrms()
+    cases = [
+        (lambda: make_method("dls", None), "make_method: robot must be a Robot"),
+        (lambda: make_method("dls", robot).solve(robot.fk(np.zeros(7)), "abc"), "q_seed must be"),
+        (lambda: load_config(None), "load_config: path must be a file path, got None"),
+        (
+            lambda: run_experiment(SMOKE, tmp_path / "x", methods="dls"),
+            "methods must be a list of method names, got 'dls' (a string: write ['dls'])",
+        ),
+        (
+            lambda: write_report(str(tmp_path), tmp_path / "r"),
+            "write_report: run_dirs must be a list of directories",
+        ),
+    ]
+    for call, fragment in cases:
+        with pytest.raises(SsrmsCompareError) as caught:
+            call()
+        assert fragment in str(caught.value)
+    assert not (tmp_path / "x").exists() and not (tmp_path / "r").exists()
+
+
+def test_cli_paths_and_addresses_are_one_line(capsys, real_run, tmp_path):
+    (tmp_path / "file").write_text("mine")
+    argv = ["run", str(SMOKE), "--methods", "dls", "--out", str(tmp_path / "file" / "sub")]
+    _one_line(*_cli(capsys, *argv), "/file' is a file, not a directory")
+    (tmp_path / "dir").mkdir()
+    code, err = _cli(capsys, "view", str(real_run), "--html", str(tmp_path / "dir"))
+    _one_line(code, err, "is a directory: give a file name")
+    html = tmp_path / "old.html"
+    html.write_text("mine")
+    code, err = _cli(capsys, "view", str(real_run), "--html", str(html))
+    _one_line(code, err, "already exists; give --overwrite")
+    assert html.read_text() == "mine"
+    spec = _dls_spec(tmp_path)
+    argv = ["sweep", str(spec), "--out", str(tmp_path / "s"), "--executor", "dask"]
+    code, err = _cli(capsys, *argv, "--scheduler", "garbage://:::")
+    _one_line(code, err, "--scheduler 'garbage://:::' is not a Dask scheduler address")
+    assert not (tmp_path / "s").exists()
+
+
+def test_a_full_disk_names_the_file(capsys, tmp_path, monkeypatch):
+    import errno
+
+    from ssrms_compare.rundir import atomic
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(atomic.os, "fsync", full)
+    code, err = _cli(capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(tmp_path / "r"))
+    _one_line(code, err, "cannot write ", "waypoints.csv: No space left on device")
+    assert not [p for p in tmp_path.iterdir()]  # nothing half-written

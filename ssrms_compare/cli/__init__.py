@@ -38,6 +38,16 @@ def _catch_sigterm() -> Any:
         return None
 
 
+def _os_error(exc: OSError) -> str:
+    """An OSError as one line naming the file (no ``[Errno N]``)."""
+    text = exc.strerror or str(exc)
+    if exc.filename is not None:
+        text = f"{exc.filename}: {text}"
+        if exc.filename2 is not None:
+            text += f" (-> {exc.filename2})"
+    return text
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ssrms-compare``; returns the exit code.
 
@@ -56,7 +66,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # an unwritable --out, a full disk...
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(f"{PROG}: error: {_os_error(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"\n{PROG}: interrupted", file=sys.stderr)

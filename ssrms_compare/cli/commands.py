@@ -178,7 +178,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if not Path(args.run).is_dir():
         raise InvalidInputError(f"run directory not found: {args.run!r}")
     if args.html is not None:
-        info = view(args.run, method=args.method, html=Path(args.html))
+        info = view(args.run, method=args.method, html=Path(args.html), overwrite=args.overwrite)
         print(f"{info['path']}: {info['method']}, {info['frames']} frames")
         return 0
     info = view(args.run, method=args.method, open_browser=args.open)

@@ -232,6 +232,9 @@ def _add_view_parser(sub: Any) -> None:
         "--html", metavar="FILE", help="write one self-contained HTML file instead of serving"
     )
     p_view.add_argument("--open", action="store_true", help="open the live viewer's browser tab")
+    p_view.add_argument(
+        "--overwrite", action="store_true", help="replace an existing --html file (else refused)"
+    )
     p_view.set_defaults(func=commands._cmd_view)
 
 

@@ -21,6 +21,7 @@ circle's normal.
 from __future__ import annotations
 
 import difflib
+import os
 import tomllib
 from collections.abc import Callable
 from pathlib import Path
@@ -28,7 +29,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ssrms_compare.errors import ConfigError, SsrmsCompareError
+from ssrms_compare.errors import ConfigError, InvalidInputError, SsrmsCompareError
 from ssrms_compare.experiment.schema import (
     ROBOTS,
     CircleConfig,
@@ -416,6 +417,8 @@ def load_config(path: str | Path) -> ExperimentConfig:
             the wrong type or out of range, an unknown method or a bad method option; the
             message is one line naming the file, the key and the value.
     """
+    if not isinstance(path, str | os.PathLike):
+        raise InvalidInputError(f"load_config: path must be a file path, got {path!r}")
     return parse_config(read_toml(path, "config file"), str(path), Path(path).stem)
 
 

@@ -295,6 +295,11 @@ def plan_experiment(
             raise InvalidInputError(f"--seed must be an integer >= 0, got {seed!r}")
         config = config.replace(seed=seed)
     if methods is not None:
+        if isinstance(methods, str) or not all(isinstance(m, str) for m in methods):
+            raise InvalidInputError(
+                f"methods must be a list of method names, got {methods!r}"
+                + (f" (a string: write [{methods!r}])" if isinstance(methods, str) else "")
+            )
         config = config.replace(methods=tuple(methods))
     robot = load_robot(config.robot)
     chosen, skipped = _resolve_methods(config, robot, methods, tuple(exclude))

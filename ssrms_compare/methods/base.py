@@ -317,5 +317,12 @@ def make_method(name: str, robot: Robot, **options: Any) -> IKMethod:
         name: A registered name (see :func:`method_names`).
         robot: The robot.
         **options: ``obstacles=`` (sphere obstacles) and the fields of the method's ``Options``.
+
+    Raises:
+        InvalidInputError: ``robot`` is not a :class:`~ssrms_compare.model.robot.Robot`.
     """
+    if not isinstance(robot, Robot):
+        raise InvalidInputError(
+            f"make_method: robot must be a Robot (load_ssrms(), load_panda()), got {robot!r}"
+        )
     return get_method_class(name)(robot, **options)

@@ -159,7 +159,12 @@ class Robot:
         Raises:
             InvalidInputError: wrong length or a non-finite entry.
         """
-        arr = np.asarray(q, dtype=float).reshape(-1)
+        try:
+            arr = np.asarray(q, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InvalidInputError(
+                f"{name} must be {self.nq} joint angles [rad] for robot {self.name!r}, got {q!r}"
+            ) from None
         if arr.shape[0] != self.nq:
             raise InvalidInputError(
                 f"{name} must have {self.nq} entries for robot {self.name!r}, got {arr.shape[0]}"

@@ -190,6 +190,21 @@ def _load_scene(vis: Any, run: RunData, method: str | None, max_frames: int, fps
     return {"method": method, "frames": len(picks), "t_end_s": float(times[picks[-1]])}
 
 
+def _check_html_out(out: Path, overwrite: bool) -> None:
+    """Raise unless the HTML file ``out`` may be written (the run's overwrite rule)."""
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InvalidInputError(f"--html {str(out)!r}: {str(parent)!r} is a file")
+            break
+    if out.is_dir():
+        raise InvalidInputError(f"--html {str(out)!r} is a directory: give a file name")
+    if out.exists() and not overwrite:
+        raise InvalidInputError(
+            f"--html {str(out)!r} already exists; give --overwrite to replace it, or another name"
+        )
+
+
 def view(
     run_dir: str | Path,
     method: str | None = None,
@@ -199,6 +214,7 @@ def view(
     max_frames: int = 500,
     fps: int = 25,
     open_browser: bool = False,
+    overwrite: bool = False,
 ) -> dict[str, Any]:
     """Show a run in meshcat, live or as one self-contained HTML file.
 
@@ -212,6 +228,7 @@ def view(
         max_frames: At most this many keyframes (steps evenly spaced).
         fps: Keyframes per second of the animation.
         open_browser: Live only: open the viewer's URL in the browser.
+        overwrite: Replace an existing ``html`` file (else refused, like a previous run).
 
     Returns:
         ``method``, ``frames`` (keyframes), ``t_end_s``, and ``path`` (the HTML) or ``url``
@@ -222,6 +239,8 @@ def view(
         SolverNotInstalledError: meshcat is not installed (the message says what to install).
         InvalidInputError: a missing run directory, an unknown method, or a solve run.
     """
+    if html is not None:
+        _check_html_out(Path(html), overwrite)
     run = load_run(run_dir)
     if run.mode != "track":
         raise InvalidInputError(f"{run.path}: only tracking runs can be played, not {run.mode!r}")
@@ -232,6 +251,7 @@ def view(
         window = RecordingWindow()
         info = _load_scene(meshcat.Visualizer(window=window), run, method, max_frames, fps)
         out = Path(html)
+        _check_html_out(out, overwrite)
         out.parent.mkdir(parents=True, exist_ok=True)
         partial = out.with_name(out.name + ".partial")
         try:

@@ -36,6 +36,7 @@ from ssrms_compare.report.sections_header import header_section, table2_section
 from ssrms_compare.report.sections_run import run_section
 from ssrms_compare.report.sections_sweep import base_case, sensitivity_section
 from ssrms_compare.report.sweep_tables import SweepData, is_sweep_dir, load_sweep
+from ssrms_compare.rundir.atomic import write_text_atomic
 from ssrms_compare.rundir.read import RunData, load_run, read_json
 from ssrms_compare.rundir.staging import Layout, foreign_entries, snapshot, staged
 from ssrms_compare.study.results import ComplexityResults, load_complexity
@@ -203,7 +204,7 @@ def _write(
         "items": w.index,
         "skipped": w.skipped,
     }
-    (out / REPORT_MARKER).write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")
+    write_text_atomic(out / REPORT_MARKER, json.dumps(index, indent=2) + "\n")
     path = out / "report.md"
-    path.write_text("\n".join(w.lines).rstrip("\n") + "\n", encoding="utf-8")
+    write_text_atomic(path, "\n".join(w.lines).rstrip("\n") + "\n")
     return path

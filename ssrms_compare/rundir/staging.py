@@ -186,7 +186,7 @@ def snapshot(path: Path) -> Snapshot:
     path = Path(path)
     try:
         top = os.lstat(path)
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # a parent a file: refused by the checks
         return None
     if not stat.S_ISDIR(top.st_mode):
         return {".": ("file", top.st_ino, top.st_size, top.st_mtime_ns)}

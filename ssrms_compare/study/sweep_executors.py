@@ -144,6 +144,11 @@ def open_executor(
                 raise InvalidInputError(
                     f"--scheduler {scheduler!r}: cannot connect to the Dask scheduler ({exc})"
                 ) from None
+            except (ValueError, TypeError) as exc:  # not an address: 'garbage://:::'
+                raise InvalidInputError(
+                    f"--scheduler {scheduler!r} is not a Dask scheduler address "
+                    f"(tcp://HOST:PORT): {str(exc).splitlines()[0] if str(exc) else exc!r}"
+                ) from None
     except BaseException:
         if cluster is not None:
             cluster.close()
