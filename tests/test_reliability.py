@@ -404,3 +404,56 @@ def test_a_full_disk_names_the_file(capsys, tmp_path, monkeypatch):
     code, err = _cli(capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(tmp_path / "r"))
     _one_line(code, err, "cannot write ", "waypoints.csv: No space left on device")
     assert not [p for p in tmp_path.iterdir()]  # nothing half-written
+
+
+# ---------------------------------------------------------------------- start warnings
+_START = (
+    '[experiment]\nrobot = "ssrms"\nmode = "track"\nmethods = ["dls"]\nseed = 0\n'
+    "[start]\npose = [0.5969, 0.4214, -1.7, 0.0, 0.53, -0.848, 0.0]\n"
+    "q0 = [0.229788215235, 1.570887965509, 0.661078880681, -2.409917416912, "
+    "0.178063645562, -1.341008112542, 0.453503583614]\n"
+    '[trajectory]\ndt_s = 0.1\n[[trajectory.segments]]\nkind = "line"\n'
+)
+
+
+def test_start_inside_an_obstacle_is_a_warning_in_the_manifest(tmp_path):
+    import numpy as np
+
+    from ssrms_compare.experiment import plan_experiment, run_experiment
+    from ssrms_compare.model.collision import ClearanceQuery
+
+    config = tmp_path / "inside.toml"
+    config.write_text(
+        _START + "end_s = 1.0\nto = [0.625, 0.255, -1.8, 0.0, 0.5299, -0.848, 0.0]\n"
+        '[[obstacles]]\nname = "in"\ncenter_m = [0.5969, 0.4214, -1.7]\nradius_m = 0.5\n'
+    )
+    plan = plan_experiment(config)
+    (warning,) = plan.warnings
+    task = plan.tasks[0]
+    robot = __import__("ssrms_compare").load_ssrms()
+    clearance = ClearanceQuery(robot, task.obstacles).min_distance(np.array(task.q_start))
+    assert clearance < 0
+    assert "inside obstacle 'in'" in warning and f"clearance {clearance * 1e3:.0f} mm" in warning
+    run = run_experiment(config, tmp_path / "run")
+    assert json.loads((run / "manifest.json").read_text())["warnings"] == [warning]
+
+
+def test_a_first_waypoint_out_of_speed_is_a_warning(tmp_path):
+    import numpy as np
+
+    from ssrms_compare.experiment import plan_experiment
+
+    far = tmp_path / "far.toml"
+    far.write_text(_START + "end_s = 0.1\nto = [0.625, 0.255, -3.422, 0.0, 0.5299, -0.848, 0.0]\n")
+    plan = plan_experiment(far)
+    (warning,) = plan.warnings
+    start = np.array([0.5969, 0.4214, -1.7])
+    first = np.array(plan.waypoint_poses[0][:3])
+    speed = np.linalg.norm(first - start) / 0.1  # the pose as written, not FK: within 1e-6 m
+    assert f"the tool would need {speed:.3g} m/s" in warning
+    assert "more than the joint velocity limits allow" in warning
+    near = tmp_path / "near.toml"  # the same line in 10 s: no warning
+    near.write_text(
+        _START + "end_s = 10.0\nto = [0.625, 0.255, -3.422, 0.0, 0.5299, -0.848, 0.0]\n"
+    )
+    assert plan_experiment(near).warnings == ()

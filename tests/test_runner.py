@@ -403,7 +403,7 @@ def test_process_pool_and_other_executors_give_the_same_numbers(tmp_path):
         threaded = run_experiment(SMOKE, tmp_path / "thread", methods=["dls"], executor=executor)
     assert_same_run(serial, pooled)
     assert_same_run(serial, threaded)
-    assert json.loads((pooled / "manifest.json").read_text())["executor"] == "ProcessPoolExecutor"
+    assert json.loads((pooled / "manifest.json").read_text())["executor"] == "LocalPool"
 
 
 # ---------------------------------------------------------------------- solve mode

@@ -144,7 +144,10 @@ def test_cli_view_writes_the_html_and_refuses_bad_input_in_one_line(tiny_run, tm
     assert len([c for c in _commands(out.read_text()) if c["type"] == "set_animation"]) == 1
     for argv, text in (
         (["view", str(tmp_path / "missing"), "--html", str(out)], "run directory not found"),
-        (["view", str(tiny_run), "--method", "nope", "--html", str(out)], "no steps of method"),
+        (
+            ["view", str(tiny_run), "--method", "nope", "--html", str(out), "--overwrite"],
+            "no steps of method",
+        ),
     ):
         assert main(argv) == 2
         err = capsys.readouterr().err

@@ -36,6 +36,7 @@ from ssrms_compare.errors import (
 from ssrms_compare.experiment.parsing import load_config
 from ssrms_compare.experiment.schema import ExperimentConfig
 from ssrms_compare.experiment.sizes import check_size, size_warning
+from ssrms_compare.experiment.start_checks import start_warnings
 from ssrms_compare.experiment.trajectories import (
     Waypoints,
     base_axis,
@@ -329,6 +330,14 @@ def plan_experiment(
             _check_reachability(config, robot, waypoints)
         times = waypoints.times_s
         targets = waypoints.homogeneous()
+        warnings += start_warnings(  # q0 in an obstacle, a first waypoint out of speed
+            robot,
+            q_start,
+            robot.fk(q_start),
+            waypoints.poses[0],
+            float(times[0]),
+            config.obstacles,
+        )
         dt_s: float | None = config.trajectory.dt_s
     else:
         assert config.poses is not None
