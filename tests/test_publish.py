@@ -227,3 +227,39 @@ def test_complexity_dir_rules(tmp_path):
         check_complexity_dir(out)
     (out / "x.txt").unlink()
     check_complexity_dir(out)
+
+
+@pytest.mark.slow
+def test_a_failed_report_leaves_the_previous_report_whole(tmp_path, monkeypatch):
+    """Probe 2 of issue 20: a report that dies over a previous one leaves it as it was."""
+    import json
+
+    from rundir_fixture import write_tiny_run
+
+    import ssrms_compare.report.write as report_write
+    from ssrms_compare.errors import InvalidInputError
+    from ssrms_compare.report.write import write_report
+
+    run = write_tiny_run(tmp_path / "run", n_steps=12)
+    out = tmp_path / "report"
+    write_report([run], out)
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    assert out / "index.json" in before and out / "report.md" in before
+
+    def broken(*args):
+        raise InvalidInputError("a figure failed")
+
+    monkeypatch.setattr(report_write, "run_section", broken)
+    with pytest.raises(InvalidInputError, match="a figure failed"):
+        write_report([run], out)
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report", "run"]
+    # a killed report's staging (dead owner) is removed by the next report
+    monkeypatch.undo()
+    dead = tmp_path / ".report.partial-999999-1"
+    dead.mkdir()
+    (dead / "table2.csv").write_text("half")
+    record = {"pid": 999999, "host": os.uname().nodename, "started_unix_s": 0.0}
+    (dead / staging.OWNER_FILE).write_text(json.dumps(record))
+    write_report([run], out)
+    assert not dead.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["report", "run"]

@@ -38,7 +38,7 @@ from ssrms_compare.report.sections_sweep import base_case, sensitivity_section
 from ssrms_compare.report.sweep_tables import SweepData, is_sweep_dir, load_sweep
 from ssrms_compare.rundir.atomic import write_text_atomic
 from ssrms_compare.rundir.read import RunData, load_run, read_json
-from ssrms_compare.rundir.staging import Layout, foreign_entries, snapshot, staged
+from ssrms_compare.rundir.staging import OWNER_FILE, Layout, foreign_entries, snapshot, staged
 from ssrms_compare.study.results import ComplexityResults, load_complexity
 
 __all__ = ["REPORT_MARKER", "check_report_dir", "write_report"]
@@ -52,8 +52,11 @@ def _report_files(out: Path) -> frozenset[str]:
     try:
         index = json.loads((out / REPORT_MARKER).read_text(encoding="utf-8"))
         files = {REPORT_MARKER, "report.md"}
-        for item in index.get("items") or []:
+        files.update(str(name) for name in index.get("files") or [])  # every file it wrote
+        for item in index.get("items") or []:  # older reports: the files of its items
             files.update(str(name) for name in item.get("files") or [])
+            if item.get("file"):
+                files.add(str(item["file"]))
         return frozenset(files)
     except (OSError, ValueError, AttributeError, TypeError):
         return frozenset({REPORT_MARKER, "report.md"})
@@ -204,7 +207,9 @@ def _write(
         "items": w.index,
         "skipped": w.skipped,
     }
-    write_text_atomic(out / REPORT_MARKER, json.dumps(index, indent=2) + "\n")
     path = out / "report.md"
     write_text_atomic(path, "\n".join(w.lines).rstrip("\n") + "\n")
+    # every file of the report, so that a rerun knows what it may replace
+    index["files"] = sorted(p.name for p in out.iterdir() if p.is_file() and p.name != OWNER_FILE)
+    write_text_atomic(out / REPORT_MARKER, json.dumps(index, indent=2) + "\n")
     return path
