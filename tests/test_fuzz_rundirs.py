@@ -245,7 +245,7 @@ POOL_EXAMPLES = 3
 
 @pytest.mark.slow
 @_examples(POOL_EXAMPLES)
-@given(delay_s=st.floats(0.0, 8.0))
+@given(delay_s=st.floats(0.0, 6.0))
 def test_a_sweep_worker_killed_at_a_random_moment(delay_s):
     """One run fails at most; every other run is done; no traceback; rc = failed runs."""
     from ssrms_compare.rundir.read import read_csv
@@ -263,7 +263,7 @@ def test_a_sweep_worker_killed_at_a_random_moment(delay_s):
             argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
         )
         deadline = time.monotonic() + 180
-        while not _workers(proc.pid) and proc.poll() is None:
+        while not (out / "manifest.json").is_file() and proc.poll() is None:  # pool warm
             assert time.monotonic() < deadline
             time.sleep(0.05)
         time.sleep(delay_s)

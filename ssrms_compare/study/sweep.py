@@ -9,17 +9,19 @@
    one per point x seed, each with its validated config. A run's id is the SHA-256 of its
    resolved config (``config_to_dict``, canonical JSON), so it is the same on every rerun and
    on every machine; ``point`` is the same hash without the seed (the seeds of one point).
-2. The runs whose ``DIR/points/<id>/`` is a complete run directory of the same config are
-   skipped; the others are submitted, one task per run (all its methods, one after the
-   other, in the worker: :func:`run_point`).
+2. The runs whose ``DIR/points/<id>/`` is an intact run directory of the same config (every
+   file read and checked, checksums included) are skipped; the others are submitted, one
+   task per run (all its methods, one after the other, in the worker: :func:`run_point`).
 3. **The client writes every result.** A worker runs the experiment into a temporary
    directory of its own machine and returns the files' contents; the client writes them into
    a staging directory beside ``DIR/points/<id>`` (every file atomically) and renames it
-   into place. Workers need no shared file system, a lost or killed worker leaves nothing
-   half-written, and only one process ever writes in ``DIR``.
+   into place (:func:`ssrms_compare.rundir.staging.staged`: only if the point's directory
+   still holds what it held when the sweep started). Workers need no shared file system, a
+   lost or killed worker leaves nothing half-written, and only one process writes in ``DIR``.
 4. A run that raises is recorded (manifest ``failed``, with its reason) and the others go on;
-   an interrupted sweep (Ctrl-C) loses only the runs in flight. After every finished run
-   ``manifest.json`` is rewritten; at the end (or on an interrupt) ``sweep.csv``.
+   a worker that dies fails only the run it held (the local pool is rebuilt for the rest);
+   an interrupted sweep (Ctrl-C, SIGTERM) loses only the runs in flight. After every
+   finished run ``manifest.json`` is rewritten; at the end (or on an interrupt) ``sweep.csv``.
 
 ``sweep.csv`` is long: one row per run x method, the point's columns (``point``, ``base``,
 ``label``, every override key), then ``seed``, ``run``, ``method``, ``status`` (``done``,
