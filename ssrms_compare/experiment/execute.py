@@ -9,9 +9,9 @@ writes the run directory (docs/results_format.md). :func:`run_experiment` is pla
 from __future__ import annotations
 
 import concurrent.futures
+import concurrent.futures.process
 import datetime
 import math
-import multiprocessing
 import sys
 import threading
 import time
@@ -24,10 +24,11 @@ from typing import Any, TextIO
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
+from ssrms_compare.errors import InvalidInputError, SsrmsCompareError, WorkerDiedError
 from ssrms_compare.experiment import record
 from ssrms_compare.experiment.metrics import StepMeter, summarize
 from ssrms_compare.experiment.plan import ExperimentPlan, MethodJob, load_robot, plan_experiment
+from ssrms_compare.experiment.pool import LocalPool
 from ssrms_compare.experiment.schema import ExperimentConfig
 from ssrms_compare.rundir import files as write
 
@@ -286,6 +287,7 @@ def execute_plan(
     out_dir = Path(out_dir)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidInputError(f"--jobs must be an integer >= 1, got {jobs!r}")
+    before = write.snapshot(out_dir)  # published only if out_dir still holds this
     write.check_out_dir(out_dir, overwrite)
     config = plan.config
     solve_tol = plan.tasks[0].solve_tolerances
@@ -294,13 +296,8 @@ def execute_plan(
 
     own_executor = executor is None
     if executor is None:
-        if jobs == 1:
-            executor = SerialExecutor()
-        else:
-            executor = concurrent.futures.ProcessPoolExecutor(
-                max_workers=min(jobs, len(plan.tasks)),
-                mp_context=multiprocessing.get_context("spawn"),
-            )
+        # jobs > 1: a LocalPool, started by spawn (the reason is in experiment/pool.py)
+        executor = SerialExecutor() if jobs == 1 else LocalPool(min(jobs, len(plan.tasks)))
     serial = isinstance(executor, SerialExecutor)
     bar = (
         ProgressBar(plan.n_steps * len(plan.tasks), progress_stream, f"{config.name} ")
@@ -310,7 +307,9 @@ def execute_plan(
     callback = bar.method_progress if (bar is not None and serial) else None
 
     try:
-        with write.staged(out_dir) as staging:
+        with write.staged(
+            out_dir, expected=before, check=lambda path: write.check_out_dir(path, overwrite)
+        ) as staging:
             write.write_waypoints(staging, plan.tasks[0].times_s, plan.waypoint_poses)
             completed: Iterable[tuple[Future, MethodJob]]
             if serial:  # one method after the other, each written as soon as it is done
@@ -322,7 +321,13 @@ def execute_plan(
                 completed = ((f, futures[f]) for f in concurrent.futures.as_completed(futures))
             outcomes: dict[str, MethodOutcome] = {}
             for future, task in completed:
-                outcome = future.result()
+                try:
+                    outcome = future.result()
+                except concurrent.futures.process.BrokenProcessPool:
+                    raise WorkerDiedError(
+                        f"a worker process died while running method {task.method!r} "
+                        f"(killed, or out of memory); nothing was written"
+                    ) from None
                 outcomes[task.method] = outcome
                 steps = staging / "steps" / f"{task.method}.csv"
                 write.write_steps(steps, *record.steps_table(outcome, task, solve_tol))
@@ -341,6 +346,8 @@ def execute_plan(
     except BaseException:
         if bar is not None:
             bar.abort()
+        if own_executor and isinstance(executor, LocalPool):
+            executor.terminate()  # an interrupt or a failure: stop the workers now
         raise
     finally:
         if own_executor:

@@ -36,6 +36,7 @@ from ssrms_compare.errors import (
 from ssrms_compare.experiment.parsing import load_config
 from ssrms_compare.experiment.schema import SHARED_OPTIONS, ExperimentConfig
 from ssrms_compare.experiment.sizes import check_size, size_warning
+from ssrms_compare.experiment.start_checks import start_warnings
 from ssrms_compare.experiment.trajectories import (
     Waypoints,
     base_axis,
@@ -278,6 +279,11 @@ def plan_experiment(
             raise InvalidInputError(f"--seed must be an integer >= 0, got {seed!r}")
         config = config.replace(seed=seed)
     if methods is not None:
+        if isinstance(methods, str) or not all(isinstance(m, str) for m in methods):
+            raise InvalidInputError(
+                f"methods must be a list of method names, got {methods!r}"
+                + (f" (a string: write [{methods!r}])" if isinstance(methods, str) else "")
+            )
         config = config.replace(methods=tuple(methods))
     robot = load_robot(config.robot)
     chosen, skipped = _resolve_methods(config, robot, methods, tuple(exclude))
@@ -307,6 +313,14 @@ def plan_experiment(
             _check_reachability(config, robot, waypoints)
         times = waypoints.times_s
         targets = waypoints.homogeneous()
+        warnings += start_warnings(  # q0 in an obstacle, a first waypoint out of speed
+            robot,
+            q_start,
+            robot.fk(q_start),
+            waypoints.poses[0],
+            float(times[0]),
+            config.obstacles,
+        )
         dt_s: float | None = config.trajectory.dt_s
     else:
         assert config.poses is not None
