@@ -12,7 +12,9 @@ path the two obstacles stay more than 1.2 m from the arm, so no collision row is
 ``sphere on path`` rows add a 5 cm sphere on the tool path (40 waypoints) so that the collision
 constraints are active. The time is each step's ``solve_time_s`` (the method's own work, as the
 base class measures it); rbf-nn's training happens in ``prepare``, outside the clock, and is
-reported apart. Medians and 95th percentiles are over all steps of all repeats.
+reported apart. ``call`` is the median wall time of the public ``step`` and, in brackets, the
+median of what it adds to ``solve_time_s`` (the checks of ``methods/_guard.py``, the copies).
+Medians and 95th percentiles are over all steps of all repeats.
 """
 
 from __future__ import annotations
@@ -56,6 +58,7 @@ SSRMS_METHODS: dict[str, tuple[str, dict, float | None]] = {
     "pink-osqp": ("pink", {"solver": "osqp"}, None),
     "pink-daqp": ("pink", {"solver": "daqp"}, None),
     "pink-proxqp": ("pink", {"solver": "proxqp"}, None),
+    "ik-han": ("ik-han", {}, None),
 }
 
 
@@ -83,11 +86,14 @@ def ssrms_scenario() -> tuple[object, np.ndarray, list[pin.SE3], pin.SE3, pin.SE
 def run(method, q0: np.ndarray, waypoints: list[pin.SE3], repeats: int) -> dict[str, np.ndarray]:
     """Track ``waypoints`` ``repeats`` times; per-step times and qp timings."""
     times, build, solve, rows, position_errors, rotation_errors = [], [], [], [], [], []
+    walls = []
     robot = method.robot
     for _ in range(repeats):
         method.reset(q0)
         for target in waypoints:
+            start = time.perf_counter()
             result = method.step(target, DT_S)
+            walls.append(time.perf_counter() - start)
             times.append(result.solve_time_s)
             reached = robot.fk(result.q)  # outside the method's clock
             position_errors.append(np.linalg.norm(target.translation - reached.translation))
@@ -97,6 +103,7 @@ def run(method, q0: np.ndarray, waypoints: list[pin.SE3], repeats: int) -> dict[
             rows.append(result.extras.get("collision_rows", 0))
     return {
         "time": np.array(times),
+        "wall": np.array(walls),
         "build": np.array(build),
         "solve": np.array(solve),
         "rows": np.array(rows),
@@ -129,6 +136,13 @@ def report(
             f"solve {1e6 * np.nanmedian(stats['solve']):6.1f} us, "
             f"rows <= {int(stats['rows'].max())}"
         )
+    call = ""
+    if "wall" in stats:
+        # The public call around the method's own work: the guard's checks, the copies.
+        call = (
+            f"call {1e6 * float(np.median(stats['wall'])):7.1f} us "
+            f"(+{1e6 * float(np.median(stats['wall'] - stats['time'])):5.1f})"
+        )
     error = ""
     if "position_error" in stats:
         error = (
@@ -136,7 +150,8 @@ def report(
             f"{np.degrees(stats['rotation_error'].max()):7.4f} deg"
         )
     print(
-        f"  {label:<34} median {median:7.1f} us  p95 {p95:7.1f} us  {error}  {qp} {verdict} {note}"
+        f"  {label:<34} median {median:7.1f} us  p95 {p95:7.1f} us  {call}  {error}  {qp} "
+        f"{verdict} {note}"
     )
 
 

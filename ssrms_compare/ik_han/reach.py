@@ -27,6 +27,7 @@ from ssrms_compare.model.robot import Robot
 __all__ = [
     "FAR_POSE_FACTOR",
     "REACH_TOLERANCE_M",
+    "base_origin_m",
     "far_pose_reason",
     "reach_bound_m",
     "unreachable_waypoint",
@@ -57,6 +58,11 @@ def _reach(model_id: int, robot: Robot) -> tuple[float, tuple[float, float, floa
 def reach_bound_m(robot: Robot) -> float:
     """An upper bound of the distance from the first joint to the tool [m]."""
     return _reach(id(robot.model), robot)[0]
+
+
+def base_origin_m(robot: Robot) -> tuple[float, float, float]:
+    """The first joint's origin at the neutral configuration, world frame [m]."""
+    return _reach(id(robot.model), robot)[1]
 
 
 def _distance_from_base(robot: Robot, position: np.ndarray) -> float:

@@ -18,7 +18,10 @@ Whatever a method's own code says, :func:`guarded` makes sure that
 * a result that is not found has a ``reason`` in its extras (the method's own, else how far
   it ended from the target).
 
-The checks run outside the method's clock.
+The checks run outside the method's clock. :class:`Guard` runs them once per call on a
+compiled fast path (:mod:`ssrms_compare.methods._guard_kernel`) that only ever answers "certainly
+fine"; every other case goes to :func:`check_target` and :func:`checked_result`, which decide
+and word the message, so both paths give the same results.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import InvalidInputError, SolverError, SsrmsCompareError
+from ssrms_compare.methods import _guard_kernel as kernel
 from ssrms_compare.model.poses import check_pose, orientation_error
 from ssrms_compare.model.robot import Robot
 
@@ -38,6 +42,7 @@ __all__ = [
     "FOUND_POSITION_TOLERANCE_M",
     "FOUND_ROTATION_TOLERANCE_RAD",
     "LIMIT_TOLERANCE_RAD",
+    "Guard",
     "check_target",
     "checked_result",
     "run_solver",
@@ -136,3 +141,77 @@ def checked_result(robot: Robot, target: pin.SE3, result, q_before: np.ndarray):
             f"{FOUND_POSITION_TOLERANCE_M:g} m and {FOUND_ROTATION_TOLERANCE_RAD:g} rad)",
         )
     return result
+
+
+class Guard:
+    """The contract of one robot's results, checked once per call on the data at hand.
+
+    Holds a private ``pinocchio.Data`` for the tool pose at the result, the limits and the
+    far-pose bound. :meth:`target` and :meth:`result` give the same answers as
+    :func:`check_target` and :func:`checked_result` (to which they hand every case that is not
+    clearly fine).
+
+    Args:
+        robot: The robot.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        from ssrms_compare.ik_han.reach import FAR_POSE_FACTOR, base_origin_m, reach_bound_m
+
+        self.robot = robot
+        self._model = robot.model
+        self._data = robot.new_data()
+        self._frame = robot.tool_frame_id
+        self._nq = robot.nq
+        # The same widened limits as Robot.within_limits(q, LIMIT_TOLERANCE_RAD) compares to.
+        self._bounds = np.zeros((3, max(self._nq, 2)))
+        self._bounds[0, : self._nq] = robot.model.lowerPositionLimit - LIMIT_TOLERANCE_RAD
+        self._bounds[1, : self._nq] = robot.model.upperPositionLimit + LIMIT_TOLERANCE_RAD
+        self._bounds[2, :2] = (FOUND_POSITION_TOLERANCE_M, FOUND_ROTATION_TOLERANCE_RAD)
+        self._base = np.array(base_origin_m(robot), dtype=float)
+        self._far_m = FAR_POSE_FACTOR * reach_bound_m(robot)
+
+    def target(self, method: str, target: pin.SE3) -> np.ndarray:
+        """:func:`check_target`; returns the target as a 4x4 homogeneous matrix.
+
+        Raises:
+            InvalidInputError: as :func:`check_target`.
+        """
+        if isinstance(target, pin.SE3):
+            homogeneous = target.homogeneous
+            if kernel.target_ok(homogeneous, self._base, self._far_m):
+                return homogeneous
+        check_target(method, self.robot, target)
+        return target.homogeneous
+
+    def finite_q(self, q: np.ndarray, name: str) -> np.ndarray:
+        """:meth:`Robot.check_q <ssrms_compare.model.robot.Robot.check_q>` (the same errors)."""
+        if (
+            type(q) is np.ndarray
+            and q.dtype == np.float64
+            and q.ndim == 1
+            and q.shape[0] == self._nq
+            and kernel.all_finite(q)
+        ):
+            return q
+        return self.robot.check_q(q, name)
+
+    def result(self, target: pin.SE3, homogeneous: np.ndarray, result, q_before: np.ndarray):
+        """:func:`checked_result` of ``result``; ``homogeneous`` is ``target`` as 4x4."""
+        q = result.q
+        if (
+            type(q) is np.ndarray
+            and q.dtype == np.float64
+            and q.ndim == 1
+            and q.shape[0] == self._nq
+        ):
+            if not result.found:
+                if result.extras.get("reason") and kernel.all_finite(q):
+                    return result
+            elif kernel.all_finite(q):
+                pin.forwardKinematics(self._model, self._data, q)
+                reached = pin.updateFramePlacement(self._model, self._data, self._frame)
+                code = kernel.result_code(q, self._bounds, reached.homogeneous, homogeneous)
+                if code == kernel.RESULT_OK:
+                    return result
+        return checked_result(self.robot, target, result, q_before)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import math
 import pkgutil
 import time
 import typing
@@ -61,7 +62,9 @@ class StepResult:
             method keeps its configuration).
         found: Whether the method produced a configuration it stands by.
         solve_time_s: Time of the method's own work [s] (validation, logging and the
-            measurements of the runner are outside the clock).
+            measurements of the runner are outside the clock). A method returns ``nan`` (the
+            default) to be timed by the base class, which then sets it on the result: a
+            method makes a new result for every call.
         iterations: Iterations the method used (PSO generations, Newton steps...).
         extras: Method-specific traces (``reason`` when not found, fitness history...).
     """
@@ -159,6 +162,7 @@ class IKMethod(ABC):
                 f"method {self.name!r} does not apply to robot {robot.name!r}: {reason}"
             )
         self.robot = robot
+        self._guard = _guard.Guard(robot)
         self.obstacles: tuple[SphereObstacle, ...] = tuple(obstacles)
         for ob in self.obstacles:
             if not isinstance(ob, SphereObstacle):
@@ -212,14 +216,16 @@ class IKMethod(ABC):
             InvalidInputError: a non-finite or absurdly far target, a bad ``dt``.
             SolverError: a third-party solver failed (its message is kept).
         """
-        _guard.check_target(self.name, self.robot, target)
-        if not (np.isfinite(dt) and dt > 0.0):
+        homogeneous = self._guard.target(self.name, target)
+        if not (math.isfinite(dt) and dt > 0.0):
             raise InvalidInputError(f"{self.name}: dt must be finite and > 0 [s], got {dt!r}")
-        q_prev = self.q
+        if self._q is None:
+            raise InvalidInputError(f"{self.name}: call reset(q0) before step()")
+        q_prev = self._q.copy()
         start = time.perf_counter()
         result = _guard.run_solver(self.name, lambda: self._step(target, float(dt), q_prev))
         elapsed = time.perf_counter() - start
-        result = _guard.checked_result(self.robot, target, self._timed(result, elapsed), q_prev)
+        result = self._guard.result(target, homogeneous, self._timed(result, elapsed), q_prev)
         self._q = np.array(result.q, dtype=float)
         return result
 
@@ -228,17 +234,19 @@ class IKMethod(ABC):
 
         Does not change the tracking state.
         """
-        _guard.check_target(self.name, self.robot, target)
-        seed = self.robot.check_q(q_seed, "q_seed")
+        homogeneous = self._guard.target(self.name, target)
+        seed = self._guard.finite_q(q_seed, "q_seed")
         start = time.perf_counter()
         result = _guard.run_solver(self.name, lambda: self._solve(target, seed.copy()))
         elapsed = time.perf_counter() - start
-        return _guard.checked_result(self.robot, target, self._timed(result, elapsed), seed)
+        return self._guard.result(target, homogeneous, self._timed(result, elapsed), seed)
 
     @staticmethod
     def _timed(result: StepResult, elapsed_s: float) -> StepResult:
-        if np.isnan(result.solve_time_s):
-            return dataclasses.replace(result, solve_time_s=elapsed_s)
+        if result.solve_time_s != result.solve_time_s:  # nan: the base class's clock
+            # The result is the one the method just made for this call (see StepResult): it
+            # gets its time in place, a fifth of the cost of a copy through replace().
+            object.__setattr__(result, "solve_time_s", elapsed_s)
         return result
 
     def _reset(self, q0: np.ndarray) -> None:  # noqa: B027 - optional hook

@@ -1,0 +1,131 @@
+"""The compiled fast path of the result contract of :mod:`ssrms_compare.methods._guard`.
+
+Two predicates, each the arithmetic of the Python checks it stands for (no ``fastmath``):
+
+* :func:`target_ok`: the pose is finite, its rotation orthonormal (the Gram and handedness
+  tests of :func:`ssrms_compare.model.poses.check_pose`) and it is not absurdly far from the
+  base (:func:`ssrms_compare.ik_han.reach.far_pose_reason`);
+* :func:`result_code`: the joints are finite, within their limits, and the tool pose at them
+  is within the found tolerances of the target.
+
+They only ever say "certainly fine": any other answer, and every answer near a threshold,
+sends the caller to the Python checks, which decide and word the message. So the fast path
+cannot change a decision, only skip work when the decision is clear.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numba
+import numpy as np
+
+__all__ = [
+    "RESULT_FAR",
+    "RESULT_LIMITS",
+    "RESULT_NONFINITE",
+    "RESULT_OK",
+    "all_finite",
+    "result_code",
+    "target_ok",
+]
+
+RESULT_OK = 0
+RESULT_NONFINITE = 1
+RESULT_LIMITS = 2
+#: Missing the target by more than the tolerances, or within the margin of one.
+RESULT_FAR = 3
+
+_njit: Any = numba.njit  # ``_nrt`` is a private keyword its type stubs do not list
+#: Compiled, cached on disk (one file: numba's own invalidation is exact), without numba's
+#: runtime (the functions only read the arrays they are given).
+_compiled = _njit(cache=True, _nrt=False)
+
+#: A decision closer than this to a threshold is left to the Python checks [relative].
+_MARGIN = 1e-9
+
+
+@_compiled
+def all_finite(values: np.ndarray) -> bool:
+    """Whether every entry of the 1-D array is finite."""
+    for i in range(values.shape[0]):  # noqa: SIM110 - numba compiles the loop, not all()
+        if not math.isfinite(values[i]):
+            return False
+    return True
+
+
+@_compiled
+def target_ok(homogeneous: np.ndarray, base: np.ndarray, far_limit_m: float) -> bool:
+    """Whether the 4x4 pose passes ``check_target`` for certain.
+
+    Args:
+        homogeneous: The target as a 4x4 homogeneous matrix.
+        base: The first joint's origin [m].
+        far_limit_m: ``FAR_POSE_FACTOR * reach_bound_m`` [m].
+    """
+    h = homogeneous
+    for i in range(3):
+        for j in range(4):
+            if not math.isfinite(h[i, j]):
+                return False
+    for i in range(3):
+        for j in range(3):
+            if abs(h[i, j]) > 1.0 + 1e-6:
+                return False
+    dx = h[0, 3] - base[0]
+    dy = h[1, 3] - base[1]
+    dz = h[2, 3] - base[2]
+    if math.sqrt(dx * dx + dy * dy + dz * dz) > far_limit_m * (1.0 - _MARGIN):
+        return False
+    # Columns c0, c1, c2 of the rotation, the dot products of check_pose in its order.
+    g00 = h[0, 0] * h[0, 0] + h[1, 0] * h[1, 0] + h[2, 0] * h[2, 0]
+    g11 = h[0, 1] * h[0, 1] + h[1, 1] * h[1, 1] + h[2, 1] * h[2, 1]
+    g22 = h[0, 2] * h[0, 2] + h[1, 2] * h[1, 2] + h[2, 2] * h[2, 2]
+    g01 = h[0, 0] * h[0, 1] + h[1, 0] * h[1, 1] + h[2, 0] * h[2, 1]
+    g02 = h[0, 0] * h[0, 2] + h[1, 0] * h[1, 2] + h[2, 0] * h[2, 2]
+    g12 = h[0, 1] * h[0, 2] + h[1, 1] * h[1, 2] + h[2, 1] * h[2, 2]
+    gram = max(abs(g00 - 1.0), abs(g11 - 1.0), abs(g22 - 1.0), abs(g01), abs(g02), abs(g12))
+    if gram > 1e-6 * (1.0 - _MARGIN):
+        return False
+    cross0 = h[1, 0] * h[2, 1] - h[2, 0] * h[1, 1]
+    cross1 = h[2, 0] * h[0, 1] - h[0, 0] * h[2, 1]
+    cross2 = h[0, 0] * h[1, 1] - h[1, 0] * h[0, 1]
+    return cross0 * h[0, 2] + cross1 * h[1, 2] + cross2 * h[2, 2] > 0.0
+
+
+@_compiled
+def result_code(q: np.ndarray, bounds: np.ndarray, reached: np.ndarray, target: np.ndarray) -> int:
+    """:data:`RESULT_OK` when a found result certainly keeps the contract, else why not.
+
+    Args:
+        q: The joints [rad].
+        bounds: (3, n): the lower limits minus the limit tolerance, the upper limits plus it
+            [rad], and in its last row the found position tolerance [m] and rotation
+            tolerance [rad] (first two entries).
+        reached: 4x4 tool pose at ``q``.
+        target: 4x4 target pose.
+    """
+    for i in range(q.shape[0]):
+        if not math.isfinite(q[i]):
+            return RESULT_NONFINITE
+    for i in range(q.shape[0]):
+        if not (q[i] >= bounds[0, i] and q[i] <= bounds[1, i]):
+            return RESULT_LIMITS
+    position_tolerance_m = bounds[2, 0]
+    rotation_tolerance_rad = bounds[2, 1]
+    dx = target[0, 3] - reached[0, 3]
+    dy = target[1, 3] - reached[1, 3]
+    dz = target[2, 3] - reached[2, 3]
+    if math.sqrt(dx * dx + dy * dy + dz * dz) > position_tolerance_m * (1.0 - _MARGIN):
+        return RESULT_FAR
+    # trace(R_target R_reached^T) = sum_ij Rt_ij Rr_ij; angle = 2 atan2(|v|, |w|) of the
+    # quaternion, |v| = sqrt(3 - trace) / 2 and |w| = sqrt(1 + trace) / 2.
+    trace = 0.0
+    for i in range(3):
+        for j in range(3):
+            trace += target[i, j] * reached[i, j]
+    angle = 2.0 * math.atan2(math.sqrt(max(3.0 - trace, 0.0)), math.sqrt(max(1.0 + trace, 0.0)))
+    if not angle < rotation_tolerance_rad - 1e-6:
+        return RESULT_FAR
+    return RESULT_OK
