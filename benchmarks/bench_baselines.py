@@ -86,7 +86,7 @@ def ssrms_scenario() -> tuple[object, np.ndarray, list[pin.SE3], pin.SE3, pin.SE
 def run(method, q0: np.ndarray, waypoints: list[pin.SE3], repeats: int) -> dict[str, np.ndarray]:
     """Track ``waypoints`` ``repeats`` times; per-step times and qp timings."""
     times, build, solve, rows, position_errors, rotation_errors = [], [], [], [], [], []
-    walls = []
+    walls, query = [], []
     robot = method.robot
     for _ in range(repeats):
         method.reset(q0)
@@ -100,12 +100,14 @@ def run(method, q0: np.ndarray, waypoints: list[pin.SE3], repeats: int) -> dict[
             rotation_errors.append(np.linalg.norm(pin.log3(target.rotation @ reached.rotation.T)))
             build.append(result.extras.get("qp_build_time_s", np.nan))
             solve.append(result.extras.get("qp_solve_time_s", np.nan))
+            query.append(result.extras.get("qp_query_time_s", np.nan))
             rows.append(result.extras.get("collision_rows", 0))
     return {
         "time": np.array(times),
         "wall": np.array(walls),
         "build": np.array(build),
         "solve": np.array(solve),
+        "query": np.array(query),
         "rows": np.array(rows),
         "position_error": np.array(position_errors),
         "rotation_error": np.array(rotation_errors),
@@ -136,6 +138,16 @@ def report(
             f"solve {1e6 * np.nanmedian(stats['solve']):6.1f} us, "
             f"rows <= {int(stats['rows'].max())}"
         )
+        if "query" in stats and np.any(np.isfinite(stats["query"])):
+            # The QP's own overhead: build minus the kinematics and clearance queries; the
+            # step against the backend solve plus those queries (targets 30 us and 2x).
+            overhead = 1e6 * np.nanmedian(stats["build"] - stats["query"])
+            floor = np.nanmedian(stats["solve"] + stats["query"])
+            qp += (
+                f", queries {1e6 * np.nanmedian(stats['query']):6.1f} us, overhead "
+                f"{overhead:5.1f} us, step / (solve + queries) "
+                f"{np.median(stats['time']) / floor:4.2f}"
+            )
     call = ""
     if "wall" in stats:
         # The public call around the method's own work: the guard's checks, the copies.
@@ -183,6 +195,15 @@ def bench_ssrms(names: list[str], repeats: int) -> None:
             report(label, run(method, q0, active, repeats), None)
 
 
+def bench_osqp_through_qpsolvers(repeats: int) -> None:
+    """qp-osqp set up from scratch through qpsolvers every step (the path before the kept QP)."""
+    robot, q0, waypoints, _, _ = ssrms_scenario()
+    method = make_method("qp", robot, obstacles=OBSTACLES, solver="osqp")
+    method._osqp_warm = False  # the reference path of tests/test_qp.py
+    print("SSRMS, qp-osqp through qpsolvers (a new OSQP set-up per step, no warm start):")
+    report("qp-osqp (qpsolvers per step)", run(method, q0, waypoints, repeats), None)
+
+
 def bench_osqp_algebra_lookup(repeats: int) -> None:
     """qp-osqp with osqp 1.x's per-QP lookup of its optional algebra back ends restored."""
     try:
@@ -191,13 +212,14 @@ def bench_osqp_algebra_lookup(repeats: int) -> None:
         return
     robot, q0, waypoints, _, _ = ssrms_scenario()
     method = make_method("qp", robot, obstacles=OBSTACLES, solver="osqp")
+    method._osqp_warm = False  # the lookup is per OSQP(): per qpsolvers QP
     pinned = osqp.interface.OSQP_ALGEBRA_BACKEND
     osqp.interface.OSQP_ALGEBRA_BACKEND = os.environ.get("OSQP_ALGEBRA_BACKEND")
     try:
         stats = run(method, q0, waypoints, repeats)
     finally:
         osqp.interface.OSQP_ALGEBRA_BACKEND = pinned
-    print("SSRMS, qp-osqp without the algebra pin of methods/_qp_backends.py:")
+    print("SSRMS, qp-osqp through qpsolvers without the algebra pin of methods/_qp_backends.py:")
     report("qp-osqp (algebra looked up per QP)", stats, None)
 
 
@@ -288,6 +310,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"machine: {machine()}")
     bench_ssrms(args.methods, args.repeats)
+    bench_osqp_through_qpsolvers(args.repeats)
     bench_osqp_algebra_lookup(args.repeats)
     bench_bare_pseudo_inverse(args.repeats)
     bench_solve(args.methods, args.solve_targets)

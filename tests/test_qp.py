@@ -195,3 +195,66 @@ def test_bad_options_are_clear_errors(ssrms, options, message):
 def test_unknown_option_is_named(ssrms):
     with pytest.raises(UnknownOptionError, match=r"unknown option\(s\) \['safety_distance_m'\]"):
         make_method("qp", ssrms, safety_distance_m=0.1)
+
+
+def _per_step_against_references(robot, obstacles, waypoints, q0):
+    """Largest joint difference per step of the kept OSQP instance against, from the same state,
+    OSQP through qpsolvers (a fresh set-up) and DAQP (an exact active-set solver)."""
+    warm = make_method("qp", robot, obstacles=obstacles, solver="osqp")
+    cold = make_method("qp", robot, obstacles=obstacles, solver="osqp")
+    cold._osqp_warm = False
+    exact = make_method("qp", robot, obstacles=obstacles, solver="daqp")
+    warm.reset(q0)
+    previous = None
+    to_cold, to_exact, cold_to_exact, rows = [], [], [], 0
+    for target in waypoints:
+        for reference in (cold, exact):
+            reference.reset(warm.q)
+            reference._reference.previous = None if previous is None else pin.SE3(previous)
+        kept, fresh, active_set = (m.step(target, 0.1) for m in (warm, cold, exact))
+        assert kept.found and fresh.found and active_set.found
+        to_cold.append(np.abs(kept.q - fresh.q).max())
+        to_exact.append(np.abs(kept.q - active_set.q).max())
+        cold_to_exact.append(np.abs(fresh.q - active_set.q).max())
+        rows = max(rows, kept.extras["collision_rows"])
+        previous = target
+    return max(to_cold), max(to_exact), max(cold_to_exact), rows
+
+
+@requires_solver("daqp")
+def test_kept_osqp_instance_solves_the_same_qp_on_the_paper_cases(ssrms, sphere_on_the_path):
+    """Free motion (static obstacles, no row active) and a sphere on the path (rows active):
+    the updated, warm-started OSQP gives the qpsolvers solution to the solver's tolerance
+    (OSQP's eps_abs = 1e-8 on a Hessian whose smallest eigenvalue is lambda = 1e-4 bounds the
+    velocity error by ~1e-4 rad/s, 1e-5 rad per step), and is as near DAQP's exact solution."""
+    q0 = start_configuration(ssrms)
+    obstacles = [
+        SphereObstacle((-1.2297, 0.1267, -1.205), 0.1, "b1"),
+        SphereObstacle((-1.5297, 0.1067, -1.505), 0.1, "b2"),
+    ]
+    to_cold, to_exact, cold_to_exact, _ = _per_step_against_references(
+        ssrms, obstacles, paper_segment(), q0
+    )
+    assert to_cold < 1e-9 and to_exact < 1e-9
+    to_cold, to_exact, cold_to_exact, rows = _per_step_against_references(
+        ssrms, [sphere_on_the_path], paper_segment(n_steps=40, length_fraction=0.2), q0
+    )
+    assert rows >= 1
+    assert to_cold < 3e-5 and to_exact < 3e-5
+    assert to_exact < 2.0 * cold_to_exact + 1e-9  # no farther from exact than a fresh set-up
+
+
+def test_kept_osqp_instance_does_not_carry_history(ssrms, sphere_on_the_path):
+    """reset() sets the QP up anew, and solve() does not see the tracking's warm start: the
+    same calls give the same numbers, bit for bit, whatever ran before."""
+    q0 = start_configuration(ssrms)
+    waypoints = paper_segment(n_steps=10, length_fraction=0.2)
+    method = make_method("qp", ssrms, obstacles=[sphere_on_the_path], solver="osqp")
+    first, _, _, _ = track(method, q0, waypoints)
+    target = waypoints[-1]
+    solved_first = method.solve(target, q0)
+    second, _, _, _ = track(method, q0, waypoints)
+    np.testing.assert_array_equal(first, second)
+    fresh = make_method("qp", ssrms, obstacles=[sphere_on_the_path], solver="osqp")
+    np.testing.assert_array_equal(fresh.solve(target, q0).q, solved_first.q)
+    np.testing.assert_array_equal(method.solve(target, q0).q, solved_first.q)

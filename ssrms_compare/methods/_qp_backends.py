@@ -1,7 +1,9 @@
 """QP back ends through ``qpsolvers``, shared by ``qp`` and ``pink``.
 
-Every QP of the toolkit is solved with :func:`qpsolvers.solve_problem`, never with a solver's
-own API. This module checks that a back end is installed (naming the pip extra that brings
+Every QP of the toolkit is solved with :func:`qpsolvers.solve_problem`, except the tracking QP
+of ``qp`` on OSQP, which keeps one OSQP instance and updates its values (OSQP's own ``update``,
+see :mod:`ssrms_compare.methods.qp`): qpsolvers sets a problem up from scratch on every call.
+This module checks that a back end is installed (naming the pip extra that brings
 it), gives each back end the settings the toolkit uses, turns a failed solve into a readable
 status string, and removes one per-call overhead of the OSQP Python wrapper.
 """
@@ -19,6 +21,7 @@ from ssrms_compare.errors import SolverNotInstalledError
 __all__ = [
     "QP_SOLVERS",
     "QpSolverName",
+    "info_status",
     "require_qp_solver",
     "solution_status",
     "solve_problem",
@@ -123,14 +126,22 @@ def solve_problem(problem: qpsolvers.Problem, solver: str) -> qpsolvers.Solution
         return qpsolvers.solve_problem(problem, solver=solver, **_SETTINGS[solver])
 
 
+def info_status(info: Any) -> str | None:
+    """The readable status of a back end's ``info`` (OSQP, ProxQP), or ``None`` if it has none."""
+    status = getattr(info, "status", None)
+    if status is None:
+        return None
+    text = str(status).removeprefix("QPSolverOutput.").lower().replace("_", " ")
+    return text.removeprefix("proxqp ")
+
+
 def solution_status(solution: qpsolvers.Solution, solver: str) -> str:
     """A readable status of a qpsolvers solution (``solved``, ``primal infeasible``...)."""
     info = solution.extras.get("info") if solution.extras else None
     if info is not None:
-        status = getattr(info, "status", None)
+        status = info_status(info)
         if status is not None:
-            text = str(status).removeprefix("QPSolverOutput.").lower().replace("_", " ")
-            return text.removeprefix("proxqp ")
+            return status
     exit_flag = solution.extras.get("exitflag") if solution.extras else None
     if exit_flag is not None:
         return _DAQP_EXIT_FLAGS.get(int(exit_flag), f"exit flag {exit_flag}")

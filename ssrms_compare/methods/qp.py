@@ -1,7 +1,6 @@
 """QP differential IK: twist tracking under joint, velocity and collision constraints.
 
-Each step solves, through :func:`qpsolvers.solve_problem` only, the QP in the joint velocity
-``v`` [rad/s]::
+Each step solves the QP in the joint velocity ``v`` [rad/s]::
 
     minimise    1/2 |J v - V|_W^2 + 1/2 lambda |v|^2
     subject to  (q_min - q) / dt <= v <= (q_max - q) / dt          joint position limits
@@ -27,6 +26,13 @@ feasibility tolerance (the position rows already keep it inside). When the QP ha
 (e.g. a pair already inside ``d_s`` that no joint can move away) the step returns
 ``found=False`` with the solver's status and keeps the previous configuration.
 
+The back ends are called through :func:`qpsolvers.solve_problem`, except OSQP, whose instance
+is set up once per trajectory (per number of collision rows) and then only updated with the
+new values and warm-started (:mod:`ssrms_compare.methods._qp_osqp`). The extras split a step's
+time: ``qp_build_time_s`` (from the start of the step to the solver call: the kinematics and
+clearance queries ``qp_query_time_s``, the assembly, and the back end's set-up or update
+``qp_update_time_s``) and ``qp_solve_time_s`` (the back end's solve).
+
 ``solve`` iterates the same QP toward a fixed pose with ``V = (x_d - x) / dt_solve`` (a
 constrained Gauss-Newton step) until the position and orientation tolerances are met.
 """
@@ -48,12 +54,14 @@ from ssrms_compare.methods._differential import (
     error_gain_per_s,
 )
 from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
+from ssrms_compare.methods._linalg_kernel import qp_assemble
 from ssrms_compare.methods._qp_backends import (
     QpSolverName,
     require_qp_solver,
     solution_status,
     solve_problem,
 )
+from ssrms_compare.methods._qp_osqp import WarmOsqp
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 from ssrms_compare.model.collision import ClearanceQuery
 
@@ -127,6 +135,10 @@ class _VelocitySolution:
     build_time_s: float
     solve_time_s: float
     collision_rows: int
+    #: Of ``build_time_s``: the kinematics and clearance queries [s] ...
+    query_time_s: float = 0.0
+    #: ... and the back end's own set-up (qpsolvers) or value update (OSQP kept) [s].
+    update_time_s: float = 0.0
 
 
 @register
@@ -151,6 +163,7 @@ class QuadraticProgramIK(IKMethod):
         self._lower = model.lowerPositionLimit.copy()
         self._upper = model.upperPositionLimit.copy()
         self._velocity_limit = model.velocityLimit.copy()
+        self._limits = np.vstack([self._lower, self._upper, self._velocity_limit])
         weights = np.array([opts.position_weight] * 3 + [opts.orientation_weight] * 3)
         self._task_weights = weights
         self._eye_regularization = opts.regularization * np.eye(self._n)
@@ -176,6 +189,13 @@ class QuadraticProgramIK(IKMethod):
             shape=(self._n, self._n),
         )
         self._inequality_by_rows: dict[int, sparse.csc_matrix] = {}
+        # OSQP set up once per trajectory and updated in place (methods/_qp_osqp.py); the
+        # position-level solve has its own instances, set up anew by every solve() so that
+        # its result does not depend on the tracking history. ``_osqp_warm = False`` sends
+        # OSQP through qpsolvers too (the reference of the tests).
+        self._osqp_warm = opts.solver == "osqp"
+        self._warm_track = WarmOsqp(self._n, self._triu_rows, triu_indptr.astype(np.int32))
+        self._warm_solve = WarmOsqp(self._n, self._triu_rows, triu_indptr.astype(np.int32))
 
     # ------------------------------------------------------------------ the QP
     def _collision_rows(self, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -270,8 +290,42 @@ class QuadraticProgramIK(IKMethod):
         rows: np.ndarray,
         bounds: np.ndarray,
         start_s: float,
+        warm: WarmOsqp | None = None,
     ) -> _VelocitySolution:
-        """Build and solve the QP; ``start_s`` is when the step's own work began."""
+        """Build and solve the QP; ``start_s`` is when the step's own work began.
+
+        ``warm``: the OSQP instances to update (the OSQP back end), else qpsolvers.
+        """
+        queried = time.perf_counter()
+        if warm is not None and self._osqp_warm:
+            instance = warm.instance(rows.shape[0])
+            n = self._n
+            qp_assemble(
+                jacobian,
+                self._task_weights,
+                twist,
+                q,
+                dt,
+                self._limits,
+                self.options.regularization,
+                instance.p_values,
+                instance.linear,
+                instance.lower[:n],
+                instance.upper[:n],
+            )
+            kept = warm.solve(instance, rows, bounds)
+            velocity = kept.x
+            if velocity is not None and not np.all(np.isfinite(velocity)):
+                velocity = None
+            return _VelocitySolution(
+                velocity=velocity,
+                status="solved" if velocity is not None else kept.status,
+                build_time_s=(time.perf_counter() - start_s) - kept.solve_time_s,
+                solve_time_s=kept.solve_time_s,
+                collision_rows=int(rows.shape[0]),
+                query_time_s=queried - start_s,
+                update_time_s=kept.update_time_s,
+            )
         problem = self._problem(jacobian, twist, q, dt, rows, bounds)
         assembled = time.perf_counter()
         solution = solve_problem(problem, self.options.solver)
@@ -286,6 +340,8 @@ class QuadraticProgramIK(IKMethod):
             build_time_s=(assembled - start_s) + float(solution.build_time or 0.0),
             solve_time_s=float(solution.solve_time or 0.0),
             collision_rows=int(rows.shape[0]),
+            query_time_s=queried - start_s,
+            update_time_s=float(solution.build_time or 0.0),
         )
 
     def _integrate(self, q: np.ndarray, velocity: np.ndarray, dt: float) -> np.ndarray:
@@ -293,8 +349,9 @@ class QuadraticProgramIK(IKMethod):
 
     # ------------------------------------------------------------------ interface
     def _reset(self, q0: np.ndarray) -> None:
-        del q0  # Unused: only the previous waypoint is state.
+        del q0  # Unused: only the previous waypoint and the QP instances are state.
         self._reference.reset()
+        self._warm_track.reset()
 
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
         start = time.perf_counter()
@@ -302,10 +359,12 @@ class QuadraticProgramIK(IKMethod):
         tool_pose, jacobian = self._kinematics.update(q_prev)
         feedforward, error = self._reference(tool_pose, target, dt)
         twist = feedforward + error_gain_per_s(self.options.kp_per_s, dt) * error
-        qp = self._solve_qp(jacobian, twist, q_prev, dt, rows, bounds, start)
+        qp = self._solve_qp(jacobian, twist, q_prev, dt, rows, bounds, start, self._warm_track)
         extras: dict[str, Any] = {
             "qp_build_time_s": qp.build_time_s,
             "qp_solve_time_s": qp.solve_time_s,
+            "qp_query_time_s": qp.query_time_s,
+            "qp_update_time_s": qp.update_time_s,
             "collision_rows": qp.collision_rows,
         }
         if qp.velocity is None:
@@ -318,6 +377,7 @@ class QuadraticProgramIK(IKMethod):
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
         dt = self.options.solve_time_step_s
         times = {"qp_build_time_s": 0.0, "qp_solve_time_s": 0.0}
+        self._warm_solve.reset()
         Context = tuple[float, np.ndarray, np.ndarray, np.ndarray]
 
         def evaluate(q: np.ndarray) -> tuple[pin.SE3, Context]:
@@ -329,7 +389,7 @@ class QuadraticProgramIK(IKMethod):
         def advance(q: np.ndarray, tool_pose: pin.SE3, context: Context) -> np.ndarray | str:
             start, rows, bounds, jacobian = context
             twist = pin.log6(tool_pose.actInv(target)).vector / dt
-            qp = self._solve_qp(jacobian, twist, q, dt, rows, bounds, start)
+            qp = self._solve_qp(jacobian, twist, q, dt, rows, bounds, start, self._warm_solve)
             times["qp_build_time_s"] += qp.build_time_s
             times["qp_solve_time_s"] += qp.solve_time_s
             if qp.velocity is None:
