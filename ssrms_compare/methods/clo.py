@@ -50,6 +50,7 @@ from ssrms_compare.methods._differential import (
     wrap_into_limits,
 )
 from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
+from ssrms_compare.methods._linalg_kernel import all_finite, clo_control
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 
 __all__ = ["CloOptions", "ClosedLoopOptimalIK", "riccati_gain", "riccati_solution"]
@@ -189,9 +190,33 @@ class ClosedLoopOptimalIK(IKMethod):
         # M = L' J S^-T with the Cholesky factors L = diag(sqrt(Q_ii)) and S = sqrt(r) I.
         self._sqrt_q = np.sqrt(np.array(self.options.state_weights, dtype=float))
         self._scale_rows = self._sqrt_q[:, None] / math.sqrt(self._r)
+        self._sqrt_q_column = np.ascontiguousarray(self._sqrt_q[:, None])
+        self._compiled = True  # False: the numpy reference path (tests/test_linalg_kernel.py)
 
     def _control(self, jacobian: np.ndarray, error: np.ndarray) -> np.ndarray:
-        """U = -K X from the DARE at this Jacobian [rad]."""
+        """U = -K X from the DARE at this Jacobian [rad].
+
+        The closed form runs compiled (:func:`~ssrms_compare.methods._linalg_kernel.clo_control`)
+        on finite data; :meth:`_control_numpy` is the reference and the path of non-finite data.
+        """
+        if (
+            self._compiled
+            and self.options.dare_solver == "closed-form"
+            and all_finite(jacobian)
+            and all_finite(error)
+        ):
+            return clo_control(
+                jacobian,
+                error,
+                self._scale_rows,
+                self._sqrt_q_column,
+                self.options.singular_floor,
+                self._r,
+            )
+        return self._control_numpy(jacobian, error)
+
+    def _control_numpy(self, jacobian: np.ndarray, error: np.ndarray) -> np.ndarray:
+        """:meth:`_control` in numpy calls (the reference of the kernel)."""
         if self.options.dare_solver == "scipy":
             return -riccati_gain(jacobian, self._Q, self._R, "scipy") @ error
         eigenvectors, p_minus_one = _dare_eigen(

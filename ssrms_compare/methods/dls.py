@@ -3,7 +3,9 @@
 Each iteration takes the error ``err = log6(T_tool^-1 T_target)`` in the tool frame, the
 Jacobian of that error ``J_err = -Jlog6(T_err^-1) J_local`` and the step
 ``v = -J_err^T (J_err J_err^T + damping I)^-1 err``, integrated as ``q <- q + step_size v``.
-Unlike the example, joints are clipped to their limits after every iteration.
+Unlike the example, joints are clipped to their limits after every iteration. The linear
+algebra of the step runs compiled (:func:`~ssrms_compare.methods._linalg_kernel.dls_velocity`);
+the numpy expression beside it is the reference.
 
 Tracking (``step``) runs at most ``step_iterations`` iterations from the previous
 configuration; ``solve`` runs at most ``max_iterations`` from the seed. Both stop when
@@ -17,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ssrms_compare.methods._linalg_kernel import all_finite, dls_velocity
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 
 
@@ -61,6 +64,7 @@ class DampedLeastSquares(IKMethod):
         super().__init__(robot, obstacles, **options)
         self._data = robot.new_data()
         self._eye6 = np.eye(6)
+        self._compiled = True  # False: the numpy reference path (tests/test_linalg_kernel.py)
 
     def _iterate(self, target: pin.SE3, q: np.ndarray, budget: int) -> StepResult:
         model, data, opts = self.robot.model, self._data, self.options
@@ -75,8 +79,12 @@ class DampedLeastSquares(IKMethod):
             if err_norm < opts.tolerance or iteration == budget:
                 break
             J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL)
-            J = -pin.Jlog6(error_transform.inverse()) @ J
-            v = -J.T @ np.linalg.solve(J @ J.T + opts.damping * self._eye6, err)
+            jlog = pin.Jlog6(error_transform.inverse())
+            if self._compiled and all_finite(J) and all_finite(jlog) and all_finite(err):
+                v = dls_velocity(jlog, J, err, opts.damping, self._eye6)
+            else:  # the numpy reference (and the path of non-finite data)
+                J = -jlog @ J
+                v = -J.T @ np.linalg.solve(J @ J.T + opts.damping * self._eye6, err)
             q = np.clip(pin.integrate(model, q, opts.step_size * v), lower, upper)
         return StepResult(
             q=q,

@@ -48,6 +48,7 @@ from ssrms_compare.methods._differential import (
     wrap_into_limits,
 )
 from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
+from ssrms_compare.methods._linalg_kernel import all_finite, jpi_velocity
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 
 __all__ = ["JacobianPseudoInverse", "JpiOptions", "joint_limit_gradient"]
@@ -143,6 +144,7 @@ class JacobianPseudoInverse(IKMethod):
         self._reference = TwistReference()
         self._lower = robot.model.lowerPositionLimit.copy()
         self._upper = robot.model.upperPositionLimit.copy()
+        self._compiled = True  # False: the numpy reference path (tests/test_linalg_kernel.py)
 
     def _reset(self, q0: np.ndarray) -> None:
         del q0  # Unused: only the previous waypoint is state.
@@ -151,7 +153,29 @@ class JacobianPseudoInverse(IKMethod):
     def _velocity(
         self, jacobian: np.ndarray, task_twist: np.ndarray, q: np.ndarray, null_scale: float
     ) -> np.ndarray:
-        """Eq. (56): ``J^+ task_twist + (I - J^+ J) dtheta_0`` with ``dtheta_0`` scaled."""
+        """Eq. (56): ``J^+ task_twist + (I - J^+ J) dtheta_0`` with ``dtheta_0`` scaled.
+
+        Compiled (:func:`~ssrms_compare.methods._linalg_kernel.jpi_velocity`) on finite data;
+        :meth:`_velocity_numpy` is the reference and the path of non-finite data.
+        """
+        if self._compiled and all_finite(jacobian) and all_finite(task_twist):
+            opts = self.options
+            return jpi_velocity(
+                jacobian,
+                task_twist,
+                q,
+                self._lower,
+                self._upper,
+                opts.rcond,
+                opts.null_space_gain * null_scale,
+                opts.limit_norm_order,
+            )
+        return self._velocity_numpy(jacobian, task_twist, q, null_scale)
+
+    def _velocity_numpy(
+        self, jacobian: np.ndarray, task_twist: np.ndarray, q: np.ndarray, null_scale: float
+    ) -> np.ndarray:
+        """:meth:`_velocity` in numpy and LAPACK calls (the reference of the kernel)."""
         # LAPACK's divide-and-conquer SVD directly: numpy's wrapper costs 6 us more per call.
         u, singular, vt, info = _gesdd(jacobian, full_matrices=0)
         if info != 0:
