@@ -79,12 +79,7 @@ class DampedLeastSquares(IKMethod):
             if err_norm < opts.tolerance or iteration == budget:
                 break
             J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL)
-            jlog = pin.Jlog6(error_transform.inverse())
-            if self._compiled and all_finite(J) and all_finite(jlog) and all_finite(err):
-                v = dls_velocity(jlog, J, err, opts.damping, self._eye6)
-            else:  # the numpy reference (and the path of non-finite data)
-                J = -jlog @ J
-                v = -J.T @ np.linalg.solve(J @ J.T + opts.damping * self._eye6, err)
+            v = self._velocity(pin.Jlog6(error_transform.inverse()), J, err)
             q = np.clip(pin.integrate(model, q, opts.step_size * v), lower, upper)
         return StepResult(
             q=q,
@@ -92,6 +87,18 @@ class DampedLeastSquares(IKMethod):
             iterations=iteration,
             extras={"error_norm": err_norm},
         )
+
+    def _velocity(self, jlog: np.ndarray, J: np.ndarray, err: np.ndarray) -> np.ndarray:
+        """``-J_err' (J_err J_err' + damping I)^-1 err`` with ``J_err = -Jlog J``.
+
+        Compiled on finite data; the numpy expression is the reference and the path of
+        non-finite data.
+        """
+        damping = self.options.damping
+        if self._compiled and all_finite(J) and all_finite(jlog) and all_finite(err):
+            return dls_velocity(jlog, J, err, damping, self._eye6)
+        J = -jlog @ J
+        return -J.T @ np.linalg.solve(J @ J.T + damping * self._eye6, err)
 
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
         del dt  # Unused: the step is position-level.

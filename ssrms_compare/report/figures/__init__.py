@@ -25,7 +25,11 @@ from ssrms_compare.report.figures.comparisons import (
     distributions_figure,
     errors_time_all_figure,
 )
-from ssrms_compare.report.figures.complexity import dof_scaling_figure, swarm_scaling_figure
+from ssrms_compare.report.figures.complexity import (
+    dof_scaling_figure,
+    step_split_figure,
+    swarm_scaling_figure,
+)
 from ssrms_compare.report.figures.configurations import (
     CONFIGURATION_VIEWS,
     ObstacleSphere,
@@ -66,6 +70,7 @@ __all__ = [
     "readable_log_axis",
     "save_figure",
     "sensitivity_plot",
+    "step_split_figure",
     "swarm_scaling_figure",
     "x2_active_figure",
 ]

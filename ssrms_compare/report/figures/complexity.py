@@ -152,3 +152,67 @@ def dof_scaling_figure(
         twin.set_ylabel("flop count of the paper's formula [flop]")
     ax.legend(handles=handles, fontsize="small", loc="upper left")
     return figure_of(ax)
+
+
+#: Colours of the parts of a step (kinematics, collision, linear algebra, search, rest).
+SPLIT_COLORS: dict[str, str] = {
+    "kinematics": "tab:blue",
+    "collision": "tab:orange",
+    "linalg": "tab:green",
+    "search": "tab:purple",
+    "rest": "lightgrey",
+}
+SPLIT_LABELS: dict[str, str] = {
+    "kinematics": "kinematics (Pinocchio)",
+    "collision": "collision (coal)",
+    "linalg": "linear algebra / QP solver",
+    "search": "search (IK-HAN's compiled call)",
+    "rest": "rest (Python glue, small numpy)",
+}
+
+
+def step_split_figure(rows, ax=None) -> Figure:
+    """Each method's step time split into its parts: stacked horizontal bars.
+
+    Args:
+        rows: Rows of the split (``method``, ``variant`` and ``<part>_median_s`` for every
+            part of :data:`SPLIT_COLORS`), one bar each, top to bottom.
+        ax: The axes.
+    """
+    (ax,) = axes_row(None if ax is None else [ax], 1, 10.0, 0.45 * len(rows) + 2.4)
+    labels = [f"{r['method']} ({r['variant']})" for r in rows]
+    positions = np.arange(len(rows))[::-1]
+    left = np.zeros(len(rows))
+    for part, color in SPLIT_COLORS.items():
+        widths = np.array([max(1e6 * float(r[f"{part}_median_s"]), 0.0) for r in rows])
+        ax.barh(positions, widths, left=left, color=color, label=SPLIT_LABELS[part], height=0.7)
+        left += widths
+    for y, total, r in zip(positions, left, rows, strict=True):
+        ax.text(
+            total, y, f" {1e6 * float(r['step_time_median_s']):.0f} us", va="center", fontsize=8
+        )
+    ax.set_yticks(positions, labels)
+    # A linear axis (stacked parts); a bar far longer than the others is cut at the edge,
+    # its total printed.
+    ordered = np.sort(left)
+    edge = 1.3 * ordered[-2] if len(ordered) > 1 and ordered[-1] > 3 * ordered[-2] else None
+    if edge:
+        ax.set_xlim(0.0, edge)
+        for y, total, r in zip(positions, left, rows, strict=True):
+            if total > edge:
+                ax.text(
+                    0.98 * edge,
+                    y,
+                    f"{1e6 * float(r['step_time_median_s']):.0f} us →",
+                    va="center",
+                    ha="right",
+                    fontsize=8,
+                    color="white",
+                )
+    ax.set_xlabel("median time per step [us] (parts stacked)")
+    ax.set_title("where a tracking step's time goes (SSRMS, free-motion line)")
+    ax.legend(
+        fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=3, frameon=False
+    )
+    ax.grid(alpha=0.3, axis="x", which="both")
+    return figure_of(ax)
