@@ -169,7 +169,7 @@ def test_settings_are_validated():
         ComplexitySettings(timed_steps=0)
     quick = ComplexitySettings.quick()
     assert min(quick.particles) == 5 and max(quick.particles) == 60
-    assert min(quick.dofs) == 7 and max(quick.dofs) == 50
+    assert min(quick.dofs) == 7 and max(quick.dofs) >= 400  # the asymptotic regime (issue 17)
 
 
 def test_ik_clo_is_measured_beside_jpi_against_eq_60(tmp_path):

@@ -146,10 +146,10 @@ def checked_result(robot: Robot, target: pin.SE3, result, q_before: np.ndarray):
 class Guard:
     """The contract of one robot's results, checked once per call on the data at hand.
 
-    Holds a private ``pinocchio.Data`` for the tool pose at the result, the limits and the
-    far-pose bound. :meth:`target` and :meth:`result` give the same answers as
-    :func:`check_target` and :func:`checked_result` (to which they hand every case that is not
-    clearly fine).
+    Computes the tool pose at the result in the robot's own ``pinocchio.Data`` (that of
+    :meth:`Robot.fk`), and holds the limits and the far-pose bound. :meth:`target` and
+    :meth:`result` give the same answers as :func:`check_target` and :func:`checked_result`
+    (to which they hand every case that is not clearly fine).
 
     Args:
         robot: The robot.
@@ -160,7 +160,7 @@ class Guard:
 
         self.robot = robot
         self._model = robot.model
-        self._data = robot.new_data()
+        self._data = robot.data  # the data robot.fk uses, as checked_result does
         self._frame = robot.tool_frame_id
         self._nq = robot.nq
         # The same widened limits as Robot.within_limits(q, LIMIT_TOLERANCE_RAD) compares to.

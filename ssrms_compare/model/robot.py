@@ -111,16 +111,17 @@ class Robot:
         self.tool_frame_id = model.getFrameId(tool_frame)
         self.ssrms = ssrms
         # Frames of the joints (the child body frame of every joint), in joint order.
-        self.joint_frame_ids: list[int] = []
-        for joint_id in range(1, model.njoints):
-            frame_ids = [
-                fid
-                for fid, frame in enumerate(model.frames)
-                if frame.parentJoint == joint_id and frame.type == pin.FrameType.BODY
-            ]
-            self.joint_frame_ids.append(
-                frame_ids[0] if frame_ids else model.getFrameId(model.names[joint_id])
-            )
+        # One pass over the frames (model.frames copies the list on every access).
+        first_body: dict[int, int] = {}
+        for fid, frame in enumerate(model.frames):
+            if frame.type == pin.FrameType.BODY:
+                first_body.setdefault(int(frame.parentJoint), fid)
+        self.joint_frame_ids: list[int] = [
+            first_body[joint_id]
+            if joint_id in first_body
+            else model.getFrameId(model.names[joint_id])
+            for joint_id in range(1, model.njoints)
+        ]
 
     # ------------------------------------------------------------------ properties
     @property
@@ -148,8 +149,19 @@ class Robot:
         """Whether this is the paper's SSRMS-type arm (IK-HAN applies)."""
         return self.ssrms is not None
 
+    #: Whether :meth:`new_data` hands out :attr:`data` itself instead of a fresh one (set on
+    #: long synthetic chains: a ``pinocchio.Data`` holds n x n x n tensors, 4 GB and seconds
+    #: to build at n = 400; one method at a time, as the complexity study runs them, may
+    #: share it, since every method recomputes the kinematics it reads).
+    share_data: bool = False
+
     def new_data(self) -> pin.Data:
-        """A fresh ``pinocchio.Data`` for a caller that needs its own scratch space."""
+        """A fresh ``pinocchio.Data`` for a caller that needs its own scratch space.
+
+        The robot's own :attr:`data` when :attr:`share_data` is set.
+        """
+        if self.share_data:
+            return self.data
         return self.model.createData()
 
     # ------------------------------------------------------------------ checks

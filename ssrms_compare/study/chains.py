@@ -10,18 +10,23 @@ import pinocchio as pin
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.model.robot import Robot
 
-__all__ = ["synthetic_chain"]
+__all__ = ["SHARED_DATA_JOINTS", "synthetic_chain"]
+
+#: Chains with more joints than this share one ``pinocchio.Data`` among their users.
+SHARED_DATA_JOINTS = 64
 
 
 def synthetic_chain(n_joints: int, reach_m: float = 3.5) -> Robot:
     """A serial chain of ``n_joints`` revolute joints, as a :class:`Robot`.
 
-    The axes cycle z, y, x (no two neighbours parallel), each link is ``reach_m / n_joints``
-    long along the local z axis with a small lateral offset, limits are +-270 deg and 1 rad/s,
-    and a ``tool`` frame sits one link beyond the last joint. The collision model is empty.
+        The axes cycle z, y, x (no two neighbours parallel), each link is ``reach_m / n_joints``
+        long along the local z axis with a small lateral offset, limits are +-270 deg and 1 rad/s,
+        and a ``tool`` frame sits one link beyond the last joint. The collision model is empty.
+    Above :data:`SHARED_DATA_JOINTS` joints the methods built on the chain share its one
+    ``pinocchio.Data`` (use one method at a time).
 
     Raises:
-        InvalidInputError: ``n_joints < 2``.
+            InvalidInputError: ``n_joints < 2``.
     """
     if n_joints < 2:
         raise InvalidInputError(f"a synthetic chain needs >= 2 joints, got {n_joints}")
@@ -59,4 +64,8 @@ def synthetic_chain(n_joints: int, reach_m: float = 3.5) -> Robot:
             pin.FrameType.OP_FRAME,
         )
     )
-    return Robot(model, pin.GeometryModel(), "tool", model.name)
+    robot = Robot(model, pin.GeometryModel(), "tool", model.name)
+    # Pinocchio's Data holds n^3 tensors (1.7 GB at n = 300): the methods of a long chain
+    # share the robot's one Data (see Robot.share_data).
+    robot.share_data = n_joints > SHARED_DATA_JOINTS
+    return robot

@@ -8,9 +8,13 @@ median over many tracking steps after untimed warm-up steps:
   ``N_H1 n_H + N_H2 n_H log(n_H) + N_Hd N_Hg n_AA``: a constant plus a term linear in
   iterations x particles.
 * **Degrees of freedom.** ``jpi``, ``ik-clo``, ``qp`` and ``dls`` on synthetic serial chains
-  of 7 to 50 revolute joints built in Pinocchio
-  (:func:`~ssrms_compare.study.chains.synthetic_chain`).
-  The paper claims o(n^3) for IK-JPI (eq. 61) and o(n^2) for IK-CLO (eq. 60).
+  of 7 to 400 revolute joints built in Pinocchio
+  (:func:`~ssrms_compare.study.chains.synthetic_chain`), far enough for the per-call overhead
+  of a step to end (the fit ``a + b n^k`` of :func:`~ssrms_compare.study.formulas.fit_overhead`
+  says where). The paper claims o(n^3) for IK-JPI (eq. 61) and o(n^2) for IK-CLO (eq. 60).
+* **Step split.** Each method's tracking step on the SSRMS split into kinematics, collision,
+  linear algebra, search and the rest, numpy reference against compiled kernels
+  (:func:`~ssrms_compare.study.split.measure_split`, ``split.csv``).
 
 Beside the times the flop counts of eqs. (59)-(61) are evaluated
 (:mod:`ssrms_compare.study.formulas`); reading the results back, the log-log fits and one
@@ -42,6 +46,7 @@ from ssrms_compare.model.robot import Robot
 from ssrms_compare.rundir.atomic import write_csv, write_json
 from ssrms_compare.study.chains import synthetic_chain
 from ssrms_compare.study.formulas import flops_eq59, flops_eq60, flops_eq61
+from ssrms_compare.study.split import SPLIT_COLUMNS, measure_split
 
 __all__ = [
     "DOF_COLUMNS",
@@ -77,13 +82,14 @@ class ComplexitySettings:
             does not become a point of the fit (a 100-step median was seen 2x off that way).
         dt_s: Time step of the tracking [s].
         seed: Seed of the chains' start configurations and of the PSO.
+        split_steps: Timed steps of the step split (0: no split).
     """
 
     swarm_method: str = "ik-han"
     particles: tuple[int, ...] = (5, 10, 20, 40, 60)
     iterations: tuple[int, ...] = (5, 10, 20, 40, 60)
     dof_methods: tuple[str, ...] = ("jpi", "ik-clo", "qp", "dls")
-    dofs: tuple[int, ...] = (7, 10, 14, 20, 28, 40, 50)
+    dofs: tuple[int, ...] = (7, 14, 28, 50, 100, 200, 400)
     timed_steps: int = 100
     warmup_steps: int = 10
     max_seconds_per_point: float = 0.6
@@ -91,6 +97,7 @@ class ComplexitySettings:
     repeats: int = 3
     dt_s: float = 0.1
     seed: int = 0
+    split_steps: int = 150
 
     def __post_init__(self) -> None:
         for name in ("particles", "iterations", "dofs"):
@@ -116,12 +123,13 @@ class ComplexitySettings:
         return cls(
             particles=(5, 15, 60),
             iterations=(5, 15, 60),
-            dofs=(7, 14, 28, 50),
+            dofs=(7, 14, 28, 50, 100, 200, 400),
             timed_steps=15,
             warmup_steps=3,
             max_seconds_per_point=0.25,
             min_timed_steps=5,
             repeats=1,
+            split_steps=40,
         )
 
 
@@ -299,18 +307,20 @@ def run_complexity_study(
                 )
 
     dof_rows = []
-    chains = {n: synthetic_chain(int(n)) for n in settings.dofs}
-    for name in settings.dof_methods:
-        for n, chain in chains.items():
+    # One chain at a time: a long chain's pinocchio.Data holds n^3 tensors (4 GB at n = 400).
+    for n in dict.fromkeys(int(v) for v in settings.dofs):
+        chain = synthetic_chain(n)
+        for name in settings.dof_methods:
             method = _build(name, chain, notes)
             if method is None:
-                break
+                continue
             targets, q0 = _chain_targets(chain, settings.seed)
             try:
                 timing = _time_steps(method, chain, targets, q0, settings)
             except SsrmsCompareError as exc:
                 notes.append(f"{name}: failed on the {n}-joint chain ({exc}), skipped")
-                break
+                continue
+            del method
             dof_rows.append(
                 {
                     "method": name,
@@ -321,9 +331,13 @@ def run_complexity_study(
                 }
             )
             say(f"{name} n={n}: {timing.step_time_median_s * 1e6:.1f} us")
+        del chain
+    dof_rows.sort(key=lambda row: settings.dof_methods.index(row["method"]))
 
+    split_rows = measure_split(steps=settings.split_steps) if settings.split_steps else []
     _write_rows(out / "swarm.csv", SWARM_COLUMNS, swarm_rows)
     _write_rows(out / "dof.csv", DOF_COLUMNS, dof_rows)
+    _write_rows(out / "split.csv", SPLIT_COLUMNS, split_rows)
     manifest = {
         "format": 1,
         "experiment": "complexity",

@@ -21,7 +21,16 @@ from numpy.typing import ArrayLike
 
 from ssrms_compare.errors import InvalidInputError
 
-__all__ = ["WORKSPACE_DIM", "LoglogFit", "fit_loglog", "flops_eq59", "flops_eq60", "flops_eq61"]
+__all__ = [
+    "WORKSPACE_DIM",
+    "LoglogFit",
+    "OverheadFit",
+    "fit_loglog",
+    "fit_overhead",
+    "flops_eq59",
+    "flops_eq60",
+    "flops_eq61",
+]
 
 #: Workspace dimension m of eq. (61).
 WORKSPACE_DIM = 6
@@ -89,3 +98,56 @@ def fit_loglog(x: ArrayLike, y: ArrayLike) -> LoglogFit:
         else float(slope)
     )
     return LoglogFit(float(slope), float(intercept), slope_upper, len(xs))
+
+
+@dataclass(frozen=True)
+class OverheadFit:
+    """``t = a + b x^k``: a constant per-call overhead plus a power law.
+
+    Attributes:
+        a: The overhead [unit of y].
+        b: The coefficient of the power law.
+        k: Its exponent [-].
+        crossover: The x where ``b x^k = a``, the end of the overhead regime (inf when
+            ``b = 0``, 0 when ``a = 0``).
+    """
+
+    a: float
+    b: float
+    k: float
+    crossover: float
+
+
+def fit_overhead(x: ArrayLike, y: ArrayLike) -> OverheadFit:
+    """Least-squares fit of ``y = a + b x^k`` with ``a, b >= 0``, in relative error.
+
+    For every exponent k on a grid of 0.05 from 0.1 to 4 the best non-negative ``a, b``
+    solve a linear least-squares problem in ``(y_i - a - b x_i^k) / y_i``; the k with the
+    smallest residual is kept.
+
+    Raises:
+        InvalidInputError: fewer than three distinct positive x values.
+    """
+    xs = np.asarray(x, dtype=float)
+    ys = np.asarray(y, dtype=float)
+    ok = np.isfinite(xs) & np.isfinite(ys) & (xs > 0) & (ys > 0)
+    xs, ys = xs[ok], ys[ok]
+    if len(np.unique(xs)) < 3:
+        raise InvalidInputError(f"an overhead fit needs three distinct x > 0, got {xs.tolist()}")
+    best: tuple[float, float, float, float] | None = None
+    for k in np.arange(0.1, 4.0001, 0.05):
+        power = xs**k
+        design = np.column_stack([1.0 / ys, power / ys])
+        candidates = []
+        coefficients, *_ = np.linalg.lstsq(design, np.ones_like(ys), rcond=None)
+        candidates.append((max(coefficients[0], 0.0), max(coefficients[1], 0.0)))
+        candidates.append((0.0, float(np.sum(power / ys) / np.sum((power / ys) ** 2))))
+        candidates.append((float(len(ys) / np.sum(1.0 / ys)), 0.0))
+        for a, b in candidates:
+            residual = float(np.sum(((ys - a - b * power) / ys) ** 2))
+            if best is None or residual < best[0]:
+                best = (residual, float(a), float(b), float(k))
+    assert best is not None
+    _, a, b, k = best
+    crossover = math.inf if b == 0.0 else (0.0 if a == 0.0 else (a / b) ** (1.0 / k))
+    return OverheadFit(a, b, k, crossover)

@@ -19,7 +19,14 @@ import numpy as np
 
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.rundir.read import read_csv, read_json
-from ssrms_compare.study.formulas import LoglogFit, fit_loglog, flops_eq60, flops_eq61
+from ssrms_compare.study.formulas import (
+    LoglogFit,
+    OverheadFit,
+    fit_loglog,
+    fit_overhead,
+    flops_eq60,
+    flops_eq61,
+)
 
 __all__ = ["SLOPE_TOLERANCE", "ComplexityResults", "agreement_sentences", "load_complexity"]
 
@@ -37,12 +44,14 @@ class ComplexityResults:
         manifest: Its ``manifest.json``.
         swarm: Rows of ``swarm.csv`` (numbers as floats, ``method`` as text).
         dof: Rows of ``dof.csv``.
+        split: Rows of ``split.csv`` (the step split; ``variant`` as text).
     """
 
     path: Path
     manifest: dict
     swarm: tuple[dict, ...] = field(default=())
     dof: tuple[dict, ...] = field(default=())
+    split: tuple[dict, ...] = field(default=())
 
     @property
     def notes(self) -> list[str]:
@@ -70,6 +79,20 @@ class ComplexityResults:
             return fit_loglog(work, [r["step_time_median_s"] for r in self.swarm])
         except InvalidInputError:
             return None
+
+    def dof_overhead_fit(self, method: str) -> OverheadFit | None:
+        """Fit ``t = a + b n^k`` of one method's median step time (where the overhead ends)."""
+        n, t = self.dof_series(method)
+        try:
+            return fit_overhead(n, t)
+        except InvalidInputError:
+            return None
+
+    def split_row(self, method: str, variant: str = "compiled") -> dict | None:
+        """The step-split row of ``method`` in ``variant`` (``numpy``, ``compiled``)."""
+        return next(
+            (r for r in self.split if r["method"] == method and r["variant"] == variant), None
+        )
 
     def dof_fit(self, method: str) -> LoglogFit | None:
         """Fit of one method's median step time against n."""
@@ -99,11 +122,14 @@ def load_complexity(path: str | Path) -> ComplexityResults:
         if not file.is_file():
             return ()
         return tuple(
-            {k: (v if k == "method" else (float(v) if v else math.nan)) for k, v in row.items()}
+            {
+                k: (v if k in ("method", "variant") else (float(v) if v else math.nan))
+                for k, v in row.items()
+            }
             for row in read_csv(file)
         )
 
-    return ComplexityResults(path, manifest, read("swarm.csv"), read("dof.csv"))
+    return ComplexityResults(path, manifest, read("swarm.csv"), read("dof.csv"), read("split.csv"))
 
 
 # ---------------------------------------------------------------------- the verdicts
@@ -149,6 +175,20 @@ def agreement_sentences(results: ComplexityResults) -> dict[str, str]:
             f"the measured step time grows as n^{fit.slope_upper:.2f} over the upper "
             f"half of {span} (n^{fit.slope:.2f} over all of it)"
         )
+        overhead = results.dof_overhead_fit(method)
+        if overhead is not None:
+            if overhead.crossover <= float(n.max()):
+                measured += (
+                    f"; a fit t = a + b n^k gives a = {1e6 * overhead.a:.3g} us of per-step "
+                    f"overhead and k = {overhead.k:.2f}, the n-dependent part overtaking the "
+                    f"overhead at n = {overhead.crossover:.0f}"
+                )
+            else:
+                measured += (
+                    f"; a fit t = a + b n^k (k = {overhead.k:.2f}) leaves the overhead "
+                    f"a = {1e6 * overhead.a:.3g} us dominant over all of {span}, so the "
+                    "study does not reach the asymptotic regime of this method"
+                )
         if method in claims:
             label, claim, eq, formula = claims[method]
             predicted = fit_loglog(n, formula(n))
