@@ -1,9 +1,11 @@
 """The complexity study: the paper's Section V-C-2, measured instead of asserted.
 
-IK-HAN's step time over a grid of swarm sizes (eq. 59), and ``jpi``, ``ik-clo``, ``qp``,
-``dls`` over synthetic chains of 7 to 50 joints (eqs. 60-61), each the median of the method's
-own time over many steps; the flop counts are :mod:`~ssrms_compare.study.formulas`, the fits
-:mod:`~ssrms_compare.study.results`. Output: ``swarm.csv``, ``dof.csv`` (docs/report.md).
+IK-HAN's step time over a grid of swarm sizes (eq. 59); ``jpi``, ``ik-clo``, ``qp``, ``dls``
+over synthetic chains of 7 to 400 joints (eqs. 60-61), far enough for per-call overhead to end;
+each method's SSRMS step split into kinematics, collision, linear algebra, search and the rest
+(:mod:`~ssrms_compare.study.split`). Times are medians of the method's own time; flop counts are
+:mod:`~ssrms_compare.study.formulas`, fits :mod:`~ssrms_compare.study.results`. Output:
+``swarm.csv``, ``dof.csv``, ``split.csv`` (docs/report.md).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from ssrms_compare.rundir.atomic import write_csv, write_json
 from ssrms_compare.rundir.staging import COMPLEXITY_LAYOUT, foreign_entries, snapshot, staged
 from ssrms_compare.study.chains import synthetic_chain
 from ssrms_compare.study.formulas import flops_eq59, flops_eq60, flops_eq61
+from ssrms_compare.study.split import SPLIT_COLUMNS, measure_split
 
 __all__ = [
     "DOF_COLUMNS",
@@ -61,13 +64,14 @@ class ComplexitySettings:
             does not become a point of the fit (a 100-step median was seen 2x off that way).
         dt_s: Time step of the tracking [s].
         seed: Seed of the chains' start configurations and of the PSO.
+        split_steps: Timed steps of the step split (0: no split).
     """
 
     swarm_method: str = "ik-han"
     particles: tuple[int, ...] = (5, 10, 20, 40, 60)
     iterations: tuple[int, ...] = (5, 10, 20, 40, 60)
     dof_methods: tuple[str, ...] = ("jpi", "ik-clo", "qp", "dls")
-    dofs: tuple[int, ...] = (7, 10, 14, 20, 28, 40, 50)
+    dofs: tuple[int, ...] = (7, 14, 28, 50, 100, 200, 400)
     timed_steps: int = 100
     warmup_steps: int = 10
     max_seconds_per_point: float = 0.6
@@ -75,6 +79,7 @@ class ComplexitySettings:
     repeats: int = 3
     dt_s: float = 0.1
     seed: int = 0
+    split_steps: int = 150
 
     def __post_init__(self) -> None:
         for name in ("particles", "iterations", "dofs"):
@@ -100,12 +105,13 @@ class ComplexitySettings:
         return cls(
             particles=(5, 15, 60),
             iterations=(5, 15, 60),
-            dofs=(7, 14, 28, 50),
+            dofs=(7, 14, 28, 50, 100, 200, 400),
             timed_steps=15,
             warmup_steps=3,
             max_seconds_per_point=0.25,
             min_timed_steps=5,
             repeats=1,
+            split_steps=40,
         )
 
 
@@ -284,18 +290,20 @@ def run_complexity_study(
                 )
 
     dof_rows = []
-    chains = {n: synthetic_chain(int(n)) for n in settings.dofs}
-    for name in settings.dof_methods:
-        for n, chain in chains.items():
+    # One chain at a time: a long chain's pinocchio.Data holds n^3 tensors (4 GB at n = 400).
+    for n in dict.fromkeys(int(v) for v in settings.dofs):
+        chain = synthetic_chain(n)
+        for name in settings.dof_methods:
             method = _build(name, chain, notes)
             if method is None:
-                break
+                continue
             targets, q0 = _chain_targets(chain, settings.seed)
             try:
                 timing = _time_steps(method, chain, targets, q0, settings)
             except SsrmsCompareError as exc:
                 notes.append(f"{name}: failed on the {n}-joint chain ({exc}), skipped")
-                break
+                continue
+            del method
             dof_rows.append(
                 {
                     "method": name,
@@ -306,7 +314,10 @@ def run_complexity_study(
                 }
             )
             say(f"{name} n={n}: {timing.step_time_median_s * 1e6:.1f} us")
+        del chain
+    dof_rows.sort(key=lambda row: settings.dof_methods.index(row["method"]))
 
+    split_rows = measure_split(steps=settings.split_steps) if settings.split_steps else []
     staging = staged(
         out,
         expected=before,
@@ -315,7 +326,7 @@ def run_complexity_study(
         what="complexity results",
     )
     with staging as tmp:
-        _write_results(tmp, settings, notes, swarm_rows, dof_rows)
+        _write_results(tmp, settings, notes, swarm_rows, dof_rows, split_rows)
     return out
 
 
@@ -354,10 +365,12 @@ def _write_results(
     notes: list[str],
     swarm_rows: list[dict[str, Any]],
     dof_rows: list[dict[str, Any]],
+    split_rows: list[dict[str, Any]],
 ) -> None:
-    """``swarm.csv``, ``dof.csv`` and ``manifest.json`` of the study into ``out``."""
+    """``swarm.csv``, ``dof.csv``, ``split.csv`` and ``manifest.json`` of the study into ``out``."""
     _write_rows(out / "swarm.csv", SWARM_COLUMNS, swarm_rows)
     _write_rows(out / "dof.csv", DOF_COLUMNS, dof_rows)
+    _write_rows(out / "split.csv", SPLIT_COLUMNS, split_rows)
     manifest = {
         "format": 1,
         "experiment": "complexity",
