@@ -87,6 +87,8 @@ class Robot:
         name: A short name (``ssrms``, ``panda``).
         ssrms: The SSRMS constants when the model is the paper's arm, else ``None``; IK-HAN and
             the RBF network only apply when it is set.
+        urdf_xml: The text of the URDF the model was built from (``None`` when built
+            otherwise); outside libraries that read a URDF (``rtb-*``, ``ikpy``) load this one.
     """
 
     def __init__(
@@ -96,6 +98,7 @@ class Robot:
         tool_frame: str,
         name: str,
         ssrms: SsrmsGeometry | None = None,
+        urdf_xml: str | None = None,
     ) -> None:
         if not model.existFrame(tool_frame):
             raise ModelError(f"robot {name!r} has no frame named {tool_frame!r}")
@@ -110,6 +113,7 @@ class Robot:
         self.tool_frame = tool_frame
         self.tool_frame_id = model.getFrameId(tool_frame)
         self.ssrms = ssrms
+        self.urdf_xml = urdf_xml
         # Frames of the joints (the child body frame of every joint), in joint order.
         self.joint_frame_ids: list[int] = []
         for joint_id in range(1, model.njoints):
@@ -319,7 +323,7 @@ def _load_ssrms_xml(
     except (RuntimeError, ValueError) as exc:
         raise ModelError(f"cannot parse the SSRMS URDF {str(urdf_path)!r}: {exc}") from exc
     _name_capsules(collision)
-    return Robot(model, collision, "tool", name, ssrms=geometry)
+    return Robot(model, collision, "tool", name, ssrms=geometry, urdf_xml=xml)
 
 
 def _name_capsules(collision: pin.GeometryModel) -> None:
@@ -382,7 +386,8 @@ def load_urdf(
     except (RuntimeError, ValueError) as exc:
         raise ModelError(f"cannot parse URDF {str(path)!r}: {exc}") from exc
     model, collision = _lock(model, collision, locked_joints or [], pin.neutral(model))
-    return Robot(model, collision, tool_frame, name or path.stem)
+    xml = path.read_text(encoding="utf-8")
+    return Robot(model, collision, tool_frame, name or path.stem, urdf_xml=xml)
 
 
 #: example-robot-data names the experiments know, with their tool frame and locked joints.
@@ -415,7 +420,9 @@ def load_example_robot(name: str, tool_frame: str | None = None) -> Robot:
         tool = "panda_hand"
     q_ref = wrapper.q0 if wrapper.q0 is not None else pin.neutral(wrapper.model)
     model, collision = _lock(wrapper.model, wrapper.collision_model, locked, q_ref)
-    return Robot(model, collision, tool, name)
+    urdf = getattr(wrapper, "urdf", None)
+    xml = Path(urdf).read_text(encoding="utf-8") if urdf and Path(urdf).is_file() else None
+    return Robot(model, collision, tool, name, urdf_xml=xml)
 
 
 def load_panda() -> Robot:

@@ -1,0 +1,205 @@
+"""What the URDF-reading outside peers (``rtb-*``, ``ikpy``) share.
+
+* :func:`kinematic_urdf`: the run's URDF (``Robot.urdf_xml``) written to a temporary file
+  without its visual and collision elements (the libraries need only the kinematics, and a
+  ``package://`` mesh they cannot resolve would stop them), at an absolute path;
+* :func:`urdf_path_to`: the alternating link/joint names from the URDF's root to the tool link;
+* :func:`check_same_kinematics`: the library's FK against :meth:`Robot.fk` on random
+  configurations, so that a peer never runs on a model that differs from the run's;
+* :func:`judge`: the toolkit's own found-rule of a peer's answer (finite, within the limits,
+  pose error strictly below the tolerances by :meth:`Robot.fk`), whatever the library says;
+* :class:`PeerStats`: what a peer returns in ``StepResult.extras`` (``lib_success``,
+  ``lib_success_rejected``, ``searches``, ``restarts``).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import xml.etree.ElementTree as ET
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.errors import ModelError
+from ssrms_compare.model.poses import orientation_error
+from ssrms_compare.model.robot import Robot
+
+__all__ = [
+    "FK_AGREEMENT_TOLERANCE",
+    "Verdict",
+    "check_same_kinematics",
+    "judge",
+    "kinematic_urdf",
+    "urdf_path_to",
+]
+
+#: The library's FK may differ from the run's by at most this [m, and entries of R].
+FK_AGREEMENT_TOLERANCE = 1e-9
+
+
+def _root(robot: Robot, method: str) -> ET.Element:
+    if not robot.urdf_xml:
+        raise ModelError(
+            f"{method}: robot {robot.name!r} was not built from a URDF (Robot.urdf_xml is "
+            "None); the library reads a URDF"
+        )
+    try:
+        return ET.fromstring(robot.urdf_xml)
+    except ET.ParseError as exc:
+        raise ModelError(f"{method}: cannot parse the URDF of robot {robot.name!r}: {exc}") from exc
+
+
+@contextmanager
+def kinematic_urdf(robot: Robot, method: str) -> Iterator[Path]:
+    """The run's URDF without visual/collision elements, as an absolute temporary file path.
+
+    The file exists inside the ``with`` block only (the libraries read it at load time).
+    """
+    root = _root(robot, method)
+    for link in root.iter("link"):
+        for tag in ("visual", "collision"):
+            for element in link.findall(tag):
+                link.remove(element)
+    with tempfile.TemporaryDirectory(prefix="ssrms_peer_") as directory:
+        path = Path(directory).resolve() / f"{robot.name}.urdf"
+        ET.ElementTree(root).write(path, encoding="unicode")
+        yield path
+
+
+def urdf_path_to(robot: Robot, method: str, link: str) -> list[str]:
+    """``[root_link, joint, link, ..., joint, link]`` from the URDF's root to ``link``.
+
+    Raises:
+        ModelError: ``link`` is not a link of the URDF.
+    """
+    root = _root(robot, method)
+    parent_of: dict[str, tuple[str, str]] = {}
+    for joint in root.iter("joint"):
+        parent_element, child_element = joint.find("parent"), joint.find("child")
+        if parent_element is not None and child_element is not None:
+            parent_of[child_element.get("link", "")] = (
+                joint.get("name", ""),
+                parent_element.get("link", ""),
+            )
+    links = {element.get("name", "") for element in root.iter("link")}
+    if link not in links:
+        raise ModelError(f"{method}: the URDF of robot {robot.name!r} has no link {link!r}")
+    path = [link]
+    while path[-1] in parent_of:
+        joint_name, parent = parent_of[path[-1]]
+        path += [joint_name, parent]
+        if len(path) > 4 * len(links):
+            raise ModelError(f"{method}: the URDF of robot {robot.name!r} has a kinematic loop")
+    return path[::-1]
+
+
+def check_same_kinematics(
+    method: str, robot: Robot, library_fk: Callable[[np.ndarray], np.ndarray], samples: int = 5
+) -> None:
+    """Raise unless ``library_fk(q)`` (4x4) equals ``robot.fk(q)`` on random configurations.
+
+    Raises:
+        ModelError: naming the largest difference.
+    """
+    rng = np.random.default_rng(12345)
+    worst = 0.0
+    for _ in range(samples):
+        q = robot.random_q(rng)
+        difference = np.abs(np.asarray(library_fk(q), dtype=float) - robot.fk(q).homogeneous)
+        worst = max(worst, float(difference.max()))
+    if not worst <= FK_AGREEMENT_TOLERANCE:
+        raise ModelError(
+            f"{method}: the library's model of robot {robot.name!r} differs from the run's "
+            f"(FK differs by {worst:.3g}; tolerance {FK_AGREEMENT_TOLERANCE:g})"
+        )
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The toolkit's judgement of one answer.
+
+    Attributes:
+        found: Finite, within the limits and within both tolerances.
+        position_error_m: Position error by :meth:`Robot.fk` [m] (inf when not finite).
+        orientation_error_rad: Rotation angle of the error [rad] (inf when not finite).
+        reason: Why not found ("" when found).
+    """
+
+    found: bool
+    position_error_m: float
+    orientation_error_rad: float
+    reason: str = ""
+
+
+def judge(
+    robot: Robot,
+    data: pin.Data,
+    target: pin.SE3,
+    q: np.ndarray,
+    position_tolerance_m: float,
+    orientation_tolerance_rad: float,
+) -> Verdict:
+    """The found-rule of the toolkit for an answer ``q`` [rad] (see the module docstring).
+
+    The FK is Pinocchio's on the run's model (``data`` is the peer's own scratch).
+    """
+    q = np.asarray(q, dtype=float).reshape(-1)
+    if q.shape[0] != robot.nq or not np.all(np.isfinite(q)):
+        return Verdict(False, math.inf, math.inf, "the library returned non-finite joints")
+    pin.framesForwardKinematics(robot.model, data, q)
+    reached = data.oMf[robot.tool_frame_id]
+    position_error = float(np.linalg.norm(target.translation - reached.translation))
+    rotation_error = orientation_error(target, reached)
+    if not robot.within_limits(q):
+        worst = -robot.limit_margin_rad(q)
+        return Verdict(
+            False, position_error, rotation_error, f"joints outside their limits by {worst:.3g} rad"
+        )
+    if not (position_error < position_tolerance_m and rotation_error < orientation_tolerance_rad):
+        return Verdict(
+            False,
+            position_error,
+            rotation_error,
+            f"{position_error:.3g} m and {rotation_error:.3g} rad from the target (tolerances "
+            f"{position_tolerance_m:g} m, {orientation_tolerance_rad:g} rad)",
+        )
+    return Verdict(True, position_error, rotation_error)
+
+
+def peer_extras(
+    verdict: Verdict,
+    lib_success: bool | None,
+    rejected: int,
+    searches: int,
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The ``StepResult.extras`` every peer returns.
+
+    Args:
+        verdict: The toolkit's judgement of the returned answer.
+        lib_success: What the library reported for the returned answer (``None``: the library
+            reports no success flag, as ikpy).
+        rejected: How many of this call's searches the library called a success and
+            :func:`judge` rejected.
+        searches: Searches made (the first from the seed, the others random restarts).
+        extra: Further scalar extras.
+    """
+    extras: dict[str, Any] = {
+        "position_error_m": verdict.position_error_m,
+        "orientation_error_rad": verdict.orientation_error_rad,
+        "lib_success_rejected": int(rejected),
+        "searches": int(searches),
+        "restarts": max(int(searches) - 1, 0),
+    }
+    if lib_success is not None:
+        extras["lib_success"] = bool(lib_success)
+    if not verdict.found:
+        extras["reason"] = verdict.reason
+    extras.update(extra or {})
+    return extras

@@ -1,0 +1,208 @@
+"""ikpy as an outside peer: the most installed pure-Python IK (scipy's least squares).
+
+The library is used as its documentation shows: ``Chain.from_urdf_file`` on the URDF of the run
+(``Robot.urdf_xml`` without meshes, at an absolute temporary path), ``base_elements`` the
+links and joints from the URDF's root to the tool link, ``active_links_mask`` True on the
+revolute and prismatic joints only (ikpy's origin link and the fixed joints are inactive), and
+one ``Chain.inverse_kinematics(target_position, target_orientation, orientation_mode="all",
+initial_position=...)`` per target ("all": "target the entire frame"). Its FK is checked against
+the run's at construction.
+
+Settings (``ikpy.inverse_kinematics.inverse_kinematic_optimization``, ikpy 4.2): the optimizer
+``"least_squares"`` (scipy's ``least_squares`` with the chain's joint limits as bounds, ikpy's
+default), ``tol`` (scipy's ``ftol`` and ``xtol``; ``None``: scipy's 1e-8), ``optimizer_budget``
+(scipy's ``max_nfev``; ``None``: scipy's default), no ``regularization_parameter``. ikpy moves
+a seed on a bound 1e-3 rad inside (its ``strictly_inside_bounds``).
+
+ikpy has no restarts and reports no success flag (it returns joint angles only), so
+``extras`` has no ``lib_success`` and ``lib_success_rejected`` is 0. ``restarts`` (default 0)
+adds the toolkit's own: seeds uniform within the limits from a generator seeded by ``seed``,
+re-seeded by every ``reset`` and ``solve``.
+
+Found means found, as for every peer: :func:`~._peer_common.judge` (the toolkit's FK, limits
+and tolerances). Not found: the first answer when finite and within the limits, else the start.
+The peer knows nothing of obstacles (no collision term).
+
+ikpy is optional: without it, building the method raises
+:class:`~ssrms_compare.errors.SolverNotInstalledError` naming the extra ``ssrms_compare[ikpy]``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare.errors import ModelError, SolverNotInstalledError
+from ssrms_compare.methods._peer_common import (
+    Verdict,
+    check_same_kinematics,
+    judge,
+    kinematic_urdf,
+    peer_extras,
+    urdf_path_to,
+)
+from ssrms_compare.methods.base import IKMethod, StepResult, register
+
+__all__ = ["IkpyOptions", "IkpyPeer", "import_ikpy"]
+
+#: The pip command of the extra.
+IKPY_PIP = "pip install 'ssrms_compare[ikpy]'"
+
+
+def import_ikpy() -> Any:
+    """Import ``ikpy.chain``, or raise :class:`SolverNotInstalledError` naming the extra."""
+    try:
+        return importlib.import_module("ikpy.chain")
+    except ImportError as exc:
+        raise SolverNotInstalledError(
+            f"ikpy: ikpy is not installed (cannot import 'ikpy'); install it with: {IKPY_PIP}"
+        ) from exc
+
+
+@dataclass(frozen=True)
+class IkpyOptions:
+    """Options of ``ikpy``.
+
+    Attributes:
+        position_tolerance_m: Found when the position error is below this [m] ...
+        orientation_tolerance_rad: ... and the rotation angle below this [rad].
+        optimizer: ikpy's optimizer, ``"least_squares"`` (its default) or ``"scalar"``.
+        tol: ikpy's ``tol`` (scipy's ftol/xtol) [-]; ``None``: scipy's default.
+        optimizer_budget: ikpy's ``optimizer_budget`` (scipy's max_nfev); ``None``: scipy's.
+        restarts: Random restarts after a first answer that is not found (ikpy has none).
+        seed: Seed of the restarts (the runner fills it from ``[experiment] seed``).
+    """
+
+    position_tolerance_m: float = 1e-6
+    orientation_tolerance_rad: float = 1e-6
+    optimizer: Literal["least_squares", "scalar"] = "least_squares"
+    tol: float | None = None
+    optimizer_budget: int | None = None
+    restarts: int = 0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
+            raise ValueError("tolerances must be > 0")
+        if self.tol is not None and not (math.isfinite(self.tol) and self.tol > 0):
+            raise ValueError(f"tol must be finite and > 0 or None, got {self.tol!r}")
+        if self.optimizer_budget is not None and self.optimizer_budget < 1:
+            raise ValueError(f"optimizer_budget must be >= 1 or None, got {self.optimizer_budget}")
+        if self.restarts < 0 or self.seed < 0:
+            raise ValueError(f"restarts and seed must be >= 0, got {self.restarts}, {self.seed}")
+
+
+@register
+class IkpyPeer(IKMethod):
+    """ikpy's ``Chain.inverse_kinematics`` with ``orientation_mode="all"`` as a peer."""
+
+    name = "ikpy"
+    description = (
+        "ikpy (pure Python, scipy least squares) inverse_kinematics with orientation_mode='all' "
+        "as an outside peer; no collision term"
+    )
+    Options = IkpyOptions
+    #: Obstacles are not seen (no collision term).
+    IGNORES_OBSTACLES: ClassVar[bool] = True
+
+    def __init__(self, robot, obstacles=(), **options) -> None:
+        super().__init__(robot, obstacles, **options)
+        chain_module = import_ikpy()
+        elements = urdf_path_to(robot, self.name, robot.tool_frame)
+        with kinematic_urdf(robot, self.name) as path, warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # ikpy warns about the mask it is given
+            try:
+                probe = chain_module.Chain.from_urdf_file(
+                    str(path), base_elements=elements, last_link_vector=None
+                )
+                mask = [link.joint_type != "fixed" for link in probe.links]
+                self._chain = chain_module.Chain.from_urdf_file(
+                    str(path), base_elements=elements, last_link_vector=None, active_links_mask=mask
+                )
+            except Exception as exc:
+                raise ModelError(
+                    f"ikpy: ikpy cannot load robot {robot.name!r} ({type(exc).__name__}: "
+                    f"{str(exc).splitlines()[0] if str(exc) else ''})"
+                ) from exc
+        self._active = np.array(mask, dtype=bool)
+        if int(self._active.sum()) != robot.nq:
+            raise ModelError(
+                f"ikpy: ikpy's chain to {robot.tool_frame!r} has {int(self._active.sum())} "
+                f"active joints, robot {robot.name!r} has {robot.nq}"
+            )
+        check_same_kinematics(
+            self.name, robot, lambda q: self._chain.forward_kinematics(self._full(q))
+        )
+        self._data = robot.new_data()
+        self._lower = robot.lower_rad
+        self._upper = robot.upper_rad
+        self._rng = np.random.default_rng(self.options.seed)
+        opts = self.options
+        self._kwargs: dict[str, Any] = {"optimizer": opts.optimizer}
+        if opts.tol is not None:
+            self._kwargs["tol"] = opts.tol
+        if opts.optimizer_budget is not None:
+            self._kwargs["optimizer_budget"] = opts.optimizer_budget
+
+    def _full(self, q: np.ndarray) -> np.ndarray:
+        full = np.zeros(self._active.shape[0])
+        full[self._active] = q
+        return full
+
+    def _reset(self, q0: np.ndarray) -> None:
+        del q0  # Unused: the restart stream starts again.
+        self._rng = np.random.default_rng(self.options.seed)
+
+    def _search(self, target: pin.SE3, start: np.ndarray, rng: np.random.Generator) -> StepResult:
+        opts = self.options
+        first: tuple[np.ndarray, Verdict] | None = None
+        verdict = Verdict(False, math.inf, math.inf, "no search")
+        q0 = start
+        searches = 0
+        for search in range(opts.restarts + 1):
+            if search > 0:
+                q0 = rng.uniform(self._lower, self._upper)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # a seed on a bound: ikpy says it moves it
+                answer = self._chain.inverse_kinematics(
+                    target.translation,
+                    target.rotation,
+                    orientation_mode="all",
+                    initial_position=self._full(q0),
+                    **self._kwargs,
+                )
+            searches += 1
+            q = np.asarray(answer, dtype=float)[self._active]
+            verdict = judge(
+                self.robot,
+                self._data,
+                target,
+                q,
+                opts.position_tolerance_m,
+                opts.orientation_tolerance_rad,
+            )
+            if verdict.found:
+                extras = peer_extras(verdict, None, 0, searches)
+                return StepResult(q=q, found=True, iterations=searches, extras=extras)
+            if first is None:
+                first = (q, verdict)
+        assert first is not None
+        q, verdict = first
+        if not (math.isfinite(verdict.position_error_m) and self.robot.within_limits(q)):
+            q = start.copy()
+        extras = peer_extras(verdict, None, 0, searches)
+        extras["reason"] = f"no search of {searches} found: {verdict.reason}"
+        return StepResult(q=q, found=False, iterations=searches, extras=extras)
+
+    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
+        del dt  # Unused: every step is a position-level solve from the previous configuration.
+        return self._search(target, q_prev, self._rng)
+
+    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        return self._search(target, q_seed, np.random.default_rng(self.options.seed))
