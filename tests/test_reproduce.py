@@ -60,7 +60,7 @@ def test_reproduce_quick_end_to_end(tmp_path):
     assert "over the seeds of sweep seeds (median [5 %, 95 %] over 3 seeds)" in text
     with (report.parent / "table2_seeds.csv").open(newline="") as handle:
         seed_rows = list(csv.DictReader(handle))
-    assert [r["method"] for r in seed_rows] == ["ik-han", "ik-han-grid", "rbf-nn"]
+    assert [r["method"] for r in seed_rows] == ["ik-han", "ik-han-grid", "rbf-nn", "rtb-lm"]
     assert all(r["seeds"] == "3" for r in seed_rows)
     for case in ("free_motion", "dynamic_obstacles"):
         assert (report.parent / f"{case}_seeds.csv").is_file()

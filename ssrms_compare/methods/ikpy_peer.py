@@ -21,7 +21,9 @@ re-seeded by every ``reset`` and ``solve``.
 
 Found means found, as for every peer: :func:`~._peer_common.judge` (the toolkit's FK, limits
 and tolerances). Not found: the first answer when finite and within the limits, else the start.
-The peer knows nothing of obstacles (no collision term).
+The peer knows nothing of obstacles (no collision term). ``iterations`` counts the searches
+(ikpy does not return scipy's evaluation count). The time (``solve_time_s``) is that of ikpy's
+calls and the restart draws; the toolkit's judgement is outside the clock.
 
 ikpy is optional: without it, building the method raises
 :class:`~ssrms_compare.errors.SolverNotInstalledError` naming the extra ``ssrms_compare[ikpy]``.
@@ -31,6 +33,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import time
 import warnings
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
@@ -165,7 +168,9 @@ class IkpyPeer(IKMethod):
         verdict = Verdict(False, math.inf, math.inf, "no search")
         q0 = start
         searches = 0
+        clock = 0.0
         for search in range(opts.restarts + 1):
+            started = time.perf_counter()
             if search > 0:
                 q0 = rng.uniform(self._lower, self._upper)
             with warnings.catch_warnings():
@@ -177,6 +182,7 @@ class IkpyPeer(IKMethod):
                     initial_position=self._full(q0),
                     **self._kwargs,
                 )
+            clock += time.perf_counter() - started
             searches += 1
             q = np.asarray(answer, dtype=float)[self._active]
             verdict = judge(
@@ -189,7 +195,9 @@ class IkpyPeer(IKMethod):
             )
             if verdict.found:
                 extras = peer_extras(verdict, None, 0, searches)
-                return StepResult(q=q, found=True, iterations=searches, extras=extras)
+                return StepResult(
+                    q=q, found=True, solve_time_s=clock, iterations=searches, extras=extras
+                )
             if first is None:
                 first = (q, verdict)
         assert first is not None
@@ -198,7 +206,7 @@ class IkpyPeer(IKMethod):
             q = start.copy()
         extras = peer_extras(verdict, None, 0, searches)
         extras["reason"] = f"no search of {searches} found: {verdict.reason}"
-        return StepResult(q=q, found=False, iterations=searches, extras=extras)
+        return StepResult(q=q, found=False, solve_time_s=clock, iterations=searches, extras=extras)
 
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
         del dt  # Unused: every step is a position-level solve from the previous configuration.

@@ -38,6 +38,10 @@ counted (``extras["lib_success_rejected"]``) and the search goes on. When no sea
 the step returns the first search's answer when it is finite and within the limits, else the
 configuration it started from.
 
+The time of a step or solve (``solve_time_s``) is that of the library's calls and the restart
+draws; the toolkit's judgement between the searches is outside the clock, as the guard's check
+of every method's result is.
+
 The peers know nothing of obstacles (no collision term): the scene's obstacles are ignored.
 
 The Robotics Toolbox is optional: without it, building the method raises
@@ -48,6 +52,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import time
 import warnings
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
@@ -236,10 +241,13 @@ class RtbPeer(IKMethod):
         residual = math.inf
         q0 = start
         searches = 0
+        clock = 0.0
         for search in range(opts.slimit):
+            started = time.perf_counter()
             if search > 0:
                 q0 = rng.uniform(self._lower, self._upper)
             solution = self._solver(goal, q0=q0, **self._kwargs)
+            clock += time.perf_counter() - started
             searches += 1
             iterations += int(solution.iterations)
             q = np.array(solution.q, dtype=float)
@@ -258,7 +266,9 @@ class RtbPeer(IKMethod):
             if verdict.found:
                 extra = {"residual": residual}
                 extras = peer_extras(verdict, lib_success, rejected, searches, extra)
-                return StepResult(q=q, found=True, iterations=iterations, extras=extras)
+                return StepResult(
+                    q=q, found=True, solve_time_s=clock, iterations=iterations, extras=extras
+                )
             if first is None:
                 first = (q, lib_success, verdict)
         assert first is not None
@@ -269,7 +279,9 @@ class RtbPeer(IKMethod):
             q = start.copy()
         extras = peer_extras(verdict, lib_success, rejected, searches, {"residual": residual})
         extras["reason"] = f"no search of {searches} found: {verdict.reason or 'first kept'}"
-        return StepResult(q=q, found=False, iterations=iterations, extras=extras)
+        return StepResult(
+            q=q, found=False, solve_time_s=clock, iterations=iterations, extras=extras
+        )
 
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
         del dt  # Unused: every step is a position-level solve from the previous configuration.
