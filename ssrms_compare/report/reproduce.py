@@ -64,23 +64,36 @@ class ReproduceCase:
             ``reproduce`` runs the 500-pose one).
         skip_methods: Methods of the config reproduce leaves out, to keep it within 5 min on
             2 cores (60 s with ``--quick``).
+        quick_skip_methods: Methods ``--quick`` also leaves out.
     """
 
     name: str
     description: str
     config_stem: str | None = None
     skip_methods: tuple[str, ...] = ()
+    quick_skip_methods: tuple[str, ...] = ()
+
+
+#: ikpy (pure Python, 10-90 ms a step or pose) runs in --quick on the random poses only.
+_QUICK_SKIP_IKPY = ("ikpy",)
 
 
 #: The experiments, in the order they run and appear in the report.
 CASES: tuple[ReproduceCase, ...] = (
-    ReproduceCase("free_motion", "paper Section V-A, Figs. 14-16"),
-    ReproduceCase("static_obstacles", "the paper's static-obstacles case (designed: no data)"),
+    ReproduceCase(
+        "free_motion", "paper Section V-A, Figs. 14-16", quick_skip_methods=_QUICK_SKIP_IKPY
+    ),
+    ReproduceCase(
+        "static_obstacles",
+        "the paper's static-obstacles case (designed: no data)",
+        quick_skip_methods=_QUICK_SKIP_IKPY,
+    ),
     ReproduceCase(
         "dynamic_obstacles",
         "paper Section V-B, Figs. 17-21 and Table 2 (ik-locked-grid left out: 62 s on the 2,000 "
         "steps; it is compared on the two other paper cases)",
         skip_methods=("ik-locked-grid",),
+        quick_skip_methods=_QUICK_SKIP_IKPY,
     ),
     ReproduceCase(
         "random_poses",
@@ -88,7 +101,11 @@ CASES: tuple[ReproduceCase, ...] = (
         "random_poses_500",
         skip_methods=("ik-locked-grid",),
     ),
-    ReproduceCase("panda_generality", "Franka Panda, numerical methods only"),
+    ReproduceCase(
+        "panda_generality",
+        "Franka Panda, numerical methods only",
+        quick_skip_methods=_QUICK_SKIP_IKPY,
+    ),
 )
 
 #: The shipped sweep specs reproduce runs (``experiments/sweeps/[quick/]<name>.toml``), in
@@ -261,8 +278,9 @@ def reproduce(
     for case, config in configs:
         start = time.perf_counter()
         say(f"reproduce: {case.name} ({config})", flush=True)
+        exclude = case.skip_methods + (case.quick_skip_methods if quick else ())
         run_dir = run_experiment(
-            config, out / "runs" / case.name, progress=progress, exclude=case.skip_methods
+            config, out / "runs" / case.name, progress=progress, exclude=exclude
         )
         run_dirs.append(Path(run_dir))
         stages[case.name] = time.perf_counter() - start

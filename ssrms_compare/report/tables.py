@@ -326,4 +326,28 @@ def run_table(run: RunData, label: str | None = None) -> Table:
         run.summary,
         run.mode,
         run.manifest.get("method_options"),
+        notes=_obstacle_blind_note(run),
+    )
+
+
+def _obstacle_blind_note(run: RunData) -> tuple[str, ...]:
+    """With obstacles: which methods of the run know nothing of them (``IGNORES_OBSTACLES``)."""
+    if not run.manifest.get("obstacles"):
+        return ()
+    from ssrms_compare.errors import SsrmsCompareError
+    from ssrms_compare.methods import get_method_class
+
+    blind = []
+    for method in run.methods:
+        try:
+            cls = get_method_class(method)
+        except SsrmsCompareError:
+            continue
+        if getattr(cls, "IGNORES_OBSTACLES", False):
+            blind.append(method)
+    if not blind:
+        return ()
+    return (
+        f"{', '.join(blind)}: no collision term, they know nothing of the obstacles (their "
+        "collisions and clearance are measured, not avoided).",
     )

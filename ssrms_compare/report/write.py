@@ -34,6 +34,7 @@ from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.report.document import Document, run_labels
 from ssrms_compare.report.sections_complexity import complexity_section
 from ssrms_compare.report.sections_header import header_section, table2_section
+from ssrms_compare.report.sections_peers import peers_section
 from ssrms_compare.report.sections_run import run_section
 from ssrms_compare.report.sections_sweep import base_case, sensitivity_section
 from ssrms_compare.report.sweep_tables import SweepData, is_sweep_dir, load_sweep
@@ -164,6 +165,7 @@ def _write(
         table2_section(w, runs, labels, complexity, seeds)
     for run, label in zip(runs, labels, strict=True):
         run_section(w, run, label, seeds)
+    peers_section(w, runs, labels)
     if complexity is not None:
         complexity_section(w, complexity)
     sensitivity_section(w, sweeps)
