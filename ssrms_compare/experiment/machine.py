@@ -28,6 +28,9 @@ _DISTRIBUTIONS = {
     "daqp": "daqp",
     "proxsuite": "proxsuite",
     "pink": "pin-pink",
+    "eaik": "eaik",
+    "roboticstoolbox": "roboticstoolbox-python",
+    "ikpy": "ikpy",
     "example_robot_data": "example-robot-data",
     "matplotlib": "matplotlib",
 }

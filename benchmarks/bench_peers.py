@@ -1,0 +1,125 @@
+"""Median time per tracking step and per solve of the outside peers beside ik-han and jpi.
+
+Run from the repository root::
+
+    python benchmarks/bench_peers.py                 # about a minute on 2 cores
+    python benchmarks/bench_peers.py --poses 20 --methods rtb-lm ik-han
+
+Two workloads, in one process, every method on the same data:
+
+* **tracking**: the paper's free-motion line x_ini -> x_t (350 waypoints, dt = 0.1 s) from a
+  configuration at x_ini (``dls`` from theta_ini, angles wrapped to (-pi, pi]), one ``step`` per
+  waypoint, ``repeats`` times;
+* **solve**: ``--poses`` random reachable poses (FK of uniform random in-limit configurations,
+  seed 0), one ``solve`` each from theta_ini, success at 1e-6 m / 1e-6 rad by our FK.
+
+What each time contains: the ``solve_time_s`` of the result, the method's own work as the base
+class measures it (validation and the guard's checks are outside). For the peers it is the
+library's calls and the restart draws only (the toolkit's FK judgement between searches is
+outside the clock); for ik-han its closed form and PSO; for jpi its SVD and update (and, in
+``solve``, its iterations). The URDF loading of the peers and the import of their libraries
+happen at construction, outside every clock, and are printed apart.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from ssrms_compare import SolverNotInstalledError, load_ssrms, make_method, pose_from_paper
+from ssrms_compare.experiment.machine import machine_line
+from ssrms_compare.model import paper
+from ssrms_compare.model.poses import orientation_error
+
+X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
+THETA_INI = np.array(paper.THETA_INI)
+DT_S = 0.1
+TOLERANCE = 1e-6
+METHODS = ("ik-han", "jpi", "rtb-lm", "rtb-gn", "rtb-nr", "ikpy")
+#: ik-han on the free-motion path runs the paper's tasks of that case.
+OPTIONS = {"ik-han": {"tasks": ("X1", "X3", "X4")}}
+
+
+def interpolate(start: pin.SE3, end: pin.SE3, fraction: float) -> pin.SE3:
+    rotation = start.rotation @ pin.exp3(fraction * pin.log3(start.rotation.T @ end.rotation))
+    return pin.SE3(rotation, (1 - fraction) * start.translation + fraction * end.translation)
+
+
+def scenario(n_poses: int):
+    robot = load_ssrms()
+    x_ini = pose_from_paper(list(paper.X_INI), normalize=True)
+    x_t = pose_from_paper(X_TARGET, normalize=True)
+    start = make_method("dls", robot).solve(x_ini, THETA_INI)
+    assert start.found
+    q0 = np.mod(start.q + np.pi, 2 * np.pi) - np.pi
+    waypoints = [interpolate(x_ini, x_t, k / 350) for k in range(1, 351)]
+    rng = np.random.default_rng(0)
+    poses = [robot.fk(robot.random_q(rng)) for _ in range(n_poses)]
+    return robot, q0, waypoints, poses
+
+
+def errors(robot, target: pin.SE3, q: np.ndarray) -> tuple[float, float]:
+    reached = robot.fk(q)
+    return float(np.linalg.norm(target.translation - reached.translation)), orientation_error(
+        target, reached
+    )
+
+
+def line(label: str, times: np.ndarray, extra: str) -> None:
+    median, p95 = 1e6 * float(np.median(times)), 1e6 * float(np.percentile(times, 95))
+    print(f"  {label:<8} median {median:9.1f} us  p95 {p95:9.1f} us  {extra}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=1, help="passes over the 350 waypoints")
+    parser.add_argument("--poses", type=int, default=100, help="random poses of the solve bench")
+    parser.add_argument("--methods", nargs="+", default=list(METHODS))
+    args = parser.parse_args()
+    print(machine_line("numpy", "scipy", "pinocchio", "roboticstoolbox", "ikpy"))
+    robot, q0, waypoints, poses = scenario(args.poses)
+    methods = {}
+    for name in args.methods:
+        started = time.perf_counter()
+        try:
+            methods[name] = make_method(name, robot, **OPTIONS.get(name, {}))
+        except SolverNotInstalledError as exc:
+            print(f"  {name}: skipped: {exc}")
+            continue
+        print(f"  {name}: built in {time.perf_counter() - started:.2f} s (outside the clocks)")
+    print(f"tracking, free-motion line, {len(waypoints)} steps x {args.repeats}, per step:")
+    for name, method in methods.items():
+        times, found, worst, jump = [], 0, 0.0, 0.0
+        for _ in range(args.repeats):
+            method.reset(q0)
+            previous = q0
+            for target in waypoints:
+                result = method.step(target, DT_S)
+                times.append(result.solve_time_s)
+                found += bool(result.found)
+                worst = max(worst, errors(robot, target, result.q)[0])
+                jump = max(jump, float(np.max(np.abs(result.q - previous))))
+                previous = result.q
+        n = len(times)
+        line(
+            name,
+            np.array(times),
+            f"found {found}/{n}, max pos. err {1e3 * worst:.3g} mm, max joint jump {jump:.3g} rad",
+        )
+    print(f"solve, {len(poses)} random reachable poses from theta_ini, per solve:")
+    for name, method in methods.items():
+        times, success, rejected = [], 0, 0
+        for target in poses:
+            result = method.solve(target, THETA_INI)
+            times.append(result.solve_time_s)
+            success += bool(result.found) and max(errors(robot, target, result.q)) < TOLERANCE
+            rejected += int(result.extras.get("lib_success_rejected", 0))
+        note = f", library successes rejected {rejected}" if name != "ik-han" else ""
+        line(name, np.array(times), f"success {success}/{len(poses)}{note}")
+
+
+if __name__ == "__main__":
+    main()
