@@ -38,7 +38,8 @@ X_TARGET = [0.625, 0.255, -3.422, 0, 0.5299, -0.848, 0]
 THETA_INI = np.array(paper.THETA_INI)
 DT_S = 0.1
 TOLERANCE = 1e-6
-METHODS = ("ik-han", "jpi", "rtb-lm", "rtb-gn", "rtb-nr", "ikpy")
+PEERS = ("rtb-lm", "rtb-gn", "rtb-nr", "ikpy")
+METHODS = ("ik-han", "jpi", *PEERS)
 #: ik-han on the free-motion path runs the paper's tasks of that case.
 OPTIONS = {"ik-han": {"tasks": ("X1", "X3", "X4")}}
 
@@ -111,13 +112,17 @@ def main() -> None:
         )
     print(f"solve, {len(poses)} random reachable poses from theta_ini, per solve:")
     for name, method in methods.items():
-        times, success, rejected = [], 0, 0
+        times, success, rejected, restarts = [], 0, 0, 0
         for target in poses:
             result = method.solve(target, THETA_INI)
             times.append(result.solve_time_s)
             success += bool(result.found) and max(errors(robot, target, result.q)) < TOLERANCE
             rejected += int(result.extras.get("lib_success_rejected", 0))
-        note = f", library successes rejected {rejected}" if name != "ik-han" else ""
+            restarts += int(result.extras.get("restarts", 0))
+        note = ""
+        if name in PEERS:
+            flag = "no flag (ikpy)" if name == "ikpy" else str(rejected)
+            note = f", restarts {restarts}, library successes rejected {flag}"
         line(name, np.array(times), f"success {success}/{len(poses)}{note}")
 
 
