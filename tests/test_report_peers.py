@@ -91,3 +91,11 @@ def test_no_peer_no_section(tmp_path):
     w = Document(tmp_path)
     peers_section(w, [run], ["case"])
     assert w.lines == []
+
+
+def test_quick_reproduce_runs_ikpy_on_the_random_poses_only():
+    from ssrms_compare.report.reproduce import CASES
+
+    for case in CASES:
+        assert ("ikpy" in case.quick_skip_methods) == (case.name != "random_poses"), case.name
+        assert not {"ikpy", "rtb-lm", "rtb-gn", "rtb-nr"} & set(case.skip_methods)
