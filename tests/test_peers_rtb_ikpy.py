@@ -228,3 +228,8 @@ def test_rtb_lm_runs_on_the_panda_urdf(panda):
         result = method.solve(target, seed)
         assert result.found
         assert max(errors(panda, target, result.q)) < TOLERANCE
+
+
+def test_robots_keep_the_urdf_they_were_built_from(ssrms, panda):
+    assert ssrms.urdf_xml == (REPO / "robots" / "ssrms.urdf").read_text(encoding="utf-8")
+    assert panda.urdf_xml is not None and "panda_hand_tcp" in panda.urdf_xml
