@@ -18,7 +18,9 @@ class measures it (validation and the guard's checks are outside). For the peers
 library's calls and the restart draws only (the toolkit's FK judgement between searches is
 outside the clock); for ik-han its closed form and PSO; for jpi its SVD and update (and, in
 ``solve``, its iterations). The URDF loading of the peers and the import of their libraries
-happen at construction, outside every clock, and are printed apart.
+happen at construction, outside every clock, and are printed apart. The row ``rtb-lm tol=1e-6``
+is rtb-lm with the library's own default residual tolerance: its "successes" that miss
+1e-6 m / 1e-6 rad are counted as rejected (and restarted).
 """
 
 from __future__ import annotations
@@ -71,7 +73,7 @@ def errors(robot, target: pin.SE3, q: np.ndarray) -> tuple[float, float]:
 
 def line(label: str, times: np.ndarray, extra: str) -> None:
     median, p95 = 1e6 * float(np.median(times)), 1e6 * float(np.percentile(times, 95))
-    print(f"  {label:<8} median {median:9.1f} us  p95 {p95:9.1f} us  {extra}")
+    print(f"  {label:<15} median {median:9.1f} us  p95 {p95:9.1f} us  {extra}")
 
 
 def main() -> None:
@@ -83,6 +85,7 @@ def main() -> None:
     print(machine_line("numpy", "scipy", "pinocchio", "roboticstoolbox", "ikpy"))
     robot, q0, waypoints, poses = scenario(args.poses)
     methods = {}
+    extra_rows = {}
     for name in args.methods:
         started = time.perf_counter()
         try:
@@ -91,6 +94,9 @@ def main() -> None:
             print(f"  {name}: skipped: {exc}")
             continue
         print(f"  {name}: built in {time.perf_counter() - started:.2f} s (outside the clocks)")
+        if name == "rtb-lm":
+            # The library's own default tol (E < 1e-6): how many of its successes miss 1e-6 m.
+            extra_rows["rtb-lm tol=1e-6"] = make_method(name, robot, tol=1e-6)
     print(f"tracking, free-motion line, {len(waypoints)} steps x {args.repeats}, per step:")
     for name, method in methods.items():
         times, found, worst, jump = [], 0, 0.0, 0.0
@@ -111,7 +117,7 @@ def main() -> None:
             f"found {found}/{n}, max pos. err {1e3 * worst:.3g} mm, max joint jump {jump:.3g} rad",
         )
     print(f"solve, {len(poses)} random reachable poses from theta_ini, per solve:")
-    for name, method in methods.items():
+    for name, method in {**methods, **extra_rows}.items():
         times, success, rejected, restarts = [], 0, 0, 0
         for target in poses:
             result = method.solve(target, THETA_INI)
@@ -120,7 +126,7 @@ def main() -> None:
             rejected += int(result.extras.get("lib_success_rejected", 0))
             restarts += int(result.extras.get("restarts", 0))
         note = ""
-        if name in PEERS:
+        if name in PEERS or name in extra_rows:
             flag = "no flag (ikpy)" if name == "ikpy" else str(rejected)
             note = f", restarts {restarts}, library successes rejected {flag}"
         line(name, np.array(times), f"success {success}/{len(poses)}{note}")
