@@ -99,3 +99,17 @@ def test_quick_reproduce_runs_ikpy_on_the_random_poses_only():
     for case in CASES:
         assert ("ikpy" in case.quick_skip_methods) == (case.name != "random_poses"), case.name
         assert not {"ikpy", "rtb-lm", "rtb-gn", "rtb-nr"} & set(case.skip_methods)
+
+
+def test_a_run_without_ik_han_says_why_and_what_rtb_lm_did(tmp_path):
+    run = _run(tmp_path, False, 0)
+    manifest = {
+        **run.manifest,
+        "robot": "panda",
+        "skipped_methods": [{"method": "ik-han", "reason": "method 'ik-han' does not apply"}],
+    }
+    run = RunData(path=run.path, manifest=manifest, summary=run.summary[1:], steps=run.steps)
+    w = Document(tmp_path)
+    peers_section(w, [run], ["panda_case"])
+    text = "\n".join(w.lines)
+    assert "ik-han did not run (method 'ik-han' does not apply); rtb-lm found 100.0 %" in text

@@ -234,8 +234,9 @@ def _comparison(w: Document, runs: Sequence[tuple[RunData, str]]) -> None:
         found = fmt(100 * _found(run, CHALLENGER), "f1")
         error = fmt(_summary("pos_err_max_mm")(run, CHALLENGER))
         w.add(
-            f"- On `{label}` (robot `{run.robot}`) only {CHALLENGER} ran ({found} % found, max "
-            f"position error {error} mm): {why}. There {CHALLENGER} is the choice."
+            f"- On `{label}` (robot `{run.robot}`) {REFERENCE} did not run ({why}); {CHALLENGER} "
+            f"found {found} % with a max position error of {error} mm: there {CHALLENGER} (or "
+            "another general method) is the choice."
         )
     w.add("")
 
