@@ -1,6 +1,9 @@
 """ikpy as an outside peer: the most installed pure-Python IK (scipy's least squares).
 
-The library is used as its documentation shows: ``Chain.from_urdf_file`` on the URDF of the run
+The library is used as its documentation shows (https://github.com/Phylliade/ikpy/wiki/Chain:
+"if you have a URDF file of your robot ... the 2nd option is recommended"; the docstrings of
+``Chain.inverse_kinematics`` and ``inverse_kinematic_optimization``, ikpy 4.2):
+``Chain.from_urdf_file`` on the URDF of the run
 (``Robot.urdf_xml`` without meshes, at an absolute temporary path), ``base_elements`` the
 links and joints from the URDF's root to the tool link, ``active_links_mask`` True on the
 revolute and prismatic joints only (ikpy's origin link and the fixed joints are inactive), and

@@ -10,7 +10,9 @@ looked up in ``rtbdata``), ``robot.ets(end=<tool link>)``, and one call per targ
 checked against the run's at construction (:func:`~._peer_common.check_same_kinematics`).
 
 Settings, as the library documents them (``ETS.ik_LM`` / ``ik_GN`` / ``ik_NR`` docstrings,
-roboticstoolbox-python 1.5):
+roboticstoolbox-python 1.5; https://petercorke.github.io/robotics-toolbox-python/IK/ik.html and
+.../IK/stubs/roboticstoolbox.ets.ETS.ETS.ik_LM.html: "by having slimit > 1, a global search is
+performed"):
 
 * ``ilimit`` = 30 "maximum iterations allowed per search" and ``slimit`` = 100 "maximum search
   attempts before failure" (the library's defaults);
