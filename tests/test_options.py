@@ -39,8 +39,12 @@ def _declared() -> list[tuple[str, str, typing.Any, Range | None]]:
 
 
 DECLARED = _declared()
-NUMBERS = [(m, o) for m, o, hint, _ in DECLARED if hint is float]
-TUPLES = [(m, o) for m, o, hint, _ in DECLARED if typing.get_args(hint)[:1] == (float,)]
+NUMBERS = [(m, o) for m, o, hint, _ in DECLARED if hint in (float, float | None)]
+TUPLES = [
+    (m, o)
+    for m, o, hint, _ in DECLARED
+    if typing.get_origin(hint) is tuple and typing.get_args(hint)[:1] == (float,)
+]
 RANGED = [(m, o, hint, r) for m, o, hint, r in DECLARED if r is not None]
 
 
