@@ -3,7 +3,10 @@
 Every search minimises a score of :mod:`ssrms_compare.ik_han.fitness` over the azimuth window
 [-pi, pi) of one branch (the fitness (41), or the joint distance to a reference):
 
-* :func:`swarm_search`: the PSO of eq. (39) (the update of :mod:`ssrms_compare.ik_han.pso`);
+* :func:`swarm_move`, :func:`swarm_keep`: the PSO of eq. (39) (the update of
+  :mod:`ssrms_compare.ik_han.pso`) on any score, one generation at a time; :func:`golden_narrow`:
+  one step of golden section. ``ik-locked`` runs them on its locked angle;
+* :func:`swarm_search`: the PSO on the azimuth of one branch;
 * :func:`grid_search`: a dense grid, then :func:`golden_section` around its local minima;
 * :func:`polish`: Newton steps on a golden-section minimum (the nearest configuration);
 * :func:`branch_search`: the method's optimiser on one branch, the PSO falling back to the grid
@@ -42,11 +45,16 @@ from ssrms_compare.ik_han.pso import swarm_velocity, wrap_to_window
 
 __all__ = [
     "FALLBACK_GRID_POINTS",
+    "GOLDEN",
+    "REFINE_BUDGET",
     "branch_search",
     "close_triangle",
+    "golden_narrow",
     "golden_section",
     "grid_search",
     "polish",
+    "swarm_keep",
+    "swarm_move",
     "swarm_search",
     "triangle_gap",
 ]
@@ -54,15 +62,75 @@ __all__ = [
 #: Grid size per branch of the PSO's fallback search and of the feasibility scan.
 FALLBACK_GRID_POINTS: int = 720
 
-_GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
+#: The golden ratio's inverse, the step of golden-section search.
+GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
 _TWO_PI = 2.0 * math.pi
 #: Most evaluations one golden-section refinement may use.
-_REFINE_BUDGET = 200
+REFINE_BUDGET = 200
+
+
+@jit
+def swarm_move(swarm, generation, rand, swarm_best, inertia, cognitive, social):
+    """The positions of one generation of the PSO (eq. 39) over x in [-pi, pi), in ``swarm[0]``.
+
+    The PSO of every search, ``ik-han``'s (:func:`swarm_search`, compiled) and ``ik-locked``'s
+    (its score calls EAIK): the caller scores the positions into ``swarm[4]`` and keeps them
+    with :func:`swarm_keep`. The update is synchronous (the swarm best after the previous
+    generation), so moving every particle before scoring any is the paper's PSO exactly.
+
+    Args:
+        swarm: (5, particles): positions, velocities, own bests, their scores, the scores of
+            the positions.
+        generation: 0 (the initial swarm: uniform, velocities zero) to r_max.
+        rand: The uniform numbers (layout in :mod:`ssrms_compare.ik_han.pso`).
+        swarm_best: The swarm best after the previous generation.
+        inertia: w.
+        cognitive: h1.
+        social: h2.
+    """
+    x = swarm[0]
+    v = swarm[1]
+    own = swarm[2]
+    n = swarm.shape[1]
+    if generation == 0:
+        for p in range(n):
+            v[p] = 0.0
+            x[p] = -math.pi + _TWO_PI * rand[p]
+        return
+    k = n + 2 * n * (generation - 1)
+    for p in range(n):
+        v[p] = swarm_velocity(
+            v[p], x[p], own[p], swarm_best, rand[k], rand[k + 1], inertia, cognitive, social,
+            _TWO_PI,
+        )  # fmt: skip
+        k += 2
+        x[p] = wrap_to_window(x[p] + v[p], -math.pi, _TWO_PI)
+
+
+@jit
+def swarm_keep(swarm, generation, best, best_f):
+    """Keep the scores ``swarm[4]`` of the positions: the own bests, and the swarm best.
+
+    Returns:
+        (best x, best score) after this generation (``best``, ``best_f``: before it).
+    """
+    x = swarm[0]
+    own = swarm[2]
+    own_f = swarm[3]
+    f = swarm[4]
+    for p in range(swarm.shape[1]):
+        if generation == 0 or f[p] < own_f[p]:
+            own_f[p] = f[p]
+            own[p] = x[p]
+        if f[p] < best_f:
+            best_f = f[p]
+            best = x[p]
+    return best, best_f
 
 
 @jit
 def swarm_search(branch, target, problem, work, rand, history, swarm):
-    """PSO (eq. 39) over delta in [-pi, pi) on one branch.
+    """PSO (eq. 39) over delta in [-pi, pi) on one branch (:func:`swarm_move`).
 
     Args:
         branch: The branch 0..7.
@@ -71,54 +139,52 @@ def swarm_search(branch, target, problem, work, rand, history, swarm):
         work: The ``work`` tuple.
         rand: The uniform numbers (layout in :mod:`ssrms_compare.ik_han.pso`).
         history: Output: the swarm best after every generation (0: the initial swarm).
-        swarm: (4, particles) scratch: positions, velocities, own bests, their fitness.
+        swarm: (5, particles) scratch of :func:`swarm_move`.
 
     Returns:
         (best delta, best fitness).
     """
     constants = problem[0]
-    n = int(constants[K_PARTICLES])
-    generations = int(constants[K_ITERATIONS])
-    low = -math.pi
-    width = _TWO_PI
-    x = swarm[0]
-    v = swarm[1]
-    own = swarm[2]
-    own_f = swarm[3]
-    best = 0.0
-    best_f = math.inf
-    for p in range(n):
-        v[p] = 0.0
-        x[p] = low + width * rand[p]
-        f, _ = candidate(KIND_FITNESS, x[p], branch, False, target, problem, work)
-        own[p] = x[p]
-        own_f[p] = f
-        if f < best_f:
-            best_f = f
-            best = x[p]
-    history[0] = best_f
-    k = n
     inertia = constants[K_INERTIA]
     cognitive = constants[K_COGNITIVE]
     social = constants[K_SOCIAL]
-    for g in range(generations):
-        swarm_best = best  # synchronous: the swarm best after the previous generation
-        for p in range(n):
-            v[p] = swarm_velocity(
-                v[p], x[p], own[p], swarm_best, rand[k], rand[k + 1], inertia, cognitive, social,
-                width,
-            )  # fmt: skip
-            k += 2
-            x[p] = wrap_to_window(x[p] + v[p], low, width)
+    x = swarm[0]
+    scores = swarm[4]
+    best = 0.0
+    best_f = math.inf
+    for g in range(int(constants[K_ITERATIONS]) + 1):
+        swarm_move(swarm, g, rand, best, inertia, cognitive, social)
+        for p in range(x.shape[0]):
             f, _ = candidate(KIND_FITNESS, x[p], branch, False, target, problem, work)
-            if f < own_f[p]:
-                own_f[p] = f
-                own[p] = x[p]
-            if f < best_f:
-                best_f = f
-                best = x[p]
-        history[g + 1] = best_f
+            scores[p] = f
+        best, best_f = swarm_keep(swarm, g, best, best_f)
+        history[g] = best_f
     return best, best_f
+
+
+@jit
+def golden_narrow(a, b, c1, c2, f1, f2):
+    """One step of golden-section search on [a, b] with inner points c1 < c2 scored f1, f2.
+
+    The one golden section of every search (``ik-han``'s :func:`golden_section` and
+    :func:`close_triangle`, ``ik-locked``'s). Start with ``c1 = b - GOLDEN (b - a)``,
+    ``c2 = a + GOLDEN (b - a)``.
+
+    Returns:
+        (a, b, c1, c2, f1, f2, left): the narrowed bracket; the new inner point (to score) is
+        c1 when ``left``, else c2.
+    """
+    if f1 <= f2:
+        b = c2
+        c2 = c1
+        f2 = f1
+        c1 = b - GOLDEN * (b - a)
+        return a, b, c1, c2, f1, f2, True
+    a = c1
+    c1 = c2
+    f1 = f2
+    c2 = a + GOLDEN * (b - a)
+    return a, b, c1, c2, f1, f2, False
 
 
 @jit
@@ -132,23 +198,16 @@ def golden_section(kind, branch, a, b, target, problem, work):
         (best point, its score, evaluations).
     """
     tolerance = problem[0][K_REFINE_TOL]
-    c1 = b - _GOLDEN * (b - a)
-    c2 = a + _GOLDEN * (b - a)
+    c1 = b - GOLDEN * (b - a)
+    c2 = a + GOLDEN * (b - a)
     f1, _ = evaluate(kind, c1, branch, False, target, problem, work)
     f2, _ = evaluate(kind, c2, branch, False, target, problem, work)
     evaluations = 2
-    while b - a > tolerance and evaluations < _REFINE_BUDGET:
-        if f1 <= f2:
-            b = c2
-            c2 = c1
-            f2 = f1
-            c1 = b - _GOLDEN * (b - a)
+    while b - a > tolerance and evaluations < REFINE_BUDGET:
+        a, b, c1, c2, f1, f2, left = golden_narrow(a, b, c1, c2, f1, f2)
+        if left:
             f1, _ = evaluate(kind, c1, branch, False, target, problem, work)
         else:
-            a = c1
-            c1 = c2
-            f1 = f2
-            c2 = a + _GOLDEN * (b - a)
             f2, _ = evaluate(kind, c2, branch, False, target, problem, work)
         evaluations += 1
     if f1 <= f2:
@@ -219,7 +278,7 @@ def branch_search(mode, branch, target, problem, work, rand, history, counts):
     evaluations = 0
     grid_fallback = 0.0
     if mode == MODE_PSO:
-        swarm = np.empty((4, int(constants[K_PARTICLES])))
+        swarm = np.empty((5, int(constants[K_PARTICLES])))
         best, best_f = swarm_search(branch, target, problem, work, rand, history, swarm)
         evaluations += int(constants[K_PARTICLES]) * (1 + int(constants[K_ITERATIONS]))
     if best_f == math.inf:
@@ -325,27 +384,20 @@ def close_triangle(kind, branch, points, target, problem, work, gaps):
             continue
         a = -math.pi + (j - 1) * step
         b = -math.pi + (j + 1) * step
-        c1 = b - _GOLDEN * (b - a)
-        c2 = a + _GOLDEN * (b - a)
+        c1 = b - GOLDEN * (b - a)
+        c2 = a + GOLDEN * (b - a)
         f1, _ = triangle_gap(kind, c1, branch, target, problem, work)
         f2, _ = triangle_gap(kind, c2, branch, target, problem, work)
-        for _ in range(_REFINE_BUDGET):
+        for _ in range(REFINE_BUDGET):
             if f1 < 0.0:
                 return wrap_to_window(c1, -math.pi, _TWO_PI)
             if f2 < 0.0:
                 return wrap_to_window(c2, -math.pi, _TWO_PI)
             if b - a < 1e-15:
                 break
-            if f1 <= f2:
-                b = c2
-                c2 = c1
-                f2 = f1
-                c1 = b - _GOLDEN * (b - a)
+            a, b, c1, c2, f1, f2, left = golden_narrow(a, b, c1, c2, f1, f2)
+            if left:
                 f1, _ = triangle_gap(kind, c1, branch, target, problem, work)
             else:
-                a = c1
-                c1 = c2
-                f1 = f2
-                c2 = a + _GOLDEN * (b - a)
                 f2, _ = triangle_gap(kind, c2, branch, target, problem, work)
     return math.nan

@@ -1,32 +1,10 @@
 """The SSRMS literature's classic IK, one joint locked, as an outside analytical peer of IK-HAN.
 
-* ``ik-locked``: shoulder roll q1 (or wrist roll q7, option ``locked_joint``) is the free
-  parameter of the redundancy; the remaining 6R arm (EAIK's class ``6R-THREE_INNER_PARALLEL``)
-  is solved in closed form by EAIK (``pip install 'ssrms_compare[eaik]'``), and the locked
-  angle is chosen by IK-HAN's PSO with IK-HAN's fitness.
-* ``ik-locked-grid``: the same fitness on a dense grid of the locked angle refined by golden
-  section: the deterministic optimum.
-
-The two parametrisations of the redundancy (the elbow orientation's azimuth for ``ik-han``, a
-joint angle here) are compared on the same tasks and weights (:mod:`ssrms_compare.ik_han.tasks`:
-X1 = the squared change of the locked angle, X2-X4 on the resulting configuration), the same
-swarm (:mod:`ssrms_compare.ik_han.pso`: particles, iterations, w, h1, h2 and random stream), the
-same hard joint limits and the same continuity rules:
-
-* the search variable is the change delta of the locked angle from the previous configuration's
-  (tracking) or the seed's (``solve``), in [-pi, pi); the locked angle is ``q_prev + delta``;
-* in tracking every joint takes the representation nearest its previous value (within pi) and
-  must be within the limits; in ``solve`` the representation within the limits nearest the seed;
-* the branch (IK-HAN's 8 branches: shoulder, elbow and wrist signs) of the previous
-  configuration is kept, and on it the solution nearest the previous configuration; when the
-  branch has no admissible locked angle (PSO, then the grid), the step reconfigures: any
-  branch and representation, the smallest fitness (``extras["reconfigured"]``,
-  ``extras["branch_switch"]``).
-
-EAIK's robot is built once with the locked joint at 0; the locked joint's rotation is absorbed
-into the target (for q1: ``T' = exp(-S1 t) T``; for q7: ``T' = T M^-1 exp(-S7 t) M``, M the tool
-at q = 0, S_i the joint's screw at q = 0). EAIK pads its output with least-squares solutions
-(``is_LS``); only exact ones are kept. X2 uses the ``exact`` capsule model only.
+``ik-locked``: q1 (or q7) is the redundancy's free parameter, the 6R rest is solved in closed
+form by EAIK (``pip install 'ssrms_compare[eaik]'``) and the locked angle is chosen by IK-HAN's
+search (:mod:`ssrms_compare.ik_han.search`: the same PSO, tasks, weights, random stream, limits
+and continuity rules; options :class:`~ssrms_compare.ik_han.options.SearchOptions`).
+``ik-locked-grid``: a dense grid refined by golden section. See docs/ik_locked.md.
 """
 
 from __future__ import annotations
@@ -44,7 +22,15 @@ from ssrms_compare.errors import SolverNotInstalledError
 from ssrms_compare.ik_han.forward import branch_of_frames, forward_frames
 from ssrms_compare.ik_han.geometry import kinematic_constants
 from ssrms_compare.ik_han.options import GridOptions, SearchOptions
-from ssrms_compare.ik_han.pso import RandomStream, random_count, swarm_velocity, wrap_to_window
+from ssrms_compare.ik_han.pso import RandomStream, random_count, wrap_to_window
+from ssrms_compare.ik_han.search import (
+    FALLBACK_GRID_POINTS,
+    GOLDEN,
+    REFINE_BUDGET,
+    golden_narrow,
+    swarm_keep,
+    swarm_move,
+)
 from ssrms_compare.ik_han.tasks import TASK_NAMES, capsule_array, obstacle_array
 from ssrms_compare.methods import _locked_kernel as kernel
 from ssrms_compare.methods.base import IKMethod, StepResult, register
@@ -52,12 +38,6 @@ from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.robot import Robot
 
 __all__ = ["IkLocked", "IkLockedGrid", "IkLockedGridOptions", "IkLockedOptions", "import_eaik"]
-
-_TWO_PI = 2.0 * math.pi
-_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
-_REFINE_BUDGET = 200
-#: Grid of the PSO's fallback search (as ``ik-han``).
-FALLBACK_GRID_POINTS = 720
 
 
 def import_eaik() -> Any:
@@ -178,7 +158,11 @@ class _IkLockedBase(IKMethod):
         self._evaluations = 0
         q_warm = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])  # compile outside the clocks
         self._evaluate(robot.fk(q_warm).homogeneous, q_warm, 0.0, True, 0)
-        wrap_to_window(swarm_velocity(0.0, 0.0, 0.0, 0.0, 0.5, 0.5, 0.7, 1.5, 1.5, 6.0), -3.0, 6.0)
+        swarm = np.zeros((5, 1))
+        for generation in (0, 1):
+            swarm_move(swarm, generation, np.full(3, 0.5), 0.0, 0.7, 1.5, 1.5)
+            swarm_keep(swarm, generation, 0.0, math.inf)
+        golden_narrow(0.0, 1.0, 0.4, 0.6, 1.0, 2.0)
 
     @classmethod
     def not_applicable_reason(cls, robot: Robot) -> str | None:
@@ -203,52 +187,30 @@ class _IkLockedBase(IKMethod):
         )  # fmt: skip
 
     def _pso(self, ctx: tuple, rand: np.ndarray, history: np.ndarray) -> tuple[float, float]:
+        """IK-HAN's PSO (``search.swarm_move``, ``swarm_keep``) on the locked angle's change."""
         opts = self.options
-        n = opts.particles
-        x = np.empty(n)
-        v = np.zeros(n)
-        own = np.empty(n)
-        own_f = np.empty(n)
+        swarm = np.empty((5, opts.particles))
         best, best_f = 0.0, math.inf
-        for p in range(n):
-            x[p] = -math.pi + _TWO_PI * rand[p]
-            f = self._evaluate(ctx[0], ctx[1], x[p], ctx[2], ctx[3])
-            own[p], own_f[p] = x[p], f
-            if f < best_f:
-                best, best_f = x[p], f
-        history[0] = best_f
-        k = n
-        for g in range(opts.iterations):
-            swarm_best = best  # synchronous, as ik-han
-            for p in range(n):
-                v[p] = swarm_velocity(
-                    v[p], x[p], own[p], swarm_best, rand[k], rand[k + 1], opts.inertia,
-                    opts.cognitive, opts.social, _TWO_PI,
-                )  # fmt: skip
-                k += 2
-                x[p] = wrap_to_window(x[p] + v[p], -math.pi, _TWO_PI)
-                f = self._evaluate(ctx[0], ctx[1], x[p], ctx[2], ctx[3])
-                if f < own_f[p]:
-                    own[p], own_f[p] = x[p], f
-                if f < best_f:
-                    best, best_f = x[p], f
-            history[g + 1] = best_f
+        for g in range(opts.iterations + 1):
+            swarm_move(swarm, g, rand, best, opts.inertia, opts.cognitive, opts.social)
+            for p, delta in enumerate(swarm[0]):
+                swarm[4, p] = self._evaluate(ctx[0], ctx[1], delta, ctx[2], ctx[3])
+            best, best_f = swarm_keep(swarm, g, best, best_f)
+            history[g] = best_f
         return best, best_f
 
     def _golden(self, ctx: tuple, a: float, b: float) -> tuple[float, float]:
-        c1 = b - _GOLDEN * (b - a)
-        c2 = a + _GOLDEN * (b - a)
+        """IK-HAN's golden section (``search.golden_narrow``) on the locked angle's change."""
+        c1 = b - GOLDEN * (b - a)
+        c2 = a + GOLDEN * (b - a)
         f1 = self._evaluate(ctx[0], ctx[1], c1, ctx[2], ctx[3])
         f2 = self._evaluate(ctx[0], ctx[1], c2, ctx[2], ctx[3])
         used = 2
-        while b - a > self._tolerance and used < _REFINE_BUDGET:
-            if f1 <= f2:
-                b, c2, f2 = c2, c1, f1
-                c1 = b - _GOLDEN * (b - a)
+        while b - a > self._tolerance and used < REFINE_BUDGET:
+            a, b, c1, c2, f1, f2, left = golden_narrow(a, b, c1, c2, f1, f2)
+            if left:
                 f1 = self._evaluate(ctx[0], ctx[1], c1, ctx[2], ctx[3])
             else:
-                a, c1, f1 = c1, c2, f2
-                c2 = a + _GOLDEN * (b - a)
                 f2 = self._evaluate(ctx[0], ctx[1], c2, ctx[2], ctx[3])
             used += 1
         return (c1, f1) if f1 <= f2 else (c2, f2)
@@ -256,7 +218,7 @@ class _IkLockedBase(IKMethod):
     def _scan(self, ctx: tuple, counts: np.ndarray) -> tuple[float, float, float]:
         """Grid over delta in [-pi, pi), golden section around every local minimum."""
         points = self._grid_points
-        step = _TWO_PI / points
+        step = math.tau / points
         values = np.empty(points)
         best, best_f = 0.0, math.inf
         for j in range(points):
@@ -276,7 +238,7 @@ class _IkLockedBase(IKMethod):
             x, fx = self._golden(ctx, delta - step, delta + step)
             if fx < best_f:
                 best, best_f = x, fx
-        return wrap_to_window(best, -math.pi, _TWO_PI), best_f, grid_f
+        return wrap_to_window(best, -math.pi, math.tau), best_f, grid_f
 
     # ------------------------------------------------------------------ one step
     def _branch_of(self, q: np.ndarray) -> int:
