@@ -4,7 +4,8 @@
 paper's PSO (eq. 39) moves and scores one particle after the other. With the synchronous swarm
 best the two are the same arithmetic: checked bit for bit against the interleaved loop written
 out here, on a score with many local minima and infeasible (+inf) stretches, over seeds and
-swarm sizes, compiled and as ``py_func``. ``golden_narrow`` is checked against the textbook loop.
+swarm sizes, compiled and as ``py_func``. ``golden_narrow`` (compiled, and as the ``py_func``
+ik-locked calls) is checked against the textbook loop.
 """
 
 from __future__ import annotations
@@ -103,12 +104,12 @@ def test_golden_narrow_is_the_textbook_golden_section():
             used += 1
         return (c1, f1) if f1 <= f2 else (c2, f2)
 
-    def narrowed(a, b, tolerance):
+    def narrowed(a, b, tolerance, narrow=golden_narrow):
         c1, c2 = b - GOLDEN * (b - a), a + GOLDEN * (b - a)
         f1, f2 = _score(c1), _score(c2)
         used = 2
         while b - a > tolerance and used < REFINE_BUDGET:
-            a, b, c1, c2, f1, f2, left = golden_narrow(a, b, c1, c2, f1, f2)
+            a, b, c1, c2, f1, f2, left = narrow(a, b, c1, c2, f1, f2)
             if left:
                 f1 = _score(c1)
             else:
@@ -118,6 +119,7 @@ def test_golden_narrow_is_the_textbook_golden_section():
 
     for a, b in ((-3.0, -2.0), (-1.2, 0.2), (0.1, 1.5), (1.0, 3.0)):
         assert narrowed(a, b, 1e-9) == textbook(a, b, 1e-9)
+        assert narrowed(a, b, 1e-9, golden_narrow.py_func) == textbook(a, b, 1e-9)  # ik-locked's
     x, f = narrowed(-1.2, 0.2, 1e-12)
     # The minimum of the score on [-1.2, 0.2]: its derivative vanishes there (finite
     # differences), an independent check that the search converged, not only agreed.

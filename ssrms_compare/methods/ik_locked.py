@@ -69,6 +69,11 @@ class IkLockedGridOptions(GridOptions, IkLockedOptions):
     """Options of ``ik-locked-grid``: those of ``ik-locked`` plus the grid (``GridOptions``)."""
 
 
+#: ``golden_narrow`` as Python (the same arithmetic: no fastmath), called from this Python loop
+#: without the cost of a compiled call per step.
+_narrow = golden_narrow.py_func
+
+
 class Locked6R:
     """EAIK's closed form of the 6R sub-arm, built once with the locked joint at 0.
 
@@ -162,7 +167,6 @@ class _IkLockedBase(IKMethod):
         for generation in (0, 1):
             swarm_move(swarm, generation, np.full(3, 0.5), 0.0, 0.7, 1.5, 1.5)
             swarm_keep(swarm, generation, 0.0, math.inf)
-        golden_narrow(0.0, 1.0, 0.4, 0.6, 1.0, 2.0)
 
     @classmethod
     def not_applicable_reason(cls, robot: Robot) -> str | None:
@@ -207,7 +211,7 @@ class _IkLockedBase(IKMethod):
         f2 = self._evaluate(ctx[0], ctx[1], c2, ctx[2], ctx[3])
         used = 2
         while b - a > self._tolerance and used < REFINE_BUDGET:
-            a, b, c1, c2, f1, f2, left = golden_narrow(a, b, c1, c2, f1, f2)
+            a, b, c1, c2, f1, f2, left = _narrow(a, b, c1, c2, f1, f2)
             if left:
                 f1 = self._evaluate(ctx[0], ctx[1], c1, ctx[2], ctx[3])
             else:
