@@ -41,6 +41,7 @@ class StepMeter:
         self.clearance = ClearanceQuery(robot, self.obstacles) if self.obstacles else None
         self._data = robot.new_data()
         self._elbow_frame_id = robot.joint_frame_ids[3] if robot.is_ssrms else None
+        self._elbow_axis = robot.ssrms.elbow_axis_local if robot.ssrms is not None else None
 
     def measure(
         self,
@@ -85,7 +86,7 @@ class StepMeter:
             pos_err[k] = targets[k].translation - actual.translation
             rot_err[k] = orientation_error(targets[k], actual)
             if self._elbow_frame_id is not None:
-                eo[k] = data.oMf[self._elbow_frame_id].rotation[:, 2]
+                eo[k] = data.oMf[self._elbow_frame_id].rotation @ self._elbow_axis
             if self.clearance is not None:
                 clearance[k] = self.clearance.min_distance(q)
         q_before = np.asarray(q_before, dtype=float)[None, :]

@@ -58,10 +58,10 @@ def failure_reason(info: np.ndarray, constants: np.ndarray) -> str:
     """
     result = int(info[layout.I_RESULT])
     if result == layout.RESULT_NO_CIRCLE:
-        offset_sum = constants[2] + constants[4] + constants[6]
+        offset_sum = abs(constants[2] + constants[4] + constants[6])
         return (
             f"target out of reach: the wrist point O6 is {info[layout.I_WRIST_DISTANCE]:.6g} m "
-            f"from the shoulder point O1, not more than D = c2 + c4 + c6 = {offset_sum:.6g} m, "
+            f"from the shoulder point O1, not more than |D| = |c2 + c4 + c6| = {offset_sum:.6g} m, "
             "so no elbow orientation satisfies eq. (31)"
         )
     counts = info[layout.I_COUNTS : layout.I_COUNTS + 8]

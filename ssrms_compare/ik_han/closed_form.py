@@ -118,7 +118,8 @@ def target_circle(H, c, circle):
         circle: Output, 6 floats: unit axis p (3), d, rho, |O6 - O1| [m].
 
     Returns:
-        False when there is no circle (|O6 - O1| <= D = c2 + c4 + c6) or the pose is not finite.
+        False when there is no circle (|O6 - O1| <= |D|, D = c2 + c4 + c6) or the pose is not
+        finite.
     """
     px = H[0, 3] - c[8] * H[0, 2]
     py = H[1, 3] - c[8] * H[1, 2] - c[0]
@@ -126,7 +127,7 @@ def target_circle(H, c, circle):
     length = math.sqrt(px * px + py * py + pz * pz)
     circle[_LENGTH] = length
     offset_sum = c[2] + c[4] + c[6]
-    if not (length > offset_sum):  # also False for NaN
+    if not (length > abs(offset_sum)):  # also False for NaN (D < 0 on some arms)
         return False
     circle[0] = px / length
     circle[1] = py / length

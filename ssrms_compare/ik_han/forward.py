@@ -37,8 +37,10 @@ def forward_frames(q, fixed, offsets, frames, origins):
 
     Args:
         q: Joint angles [rad].
-        fixed: (7, 3, 3) ``RotX(alpha_{i-1}) RotZ(theta_i^home)``.
-        offsets: (7, 3) origin of frame i in frame i-1 [m].
+        fixed: (7, 3, 3) ``RotX(alpha_{i-1}) RotZ(theta_i^home) S_i``, S_i = diag(1, s_i, s_i).
+        offsets: (7, 4) origin of frame i in frame i-1 [m], then the sign s_i of joint i
+            (+-1: frame i turns by ``s_i q_i``, so ``frame_i = frame_{i-1} fixed RotZ(q) S_i``);
+            (7, 3): every sign +1.
         frames: Output (8, 3, 3): ``frames[i][:, k]`` is axis k of D-H frame i in the world.
         origins: Output (8, 3): O0..O7 [m].
     """
@@ -47,9 +49,11 @@ def forward_frames(q, fixed, offsets, frames, origins):
         for k in range(3):
             frames[0, r, k] = 1.0 if r == k else 0.0
     rot = np.empty((3, 3))
+    signed = offsets.shape[1] > 3
     for i in range(7):
         cq = math.cos(q[i])
         sq = math.sin(q[i])
+        sign = offsets[i, 3] if signed else 1.0
         for r in range(3):
             for k in range(3):
                 rot[r, k] = (
@@ -63,8 +67,8 @@ def forward_frames(q, fixed, offsets, frames, origins):
                 + frames[i, r, 2] * offsets[i, 2]
             )
             frames[i + 1, r, 0] = rot[r, 0] * cq + rot[r, 1] * sq
-            frames[i + 1, r, 1] = -rot[r, 0] * sq + rot[r, 1] * cq
-            frames[i + 1, r, 2] = rot[r, 2]
+            frames[i + 1, r, 1] = sign * (-rot[r, 0] * sq + rot[r, 1] * cq)
+            frames[i + 1, r, 2] = sign * rot[r, 2]
 
 
 @jit(allocates=True)

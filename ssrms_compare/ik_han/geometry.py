@@ -12,7 +12,7 @@ configuration (:func:`branch_of`). Other parts of the toolkit ask
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -35,6 +35,7 @@ from ssrms_compare.model.robot import Robot
 __all__ = [
     "ElbowCircle",
     "KinematicConstants",
+    "axis_frames",
     "branch_of",
     "branch_signs",
     "elbow_circle",
@@ -46,12 +47,17 @@ __all__ = [
 
 
 def not_ssrms_reason(robot: Robot) -> str | None:
-    """Why IK-HAN's closed form does not apply to ``robot``, or ``None`` when it does."""
+    """Why IK-HAN's closed form does not apply to ``robot``, or ``None`` when it does.
+
+    The structural check's line (:mod:`ssrms_compare.model.ssrms_type`) when the robot has one.
+    """
     if robot.is_ssrms:
         return None
+    why = getattr(robot, "not_ssrms_reason", None)
+    detail = f": {why}" if why else ""
     return (
-        "IK-HAN solves the SSRMS-type arm of the paper in closed form from its elbow "
-        f"orientation (joints 3-5 parallel, Table 1); robot {robot.name!r} is not SSRMS-type"
+        "IK-HAN solves SSRMS-type arms in closed form from the elbow orientation (joints 3-5 "
+        f"parallel, docs/own_arm.md); robot {robot.name!r} is not SSRMS-type{detail}"
     )
 
 
@@ -61,11 +67,14 @@ class KinematicConstants:
 
     Attributes:
         c: Link parameters c0..c8 [m].
-        fixed: (7, 3, 3) ``RotX(alpha_{i-1}) RotZ(theta_i^home)`` per joint.
-        offsets: (7, 3) origin of frame i in frame i-1 [m].
+        fixed: (7, 3, 3) ``RotX(alpha_{i-1}) RotZ(theta_i^home) S_i`` per joint, S_i =
+            diag(1, s_i, s_i) for the joint's sign s_i (:attr:`SsrmsGeometry.signs`).
+        offsets: (7, 4) origin of frame i in frame i-1 [m], then the sign s_i of joint i.
         lower: Lower joint limits [rad].
         upper: Upper joint limits [rad].
         base: (3, 3) world <- D-H frame 0 (the compiled code works in frame 0).
+        base_origin: (3,) origin of D-H frame 0 in the world [m].
+        tool: (4, 4) D-H frame 7 in the tool frame (``H_7 = H_tool @ tool``).
     """
 
     c: np.ndarray
@@ -74,16 +83,26 @@ class KinematicConstants:
     lower: np.ndarray
     upper: np.ndarray
     base: np.ndarray
+    base_origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    tool: np.ndarray = field(default_factory=lambda: np.eye(4))
 
     def to_frame0(self, H_world: np.ndarray) -> np.ndarray:
-        """A 4x4 world pose in D-H frame 0 (``B^T H``), C-contiguous."""
+        """A 4x4 world tool pose as D-H frame 7 in D-H frame 0, C-contiguous."""
         H = np.array(H_world, dtype=float)
+        H[:3, 3] -= self.base_origin
         H[:3, :] = self.base.T @ H[:3, :]
+        if self._has_tool:
+            H = H @ self.tool
         return np.ascontiguousarray(H)
+
+    @property
+    def _has_tool(self) -> bool:
+        return not np.array_equal(self.tool, np.eye(4))
 
     def points_to_frame0(self, points_world: np.ndarray) -> np.ndarray:
         """(N, 3) world points in D-H frame 0."""
-        return np.ascontiguousarray(np.asarray(points_world, dtype=float) @ self.base)
+        points = np.asarray(points_world, dtype=float) - self.base_origin
+        return np.ascontiguousarray(points @ self.base)
 
     @property
     def limits_cover_atan2_range(self) -> bool:
@@ -114,23 +133,27 @@ def kinematic_constants(robot: Robot) -> KinematicConstants:
         raise ModelError(
             f"robot {robot.name!r}: the D-H table is not laid out as Table 1 of the paper"
         )
-    c = np.array([robot.ssrms.c(i) for i in range(9)], dtype=float)
+    geometry = robot.ssrms
+    c = np.array([geometry.c(i) for i in range(9)], dtype=float)
     fixed = np.empty((7, 3, 3))
-    offsets = np.empty((7, 3))
+    offsets = np.empty((7, 4))
     for i, row in enumerate(table):
         ca, sa = math.cos(row.alpha_rad), math.sin(row.alpha_rad)
         ct, st = math.cos(row.theta_home_rad), math.sin(row.theta_home_rad)
         rot_x = np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
         rot_z = np.array([[ct, -st, 0.0], [st, ct, 0.0], [0.0, 0.0, 1.0]])
-        fixed[i] = rot_x @ rot_z
-        offsets[i] = (row.a_m, -row.d_m * sa, row.d_m * ca)
+        sign = float(geometry.signs[i])
+        fixed[i] = rot_x @ rot_z @ np.diag([1.0, sign, sign])
+        offsets[i] = (row.a_m, -row.d_m * sa, row.d_m * ca, sign)
     return KinematicConstants(
         c=c,
         fixed=fixed,
         offsets=offsets,
         lower=robot.lower_rad.astype(float),
         upper=robot.upper_rad.astype(float),
-        base=np.array(robot.ssrms.base_rotation, dtype=float),
+        base=np.array(geometry.base_rotation, dtype=float),
+        base_origin=np.array(geometry.base_origin_m, dtype=float),
+        tool=np.array(geometry.tool, dtype=float),
     )
 
 
@@ -248,3 +271,33 @@ def branch_of(robot: Robot, q: np.ndarray) -> int:
     origins = np.empty((8, 3))
     forward_frames(q, constants.fixed, constants.offsets, frames, origins)
     return int(branch_of_frames(frames, origins, constants.c))
+
+
+def axis_frames(robot: Robot, q: np.ndarray | None = None) -> np.ndarray:
+    """Frames of the joint axes and the tool in the world: (8, 4, 4).
+
+    Frames 1..7 have z along the axis of joint i (its positive sense) and the origin on it
+    (D-H frames 1..7, with y and z turned for a joint of sign -1); the last is the tool frame.
+    For the built-in arms they are :meth:`Robot.joint_frames`.
+
+    Args:
+        robot: An SSRMS-type robot.
+        q: Joint angles [rad]; ``None``: 0.
+    """
+    constants = kinematic_constants(robot)
+    q = np.zeros(7) if q is None else robot.check_q(q)
+    frames = np.empty((8, 3, 3))
+    origins = np.empty((8, 3))
+    forward_frames(q, constants.fixed, constants.offsets, frames, origins)
+    out = np.empty((8, 4, 4))
+    for i in range(1, 8):
+        sign = constants.offsets[i - 1, 3]
+        H = np.eye(4)
+        H[:3, :3] = constants.base @ frames[i] @ np.diag([1.0, sign, sign])
+        H[:3, 3] = constants.base @ origins[i] + constants.base_origin
+        out[i - 1] = H
+    frame7 = np.eye(4)
+    frame7[:3, :3] = constants.base @ frames[7]
+    frame7[:3, 3] = constants.base @ origins[7] + constants.base_origin
+    out[7] = frame7 @ np.linalg.inv(constants.tool)
+    return out

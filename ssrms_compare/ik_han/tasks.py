@@ -270,15 +270,20 @@ def capsule_array(robot: Robot) -> np.ndarray:
 
 
 def obstacle_array(
-    obstacles: tuple[SphereObstacle, ...], base_rotation: np.ndarray | None = None
+    obstacles: tuple[SphereObstacle, ...],
+    base_rotation: np.ndarray | None = None,
+    base_origin: np.ndarray | None = None,
 ) -> np.ndarray:
     """Sphere obstacles as an (m, 4) array: centre (3) and radius [m], in D-H frame 0.
 
     Args:
         obstacles: The obstacles, centres in the world.
         base_rotation: World <- frame 0 (3x3) of the robot; ``None``: the world is frame 0.
+        base_origin: Origin of frame 0 in the world [m]; ``None``: the world's.
     """
     array = np.array([[*ob.center_m, ob.radius_m] for ob in obstacles], dtype=float).reshape(-1, 4)
+    if base_origin is not None:
+        array[:, :3] -= np.asarray(base_origin, dtype=float)
     if base_rotation is not None:
         array[:, :3] = array[:, :3] @ np.asarray(base_rotation, dtype=float)
     return array

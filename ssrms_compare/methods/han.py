@@ -203,7 +203,9 @@ def _problem(
         kinematics=kinematics,
         constants=constants,
         capsules=np.ascontiguousarray(capsule_array(robot)),
-        obstacles=np.ascontiguousarray(obstacle_array(obstacles, kinematics.base)),
+        obstacles=np.ascontiguousarray(
+            obstacle_array(obstacles, kinematics.base, kinematics.base_origin)
+        ),
         particles=options.particles,
         iterations=options.iterations,
     )

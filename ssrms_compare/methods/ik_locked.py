@@ -42,7 +42,7 @@ import pinocchio as pin
 
 from ssrms_compare.errors import SolverNotInstalledError
 from ssrms_compare.ik_han.forward import branch_of_frames, forward_frames
-from ssrms_compare.ik_han.geometry import kinematic_constants
+from ssrms_compare.ik_han.geometry import axis_frames, kinematic_constants, not_ssrms_reason
 from ssrms_compare.ik_han.pso import RandomStream, random_count, swarm_velocity, wrap_to_window
 from ssrms_compare.ik_han.tasks import (
     PAPER_WEIGHTS,
@@ -164,8 +164,7 @@ class Locked6R:
 
     def __init__(self, robot: Robot, locked_index: int) -> None:
         homogeneous_robot = import_eaik()
-        frames = robot.joint_frames(np.zeros(robot.nq))
-        stack = np.array([f.homogeneous for f in frames])
+        stack = axis_frames(robot)  # z along each joint axis, then the tool, at q = 0
         self.locked_index = locked_index
         self.eaik = homogeneous_robot(stack, fixed_axes=[(locked_index, 0.0)])
         self.family = str(self.eaik.getKinematicFamily())
@@ -221,7 +220,7 @@ class _IkLockedBase(IKMethod):
         settings[kernel.S_X3_ABS] = 1.0 if opts.x3 == "abs" else 0.0
         capsules = np.ascontiguousarray(capsule_array(robot))
         # The compiled frames are D-H frame 0's (forward_frames), so are the obstacles.
-        obstacle_rows = np.ascontiguousarray(obstacle_array(self.obstacles, k.base))
+        obstacle_rows = np.ascontiguousarray(obstacle_array(self.obstacles, k.base, k.base_origin))
         self._static = (k.fixed, k.offsets, k.c, k.lower, k.upper, capsules, obstacle_rows)
         self._settings = settings
         self._scratch = (
@@ -248,9 +247,8 @@ class _IkLockedBase(IKMethod):
     @classmethod
     def not_applicable_reason(cls, robot: Robot) -> str | None:
         """The tasks X3, X4 and the branches are those of the SSRMS-type arm."""
-        if robot.is_ssrms:
-            return None
-        return f"ik-locked uses IK-HAN's SSRMS tasks and branches; {robot.name!r} is not SSRMS-type"
+        reason = not_ssrms_reason(robot)
+        return None if reason is None else f"ik-locked uses IK-HAN's tasks and branches: {reason}"
 
     # ------------------------------------------------------------------ one locked angle
     def _evaluate(

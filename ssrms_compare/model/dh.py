@@ -221,9 +221,9 @@ def ssrms_capsules(
     for i, row in enumerate(table):  # row i+1 describes frame i+1 in frame i
         link = _link_name(i)
         corner = (row.a_m, 0.0, 0.0)
-        if row.a_m > 0.0:
+        if row.a_m != 0.0:
             capsules.append(CapsuleSpec(f"{link}_boom", link, i, (0.0, 0.0, 0.0), corner, radius_m))
-        if row.d_m > 0.0:
+        if row.d_m != 0.0:
             raw_end = (
                 row.a_m,
                 -row.d_m * math.sin(row.alpha_rad),

@@ -11,7 +11,6 @@ own scratch space call :meth:`Robot.new_data`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -20,19 +19,25 @@ import pinocchio as pin
 from ssrms_compare.errors import InvalidInputError, ModelError
 from ssrms_compare.model.dh import (
     BASE_ROTATION,
-    SSRMS_DH,
     SSRMS_PARAMS_M,
     SSRMS_PARAMS_TABLE1_M,
-    DHRow,
     dh_table,
     ssrms_capsules,
     ssrms_urdf,
     table1_urdf,
 )
+from ssrms_compare.model.ssrms_type import (
+    DEFAULT_TOLERANCES,
+    NotSsrmsTypeError,
+    SsrmsGeometry,
+    SsrmsTolerances,
+    ssrms_geometry,
+)
 
 __all__ = [
     "Robot",
     "SsrmsGeometry",
+    "SsrmsTolerances",
     "load_example_robot",
     "load_panda",
     "load_ssrms",
@@ -44,39 +49,6 @@ _IDENTITY = np.eye(3)
 _IDENTITY.setflags(write=False)
 
 
-@dataclass(frozen=True)
-class SsrmsGeometry:
-    """Constants of the SSRMS layout used by the closed-form solver and the X2 models.
-
-    Attributes:
-        table: The D-H table, rows 1..7 (its rows carry the twists, lengths and home angles).
-        params_m: The link parameters c0..c8 [m].
-        base_rotation: World <- D-H frame 0 (3x3); the closed form works in frame 0, targets
-            and obstacles are turned into it (``B^T``) and e_o back (``B``).
-    """
-
-    table: tuple[DHRow, ...] = SSRMS_DH
-    params_m: dict[str, float] | None = None
-    base_rotation: np.ndarray = field(default_factory=lambda: BASE_ROTATION)
-
-    def c(self, i: int) -> float:
-        """Link parameter c_i [m]."""
-        params = self.params_m if self.params_m is not None else SSRMS_PARAMS_M
-        return params[f"c{i}"]
-
-    @property
-    def base_axis(self) -> np.ndarray:
-        """e_b, the axis of joint 1 (z of D-H frame 1, independent of q) in the world, unit."""
-        alpha = self.table[0].alpha_rad
-        z1 = np.array([0.0, -math.sin(alpha), math.cos(alpha)])
-        return np.asarray(self.base_rotation, dtype=float) @ z1
-
-    @property
-    def elbow_offset_sum_m(self) -> float:
-        """D = c2 + c4 + c6 of eq. (31) [m]."""
-        return self.c(2) + self.c(4) + self.c(6)
-
-
 class Robot:
     """A serial arm: Pinocchio model, data and collision model, and the queries IK needs.
 
@@ -85,8 +57,10 @@ class Robot:
         collision_model: Its collision geometry (capsules for the SSRMS arm).
         tool_frame: Name of the end-effector frame.
         name: A short name (``ssrms``, ``panda``).
-        ssrms: The SSRMS constants when the model is the paper's arm, else ``None``; IK-HAN and
-            the RBF network only apply when it is set.
+        ssrms: The SSRMS constants when the model is an SSRMS-type arm, else ``None``; IK-HAN,
+            ik-locked and the RBF network only apply when it is set.
+        not_ssrms_reason: Why the arm is not SSRMS-type (the structural check's one line),
+            when ``ssrms`` is ``None``.
     """
 
     def __init__(
@@ -96,6 +70,7 @@ class Robot:
         tool_frame: str,
         name: str,
         ssrms: SsrmsGeometry | None = None,
+        not_ssrms_reason: str | None = None,
     ) -> None:
         if not model.existFrame(tool_frame):
             raise ModelError(f"robot {name!r} has no frame named {tool_frame!r}")
@@ -110,6 +85,7 @@ class Robot:
         self.tool_frame = tool_frame
         self.tool_frame_id = model.getFrameId(tool_frame)
         self.ssrms = ssrms
+        self.not_ssrms_reason = None if ssrms is not None else not_ssrms_reason
         # Frames of the joints (the child body frame of every joint), in joint order.
         self.joint_frame_ids: list[int] = []
         for joint_id in range(1, model.njoints):
@@ -145,7 +121,7 @@ class Robot:
 
     @property
     def is_ssrms(self) -> bool:
-        """Whether this is the paper's SSRMS-type arm (IK-HAN applies)."""
+        """Whether this is an SSRMS-type arm (IK-HAN applies)."""
         return self.ssrms is not None
 
     def new_data(self) -> pin.Data:
@@ -229,7 +205,7 @@ class Robot:
         return float(math.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
 
     def elbow_orientation(self, q: np.ndarray) -> np.ndarray:
-        """e_o: the z axis of D-H frame 4 in the world (common axis of joints 3-5), unit.
+        """e_o: the axis of joint 4 in the world (common direction of joints 3-5), unit.
 
         Raises:
             ModelError: when the robot is not the SSRMS arm.
@@ -238,7 +214,9 @@ class Robot:
             raise ModelError(f"robot {self.name!r} has no elbow orientation (not SSRMS-type)")
         q = self.check_q(q)
         pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[self.joint_frame_ids[3]].rotation[:, 2].copy()
+        assert self.ssrms is not None
+        rotation = self.data.oMf[self.joint_frame_ids[3]].rotation
+        return np.asarray(rotation @ self.ssrms.elbow_axis_local, dtype=float)
 
     def random_q(self, rng: np.random.Generator, margin_rad: float = 0.0) -> np.ndarray:
         """A uniform random configuration within the limits (shrunk by ``margin_rad``)."""
@@ -358,8 +336,13 @@ def load_urdf(
     locked_joints: list[str] | None = None,
     package_dirs: list[str] | None = None,
     name: str | None = None,
+    tolerances: SsrmsTolerances = DEFAULT_TOLERANCES,
 ) -> Robot:
-    """Any serial arm from a URDF file.
+    """Any serial arm from a URDF file; an SSRMS-type arm is recognised (IK-HAN applies).
+
+    The structural check (:func:`ssrms_compare.model.ssrms_type.ssrms_geometry`) reads the joint
+    axes in the world at q = 0, whatever link frames and axis conventions the file uses. When
+    it fails, ``robot.ssrms`` is ``None`` and ``robot.not_ssrms_reason`` names the condition.
 
     Args:
         urdf_path: Path of the URDF.
@@ -367,6 +350,7 @@ def load_urdf(
         locked_joints: Joints to lock at their neutral position (grippers...).
         package_dirs: Where ``package://`` meshes are looked up.
         name: Short name; the file stem by default.
+        tolerances: Parallel/perpendicular [deg] and intersection [m] tolerances of the check.
 
     Raises:
         ModelError: missing file, unknown frame or joint.
@@ -382,7 +366,25 @@ def load_urdf(
     except (RuntimeError, ValueError) as exc:
         raise ModelError(f"cannot parse URDF {str(path)!r}: {exc}") from exc
     model, collision = _lock(model, collision, locked_joints or [], pin.neutral(model))
-    return Robot(model, collision, tool_frame, name or path.stem)
+    return _checked_robot(model, collision, tool_frame, name or path.stem, tolerances)
+
+
+def _checked_robot(
+    model: pin.Model,
+    collision: pin.GeometryModel,
+    tool_frame: str,
+    name: str,
+    tolerances: SsrmsTolerances = DEFAULT_TOLERANCES,
+) -> Robot:
+    """A :class:`Robot` with the SSRMS-type geometry when the structural check passes."""
+    if not model.existFrame(tool_frame):
+        raise ModelError(f"robot {name!r} has no frame named {tool_frame!r}")
+    try:
+        geometry: SsrmsGeometry | None = ssrms_geometry(model, tool_frame, tolerances)
+        reason = None
+    except NotSsrmsTypeError as exc:
+        geometry, reason = None, str(exc)
+    return Robot(model, collision, tool_frame, name, ssrms=geometry, not_ssrms_reason=reason)
 
 
 #: example-robot-data names the experiments know, with their tool frame and locked joints.
@@ -415,7 +417,7 @@ def load_example_robot(name: str, tool_frame: str | None = None) -> Robot:
         tool = "panda_hand"
     q_ref = wrapper.q0 if wrapper.q0 is not None else pin.neutral(wrapper.model)
     model, collision = _lock(wrapper.model, wrapper.collision_model, locked, q_ref)
-    return Robot(model, collision, tool, name)
+    return _checked_robot(model, collision, tool, name)
 
 
 def load_panda() -> Robot:
