@@ -164,7 +164,15 @@ class Locked6R:
 
     def __init__(self, robot: Robot, locked_index: int) -> None:
         homogeneous_robot = import_eaik()
-        stack = axis_frames(robot)  # z along each joint axis, then the tool, at q = 0
+        # z along each joint axis at q = 0, then the tool. A joint 3 or 5 whose axis is
+        # reversed against joint 4's is given to EAIK along joint 4's (EAIK's solutions are
+        # wrong for anti-parallel inner axes) and its angle negated back (``_signs``).
+        stack = axis_frames(robot)
+        signs = np.array(kinematic_constants(robot).offsets[:, 3], dtype=float)
+        for i in np.flatnonzero(signs < 0.0):
+            stack[i][:3, 1:3] *= -1.0
+        self._signs = signs
+        self._flipped = bool(np.any(signs < 0.0))
         self.locked_index = locked_index
         self.eaik = homogeneous_robot(stack, fixed_axes=[(locked_index, 0.0)])
         self.family = str(self.eaik.getKinematicFamily())
@@ -193,6 +201,8 @@ class Locked6R:
         """EAIK's solutions (n, 7) (locked joint 0) and which are exact (not ``is_LS``)."""
         solution = self.eaik.IK(self.target(H, angle_rad))
         q = np.ascontiguousarray(solution.Q, dtype=float).reshape(-1, 7)
+        if self._flipped:
+            q = np.ascontiguousarray(q * self._signs)
         exact = np.ascontiguousarray(~np.asarray(solution.is_LS, dtype=bool)).reshape(-1)
         return q, exact
 
