@@ -25,7 +25,7 @@ from ssrms_compare.model.robot import load_ssrms, load_ssrms_table1
 from ssrms_compare.model.ssrms_type import SsrmsTolerances
 
 sys.path.insert(0, str(Path(__file__).parent))
-from ssrms_arms import random_arm, write_arm  # noqa: E402
+from ssrms_arms import random_arm, write_arm
 
 REPO = Path(__file__).resolve().parents[1]
 HAS_EAIK = importlib.util.find_spec("eaik") is not None
@@ -143,7 +143,7 @@ def test_tolerances_are_options(tmp_path):
 
 
 def test_within_tolerance_the_error_on_the_files_fk_is_bounded(tmp_path):
-    """A tilt of 1e-4 deg (inside the default): the idealised closed form misses by ~tilt x reach."""
+    """A tilt of 1e-4 deg (inside the default): the idealised closed form misses by ~tilt reach."""
     rng = np.random.default_rng(8)
     spec = random_arm(rng)
     robot = load_urdf(write_arm(tmp_path / "a.urdf", spec, rng, tilt=(4, 1e-4)), tool_frame="tool")
@@ -197,7 +197,7 @@ def test_closed_form_is_exact_on_the_files_fk_and_finds_the_configuration(tmp_pa
 
 
 def test_every_method_runs_on_a_random_arm(tmp_path):
-    spec, robot, rng = next(_random_robots(tmp_path, 1, 300))
+    _, robot, rng = next(_random_robots(tmp_path, 1, 300))
     q0 = robot.random_q(rng, margin_rad=0.5)
     target = robot.fk(q0 + 0.05)
     names = ["ik-han", "ik-han-grid", "dls"]
