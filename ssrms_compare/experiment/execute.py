@@ -43,6 +43,7 @@ from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
 from ssrms_compare.experiment import record
 from ssrms_compare.experiment.metrics import StepMeter, summarize
 from ssrms_compare.experiment.plan import ExperimentPlan, MethodJob, load_robot, plan_experiment
+from ssrms_compare.experiment.robot_table import RUN_URDF
 from ssrms_compare.experiment.schema import ExperimentConfig
 from ssrms_compare.rundir import files as write
 
@@ -327,6 +328,8 @@ def execute_plan(
     try:
         with write.staged(out_dir) as staging:
             write.write_waypoints(staging, plan.tasks[0].times_s, plan.waypoint_poses)
+            if config.robot_table is not None:  # the run keeps its arm (docs/own_arm.md)
+                (staging / RUN_URDF).write_text(config.robot_table.urdf(), encoding="utf-8")
             completed: Iterable[tuple[Future, MethodJob]]
             if serial:  # one method after the other, each written as soon as it is done
                 completed = (

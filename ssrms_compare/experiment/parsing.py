@@ -29,6 +29,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ssrms_compare.errors import ConfigError, SsrmsCompareError
+from ssrms_compare.experiment.robot_table import parse_robot_table
 from ssrms_compare.experiment.schema import (
     ROBOTS,
     CircleConfig,
@@ -363,8 +364,14 @@ def parse_config(data: dict[str, Any], where: str, stem: str = "experiment") -> 
     """
     root = _Table(where, data, "")
     experiment = root.table("experiment")
-    robot = experiment.get("robot", choice(*ROBOTS), f"one of {', '.join(ROBOTS)}", "ssrms")
-    n_joints = ROBOTS[robot]
+    robot_table = parse_robot_table(root.raw("robot"), where) if root.has("robot") else None
+    if robot_table is None:
+        robot = experiment.get("robot", choice(*ROBOTS), f"one of {', '.join(ROBOTS)}", "ssrms")
+    else:  # the arm of the [robot] table (docs/own_arm.md)
+        robot = experiment.get(
+            "robot", choice(robot_table.name), "the [robot] table's name", robot_table.name
+        )
+    n_joints = ROBOTS.get(robot, 7)
     mode = experiment.get("mode", choice("track", "solve"), "one of track, solve", "track")
     config_fields: dict[str, Any] = {
         "name": experiment.get("name", string, "a string", stem),
@@ -399,7 +406,7 @@ def parse_config(data: dict[str, Any], where: str, stem: str = "experiment") -> 
     safety.finish()
     config_fields["method_options"] = _read_method_options(root)
     root.finish()
-    return ExperimentConfig(path=where, **config_fields)
+    return ExperimentConfig(path=where, robot_table=robot_table, **config_fields)
 
 
 def load_config(path: str | Path) -> ExperimentConfig:

@@ -34,6 +34,7 @@ from ssrms_compare.errors import (
     UnreachableTargetError,
 )
 from ssrms_compare.experiment.parsing import load_config
+from ssrms_compare.experiment.robot_table import URDF_PREFIX, load_urdf_robot, robot_key
 from ssrms_compare.experiment.schema import ExperimentConfig
 from ssrms_compare.experiment.sizes import check_size, size_warning
 from ssrms_compare.experiment.trajectories import (
@@ -72,6 +73,8 @@ def load_robot(name: str) -> Robot:
     """The robot of a config (``ssrms`` or ``panda``), built once per process and thread."""
     cache: dict[str, Robot] = getattr(_ROBOTS, "cache", None) or {}
     _ROBOTS.cache = cache
+    if name not in cache and name.startswith(URDF_PREFIX):  # a [robot] table's arm
+        cache[name] = load_urdf_robot(name)
     if name not in cache:
         from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
 
@@ -296,7 +299,7 @@ def plan_experiment(
         config = config.replace(seed=seed)
     if methods is not None:
         config = config.replace(methods=tuple(methods))
-    robot = load_robot(config.robot)
+    robot = load_robot(robot_key(config.robot, config.robot_table))
     chosen, skipped = _resolve_methods(config, robot, methods, tuple(exclude))
     warnings = [f"skipped method {name!r}: {reason}" for name, reason in skipped]
     if config.mode == "track":
@@ -360,7 +363,7 @@ def plan_experiment(
     poses += 0.0  # no negative zeros in waypoints.csv
     tasks = tuple(
         MethodJob(
-            robot=config.robot,
+            robot=robot_key(config.robot, config.robot_table),
             method=name,
             options=options,
             obstacles=config.obstacles,

@@ -14,6 +14,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ssrms_compare.experiment.robot_table import RobotTable
 from ssrms_compare.experiment.trajectories import (
     CircleSegment,
     HoldSegment,
@@ -199,7 +200,7 @@ class ExperimentConfig:
     Attributes:
         name: Experiment name (the file stem unless ``experiment.name`` is given).
         description: One line saying what it reproduces.
-        robot: ``ssrms`` or ``panda``.
+        robot: ``ssrms``, ``ssrms-table1``, ``panda`` or the name of a ``[robot]`` table.
         mode: ``track`` (one ``step`` per waypoint) or ``solve`` (one ``solve`` per pose).
         methods: ``"all"`` (every registered method that applies) or the names to run.
         seed: Seed of the random poses and of every method with a ``seed`` option.
@@ -214,11 +215,12 @@ class ExperimentConfig:
         safety: ``[safety]``.
         method_options: ``[options.<method>]`` tables, as given (validated).
         path: The file it was read from (``None`` when built in code).
+        robot_table: The ``[robot]`` table (an SSRMS-type arm of the config's own), if any.
     """
 
     name: str
     description: str = ""
-    robot: Literal["ssrms", "ssrms-table1", "panda"] = "ssrms"
+    robot: str = "ssrms"
     mode: Literal["track", "solve"] = "track"
     methods: Literal["all"] | tuple[str, ...] = "all"
     seed: int = 0
@@ -230,6 +232,7 @@ class ExperimentConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     method_options: dict[str, dict[str, Any]] = field(default_factory=dict)
     path: str | None = None
+    robot_table: RobotTable | None = None
 
     def options_for(self, method: str) -> dict[str, Any]:
         """The options the config gives ``method`` (a copy; empty when none)."""

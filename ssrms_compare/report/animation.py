@@ -38,8 +38,13 @@ _CYLINDER_SIDES = 10
 
 
 def _robot_for(run: RunData):
-    """The run's robot by its name (``ssrms``, ``ssrms-table1``, ``panda``)."""
+    """The run's robot: the arm it keeps (``robot.urdf``), else by its name."""
+    from ssrms_compare.experiment.robot_table import run_robot
     from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
+
+    kept = run_robot(run.path)
+    if kept is not None:
+        return kept
 
     loaders = {"ssrms-table1": load_ssrms_table1, "panda": load_panda}
     return loaders.get(run.robot, load_ssrms)()

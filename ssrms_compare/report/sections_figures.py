@@ -27,8 +27,13 @@ from ssrms_compare.report.document import (
 from ssrms_compare.rundir.read import RunData
 
 
-def _load_robot(name: str):
+def _load_robot(name: str, run_dir=None):
+    from ssrms_compare.experiment.robot_table import run_robot
     from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
+
+    kept = run_robot(run_dir) if run_dir is not None else None
+    if kept is not None:  # the arm the run keeps (a [robot] table)
+        return kept
 
     loaders = {"ssrms": load_ssrms, "ssrms-table1": load_ssrms_table1, "panda": load_panda}
     return loaders[name]() if name in loaders else None
@@ -44,7 +49,7 @@ def _snapshot_indices(run: RunData, t: np.ndarray) -> list[int]:
 def configuration_figures(w: Document, run: RunData, label: str) -> None:
     """The arm at a few times in two views (Figs. 14a-b, 17a-d)."""
     what = f"configurations{paper_tag(run, 'configurations')}"
-    robot = _load_robot(run.robot)
+    robot = _load_robot(run.robot, run.path)
     if robot is None:
         w.skip(what, f"no model for robot {run.robot!r} (ssrms and panda are known)")
         return
