@@ -243,8 +243,9 @@ def robot_urdf_path(spec: RobotTable) -> Path:
 
 
 def robot_key(robot: str, spec: RobotTable | None) -> str:
-    """The name :func:`ssrms_compare.experiment.plan.load_robot` loads: ``urdf:<path>`` for a
-    ``[robot]`` table, else the built-in name.
+    """The name :func:`ssrms_compare.experiment.plan.load_robot` loads.
+
+    ``urdf:<path>`` for a ``[robot]`` table, else the built-in name.
     """
     return robot if spec is None else URDF_PREFIX + str(robot_urdf_path(spec))
 
