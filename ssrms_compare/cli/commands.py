@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ssrms_compare.cli._common import PANDA_Q0, PROG
-from ssrms_compare.errors import InvalidInputError
+from ssrms_compare.errors import InvalidInputError, MethodNotApplicableError
 from ssrms_compare.experiment.catalog import (
     configs_in,
     default_run_dir,
@@ -39,16 +39,69 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
-def _robot(name: str):
+def _robot(name: str, args: argparse.Namespace | None = None):
+    urdf = getattr(args, "urdf", None)
+    if urdf is not None:
+        from ssrms_compare.model.robot import load_urdf
+
+        return load_urdf(urdf, tool_frame=args.tool_frame)  # type: ignore[union-attr]
     from ssrms_compare.experiment import load_robot
 
     return load_robot(name)
 
 
+def _cmd_arm(args: argparse.Namespace) -> int:
+    from ssrms_compare.model.robot import load_urdf
+    from ssrms_compare.model.ssrms_type import DEFAULT_TOLERANCES, SsrmsTolerances
+
+    tolerances = SsrmsTolerances(
+        angle_deg=args.angle_tol_deg or DEFAULT_TOLERANCES.angle_deg,
+        distance_m=args.distance_tol_m or DEFAULT_TOLERANCES.distance_m,
+    )
+    robot = load_urdf(
+        args.urdf,
+        tool_frame=args.tool_frame,
+        locked_joints=args.lock or None,
+        package_dirs=args.package_dir or None,
+        tolerances=tolerances,
+    )
+    geometry = robot.ssrms
+    if geometry is None:
+        raise MethodNotApplicableError(
+            f"{args.urdf}: not SSRMS-type: {robot.not_ssrms_reason} (docs/own_arm.md)"
+        )
+    record = {
+        "robot": robot.name,
+        "ssrms_type": True,
+        "c_m": [geometry.c(i) for i in range(9)],
+        "home_deg": [math.degrees(row.theta_home_rad) for row in geometry.table],
+        "joint_signs": list(geometry.signs),
+        "base_rotation": np.asarray(geometry.base_rotation).tolist(),
+        "base_origin_m": np.asarray(geometry.base_origin_m).tolist(),
+        "tool": np.asarray(geometry.tool).tolist(),
+        "deviation": {"angle_deg": geometry.deviation[0], "distance_m": geometry.deviation[1]},
+    }
+    if args.json:
+        print(json.dumps(record))
+        return 0
+    print(f"{args.urdf}: SSRMS-type (robot {robot.name!r}); IK-HAN and ik-locked apply")
+    print("c0..c8 [m]:        " + " ".join(f"{v:.6g}" for v in record["c_m"]))
+    print(
+        "home angles [deg]: "
+        + " ".join(f"{0.0 if abs(v) < 1e-9 else v:.6g}" for v in record["home_deg"])
+    )
+    print("joint senses:      " + " ".join(f"{v:+d}" for v in geometry.signs))
+    print(
+        f"largest deviation: {geometry.deviation[0]:.3g} deg, {geometry.deviation[1]:.3g} m "
+        f"(tolerances {tolerances.angle_deg:g} deg, {tolerances.distance_m:g} m)"
+    )
+    return 0
+
+
 def _cmd_fk(args: argparse.Namespace) -> int:
     from ssrms_compare.model.poses import pose_to_paper
 
-    robot = _robot(args.robot)
+    robot = _robot(args.robot, args)
     if len(args.q) != robot.nq:
         raise InvalidInputError(
             f"fk: robot {robot.name!r} has {robot.nq} joints: give {robot.nq} angles "
@@ -68,7 +121,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     from ssrms_compare.methods import make_method
     from ssrms_compare.model.poses import orientation_error, pose_from_paper, position_error
 
-    robot = _robot(args.robot)
+    robot = _robot(args.robot, args)
     method_name = args.method
     if method_name is None:
         method_name = "ik-han" if robot.is_ssrms else "dls"

@@ -139,6 +139,13 @@ def build_parser() -> argparse.ArgumentParser:
     p_list.set_defaults(func=commands._cmd_list)
 
     robots = ("ssrms", "ssrms-table1", "panda")
+
+    def _urdf_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--urdf", metavar="FILE", help="an arm of your own (instead of --robot)")
+        p.add_argument(
+            "--tool-frame", default="tool", metavar="FRAME", help="with --urdf (default: tool)"
+        )
+
     p_fk = sub.add_parser(
         "fk",
         help="forward kinematics of the tool",
@@ -148,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
         "q", nargs="+", type=_finite, metavar="q", help="joint angles q1..q7 [rad] (7 numbers)"
     )
     p_fk.add_argument("--robot", choices=robots, default="ssrms")
+    _urdf_arguments(p_fk)
     p_fk.add_argument("--json", action="store_true", help="print JSON")
     p_fk.set_defaults(func=commands._cmd_fk)
 
@@ -179,8 +187,37 @@ def build_parser() -> argparse.ArgumentParser:
         help="seed configuration [rad] (default: the paper's theta_ini; the Panda's q0)",
     )
     p_ik.add_argument("--robot", choices=robots, default="ssrms")
+    _urdf_arguments(p_ik)
     p_ik.add_argument("--json", action="store_true", help="print JSON")
     p_ik.set_defaults(func=commands._cmd_ik)
+
+    p_arm = sub.add_parser(
+        "arm",
+        help="check whether a URDF is an SSRMS-type arm (IK-HAN applies)",
+        description="The structural check of docs/own_arm.md on a URDF: the verdict, and for "
+        "an SSRMS-type arm the extracted geometry (c0..c8, home angles, base, tool). Exit "
+        "code 2 when the arm is not SSRMS-type (the line names the failed condition).",
+    )
+    p_arm.add_argument("urdf", metavar="URDF", help="the URDF file")
+    p_arm.add_argument("--tool-frame", default="tool", metavar="FRAME", help="default: tool")
+    p_arm.add_argument(
+        "--angle-tol-deg", type=_finite, default=None, metavar="DEG",
+        help="parallel/perpendicular tolerance [deg] (default 1e-3)",
+    )  # fmt: skip
+    p_arm.add_argument(
+        "--distance-tol-m", type=_finite, default=None, metavar="M",
+        help="intersection tolerance [m] (default 1e-5)",
+    )  # fmt: skip
+    p_arm.add_argument(
+        "--package-dir", action="append", default=[], metavar="DIR",
+        help="where package:// meshes are looked up (repeatable)",
+    )  # fmt: skip
+    p_arm.add_argument(
+        "--lock", action="append", default=[], metavar="JOINT",
+        help="lock this joint at 0 (a gripper finger; repeatable)",
+    )  # fmt: skip
+    p_arm.add_argument("--json", action="store_true", help="print JSON")
+    p_arm.set_defaults(func=commands._cmd_arm)
 
     p_report = sub.add_parser(
         "report",

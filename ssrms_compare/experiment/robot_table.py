@@ -155,7 +155,7 @@ def _dh(where: str, value: Any) -> tuple[DHRow, ...]:
         twist = TABLE1_TWISTS_RAD[i - 1]
         if abs(math.radians(alpha) - twist) > 1e-9:
             raise ConfigError(
-                f"{where}: key 'robot.dh' row {i}: twist {alpha!r} deg, Table 1's layout needs "
+                f"{where}: key 'robot.dh' row {i}: twist {alpha:g} deg, Table 1's layout needs "
                 f"{math.degrees(twist):g} deg (the arm would not be SSRMS-type as the closed "
                 "form reads it; docs/own_arm.md)"
             )

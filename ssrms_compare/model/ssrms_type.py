@@ -196,12 +196,17 @@ def _axes_at_zero(model: pin.Model) -> tuple[list[np.ndarray], list[np.ndarray],
 def _check_layout(model: pin.Model, tool_frame_id: int) -> None:
     kinds = [model.joints[j].shortname() for j in range(1, model.njoints)]
     revolute = sum(kind in _REVOLUTE for kind in kinds)
-    if revolute != 7 or len(kinds) != 7:
-        extra = [kind for kind in kinds if kind not in _REVOLUTE]
+    extra = sorted({kind for kind in kinds if kind not in _REVOLUTE})
+    if revolute != 7:
         other = (
-            f" (and {len(extra)} other joint(s): {', '.join(sorted(set(extra)))})" if extra else ""
+            f" (and {len(kinds) - revolute} other joint(s): {', '.join(extra)})" if extra else ""
         )
         raise NotSsrmsTypeError(f"7 revolute joints needed, found {revolute}{other}")
+    if extra:
+        raise NotSsrmsTypeError(
+            f"7 revolute joints and no other needed, found {len(kinds) - revolute} other "
+            f"joint(s) ({', '.join(extra)}): lock them (load_urdf(locked_joints=...), --lock)"
+        )
     for j in range(2, model.njoints):
         if model.parents[j] != j - 1:
             raise NotSsrmsTypeError(
