@@ -374,7 +374,7 @@ def test_unreachable_targets_fail_with_a_reason_and_no_nan(ssrms):
             assert text in result.extras["reason"]
             assert np.array_equal(result.q, q0)
             assert np.array_equal(method.q, q0)
-    assert "not more than D = c2 + c4 + c6" in unreachable_reason(ssrms, at_shoulder)
+    assert "not more than |D| = |c2 + c4 + c6|" in unreachable_reason(ssrms, at_shoulder)
     assert "elbow triangle open" in unreachable_reason(ssrms, far)
     assert unreachable_reason(ssrms, ssrms.fk(q0)) is None
     with pytest.raises(UnreachableTargetError, match="elbow triangle open"):

@@ -64,7 +64,7 @@ def test_defaults_are_the_paper_frame_arm_and_a_key_changes_one_parameter():
                     [0, -90, 0.2, 0],
                     [0, 90, 0.2, 0],
                 ]
-            },  # fmt: skip
+            },
             "row 4: twist 10 deg, Table 1's layout needs 0 deg",
         ),
         ({"dh": [[0, -90, 0, 0]] * 7, "c1": 0.2}, "cannot be given with 'robot.dh'"),
@@ -192,7 +192,7 @@ def test_cli_arm_check_exit_codes(tmp_path):
             "0",
             "0",
             "0",
-        ],  # fmt: skip
+        ],
         capture_output=True,
         text=True,
         check=False,
