@@ -191,6 +191,7 @@ def test_every_subcommand_has_help(capsys):
         "reproduce",
         "view",
         "sweep",
+        "arm",
     }
     for name in commands:
         code, out, _ = run_cli(capsys, name, "--help")

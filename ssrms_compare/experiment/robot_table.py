@@ -5,6 +5,7 @@ Either the paper's parameters (every key optional, the paper frame's value by de
     [robot]
     name = "my-arm"                 # the robot's name in runs and reports (default "custom")
     c1 = 0.30                       # c0..c8 [m]: link parameters of Table 1's layout
+    offset_scale = 1.0              # multiplies the offsets c1, c2, c4, c6, c7 (design studies)
     home = "paper"                  # "paper", "table1" or 7 home angles [deg]
     base_rotation = "paper"         # "paper", "identity" or a 3x3 matrix (world <- frame 0)
     joint_limit_deg = 270.0
@@ -42,6 +43,7 @@ from ssrms_compare.model.dh import (
 from ssrms_compare.model.ssrms_type import TABLE1_TWISTS_RAD
 
 __all__ = [
+    "OFFSET_KEYS",
     "ROBOT_KEYS",
     "RUN_URDF",
     "URDF_PREFIX",
@@ -55,6 +57,7 @@ __all__ = [
 ROBOT_KEYS: tuple[str, ...] = (
     "name",
     *(f"c{i}" for i in range(9)),
+    "offset_scale",
     "home",
     "dh",
     "base_rotation",
@@ -62,6 +65,8 @@ ROBOT_KEYS: tuple[str, ...] = (
     "velocity_limit_rad_s",
     "capsule_radius_m",
 )
+#: The shoulder, elbow and wrist offsets ``offset_scale`` multiplies.
+OFFSET_KEYS: tuple[str, ...] = ("c1", "c2", "c4", "c6", "c7")
 #: A robot name of the form ``urdf:<path>`` is loaded from that file (tool frame ``tool``).
 URDF_PREFIX = "urdf:"
 #: The file of the arm in a run directory.
@@ -191,7 +196,9 @@ def parse_robot_table(data: Any, where: str) -> RobotTable:
             f"got {name!r}"
         )
     if "dh" in data:
-        clash = [k for k in data if k == "home" or (k.startswith("c") and k[1:].isdigit())]
+        clash = [
+            k for k in data if k in ("home", "offset_scale") or (k[0] == "c" and k[1:].isdigit())
+        ]
         if clash:
             raise ConfigError(f"{where}: key 'robot.{clash[0]}' cannot be given with 'robot.dh'")
         table = _dh(where, data["dh"])
@@ -200,6 +207,11 @@ def parse_robot_table(data: Any, where: str) -> RobotTable:
             f"c{i}": _number(where, f"c{i}", data.get(f"c{i}", SSRMS_PARAMS_M[f"c{i}"]))
             for i in range(9)
         }
+        scale = _number(where, "offset_scale", data.get("offset_scale", 1.0))
+        if scale < 0.0:
+            raise ConfigError(f"{where}: key 'robot.offset_scale' must be >= 0, got {scale!r}")
+        for key in OFFSET_KEYS:
+            c[key] *= scale
         for boom in ("c3", "c5"):
             if not c[boom] > 0.0:
                 raise ConfigError(
