@@ -198,3 +198,27 @@ def test_cli_arm_check_exit_codes(tmp_path):
         check=False,
     )
     assert ik.returncode == 2 and "not parallel: 12°" in ik.stderr
+
+
+def test_offset_scale_multiplies_the_shoulder_elbow_and_wrist_offsets():
+    spec = parse_robot_table({"offset_scale": 0.5}, "f.toml")
+    d = [row.d_m for row in spec.table]
+    assert d == pytest.approx(
+        [0.21, 0.2515 / 2, 0.24 / 2, 0.2265 / 2, 0.24 / 2, 0.2515 / 2, 0.40], abs=1e-15
+    )
+    assert [row.a_m for row in spec.table][3:5] == [1.5, 1.5]
+    with pytest.raises(ConfigError, match="offset_scale' must be >= 0"):
+        parse_robot_table({"offset_scale": -1.0}, "f.toml")
+
+
+def test_reach_fraction_of_the_circle():
+    """x_ini: some azimuths feasible (theta_ini's among them); 10 m away: none."""
+    from ssrms_compare import load_ssrms
+    from ssrms_compare.study.design import reach_fractions
+
+    robot = load_ssrms()
+    far = [10.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    x_ini = [0.5969, 0.4214, -1.7, 0.0, 0.53, -0.848, 0.0]
+    shares = reach_fractions(robot, np.array([x_ini, far]), azimuths=36)
+    assert 0.0 < shares[0] <= 1.0
+    assert shares[1] == 0.0

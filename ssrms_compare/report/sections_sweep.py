@@ -23,6 +23,7 @@ from typing import Any
 from ssrms_compare.report.document import Document
 from ssrms_compare.report.figures.base import method_colors, new_figure
 from ssrms_compare.report.figures.sensitivity import Spread, sensitivity_plot
+from ssrms_compare.report.sections_design import design_section, is_design_sweep
 from ssrms_compare.report.sweep_tables import (
     SWEEP_METRICS,
     SweepData,
@@ -223,6 +224,8 @@ def sweep_subsection(w: Document, sweep: SweepData, level: str = "###") -> None:
         "",
     )
     w.table(sweep_table(f"sweep_{case_label(sweep.name)}", f"sweep {sweep.name}", sweep.rows))
+    if is_design_sweep(list(sweep.rows)):  # the offsets study (report/sections_design.py)
+        design_section(w, sweep.path, case_label(sweep.name))
     x_key, _ = _axes_of(sweep.rows)
     if x_key == "base":
         _figure(w, sweep, list(sweep.rows), "all bases")
