@@ -163,8 +163,8 @@ def test_a_plan_of_too_many_runs_needs_yes(tmp_path, capsys):
 def test_every_shipped_spec_is_valid():
     shipped = Path(__file__).resolve().parents[1] / "ssrms_compare" / "experiments" / "sweeps"
     specs = sorted(shipped.glob("*.toml")) + sorted(shipped.glob("quick/*.toml"))
-    assert {p.stem for p in specs} == {"seeds", "pso_size", "weights", "start_branches"}
-    assert len(specs) == 8
+    assert {p.stem for p in specs} == {"seeds", "pso_size", "weights", "start_branches", "offsets"}
+    assert len(specs) == 10
     for path in specs:
         plan = plan_sweep(path)
         assert 1 <= len(plan.runs) <= 200, path

@@ -157,7 +157,7 @@ def plot_design_study(rows: Sequence[dict[str, Any]], axes: Sequence[Any] | None
     axes[1].set_ylabel("found rate")
     axes[1].set_ylim(0.0, 1.05)
     axes[2].set_ylabel("step time, median of found steps [us]")
-    axes[2].set_yscale("log")
+    axes[2].set_ylim(bottom=0.0)
     axes[3].set_ylabel("joint jump per step [rad] (free motion)")
     axes[3].set_yscale("log")
     for ax in axes:
