@@ -6,7 +6,7 @@ reads the sweep directory into one row per scale and method:
 
 * ``reach_fraction``: the reachable fraction of the elbow-orientation circle, the share of 180
   azimuths at which some of the 8 closed-form branches is feasible, averaged over the
-  free-motion waypoints (every 20th); ``reach_fraction_reachable`` the same over the waypoints
+  free-motion waypoints (every 5th); ``reach_fraction_reachable`` the same over the waypoints
   with any feasible azimuth. Computed on the run's own arm (``robot.urdf``) by the closed
   form; the joint limits (+-270 deg) never bind (every angle has a turn within them);
 * ``found_random``: the found rate on the random poses (``summary.csv``);
@@ -39,21 +39,39 @@ AZIMUTHS = 180
 
 
 def reach_fractions(robot: Any, poses: np.ndarray, azimuths: int = AZIMUTHS) -> np.ndarray:
-    """Per pose ``[x, y, z, qw, qx, qy, qz]``, the share of azimuths with a feasible branch."""
-    from ssrms_compare.ik_han.queries import all_branch_solutions, elbow_circle
+    """Per pose ``[x, y, z, qw, qx, qy, qz]``, the share of azimuths with a feasible branch.
+
+    Feasible is the closed form's geometric status (:func:`~ssrms_compare.ik_han.closed_form.
+    branch_reach`: no shoulder or wrist singularity, the elbow triangle closes); joint limits
+    are not applied (with +-270 deg every angle has a turn within them).
+    """
+    from ssrms_compare.ik_han.closed_form import (
+        STATUS_FEASIBLE,
+        branch_reach,
+        orientation_on_circle,
+        paper_basis,
+        target_circle,
+    )
+    from ssrms_compare.ik_han.geometry import kinematic_constants
     from ssrms_compare.model.poses import pose_from_paper
 
+    constants = kinematic_constants(robot)
+    c = constants.c
+    circle, basis, e_o, arm = np.empty(6), np.empty(6), np.empty(3), np.empty(9)
     shares = []
     for row in poses:
-        target = pose_from_paper(row, "waypoint", normalize=True)
-        circle = elbow_circle(robot, target)
-        if circle is None:
+        H = constants.to_frame0(pose_from_paper(row, "waypoint", normalize=True).homogeneous)
+        if not target_circle(H, c, circle):
             shares.append(0.0)
             continue
+        paper_basis(circle, basis)
+        o6 = np.ascontiguousarray(H[:3, 3] - c[8] * H[:3, 2])
         hits = 0
         for k in range(azimuths):
-            e_o = circle.orientation(2.0 * math.pi * k / azimuths)
-            hits += any(q is not None for q, _ in all_branch_solutions(robot, target, e_o))
+            orientation_on_circle(circle, basis, 2.0 * math.pi * k / azimuths, e_o)
+            hits += any(
+                branch_reach(e_o, b, H, c, o6, arm) == STATUS_FEASIBLE for b in range(8)
+            )
         shares.append(hits / azimuths)
     return np.array(shares, dtype=float)
 
@@ -65,7 +83,7 @@ def _float(text: Any) -> float:
         return math.nan
 
 
-def study_rows(sweep_dir: str | Path, every: int = 20) -> list[dict[str, Any]]:
+def study_rows(sweep_dir: str | Path, every: int = 5) -> list[dict[str, Any]]:
     """One row per (scale, method) of an offsets sweep directory (see the module docstring)."""
     sweep_dir = Path(sweep_dir)
     rows = read_csv(sweep_dir / "sweep.csv")
