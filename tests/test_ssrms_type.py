@@ -197,7 +197,10 @@ def test_closed_form_is_exact_on_the_files_fk_and_finds_the_configuration(tmp_pa
 
 
 def test_every_method_runs_on_a_random_arm(tmp_path):
-    _, robot, rng = next(_random_robots(tmp_path, 1, 300))
+    """On an arm with joint 3 or 5 reversed (the case EAIK gets wrong unless turned)."""
+    _, robot, rng = next(
+        (s, r, g) for s, r, g in _random_robots(tmp_path, 20, 300) if -1 in s.signs
+    )
     q0 = robot.random_q(rng, margin_rad=0.5)
     target = robot.fk(q0 + 0.05)
     names = ["ik-han", "ik-han-grid", "dls"]

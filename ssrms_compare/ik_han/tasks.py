@@ -211,7 +211,8 @@ def paper_distances(o3, e_o, plane, thickness_m, obstacles, out):
         e_o: Elbow orientation.
         plane: w_hat (3), m_hat (3), |w|, h from
             :func:`~ssrms_compare.ik_han.closed_form.branch_frames`.
-        thickness_m: Box thickness along e_o, a4 = c4 [m].
+        thickness_m: Box thickness along e_o, a4 = c4 [m] (negative: the box is on the -e_o
+            side of O3, an arm whose elbow offset points that way).
         obstacles: (m, 4): centre (3) and radius [m].
         out: Output, m distances.
     """
@@ -224,7 +225,7 @@ def paper_distances(o3, e_o, plane, thickness_m, obstacles, out):
         t = vx * e_o[0] + vy * e_o[1] + vz * e_o[2]
         du = max(0.0, -u, u - plane[6])
         dv = max(0.0, -v, v - plane[7])
-        dt = max(0.0, -t, t - thickness_m)
+        dt = max(0.0, min(0.0, thickness_m) - t, t - max(0.0, thickness_m))
         out[i] = math.sqrt(du * du + dv * dv + dt * dt) - obstacles[i, 3]
 
 

@@ -69,9 +69,7 @@ def reach_fractions(robot: Any, poses: np.ndarray, azimuths: int = AZIMUTHS) -> 
         hits = 0
         for k in range(azimuths):
             orientation_on_circle(circle, basis, 2.0 * math.pi * k / azimuths, e_o)
-            hits += any(
-                branch_reach(e_o, b, H, c, o6, arm) == STATUS_FEASIBLE for b in range(8)
-            )
+            hits += any(branch_reach(e_o, b, H, c, o6, arm) == STATUS_FEASIBLE for b in range(8))
         shares.append(hits / azimuths)
     return np.array(shares, dtype=float)
 
