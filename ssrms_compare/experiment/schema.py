@@ -267,4 +267,6 @@ def config_to_dict(config: ExperimentConfig) -> dict[str, Any]:
     """The resolved config as plain JSON-ready data (the ``config`` of ``manifest.json``)."""
     data = _plain(config)
     data.pop("path", None)
+    if data.get("robot_table") is None:  # built-in arms: the same data (and hash) as before
+        data.pop("robot_table", None)
     return data
