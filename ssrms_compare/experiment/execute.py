@@ -29,6 +29,7 @@ from ssrms_compare.experiment import record
 from ssrms_compare.experiment.metrics import StepMeter, summarize
 from ssrms_compare.experiment.plan import ExperimentPlan, MethodJob, load_robot, plan_experiment
 from ssrms_compare.experiment.pool import LocalPool
+from ssrms_compare.experiment.robot_table import RUN_URDF
 from ssrms_compare.experiment.schema import ExperimentConfig
 from ssrms_compare.rundir import files as write
 
@@ -311,6 +312,8 @@ def execute_plan(
             out_dir, expected=before, check=lambda path: write.check_out_dir(path, overwrite)
         ) as staging:
             write.write_waypoints(staging, plan.tasks[0].times_s, plan.waypoint_poses)
+            if config.robot_table is not None:  # the run keeps its arm (docs/own_arm.md)
+                (staging / RUN_URDF).write_text(config.robot_table.urdf(), encoding="utf-8")
             completed: Iterable[tuple[Future, MethodJob]]
             if serial:  # one method after the other, each written as soon as it is done
                 completed = (

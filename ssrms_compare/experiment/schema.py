@@ -14,6 +14,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ssrms_compare.experiment.robot_table import RobotTable
 from ssrms_compare.experiment.trajectories import (
     CircleSegment,
     HoldSegment,
@@ -237,7 +238,7 @@ class ExperimentConfig:
     Attributes:
         name: Experiment name (the file stem unless ``experiment.name`` is given).
         description: One line saying what it reproduces.
-        robot: ``ssrms`` or ``panda``.
+        robot: ``ssrms``, ``ssrms-table1``, ``panda`` or the name of a ``[robot]`` table.
         mode: ``track`` (one ``step`` per waypoint) or ``solve`` (one ``solve`` per pose).
         methods: ``"all"`` (every registered method that applies) or the names to run.
         seed: Seed of the random poses and of every method with a ``seed`` option.
@@ -253,11 +254,12 @@ class ExperimentConfig:
         method_options: ``[options.<method>]`` tables (a plain dict of a table is built into
             an :class:`OptionsTable` on construction).
         path: The file it was read from (``None`` when built in code).
+        robot_table: The ``[robot]`` table (an SSRMS-type arm of the config's own), if any.
     """
 
     name: str
     description: str = ""
-    robot: Literal["ssrms", "ssrms-table1", "panda"] = "ssrms"
+    robot: str = "ssrms"
     mode: Literal["track", "solve"] = "track"
     methods: Literal["all"] | tuple[str, ...] = "all"
     seed: int = 0
@@ -269,6 +271,7 @@ class ExperimentConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     method_options: dict[str, OptionsTable] = field(default_factory=dict)
     path: str | None = None
+    robot_table: RobotTable | None = None
 
     def __post_init__(self) -> None:
         tables = {
@@ -342,4 +345,6 @@ def config_to_dict(config: ExperimentConfig) -> dict[str, Any]:
     data["method_options"] = {
         name: _plain(table.values()) for name, table in config.method_options.items()
     }
+    if data.get("robot_table") is None:  # built-in arms: the same data (and hash) as before
+        data.pop("robot_table", None)
     return data

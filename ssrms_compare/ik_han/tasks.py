@@ -175,7 +175,8 @@ def paper_distances(o3, e_o, plane, thickness_m, obstacles, out):
         e_o: Elbow orientation.
         plane: w_hat (3), m_hat (3), |w|, h from
             :func:`~ssrms_compare.ik_han.closed_form.branch_frames`.
-        thickness_m: Box thickness along e_o, a4 = c4 [m].
+        thickness_m: Box thickness along e_o, a4 = c4 [m] (negative: the box is on the -e_o
+            side of O3, an arm whose elbow offset points that way).
         obstacles: (m, 4): centre (3) and radius [m].
         out: Output, m distances.
     """
@@ -188,7 +189,7 @@ def paper_distances(o3, e_o, plane, thickness_m, obstacles, out):
         t = vx * e_o[0] + vy * e_o[1] + vz * e_o[2]
         du = max(0.0, -u, u - plane[6])
         dv = max(0.0, -v, v - plane[7])
-        dt = max(0.0, -t, t - thickness_m)
+        dt = max(0.0, min(0.0, thickness_m) - t, t - max(0.0, thickness_m))
         out[i] = math.sqrt(du * du + dv * dv + dt * dt) - obstacles[i, 3]
 
 
@@ -234,15 +235,20 @@ def capsule_array(robot: Robot) -> np.ndarray:
 
 
 def obstacle_array(
-    obstacles: tuple[SphereObstacle, ...], base_rotation: np.ndarray | None = None
+    obstacles: tuple[SphereObstacle, ...],
+    base_rotation: np.ndarray | None = None,
+    base_origin: np.ndarray | None = None,
 ) -> np.ndarray:
     """Sphere obstacles as an (m, 4) array: centre (3) and radius [m], in D-H frame 0.
 
     Args:
         obstacles: The obstacles, centres in the world.
         base_rotation: World <- frame 0 (3x3) of the robot; ``None``: the world is frame 0.
+        base_origin: Origin of frame 0 in the world [m]; ``None``: the world's.
     """
     array = np.array([[*ob.center_m, ob.radius_m] for ob in obstacles], dtype=float).reshape(-1, 4)
+    if base_origin is not None:
+        array[:, :3] -= np.asarray(base_origin, dtype=float)
     if base_rotation is not None:
         array[:, :3] = array[:, :3] @ np.asarray(base_rotation, dtype=float)
     return array

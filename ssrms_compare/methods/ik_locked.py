@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from ssrms_compare.errors import SolverNotInstalledError
 from ssrms_compare.ik_han.forward import branch_of_frames, forward_frames
-from ssrms_compare.ik_han.geometry import kinematic_constants
+from ssrms_compare.ik_han.geometry import axis_frames, kinematic_constants, not_ssrms_reason
 from ssrms_compare.ik_han.options import GridOptions, SearchOptions
 from ssrms_compare.ik_han.pso import RandomStream, random_count, wrap_to_window
 from ssrms_compare.ik_han.search import (
@@ -84,8 +84,15 @@ class Locked6R:
 
     def __init__(self, robot: Robot, locked_index: int) -> None:
         homogeneous_robot = import_eaik()
-        frames = robot.joint_frames(np.zeros(robot.nq))
-        stack = np.array([f.homogeneous for f in frames])
+        # z along each joint axis at q = 0, then the tool. A joint 3 or 5 whose axis is
+        # reversed against joint 4's is given to EAIK along joint 4's (EAIK's solutions are
+        # wrong for anti-parallel inner axes) and its angle negated back (``_signs``).
+        stack = axis_frames(robot)
+        signs = np.array(kinematic_constants(robot).offsets[:, 3], dtype=float)
+        for i in np.flatnonzero(signs < 0.0):
+            stack[i][:3, 1:3] *= -1.0
+        self._signs = signs
+        self._flipped = bool(np.any(signs < 0.0))
         self.locked_index = locked_index
         self.eaik = homogeneous_robot(stack, fixed_axes=[(locked_index, 0.0)])
         self.family = str(self.eaik.getKinematicFamily())
@@ -114,6 +121,8 @@ class Locked6R:
         """EAIK's solutions (n, 7) (locked joint 0) and which are exact (not ``is_LS``)."""
         solution = self.eaik.IK(self.target(H, angle_rad))
         q = np.ascontiguousarray(solution.Q, dtype=float).reshape(-1, 7)
+        if self._flipped:
+            q = np.ascontiguousarray(q * self._signs)
         exact = np.ascontiguousarray(~np.asarray(solution.is_LS, dtype=bool)).reshape(-1)
         return q, exact
 
@@ -141,7 +150,7 @@ class _IkLockedBase(IKMethod):
         settings[kernel.S_X3_ABS] = 1.0 if opts.x3 == "abs" else 0.0
         capsules = np.ascontiguousarray(capsule_array(robot))
         # The compiled frames are D-H frame 0's (forward_frames), so are the obstacles.
-        obstacle_rows = np.ascontiguousarray(obstacle_array(self.obstacles, k.base))
+        obstacle_rows = np.ascontiguousarray(obstacle_array(self.obstacles, k.base, k.base_origin))
         self._static = (k.fixed, k.offsets, k.c, k.lower, k.upper, capsules, obstacle_rows)
         self._settings = settings
         self._scratch = (
@@ -171,9 +180,8 @@ class _IkLockedBase(IKMethod):
     @classmethod
     def not_applicable_reason(cls, robot: Robot) -> str | None:
         """The tasks X3, X4 and the branches are those of the SSRMS-type arm."""
-        if robot.is_ssrms:
-            return None
-        return f"ik-locked uses IK-HAN's SSRMS tasks and branches; {robot.name!r} is not SSRMS-type"
+        reason = not_ssrms_reason(robot)
+        return None if reason is None else f"ik-locked uses IK-HAN's tasks and branches: {reason}"
 
     # ------------------------------------------------------------------ one locked angle
     def _evaluate(

@@ -38,10 +38,10 @@ _CYLINDER_SIDES = 10
 
 
 def _robot_for(run: RunData):
-    """The run's robot by its name (``ssrms``, ``ssrms-table1``, ``panda``)."""
-    from ssrms_compare.model.robot import ROBOTS
+    """The run's robot: the arm it keeps (``robot.urdf``), else by its name."""
+    from ssrms_compare.experiment.robot_table import robot_of_run
 
-    return ROBOTS.get(run.robot, ROBOTS["ssrms"]).load()
+    return robot_of_run(run.path, run.robot, default="ssrms")
 
 
 def arm_segments(robot, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, float]]:

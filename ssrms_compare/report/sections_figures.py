@@ -28,10 +28,10 @@ from ssrms_compare.report.document import (
 from ssrms_compare.rundir.read import RunData
 
 
-def _load_robot(name: str):
-    from ssrms_compare.model.robot import ROBOTS
+def _load_robot(name: str, run_dir=None):
+    from ssrms_compare.experiment.robot_table import robot_of_run
 
-    return ROBOTS[name].load() if name in ROBOTS else None
+    return robot_of_run(run_dir, name)
 
 
 def _snapshot_indices(run: RunData, t: np.ndarray) -> list[int]:
@@ -44,7 +44,7 @@ def _snapshot_indices(run: RunData, t: np.ndarray) -> list[int]:
 def configuration_figures(w: Document, run: RunData, label: str) -> None:
     """The arm at a few times in two views (Figs. 14a-b, 17a-d)."""
     what = f"configurations{paper_tag(run, 'configurations')}"
-    robot = _load_robot(run.robot)
+    robot = _load_robot(run.robot, run.path)
     if robot is None:
         w.skip(what, f"no model for robot {run.robot!r} (ssrms and panda are known)")
         return

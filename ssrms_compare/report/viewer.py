@@ -98,10 +98,10 @@ def scene_html(commands: list[bytes]) -> str:
 
 
 def _robot_for(run: RunData):
-    """The run's robot by its name (``ssrms``, ``ssrms-table1``, ``panda``)."""
-    from ssrms_compare.model.robot import ROBOTS
+    """The run's robot: the arm it keeps (``robot.urdf``), else by its name."""
+    from ssrms_compare.experiment.robot_table import robot_of_run
 
-    return ROBOTS.get(run.robot, ROBOTS["ssrms"]).load()
+    return robot_of_run(run.path, run.robot, default="ssrms")
 
 
 def _trajectory(run: RunData, method: str | None) -> tuple[str, np.ndarray, np.ndarray]:
