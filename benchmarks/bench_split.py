@@ -28,11 +28,11 @@ def main() -> None:
     args = parser.parse_args()
     print(f"machine: {machine_line('numpy', 'pinocchio', 'numba')}")
     rows = measure_split(steps=args.steps)
-    print(f"  {'method':<20} {'total':>8} " + " ".join(f"{c:>11}" for c in SPLIT_CATEGORIES))
+    print(f"  {'method':<20} {'mean':>8} " + " ".join(f"{c:>11}" for c in SPLIT_CATEGORIES))
     for row in rows:
-        parts = " ".join(f"{1e6 * row[f'{c}_median_s']:8.1f} us" for c in SPLIT_CATEGORIES)
+        parts = " ".join(f"{1e6 * row[f'{c}_mean_s']:8.1f} us" for c in SPLIT_CATEGORIES)
         label = f"{row['method']} ({row['variant']})"
-        print(f"  {label:<20} {1e6 * row['step_time_median_s']:6.1f} us {parts}")
+        print(f"  {label:<20} {1e6 * row['step_time_mean_s']:6.1f} us {parts}")
     han = next(r for r in rows if r["method"] == "ik-han")
     jpi = next(r for r in rows if r["method"] == "jpi" and r["variant"] == "compiled")
     print(

@@ -10,13 +10,17 @@ from ssrms_compare.report import figures
 from ssrms_compare.report.document import (
     Document,
 )
+from ssrms_compare.report.figures.complexity import SPLIT_LABELS
+from ssrms_compare.report.table2 import equal_effort_sentence
 from ssrms_compare.report.tables import (
     Cell,
     Table,
     number_cell,
 )
 from ssrms_compare.study.formulas import fit_loglog, flops_eq60, flops_eq61
+from ssrms_compare.study.opcount import step_flops
 from ssrms_compare.study.results import ComplexityResults, agreement_sentences
+from ssrms_compare.study.split import SPLIT_CATEGORIES
 
 
 def complexity_section(w: Document, results: ComplexityResults) -> None:
@@ -127,6 +131,7 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
         dof = {m: results.dof_series(m)[0] for m in methods}
         dof_t_us = {m: 1e6 * results.dof_series(m)[1] for m in methods}
         n_range = np.array(dofs, dtype=float)
+        overheads = {m: results.dof_overhead_fit(m) for m in methods}
         fig = figures.dof_scaling_figure(
             dof,
             dof_t_us,
@@ -134,6 +139,9 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
             flop_counts={
                 "eq. (61), IK-JPI [flop]": (n_range, flops_eq61(n_range)),
                 "eq. (60), IK-CLO [flop]": (n_range, flops_eq60(n_range)),
+            },
+            overhead_fits={
+                m: (1e6 * o.a, 1e6 * o.b, o.k, o.crossover) for m, o in overheads.items() if o
             },
         )
         slopes = ", ".join(f"{m} {f.slope:.2f}" for m, f in fits.items() if f)
@@ -143,10 +151,15 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
             f"Median step time against DOF on synthetic chains (log-log; fitted slopes "
             f"{slopes}) with the flop counts of eqs. (60)-(61) on the right axis "
             f"(slopes {fit_loglog(n_range, flops_eq60(n_range)).slope:.2f} and "
-            f"{fit_loglog(n_range, flops_eq61(n_range)).slope:.2f} over this range).",
+            f"{fit_loglog(n_range, flops_eq61(n_range)).slope:.2f} over this range); dotted: "
+            "the fits t = a + b n^k, a triangle where the n-dependent part overtakes the "
+            "per-step overhead a.",
         )
+        _counts_table(w, results, methods, dofs, by)
     else:
         w.skip("DOF study", "none of its methods ran (see the notes above)")
+    if results.split:
+        _split_section(w, results)
     sentences = agreement_sentences(results)
     if sentences:
         w.add("### Does the measurement agree with the paper's O() claims?", "")
@@ -159,3 +172,103 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
             "points.",
             "",
         )
+
+
+def _counts_table(w: Document, results: ComplexityResults, methods, dofs, by) -> None:
+    """Flops of one step counted on the code path (study/opcount.py) beside eqs. (60)-(61)."""
+    counted = [m for m in methods if m in ("jpi", "ik-clo", "dls", "qp")]
+    rows = []
+    for n in dofs:
+        cells = [
+            number_cell(n, "int"),
+            number_cell(float(flops_eq60(n)), "sig4"),
+            number_cell(float(flops_eq61(n)), "sig4"),
+        ]
+        for m in counted:
+            iterations = by[(m, n)]["iterations_median"] if (m, n) in by else 1.0
+            cells.append(number_cell(step_flops(m, n, dls_iterations=iterations), "sig4"))
+            cells.append(
+                number_cell(1e6 * by[(m, n)]["step_time_median_s"], "f1")
+                if (m, n) in by
+                else Cell("")
+            )
+        rows.append(tuple(cells))
+    header = ["n", "eq. (60) [flop]", "eq. (61) [flop]"]
+    for m in counted:
+        header += [f"{m} counted [flop]", f"{m} [us]"]
+    w.table(
+        Table(
+            "complexity_counts",
+            "flops of one step counted on the code path that runs, beside eqs. (60)-(61) "
+            "and the measured times",
+            tuple(header),
+            tuple(rows),
+            notes=(
+                "Counted by study/opcount.py: matrix products 2pqr, thin SVD 4m^2 n + 22 m^3, "
+                "symmetric eigen-decomposition 9 m^3, LU solve 2/3 m^3 + 2 m^2 (m = 6); "
+                "Pinocchio's kinematics (linear in n) not counted; dls times its median "
+                "iterations per step; qp: the QP's values and OSQP's KKT factorisation "
+                "(n^3/3 with the dense Hessian), its ADMM iterations not counted.",
+                "jpi and ik-clo never form an n x n matrix (the null-space projection is "
+                "applied as V (V' d0)), so their counts grow as n where eqs. (61) and (60) "
+                "grow as n^3 and n^2: the paper's formulas count a different implementation.",
+            ),
+        )
+    )
+    slopes = []
+    n_range = np.array(dofs, dtype=float)
+    for m in counted:
+        flops = np.array([step_flops(m, int(n)) for n in dofs])
+        slopes.append(f"{m} n^{fit_loglog(n_range, flops).slope_upper:.2f}")
+    w.add(
+        "Counted flops over the upper half of the range grow as "
+        + ", ".join(slopes)
+        + f"; eq. (61) as n^{fit_loglog(n_range, flops_eq61(n_range)).slope_upper:.2f} and "
+        f"eq. (60) as n^{fit_loglog(n_range, flops_eq60(n_range)).slope_upper:.2f}.",
+        "",
+    )
+
+
+def _split_section(w: Document, results: ComplexityResults) -> None:
+    """Each method's step split into kinematics, collision, linear algebra, search, rest."""
+    rows = list(results.split)
+    w.table(
+        Table(
+            "complexity_split",
+            "where a tracking step's time goes (SSRMS, free-motion line, obstacles of the "
+            "static case), numpy reference against compiled kernels",
+            (
+                "method",
+                "implementation",
+                "step median [us]",
+                "step mean [us]",
+                *(f"{SPLIT_LABELS[c]} [us]" for c in SPLIT_CATEGORIES),
+            ),
+            tuple(
+                (
+                    Cell(r["method"]),
+                    Cell(r["variant"]),
+                    number_cell(1e6 * r["step_time_median_s"], "f1"),
+                    number_cell(1e6 * r["step_time_mean_s"], "f1"),
+                    *(number_cell(1e6 * r[f"{c}_mean_s"], "f1") for c in SPLIT_CATEGORIES),
+                )
+                for r in rows
+            ),
+            notes=(
+                "Parts: means over the timed steps without their slowest tenth, which add up "
+                "to the step mean; rest = the step's own time minus the timed parts (Python "
+                "glue, small numpy). numpy: the reference paths the "
+                "methods keep (qp: qpsolvers, a new OSQP set-up per step); compiled: the "
+                "numba kernels of methods/_linalg_kernel.py (qp: the kept OSQP instance).",
+            ),
+        )
+    )
+    w.figure(
+        figures.step_split_figure(rows),
+        "complexity_split",
+        "Each method's tracking step split into kinematics, collision, linear algebra or "
+        "solver, IK-HAN's search and the rest, numpy reference against compiled kernels.",
+    )
+    sentence = equal_effort_sentence(results)
+    if sentence:
+        w.add(sentence, "")

@@ -15,7 +15,7 @@ import numpy as np
 from ssrms_compare.report.document import Document, method_title
 from ssrms_compare.report.sections_sweep import seed_table_of
 from ssrms_compare.report.sweep_tables import SweepData
-from ssrms_compare.report.table2 import MeasuredMethod, table2
+from ssrms_compare.report.table2 import MeasuredMethod, equal_effort_sentence, table2
 from ssrms_compare.report.tables import Cell, Table, parse_float
 from ssrms_compare.rundir.read import RunData
 from ssrms_compare.study.results import ComplexityResults
@@ -209,6 +209,9 @@ def table2_section(
             "(IK-HAN against particles x iterations; the others against DOF on "
             "synthetic chains); see the complexity section."
         )
+        equal_effort = equal_effort_sentence(complexity)
+        if equal_effort:
+            notes.append(equal_effort)
     w.table(
         table2(measured, run_label, notes, _measured_on(runs[index]) if index is not None else "")
     )

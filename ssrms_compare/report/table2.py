@@ -252,3 +252,39 @@ def table2(
         rows=tuple(rows),
         notes=(*notes, *TABLE2_NOTES),
     )
+
+
+def equal_effort_sentence(complexity) -> str:
+    """The per-step cost ratio IK-HAN : IK-JPI at equal implementation effort, as a sentence.
+
+    From the step split of the complexity study (both methods compiled), beside the paper's
+    2.917 : 3.6 ms; ``""`` when the split lacks either method.
+    """
+    han = complexity.split_row("ik-han")
+    jpi = complexity.split_row("jpi")
+    if han is None or jpi is None:
+        return ""
+    ratio = han["step_time_median_s"] / jpi["step_time_median_s"]
+    paper = 2.917 / 3.6
+    numpy_jpi = complexity.split_row("jpi", "numpy")
+    before = (
+        f" (against jpi's numpy implementation: "
+        f"{han['step_time_median_s'] / numpy_jpi['step_time_median_s']:.2f})"
+        if numpy_jpi is not None
+        else ""
+    )
+    relation = "cheaper than" if ratio < 1.0 else "dearer than"
+    agreement = (
+        "the same side of 1 as the paper's"
+        if (ratio < 1.0) == (paper < 1.0)
+        else "the other side of 1 from the paper's"
+    )
+    return (
+        f"At equal implementation effort (both compiled, Pinocchio's kinematics for IK-JPI), "
+        f"an IK-HAN step costs {ratio:.2f} of an IK-JPI step on the SSRMS "
+        f"({1e6 * han['step_time_median_s']:.0f} : {1e6 * jpi['step_time_median_s']:.0f} us)"
+        f"{before}; the paper's Table 2 gives 2.917 : 3.6 ms = {paper:.2f}, IK-JPI quoted "
+        f"from its ref. [11] on another machine. IK-HAN is {relation} IK-JPI here, "
+        f"{agreement}; the ratio, unlike the milliseconds, does not depend on the machine's "
+        "speed."
+    )

@@ -177,7 +177,11 @@ def agreement_sentences(results: ComplexityResults) -> dict[str, str]:
         )
         overhead = results.dof_overhead_fit(method)
         if overhead is not None:
-            if overhead.crossover <= float(n.max()):
+            if overhead.a == 0.0:
+                measured += (
+                    f"; a fit t = a + b n^k resolves no constant overhead (k = {overhead.k:.2f})"
+                )
+            elif overhead.crossover <= float(n.max()):
                 measured += (
                     f"; a fit t = a + b n^k gives a = {1e6 * overhead.a:.3g} us of per-step "
                     f"overhead and k = {overhead.k:.2f}, the n-dependent part overtaking the "

@@ -12,8 +12,9 @@ wrapping them for the measurement only:
 * ``search``: IK-HAN's compiled call (closed form, fitness evaluations, PSO);
 * ``rest``: the step's ``solve_time_s`` minus the above (Python glue, small numpy).
 
-Each wrapper adds a fraction of a microsecond to the category it wraps. Per category the
-median over the timed steps is kept; ``rest`` is the median of the per-step remainders.
+Each wrapper adds a fraction of a microsecond to the category it wraps. Per category the mean
+over the timed steps without their slowest tenth (bursts of load) is kept, so the parts add up
+to the step (``step_time_mean_s``); ``step_time_median_s`` is the plain median.
 ``variant`` says which implementation ran: ``numpy`` (the reference paths the methods keep,
 qpsolvers for the QP) or ``compiled`` (the kernels, the kept OSQP instance).
 """
@@ -36,7 +37,8 @@ SPLIT_COLUMNS: tuple[str, ...] = (
     "variant",
     "n_steps",
     "step_time_median_s",
-    *(f"{c}_median_s" for c in SPLIT_CATEGORIES),
+    "step_time_mean_s",
+    *(f"{c}_mean_s" for c in SPLIT_CATEGORIES),
 )
 #: The methods of the split (ik-han has one implementation: the compiled kernel).
 SPLIT_METHODS: tuple[str, ...] = ("ik-han", "jpi", "dls", "ik-clo", "qp")
@@ -181,9 +183,14 @@ def measure_split(
                 "n_steps": len(totals),
                 "step_time_median_s": float(np.median(totals)),
             }
+            # Trimmed means (the slowest tenth of the steps dropped: bursts of load), which
+            # add up: the parts and the rest make the step.
+            kept = np.argsort(totals)[: max(1, int(np.ceil(0.9 * len(totals))))]
+            row["step_time_mean_s"] = float(np.mean([totals[i] for i in kept]))
             for category in SPLIT_CATEGORIES[:-1]:
-                row[f"{category}_median_s"] = float(np.median([p[category] for p in parts]))
-            rest = [t - sum(p.values()) for t, p in zip(totals, parts, strict=True)]
-            row["rest_median_s"] = float(np.median(rest))
+                row[f"{category}_mean_s"] = float(np.mean([parts[i][category] for i in kept]))
+            row["rest_mean_s"] = row["step_time_mean_s"] - sum(
+                row[f"{c}_mean_s"] for c in SPLIT_CATEGORIES[:-1]
+            )
             rows.append(row)
     return rows

@@ -114,6 +114,7 @@ def dof_scaling_figure(
     *,
     flop_counts: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None,
     colors: Mapping[str, str] | None = None,
+    overhead_fits: Mapping[str, tuple[float, float, float, float]] | None = None,
     ax=None,
 ) -> Figure:
     """Step time against degrees of freedom on synthetic chains, log-log with fitted slopes.
@@ -124,6 +125,8 @@ def dof_scaling_figure(
         fits: Method -> (slope, intercept) of the log-log fit.
         flop_counts: Label -> (n, flops) of eqs. (60)-(61), drawn on a second axis [flop].
         colors: Method colours.
+        overhead_fits: Method -> (a [us], b, k, crossover n) of ``t = a + b n^k``: drawn dotted,
+            the crossover (where the n-dependent part overtakes the overhead) marked.
         ax: The axes.
     """
     methods = list(dof)
@@ -134,6 +137,15 @@ def dof_scaling_figure(
         if m in fits:
             slope, intercept = fits[m]
             _fit_line(ax, dof[m], slope, intercept, colors[m], f"{m} fit: t ∝ n^{slope:.2f}")
+        if overhead_fits and m in overhead_fits:
+            a, b, k, crossover = overhead_fits[m]
+            ns = np.geomspace(np.min(dof[m]), np.max(dof[m]), 60)
+            ax.plot(ns, a + b * ns**k, color=colors[m], ls=":", lw=1.5)
+            if np.min(dof[m]) <= crossover <= np.max(dof[m]):
+                ax.plot(
+                    [crossover], [2.0 * a], marker="v", color=colors[m], ms=9, ls="none",
+                    label=f"{m}: a + b n^{k:.2f}, overhead ends at n = {crossover:.0f}",
+                )  # fmt: skip
     ax.set_xscale("log")
     ax.set_yscale("log")
     readable_log_axis(ax, "x")
@@ -175,8 +187,9 @@ def step_split_figure(rows, ax=None) -> Figure:
     """Each method's step time split into its parts: stacked horizontal bars.
 
     Args:
-        rows: Rows of the split (``method``, ``variant`` and ``<part>_median_s`` for every
-            part of :data:`SPLIT_COLORS`), one bar each, top to bottom.
+        rows: Rows of the split (``method``, ``variant``, ``step_time_mean_s`` and
+            ``<part>_mean_s`` for every part of :data:`SPLIT_COLORS`), one bar each, top to
+            bottom.
         ax: The axes.
     """
     (ax,) = axes_row(None if ax is None else [ax], 1, 10.0, 0.45 * len(rows) + 2.4)
@@ -184,13 +197,15 @@ def step_split_figure(rows, ax=None) -> Figure:
     positions = np.arange(len(rows))[::-1]
     left = np.zeros(len(rows))
     for part, color in SPLIT_COLORS.items():
-        widths = np.array([max(1e6 * float(r[f"{part}_median_s"]), 0.0) for r in rows])
+        widths = np.array([max(1e6 * float(r[f"{part}_mean_s"]), 0.0) for r in rows])
         ax.barh(positions, widths, left=left, color=color, label=SPLIT_LABELS[part], height=0.7)
         left += widths
     for y, total, r in zip(positions, left, rows, strict=True):
-        ax.text(
-            total, y, f" {1e6 * float(r['step_time_median_s']):.0f} us", va="center", fontsize=8
+        label = ax.text(
+            total, y, f" {1e6 * float(r['step_time_mean_s']):.0f} us", va="center", fontsize=8
         )
+        label.set_in_layout(False)
+        label.set_clip_on(True)
     ax.set_yticks(positions, labels)
     # A linear axis (stacked parts); a bar far longer than the others is cut at the edge,
     # its total printed.
@@ -203,16 +218,14 @@ def step_split_figure(rows, ax=None) -> Figure:
                 ax.text(
                     0.98 * edge,
                     y,
-                    f"{1e6 * float(r['step_time_median_s']):.0f} us →",
+                    f"{1e6 * float(r['step_time_mean_s']):.0f} us →",
                     va="center",
                     ha="right",
                     fontsize=8,
                     color="white",
-                )
-    ax.set_xlabel("median time per step [us] (parts stacked)")
+                ).set_in_layout(False)
+    ax.set_xlabel("time per step [us] (trimmed means, parts stacked)")
     ax.set_title("where a tracking step's time goes (SSRMS, free-motion line)")
-    ax.legend(
-        fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=3, frameon=False
-    )
+    figure_of(ax).legend(fontsize="small", loc="outside lower center", ncols=3, frameon=False)
     ax.grid(alpha=0.3, axis="x", which="both")
     return figure_of(ax)
