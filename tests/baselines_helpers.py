@@ -79,7 +79,7 @@ def _start_configuration_tuple(robot_name: str) -> tuple[float, ...]:
 
 def start_configuration(robot) -> np.ndarray:
     """A configuration at x_ini: ``dls`` solved from the paper's theta_ini (FK(theta_ini) is
-    2.9 m away from x_ini under Table 1, see docs/model.md), angles wrapped to (-pi, pi]."""
+    2.81 m away from x_ini under Table 1, see docs/model.md), angles wrapped to (-pi, pi]."""
     return np.array(_start_configuration_tuple(robot.name))
 
 

@@ -110,7 +110,7 @@ def test_nearest_configuration_is_exact_within_limits_and_nearest(ssrms, paper_s
     assert position < 1e-9 and rotation < 1e-9
     assert ssrms.within_limits(paper_start)
     # in the paper frame theta_ini is x_ini to 0.9 mm, and the nearest exact solution is
-    # theta_ini to its rounding (2 decimals); under the literal reading it is 2.9 m away
+    # theta_ini to its rounding (2 decimals); under the literal reading it is 2.81 m away
     assert np.linalg.norm(ssrms.fk(THETA_INI).translation - x_ini.translation) < 2e-3
     assert np.max(np.abs(paper_start - THETA_INI)) < 5e-3
     best = np.linalg.norm(paper_start - THETA_INI)

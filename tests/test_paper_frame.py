@@ -236,7 +236,7 @@ def test_fk_of_theta_ini_is_x_ini_in_the_paper_frame():
     assert error_printed[2] == pytest.approx(-0.2242, abs=2e-3)  # measured -0.2242 m
     # The literal reading (Table 1 as printed, world = frame 0) is metres away.
     literal = _LITERAL.fk(THETA_INI).translation
-    assert np.linalg.norm(literal - target[:3, 3]) > 2.5  # measured 2.9 m
+    assert np.linalg.norm(literal - target[:3, 3]) == pytest.approx(2.81, abs=0.01)  # 2.8106 m
 
 
 # ----------------------------------------------------------------------------- (b) obstacles

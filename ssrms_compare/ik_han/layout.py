@@ -48,7 +48,8 @@ K_ITERATIONS = 24
 K_GRID = 25  # grid points over the window
 K_REFINE_TOL = 26  # golden-section bracket width to stop at [rad]
 K_X3_BOTH_SIGNS = 27  # 1.0: X3 "abs" (both signs of e_o), 0.0: X3 as printed (eq. 49)
-CONSTANT_COUNT = 28
+K_HOLD_STILL = 28  # 1.0: at a target the arm is already at, move only if the fitness improves
+CONSTANT_COUNT = 29
 
 # ---------------------------------------------------------------- layout of ``info``
 I_RESULT = 0
@@ -65,7 +66,8 @@ I_MIN_DISTANCE = 13  # smallest obstacle distance d_i of the X2 model [m] (inf: 
 I_COUNTS = 14  # 8 status counts of the grid samples of the step
 I_PREV_AZIMUTH = 22  # paper azimuth of the previous e_o on its own circle [rad]
 I_RECONFIGURED = 23  # 1.0: nothing was feasible on the current branch with continuity
-INFO_COUNT = 24
+I_HELD = 24  # 1.0: the hold rule kept q_prev (the search found nothing better than staying)
+INFO_COUNT = 25
 
 # ---------------------------------------------------------------- layout of ``flags`` (target)
 F_CONTINUOUS = 0  # 1.0: tracking, every joint must continue within pi of q_prev
@@ -109,6 +111,7 @@ def solver_constants(
     grid_points: int = 0,
     refine_tolerance_rad: float = 0.0,
     x3_both_signs: bool = False,
+    hold_still: bool = False,
 ) -> np.ndarray:
     """The ``constants`` array (:data:`CONSTANT_COUNT` floats) of the compiled search.
 
@@ -127,6 +130,9 @@ def solver_constants(
         grid_points: Azimuth samples per branch of the grid.
         refine_tolerance_rad: Golden-section bracket width to stop at [rad].
         x3_both_signs: X3 with both signs of e_o (option ``x3 = "abs"``); ``False``: eq. (49).
+        hold_still: The hold rule (option ``hold_still``): in tracking, when the target is the
+            pose the arm is already at, the step keeps q_prev unless the search found a
+            strictly lower fitness than staying put (delta = 0).
     """
     constants = np.zeros(CONSTANT_COUNT)
     constants[K_C : K_C + 9] = c
@@ -144,4 +150,5 @@ def solver_constants(
     constants[K_GRID] = grid_points
     constants[K_REFINE_TOL] = refine_tolerance_rad
     constants[K_X3_BOTH_SIGNS] = 1.0 if x3_both_signs else 0.0
+    constants[K_HOLD_STILL] = 1.0 if hold_still else 0.0
     return constants

@@ -38,6 +38,11 @@ Search rules, the same for both optimisers:
    :func:`ssrms_compare.ik_han.queries.unreachable_reason`) says there is one. The normal
    path never gets here, so its numbers are those of the grid and the PSO.
 6. If nothing is feasible the step fails with per-status counts of the grid samples.
+7. The hold rule (``constants[K_HOLD_STILL]``, option ``hold_still``): in tracking, when the
+   target is the pose the arm is already at (FK(q_prev) within 1e-9 m and 1e-9 in every
+   rotation entry), staying put (delta = 0 on the current branch, which is q_prev) is scored
+   too and the step moves only if the search found a strictly lower fitness. The target of a
+   moving trajectory is never the pose the arm is at, so the rule binds only while it holds.
 
 Infeasible candidates (singular e_o, open or folded elbow triangle, a joint without an allowed
 value, a collision when X2 is on) have fitness ``+inf``.
@@ -74,6 +79,7 @@ from ssrms_compare.ik_han.layout import (
     I_EVALUATIONS,
     I_FITNESS,
     I_GRID_FALLBACK,
+    I_HELD,
     I_MIN_DISTANCE,
     I_PREV_AZIMUTH,
     I_RECONFIGURED,
@@ -84,6 +90,7 @@ from ssrms_compare.ik_han.layout import (
     INFO_COUNT,
     K_C,
     K_GRID,
+    K_HOLD_STILL,
     K_TASK_ON,
     K_WEIGHT,
     K_XI,
@@ -188,6 +195,19 @@ def _target(H, q_prev, continuous, problem, work, info):
     return (H, circle, basis, q_prev, flags), branch_prev, has_circle
 
 
+@jit
+def _at_pose(H, q_prev, fixed, offsets, frames, origins):
+    """Whether FK(q_prev) is the pose H (1e-9 m, 1e-9 per rotation entry)."""
+    forward_frames(q_prev, fixed, offsets, frames, origins)
+    for r in range(3):
+        if abs(origins[7, r] - H[r, 3]) > 1e-9:
+            return False
+        for k in range(3):
+            if abs(frames[7, r, k] - H[r, k]) > 1e-9:
+                return False
+    return True
+
+
 @jit(allocates=True)
 def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history):
     """One IK-HAN step (see the module docstring for the rules)."""
@@ -198,6 +218,12 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
     out_q[:] = q_prev
     work = workspace(obstacles.shape[0], capsules.shape[0], int(constants[K_GRID]))
     counts = np.zeros(8)
+    hold = (
+        constants[K_HOLD_STILL] != 0.0
+        and continuous
+        and _at_pose(H, q_prev, problem[1], problem[2], work[1], work[2])
+    )
+    info[I_HELD] = 0.0
     target, branch_prev, has_circle = _target(H, q_prev, continuous, problem, work, info)
     if not has_circle:
         info[I_RESULT] = RESULT_NO_CIRCLE
@@ -224,6 +250,14 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
                 mode, branch, target, problem, work, rand, history, counts
             )
             evaluations += used
+    # 1b. The hold rule (rule 7): at the pose the arm is at, stay unless the search found better.
+    if hold and best_f < math.inf:
+        stay_f, stay_status = evaluate(KIND_FITNESS, 0.0, branch, False, target, problem, work)
+        evaluations += 1
+        if stay_status == 0 and stay_f <= best_f:
+            best = 0.0
+            best_f = stay_f
+            info[I_HELD] = 1.0
     # 2. Nothing feasible: reconfigure. Every branch on the grid, and any representation of
     #    the angles within the limits (tracking gives up continuity here, and says so).
     if best_f == math.inf:

@@ -86,6 +86,11 @@ class IkHanOptions:
             X2-free optimum is inside d_s) and ``x2_free_distance_m``
             (:mod:`ssrms_compare.ik_han.counterfactual`); the re-solve is left out of the
             step's time.
+        x2_start_s: X2 is switched on only from this time of a tracking run on [s] (the
+            paper's "freely moves during 0 ~ t_s0", Fig. 17: t_s0 = 0.5 s); 0: from the start.
+        hold_still: The hold rule: in tracking, at a target the arm is already at (the target
+            holds still), the step keeps the configuration unless the search found a strictly
+            lower fitness than staying put (extra ``held``; docs/ik_han.md section 3).
         seed: Seed of the PSO's random numbers.
     """
 
@@ -101,6 +106,8 @@ class IkHanOptions:
     safety_margin_m: float = 0.05
     x3: Literal["printed", "abs"] = "printed"
     x2_counterfactual: bool = False
+    x2_start_s: float = 0.0
+    hold_still: bool = True
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -134,6 +141,8 @@ class IkHanOptions:
             raise ValueError(f"x3 must be one of {list(X3_FORMS)}, got {self.x3!r}")
         if self.seed < 0:
             raise ValueError(f"seed must be >= 0, got {self.seed}")
+        if not (math.isfinite(self.x2_start_s) and self.x2_start_s >= 0.0):
+            raise ValueError(f"x2_start_s must be finite and >= 0, got {self.x2_start_s!r}")
 
 
 @dataclass(frozen=True)
@@ -198,6 +207,7 @@ def _problem(
         grid_points=grid_points,
         refine_tolerance_rad=tolerance_rad,
         x3_both_signs=options.x3 == "abs",
+        hold_still=options.hold_still,
     )
     return _Problem(
         kinematics=kinematics,
@@ -242,6 +252,25 @@ class _IkHanBase(IKMethod):
         k = p.kinematics
         # The arguments of the compiled call that do not change from step to step.
         self._static = (p.constants, k.fixed, k.offsets, k.lower, k.upper, p.capsules, p.obstacles)
+        self._with_x2 = self._static
+        self._time_s = 0.0
+        if self.options.x2_start_s > 0.0 and "X2" in self.options.tasks:  # X2 off until then
+            free = _problem(
+                robot,
+                self.obstacles,
+                replace(self.options, tasks=tuple(t for t in self.options.tasks if t != "X2")),
+            )
+            self._without_x2 = (
+                free.constants,
+                k.fixed,
+                k.offsets,
+                k.lower,
+                k.upper,
+                free.capsules,
+                free.obstacles,
+            )
+        else:
+            self._without_x2 = self._static
         self._stream = RandomStream(self.options.seed, p.random_count)
         # solve() is a pure function of its inputs: it always uses the first numbers.
         self._solve_rand = RandomStream(self.options.seed, p.random_count).next().copy()
@@ -294,6 +323,7 @@ class _IkHanBase(IKMethod):
                 "fitness_history": history,
                 "grid_fallback": pso and info[layout.I_GRID_FALLBACK] == 1.0,
                 "reconfigured": info[layout.I_RECONFIGURED] == 1.0,
+                "held": False,
                 "evaluations": evaluations,
                 "reason": failure_reason(self._info, self._problem.constants),
                 **self._free_extras,
@@ -315,6 +345,7 @@ class _IkHanBase(IKMethod):
             "fitness_history": history,
             "grid_fallback": pso and info[layout.I_GRID_FALLBACK] != 0.0,
             "reconfigured": info[layout.I_RECONFIGURED] != 0.0,
+            "held": info[layout.I_HELD] == 1.0,
             "evaluations": evaluations,
             **self._free_extras,
         }
@@ -329,9 +360,13 @@ class _IkHanBase(IKMethod):
         self._azimuth = azimuth if math.isfinite(azimuth) else 0.0
         self._stream.reset()
         self._free_stream.reset()
+        self._time_s = 0.0
+        self._static = self._with_x2
 
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
-        del dt  # Unused: IK-HAN is position-level.
+        self._time_s += dt  # the time of this waypoint since reset
+        free_phase = self._time_s < self.options.x2_start_s - 1e-9
+        self._static = self._without_x2 if free_phase else self._with_x2
         rand = self._stream.next() if self.mode == layout.MODE_PSO else self._solve_rand
         if self._counterfactual is not None:  # the same target, q_prev and random numbers
             free_rand = self._free_stream.next() if self.mode == layout.MODE_PSO else rand

@@ -34,6 +34,7 @@ from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.report.document import Document, run_labels
 from ssrms_compare.report.sections_complexity import complexity_section
 from ssrms_compare.report.sections_header import header_section, table2_section
+from ssrms_compare.report.sections_paper import paper_section
 from ssrms_compare.report.sections_run import run_section
 from ssrms_compare.report.sections_sweep import base_case, sensitivity_section
 from ssrms_compare.report.sweep_tables import SweepData, is_sweep_dir, load_sweep
@@ -167,6 +168,7 @@ def _write(
     if complexity is not None:
         complexity_section(w, complexity)
     sensitivity_section(w, sweeps)
+    paper_section(w, sweeps)
     if w.skipped:
         w.add("## Skipped figures", "")
         w.add(*(f"- {line}" for line in w.skipped), "")

@@ -135,7 +135,8 @@ def x2_active_figure(
         active: ``x2_active`` per step (0/1): the arm keeping its elbow orientation, or the
             solution, is inside d_s.
         binding: ``x2_binding`` per step (0/1), when recorded: the X2-free optimum of the same
-            step is inside d_s (X2 changed the solution); drawn 1.2 above ``active``.
+            step is inside d_s (X2 changed the solution); drawn 2 above ``active`` (a band of
+            its own, so the four tick labels do not overlap).
         method: Method name for the title.
         ax: An axes to draw on.
     """
@@ -149,13 +150,13 @@ def x2_active_figure(
     title = f"X2 active in {count} of {len(active)} steps"
     if binding is not None:
         binding = np.asarray(binding, dtype=float)
-        ax.step(t_s, 1.2 + binding, where="post", color="tab:blue", lw=1.2, label="x2_binding")
-        ax.fill_between(t_s, 1.2, 1.2 + binding, step="post", color="tab:blue", alpha=0.2)
-        ticks, names = [*ticks, 1.2, 2.2], [*names, "0: X2 not binding", "1: X2 binding"]
+        ax.step(t_s, 2.0 + binding, where="post", color="tab:blue", lw=1.2, label="x2_binding")
+        ax.fill_between(t_s, 2.0, 2.0 + binding, step="post", color="tab:blue", alpha=0.2)
+        ticks, names = [*ticks, 2.0, 3.0], [*names, "0: X2 not binding", "1: X2 binding"]
         title = f"x2_active {count}, x2_binding {int(np.nansum(binding))} of {len(active)} steps"
         ax.legend(fontsize="small", loc="center right")
     ax.set_yticks(ticks, names)
-    ax.set_ylim(-0.1, 1.1 if binding is None else 2.3)
+    ax.set_ylim(-0.1, 1.1 if binding is None else 3.1)
     ax.set_xlabel("t [s]")
     ax.set_title(f"{method + ': ' if method else ''}{title}")
     ax.grid(alpha=0.3)
