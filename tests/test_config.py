@@ -46,12 +46,17 @@ def test_free_motion_config():
             atol=1e-15,
         )
     assert config.obstacles == ()
-    # The paper's counts for this case: 5 particles x 10 generations (docs/experiments.md).
+    # Section V's 15 x 15, decided on Figs. 14c-d and 15 (docs/ik_han.md section 5); the
+    # paper's counts (5 particles x 10 generations) are free_motion_swarm5x10_variant.toml.
     assert config.options_for("ik-han") == {
         "tasks": ["X1", "X3", "X4"],
-        "particles": 5,
-        "iterations": 9,
+        "particles": 15,
+        "iterations": 14,
     }
+    variant = load_config(EXPERIMENTS / "free_motion_swarm5x10_variant.toml")
+    assert variant.options_for("ik-han")["particles"] == 5
+    assert variant.options_for("ik-han")["iterations"] == 9
+    assert variant.trajectory == config.trajectory
 
 
 def test_dynamic_obstacles_config():

@@ -94,7 +94,16 @@ CASES: tuple[ReproduceCase, ...] = (
 #: The shipped sweep specs reproduce runs (``experiments/sweeps/[quick/]<name>.toml``), in
 #: the order of the report's sensitivity section; ``seeds`` also gives the spread over seeds
 #: of Table 2 and of the case tables.
-SWEEPS: tuple[str, ...] = ("seeds", "pso_size", "weights", "start_branches")
+SWEEPS: tuple[str, ...] = (
+    "seeds",
+    "pso_size",
+    "weights",
+    "start_branches",
+    "printed",
+    "hold_swarms",
+    "fig21_seeds",
+    "avoidance",
+)
 #: Processes of the one pool the sweeps share.
 SWEEP_WORKERS = 2
 

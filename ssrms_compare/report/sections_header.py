@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ssrms_compare.report.document import Document, method_title
+from ssrms_compare.report.sections_paper import readings_note
 from ssrms_compare.report.sections_sweep import seed_table_of
 from ssrms_compare.report.sweep_tables import SweepData
 from ssrms_compare.report.table2 import MeasuredMethod, table2
@@ -38,6 +39,9 @@ def header_section(
         "step.",
         "",
     )
+    readings = readings_note(runs)
+    if readings:
+        w.add(readings, "")
     if not runs and complexity is None:
         return  # a report of sweeps only: each sweep's section names its machine
     rows = []
@@ -203,6 +207,9 @@ def table2_section(
         "'efficiency'): the mean (the paper reports an average) and the median.",
         "The paper's machine: Intel Core i5-6300HQ 2.30 GHz, 4 cores, VS2010.",
     ]
+    readings = readings_note(runs)
+    if readings:
+        notes.append(readings)
     if complexity is not None:
         notes.append(
             "Measured complexity: the fitted log-log slope of the complexity study "

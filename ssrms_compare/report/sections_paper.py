@@ -34,7 +34,7 @@ from ssrms_compare.report.sweep_tables import SweepData
 from ssrms_compare.report.tables import Cell, Table, number_cell
 from ssrms_compare.rundir.read import RunData, load_run
 
-__all__ = ["PAPER_ERRORS", "paper_section"]
+__all__ = ["PAPER_ERRORS", "paper_section", "readings_note"]
 
 #: The paper's printed errors (Section V-A, Fig. 16; Section V-B, Fig. 19): max |e_p| [mm],
 #: its components [mm] and the orientation error [deg].
@@ -48,6 +48,43 @@ PAPER_ERRORS: dict[str, dict[str, float]] = {
 }  # fmt: skip
 #: The paper's count of X2 steps (Section V-B, Fig. 18a), of 2,000.
 PAPER_X2_STEPS = 182
+
+
+def readings_note(runs: Sequence[RunData]) -> str:
+    """One sentence: the readings of the paper behind the SSRMS runs, from their manifests.
+
+    The frame and c8 of the robot, the obstacle radius and IK-HAN's swarm and X2 model per
+    case (docs/model.md, docs/ik_han.md).
+    """
+    from ssrms_compare.experiment.plan import load_robot
+
+    parts = []
+    robots = sorted({r.robot for r in runs if r.robot.startswith("ssrms")})
+    for name in robots:
+        robot = load_robot(name)
+        c8 = robot.ssrms.c(8) if robot.ssrms is not None else math.nan
+        frame = "the paper frame" if name == "ssrms" else "Table 1 as printed"
+        parts.append(f"robot {name} ({frame}, c8 = {c8:.4g} m; the paper prints 0.6245)")
+    for run in runs:
+        if not run.robot.startswith("ssrms") or "ik-han" not in run.methods:
+            continue
+        opts = _options(run, "ik-han")
+        obstacles = run.manifest.get("obstacles") or []
+        radii = sorted({float(ob.get("radius_m", 0.0)) for ob in obstacles})
+        text = f"{run.experiment}: ik-han swarm {_swarm(opts)}"
+        if radii:
+            text += (
+                f", obstacle radius {', '.join(f'{r:g}' for r in radii)} m (never printed), "
+                f"X2 model {opts.get('obstacle_model', 'exact')}"
+            )
+        parts.append(text)
+    if not parts:
+        return ""
+    return (
+        "Readings of the paper behind these numbers (docs/model.md, docs/ik_han.md): "
+        + "; ".join(parts)
+        + "."
+    )
 
 
 def _base(experiment: str) -> str:
@@ -83,33 +120,36 @@ def _cell(value: float, style: str = "sig3") -> Cell:
     return number_cell(value, style)
 
 
-def _errors_subsection(w: Document, sweeps: Sequence[SweepData]) -> None:
+def _errors_subsection(
+    w: Document, sweeps: Sequence[SweepData], case_runs: Sequence[RunData]
+) -> None:
     rows = []
     method = "ik-han-printed"
-    for sweep in sweeps:
-        for _, run in _runs(sweep, method):
-            steps = run.steps.get(method)
-            if not steps:
-                continue
-            opts = _options(run, method)
-            err = np.stack([steps[f"pos_err_{k}_m"] for k in "xyz"], axis=1)
-            stats = error_stats(steps["t"], err, steps["rot_err_rad"], _t_s(run))
-            for phase, s in stats.items():
-                rows.append(
-                    (
-                        Cell(_base(run.experiment)),
-                        Cell(str(opts.get("eo", "circle"))),
-                        Cell(_swarm(opts)),
-                        Cell(str(run.manifest.get("seed"))),
-                        Cell(phase),
-                        _cell(s["max_mm"]),
-                        _cell(s["x_mm"]),
-                        _cell(s["y_mm"]),
-                        _cell(s["z_mm"]),
-                        _cell(s["mean_mm"]),
-                        _cell(s["rot_deg"]),
-                    )
+    printed_runs = [run for run in case_runs if method in run.methods]
+    printed_runs += [run for sweep in sweeps for _, run in _runs(sweep, method)]
+    for run in printed_runs:
+        steps = run.steps.get(method)
+        if not steps:
+            continue
+        opts = _options(run, method)
+        err = np.stack([steps[f"pos_err_{k}_m"] for k in "xyz"], axis=1)
+        stats = error_stats(steps["t"], err, steps["rot_err_rad"], _t_s(run))
+        for phase, s in stats.items():
+            rows.append(
+                (
+                    Cell(_base(run.experiment)),
+                    Cell(str(opts.get("eo", "circle"))),
+                    Cell(_swarm(opts)),
+                    Cell(str(run.manifest.get("seed"))),
+                    Cell(phase),
+                    _cell(s["max_mm"]),
+                    _cell(s["x_mm"]),
+                    _cell(s["y_mm"]),
+                    _cell(s["z_mm"]),
+                    _cell(s["mean_mm"]),
+                    _cell(s["rot_deg"]),
                 )
+            )
     if not rows:
         return
     for case, paper in PAPER_ERRORS.items():
@@ -144,7 +184,8 @@ def _errors_subsection(w: Document, sweeps: Sequence[SweepData]) -> None:
                 "exact); stale: on the previous waypoint's circle (eq. 31 violated by the "
                 "waypoint's motion); printed: eq. (38) as is. Phases split at t_s, the end of "
                 "the approach (35 s free motion and static, 24.9 s dynamic).",
-                "Components in the world (the paper's frame); rotation = full rotation angle.",
+                "Components in the world (the paper's frame); rotation = full rotation angle (the "
+                "paper's eq. 54 as printed is half of it).",
             ),
         )
     )
@@ -220,6 +261,7 @@ def _hold_subsection(w: Document, sweeps: Sequence[SweepData]) -> None:
                 "hold steps moving",
                 "hold travel [rad]",
                 "hold EO travel [-]",
+                "hold moves not better than staying",
                 "steps held",
             ),
             rows=tuple(rows),
@@ -389,14 +431,15 @@ def _avoidance_subsection(w: Document, sweeps: Sequence[SweepData]) -> None:
     )
 
 
-def paper_section(w: Document, sweeps: Sequence[SweepData]) -> None:
-    """Write the section when any of its sweeps is given (nothing otherwise)."""
+def paper_section(w: Document, sweeps: Sequence[SweepData], runs: Sequence[RunData] = ()) -> None:
+    """Write the section when any of its sweeps (or a run of ik-han-printed) is given."""
     names = {s.name for s in sweeps}
     has_printed = any("ik-han-printed" in {r.get("method") for r in s.rows} for s in sweeps)
+    has_printed |= any("ik-han-printed" in run.methods for run in runs)
     if not (has_printed or names & {"hold_swarms", "fig21_seeds", "avoidance", "seeds"}):
         return
     w.add("## Where the paper's results come from", "")
-    _errors_subsection(w, sweeps)
+    _errors_subsection(w, sweeps, runs)
     _hold_subsection(w, sweeps)
     _fig21_subsection(w, sweeps)
     _avoidance_subsection(w, sweeps)

@@ -158,6 +158,7 @@ TABLE2_HEADER: tuple[str, ...] = (
     "time/step median [ms] measured",
     "complexity paper",
     "complexity measured",
+    "measured on",
 )
 
 
@@ -182,6 +183,8 @@ def table2(
     """
     by_method = {m.method: m for m in measured}
     rows = []
+
+    on = Cell(measured_on)
 
     def measured_cells(m: MeasuredMethod | None) -> list[Cell]:
         if m is None:
@@ -218,6 +221,7 @@ def table2(
                 median,
                 Cell(paper.complexity, paper.complexity_latex),
                 Cell(m.complexity, m.complexity_latex) if m else Cell(""),
+                on if m else Cell(""),
             )
         )
     paper_methods = {p.method for p in PAPER_TABLE2}
@@ -238,6 +242,7 @@ def table2(
                 median,
                 Cell(""),
                 Cell(m.complexity, m.complexity_latex),
+                on,
             )
         )
     title = "Table 2 of the paper (computational performance), printed and measured"

@@ -105,6 +105,11 @@ class Table:
         lines += ["| " + " | ".join(c.markdown for c in row) + " |" for row in self.rows]
         return "\n".join(lines) + "\n"
 
+    def to_markdown_file(self) -> str:
+        """The Markdown file: the title, the table and the notes (a file read on its own)."""
+        notes = "".join(f"- {note}\n" for note in self.notes)
+        return f"**{self.title}**\n\n{self.to_markdown()}" + (f"\n{notes}" if notes else "")
+
     def to_csv(self) -> str:
         """CSV with a header row; the cells are the formatted texts, missing values empty."""
         buffer = io.StringIO()
@@ -120,6 +125,7 @@ class Table:
         spec = "l" + "r" * (len(self.header) - 1)
         lines = [
             f"% {latex_escape(self.title)}",
+            *(f"% {latex_escape(note)}" for note in self.notes),
             f"\\begin{{tabular}}{{{spec}}}",
             "\\toprule",
             " & ".join(header) + " \\\\",
@@ -148,7 +154,7 @@ class Table:
         for ext, text in (
             ("csv", self.to_csv()),
             ("tex", self.to_latex()),
-            ("md", self.to_markdown()),
+            ("md", self.to_markdown_file()),
         ):
             path = out / f"{self.name}.{ext}"
             path.write_text(text, encoding="utf-8")

@@ -168,7 +168,7 @@ def _write(
     if complexity is not None:
         complexity_section(w, complexity)
     sensitivity_section(w, sweeps)
-    paper_section(w, sweeps)
+    paper_section(w, sweeps, runs)
     if w.skipped:
         w.add("## Skipped figures", "")
         w.add(*(f"- {line}" for line in w.skipped), "")
