@@ -24,6 +24,7 @@ from ssrms_compare.report.document import (
     paper_tag,
     pick_method,
 )
+from ssrms_compare.report.sections_paper import fig21_phase_text
 from ssrms_compare.rundir.read import RunData
 
 
@@ -248,6 +249,7 @@ def ik_han_figures(w: Document, run: RunData, label: str) -> None:
         )
         r3 = figures.pearson_correlation(steps["manipulability"], steps["extra_X3"])
         r4 = figures.pearson_correlation(steps["manipulability"], steps["extra_X4"])
+        by_phase = fig21_phase_text(run, steps)
         paper_figure(
             w,
             run,
@@ -255,8 +257,8 @@ def ik_han_figures(w: Document, run: RunData, label: str) -> None:
             fig,
             f"{label}, {method_title(run, method)}: manipulability sqrt(det(J J^T)) and the task "
             f"values X3 (eq. 49) and X4 (eq. 50){paper_tag(run, 'manipulability_tasks')}. "
-            f"Pearson correlation with manipulability: X3 r = {r3:.2f}, X4 r = {r4:.2f} "
-            "(the paper: positive with X3, negative with X4).",
+            f"Pearson correlation with manipulability over the whole run: X3 r = {r3:.2f}, "
+            f"X4 r = {r4:.2f} (the paper: positive with X3, negative with X4){by_phase}",
         )
 
 

@@ -34,7 +34,7 @@ from ssrms_compare.report.sweep_tables import SweepData
 from ssrms_compare.report.tables import Cell, Table, number_cell
 from ssrms_compare.rundir.read import RunData, load_run
 
-__all__ = ["PAPER_ERRORS", "paper_section", "readings_note"]
+__all__ = ["PAPER_ERRORS", "fig21_phase_text", "paper_section", "readings_note"]
 
 #: The paper's printed errors (Section V-A, Fig. 16; Section V-B, Fig. 19): max |e_p| [mm],
 #: its components [mm] and the orientation error [deg].
@@ -84,6 +84,25 @@ def readings_note(runs: Sequence[RunData]) -> str:
         "Readings of the paper behind these numbers (docs/model.md, docs/ik_han.md): "
         + "; ".join(parts)
         + "."
+    )
+
+
+def fig21_phase_text(run: RunData, steps: dict[str, np.ndarray]) -> str:
+    """The caption's tail of Fig. 21: r per window of one run and the sign verdict per window."""
+    t_s = _t_s(run)
+    if not math.isfinite(t_s):
+        return "."
+    r = phase_correlations(
+        steps["t"], steps["manipulability"], steps["extra_X3"], steps["extra_X4"], t_s
+    )
+    parts = []
+    for phase in PHASES[1:]:
+        r3, r4 = r[phase]
+        signs = "the paper's signs" if r3 > 0.0 and r4 < 0.0 else "not the paper's signs"
+        parts.append(f"{phase} X3 {r3:.2f}, X4 {r4:.2f} ({signs})")
+    return (
+        f". By window (t_s = {t_s:g} s; seed {run.manifest.get('seed')}; the spread over seeds "
+        "is in 'Where the paper's results come from'): " + "; ".join(parts) + "."
     )
 
 

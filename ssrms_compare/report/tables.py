@@ -136,12 +136,12 @@ class Table:
         return "\n".join(lines) + "\n"
 
     def render(self, fmt: str) -> str:
-        """The table as ``md`` (:meth:`to_markdown`), ``csv`` or ``latex`` text.
+        """The table as ``md`` (:meth:`to_markdown_file`), ``csv`` or ``latex`` text (its files).
 
         Raises:
             InvalidInputError: another format.
         """
-        renderers = {"md": self.to_markdown, "csv": self.to_csv, "latex": self.to_latex}
+        renderers = {"md": self.to_markdown_file, "csv": self.to_csv, "latex": self.to_latex}
         if fmt not in renderers:
             raise InvalidInputError(f"unknown table format {fmt!r}; use md, csv or latex")
         return renderers[fmt]()
