@@ -131,27 +131,39 @@ def sign_verdict(values: Sequence[float], expected_sign: float) -> str:
 
 
 def fig21_sentence(case: str, per_phase: Mapping[str, Sequence[tuple[float, float]]]) -> str:
-    """The verdict on Fig. 21's claim (r > 0 with X3, r < 0 with X4) for one case.
+    """The verdict on Fig. 21's claim (r > 0 with X3, r < 0 with X4) for one case, per window.
+
+    A window is "the paper's" when both signs are the paper's on every seed, "opposite" when
+    both are the other sign on every seed, else "mixed" with the counts.
 
     Args:
         case: The case's label.
         per_phase: ``{phase: [(r3, r4) per seed]}``.
     """
-    parts = []
-    both_everywhere = True
+    paper, opposite, mixed = [], [], []
+    n = 0
     for phase in PHASES:
-        pairs = per_phase.get(phase) or []
+        pairs = list(per_phase.get(phase) or [])
+        if not pairs:
+            continue
+        n = max(n, len(pairs))
         v3 = sign_verdict([p[0] for p in pairs], 1.0)
         v4 = sign_verdict([p[1] for p in pairs], -1.0)
-        n = len(pairs)
-        both_everywhere &= v3 == v4 == f"all {n}"
-        parts.append(f"{phase}: X3 {v3}, X4 {v4}")
-    verdict = (
-        "the paper's signs hold in every window"
-        if both_everywhere
-        else "the paper's signs hold only where the counts below say"
-    )
-    return f"{case}: {verdict} (seeds with the paper's sign - " + "; ".join(parts) + ")."
+        everyone = f"all {len(pairs)}"
+        if v3 == v4 == everyone:
+            paper.append(phase)
+        elif v3 == v4 == "none":
+            opposite.append(phase)
+        else:
+            mixed.append(f"{phase} (X3 {v3}, X4 {v4} seeds with the paper's sign)")
+    parts = []
+    if paper:
+        parts.append(f"the paper's signs on every seed over {', '.join(paper)}")
+    if opposite:
+        parts.append(f"the opposite signs on every seed over {', '.join(opposite)}")
+    if mixed:
+        parts.append(f"mixed over {'; '.join(mixed)}")
+    return f"{case} ({n} seeds): " + "; ".join(parts) + "."
 
 
 def joint_step_stats(

@@ -349,7 +349,9 @@ def _fig21_subsection(w: Document, sweeps: Sequence[SweepData]) -> None:
             notes=(
                 "The paper: positive with X3, negative with X4. Windows: the whole run, the "
                 "approach (t <= t_s), after t_s (hold or circle), and the step-to-step changes "
-                "(differences over the whole run).",
+                "(differences over the whole run). After t_s of the free-motion and static "
+                "cases the arm barely moves (the hold rule keeps it): r over a few tiny moves "
+                "along one direction is +-1 by linearity and says little.",
             ),
         )
     )
