@@ -411,3 +411,13 @@ def test_values_are_bounded(tmp_path):
         "center_m = [0.5, 0, 1.0]", "center_m = [0.5, 0, 1e7]"
     )
     assert "center_m' must be a list of 3 numbers [m]" in error_of(tmp_path, huge)
+
+
+def test_dynamic_radius_variant_differs_only_in_the_radius():
+    """The variant closest to the paper's 182 X2 steps (docs/ik_han.md section 5)."""
+    base = load_config(EXPERIMENTS / "dynamic_obstacles.toml")
+    variant = load_config(EXPERIMENTS / "dynamic_obstacles_radius015_variant.toml")
+    assert [ob.radius_m for ob in variant.obstacles] == [0.15, 0.15]
+    assert [ob.center_m for ob in variant.obstacles] == [ob.center_m for ob in base.obstacles]
+    assert variant.trajectory == base.trajectory
+    assert variant.options_for("ik-han") == base.options_for("ik-han")

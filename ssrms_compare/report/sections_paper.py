@@ -434,6 +434,7 @@ def _avoidance_subsection(w: Document, sweeps: Sequence[SweepData]) -> None:
                 "reading",
                 "obstacle model",
                 "radius [m]",
+                "t_s0 [s]",
                 "count",
                 "steps",
                 "last [s]",
