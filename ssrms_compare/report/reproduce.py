@@ -73,20 +73,28 @@ class ReproduceCase:
 
 
 #: The experiments, in the order they run and appear in the report.
+#: ``ik-han-printed`` (plain numpy, 10-50 ms a step) is left out of every case run; the sweep
+#: ``printed`` runs it on the free-motion and dynamic cases.
 CASES: tuple[ReproduceCase, ...] = (
-    ReproduceCase("free_motion", "paper Section V-A, Figs. 14-16"),
-    ReproduceCase("static_obstacles", "the paper's static-obstacles case (designed: no data)"),
+    ReproduceCase(
+        "free_motion", "paper Section V-A, Figs. 14-16", skip_methods=("ik-han-printed",)
+    ),
+    ReproduceCase(
+        "static_obstacles",
+        "the paper's static-obstacles case (designed: no data)",
+        skip_methods=("ik-han-printed",),
+    ),
     ReproduceCase(
         "dynamic_obstacles",
         "paper Section V-B, Figs. 17-21 and Table 2 (ik-locked-grid left out: 62 s on the 2,000 "
         "steps; it is compared on the two other paper cases)",
-        skip_methods=("ik-locked-grid",),
+        skip_methods=("ik-locked-grid", "ik-han-printed"),
     ),
     ReproduceCase(
         "random_poses",
         "solve-mode benchmark on random reachable poses (ik-locked-grid left out: 21 ms a pose)",
         "random_poses_500",
-        skip_methods=("ik-locked-grid",),
+        skip_methods=("ik-locked-grid", "ik-han-printed"),
     ),
     ReproduceCase("panda_generality", "Franka Panda, numerical methods only"),
 )
