@@ -78,3 +78,18 @@ def test_error_stats_components_in_millimetres():
     assert stats["approach"]["y_mm"] == pytest.approx(2.0)
     assert stats["after t_s"]["z_mm"] == pytest.approx(1e-9)
     assert stats["whole"]["rot_deg"] == pytest.approx(1.0)
+
+
+def test_table_files_carry_title_and_notes(tmp_path):
+    """A table's .md file (and `table --format md`) is readable alone: title, table, notes."""
+    from ssrms_compare.report.table2 import MeasuredMethod, table2
+
+    m = MeasuredMethod("ik-han", "ik-han", 1e-12, 1e-13, 0.05, 0.04)
+    table = table2([m], "dyn", ["a note"], "case dynamic_obstacles, seed 0, cpu, 2 cores")
+    paths = table.write(tmp_path)
+    md = paths["md"].read_text()
+    assert md.startswith("**Table 2 of the paper") and "- a note" in md
+    assert "% a note" in paths["tex"].read_text()
+    header = paths["csv"].read_text().splitlines()[0]
+    assert header.endswith("measured on")
+    assert "case dynamic_obstacles, seed 0, cpu, 2 cores" in paths["csv"].read_text()
