@@ -46,15 +46,22 @@ def test_free_motion_config():
             atol=1e-15,
         )
     assert config.obstacles == ()
-    # The paper's counts for this case: 5 particles x 10 generations (docs/experiments.md).
+    # Section V's 15 x 15, decided on Figs. 14c-d and 15 (docs/ik_han.md section 5); the
+    # paper's counts (5 particles x 10 generations) are free_motion_swarm5x10_variant.toml.
     assert config.method_options["ik-han"].values() == {
         "tasks": ("X1", "X3", "X4"),
-        "particles": 5,
-        "iterations": 9,
+        "particles": 15,
+        "iterations": 14,
     }
     options = config.options_for("ik-han")  # the typed options, [safety] filled in
-    assert (options.particles, options.iterations, options.inertia) == (5, 9, 0.79)
+    assert (options.particles, options.iterations, options.inertia) == (15, 14, 0.79)
     assert options.safety_margin_m == config.safety.safety_margin_m
+    variant = load_config(EXPERIMENTS / "free_motion_swarm5x10_variant.toml")
+    assert (variant.options_for("ik-han").particles, variant.options_for("ik-han").iterations) == (
+        5,
+        9,
+    )
+    assert variant.trajectory == config.trajectory
 
 
 def test_dynamic_obstacles_config():
@@ -432,3 +439,13 @@ def test_values_are_bounded(tmp_path):
         "center_m = [0.5, 0, 1.0]", "center_m = [0.5, 0, 1e7]"
     )
     assert "center_m' must be a list of 3 numbers [m]" in error_of(tmp_path, huge)
+
+
+def test_dynamic_radius_variant_differs_only_in_the_radius():
+    """The variant closest to the paper's 182 X2 steps (docs/ik_han.md section 5)."""
+    base = load_config(EXPERIMENTS / "dynamic_obstacles.toml")
+    variant = load_config(EXPERIMENTS / "dynamic_obstacles_radius015_variant.toml")
+    assert [ob.radius_m for ob in variant.obstacles] == [0.15, 0.15]
+    assert [ob.center_m for ob in variant.obstacles] == [ob.center_m for ob in base.obstacles]
+    assert variant.trajectory == base.trajectory
+    assert variant.options_for("ik-han") == base.options_for("ik-han")

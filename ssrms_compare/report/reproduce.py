@@ -79,27 +79,33 @@ _QUICK_SKIP_IKPY = ("ikpy",)
 
 
 #: The experiments, in the order they run and appear in the report.
+#: ``ik-han-printed`` (plain numpy, 10-50 ms a step) is left out of every case run; the sweep
+#: ``printed`` runs it on the free-motion and dynamic cases.
 CASES: tuple[ReproduceCase, ...] = (
     ReproduceCase(
-        "free_motion", "paper Section V-A, Figs. 14-16", quick_skip_methods=_QUICK_SKIP_IKPY
+        "free_motion",
+        "paper Section V-A, Figs. 14-16",
+        skip_methods=("ik-han-printed",),
+        quick_skip_methods=_QUICK_SKIP_IKPY,
     ),
     ReproduceCase(
         "static_obstacles",
         "the paper's static-obstacles case (designed: no data)",
+        skip_methods=("ik-han-printed",),
         quick_skip_methods=_QUICK_SKIP_IKPY,
     ),
     ReproduceCase(
         "dynamic_obstacles",
         "paper Section V-B, Figs. 17-21 and Table 2 (ik-locked-grid left out: 62 s on the 2,000 "
         "steps; it is compared on the two other paper cases)",
-        skip_methods=("ik-locked-grid",),
+        skip_methods=("ik-locked-grid", "ik-han-printed"),
         quick_skip_methods=_QUICK_SKIP_IKPY,
     ),
     ReproduceCase(
         "random_poses",
         "solve-mode benchmark on random reachable poses (ik-locked-grid left out: 21 ms a pose)",
         "random_poses_500",
-        skip_methods=("ik-locked-grid",),
+        skip_methods=("ik-locked-grid", "ik-han-printed"),
     ),
     ReproduceCase(
         "panda_generality",
@@ -111,7 +117,16 @@ CASES: tuple[ReproduceCase, ...] = (
 #: The shipped sweep specs reproduce runs (``experiments/sweeps/[quick/]<name>.toml``), in
 #: the order of the report's sensitivity section; ``seeds`` also gives the spread over seeds
 #: of Table 2 and of the case tables.
-SWEEPS: tuple[str, ...] = ("seeds", "pso_size", "weights", "start_branches")
+SWEEPS: tuple[str, ...] = (
+    "seeds",
+    "pso_size",
+    "weights",
+    "start_branches",
+    "printed",
+    "hold_swarms",
+    "fig21_seeds",
+    "avoidance",
+)
 #: Processes of the one pool the sweeps share.
 SWEEP_WORKERS = 2
 

@@ -106,6 +106,11 @@ class Table:
         lines += ["| " + " | ".join(c.markdown for c in row) + " |" for row in self.rows]
         return "\n".join(lines) + "\n"
 
+    def to_markdown_file(self) -> str:
+        """The Markdown file: the title, the table and the notes (a file read on its own)."""
+        notes = "".join(f"- {note}\n" for note in self.notes)
+        return f"**{self.title}**\n\n{self.to_markdown()}" + (f"\n{notes}" if notes else "")
+
     def to_csv(self) -> str:
         """CSV with a header row; the cells are the formatted texts, missing values empty."""
         buffer = io.StringIO()
@@ -121,6 +126,7 @@ class Table:
         spec = "l" + "r" * (len(self.header) - 1)
         lines = [
             f"% {latex_escape(self.title)}",
+            *(f"% {latex_escape(note)}" for note in self.notes),
             f"\\begin{{tabular}}{{{spec}}}",
             "\\toprule",
             " & ".join(header) + " \\\\",
@@ -131,12 +137,12 @@ class Table:
         return "\n".join(lines) + "\n"
 
     def render(self, fmt: str) -> str:
-        """The table as ``md`` (:meth:`to_markdown`), ``csv`` or ``latex`` text.
+        """The table as ``md`` (:meth:`to_markdown_file`), ``csv`` or ``latex`` text (its files).
 
         Raises:
             InvalidInputError: another format.
         """
-        renderers = {"md": self.to_markdown, "csv": self.to_csv, "latex": self.to_latex}
+        renderers = {"md": self.to_markdown_file, "csv": self.to_csv, "latex": self.to_latex}
         if fmt not in renderers:
             raise InvalidInputError(f"unknown table format {fmt!r}; use md, csv or latex")
         return renderers[fmt]()
@@ -149,7 +155,7 @@ class Table:
         for ext, text in (
             ("csv", self.to_csv()),
             ("tex", self.to_latex()),
-            ("md", self.to_markdown()),
+            ("md", self.to_markdown_file()),
         ):
             path = out / f"{self.name}.{ext}"
             path.write_text(text, encoding="utf-8")
