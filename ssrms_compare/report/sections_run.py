@@ -12,6 +12,7 @@ from ssrms_compare.report.sections_figures import (
     time_series_figures,
 )
 from ssrms_compare.report.sections_media import media_section
+from ssrms_compare.report.sections_settings import settings_section
 from ssrms_compare.report.sections_sweep import seed_table_of
 from ssrms_compare.report.sweep_tables import SweepData
 from ssrms_compare.report.tables import run_table
@@ -62,6 +63,7 @@ def run_section(w: Document, run: RunData, label: str, seeds: SweepData | None =
     w.add(f"## Case `{label}`", "")
     _describe_run(w, run)
     w.table(run_table(run, label))
+    settings_section(w, run, label)
     if seeds is not None:
         table = seed_table_of(
             seeds, run.experiment, f"{label}_seeds", f"{label} over the seeds of sweep {seeds.name}"
