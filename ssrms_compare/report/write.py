@@ -33,6 +33,7 @@ from pathlib import Path
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.report.document import Document, run_labels
 from ssrms_compare.report.sections_complexity import complexity_section
+from ssrms_compare.report.sections_conclusions import conclusions_section
 from ssrms_compare.report.sections_header import header_section, table2_section
 from ssrms_compare.report.sections_run import run_section
 from ssrms_compare.report.sections_sweep import base_case, sensitivity_section
@@ -162,6 +163,8 @@ def _write(
         w.lines[2:2] = [note, ""]
     if runs or not sweeps:
         table2_section(w, runs, labels, complexity, seeds)
+    if runs or complexity is not None:
+        conclusions_section(w, runs, labels, complexity)
     for run, label in zip(runs, labels, strict=True):
         run_section(w, run, label, seeds)
     if complexity is not None:
