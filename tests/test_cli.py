@@ -113,12 +113,20 @@ def test_ik_reaches_the_pose(capsys, ssrms):
         capsys, "ik", "--pose", "9", "9", "9", "1", "0", "0", "0", "--method", "dls"
     )
     assert code == 1 and "found:             no" in out
+    # In the user's terms first (the reach), the method's internals after.
+    code, out, _ = run_cli(capsys, "ik", "--pose", "9", "9", "9", "1", "0", "0", "0")
+    reason = next(line for line in out.splitlines() if line.startswith("reason:"))
+    assert reason.split(None, 1)[1].startswith(
+        "beyond the arm's reach of 4.179 m: the target is 15.71 m from the first joint"
+    )
+    assert reason.index("details: no feasible elbow orientation") > reason.index("reach of")
     # IK-HAN says why: the wrist point is too close to the shoulder for eq. (31).
     code, out, _ = run_cli(
         capsys, "ik", "--pose", "0", "0", "0", "1", "0", "0", "0", "--method", "ik-han", "--json"
     )
     result = json.loads(out)
     assert code == 1 and not result["found"]
+    assert result["reason"].startswith("within the arm's reach of 4.179 m")
     assert "out of reach" in result["reason"] and "eq. (31)" in result["reason"]
 
 
@@ -413,3 +421,19 @@ def test_report_says_up_front_what_no_run_compared(capsys, tmp_path):
         "**Not compared in this report** (skipped in every run): `pink`: not installed: "
         "pip install 'ssrms_compare[pink]'."
     )
+
+
+def test_run_off_a_terminal_prints_one_progress_line_per_method(capsys, tmp_path):
+    out = tmp_path / "run"
+    code, _, err = run_cli(capsys, "run", str(SMOKE), "--methods", "dls,jpi", "--out", str(out))
+    assert code == 0
+    lines = [line for line in err.splitlines() if line.startswith("smoke: ")]
+    assert [line.split()[1] for line in lines] == ["dls", "jpi"]
+    assert lines[0].startswith("smoke: dls done (50/100 steps), ") and "left" in lines[0]
+    assert (
+        lines[1].startswith("smoke: jpi done (100/100 steps), ") and "about 0.0 s left" in lines[1]
+    )
+    _, _, err = run_cli(
+        capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(out), "--no-progress"
+    )
+    assert "smoke:" not in err

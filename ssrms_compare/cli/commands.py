@@ -65,6 +65,7 @@ def _cmd_fk(args: argparse.Namespace) -> int:
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
+    from ssrms_compare.ik_han.reach import explain_unreachable
     from ssrms_compare.methods import make_method
     from ssrms_compare.model.poses import orientation_error, pose_from_paper, position_error
 
@@ -82,6 +83,9 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             f"solve a lone pose; run it in one: ssrms-compare run smoke --methods {method_name}"
         )
     result = method.solve(target, seed)
+    reason = None
+    if not result.found:
+        reason = explain_unreachable(robot, target, result.extras.get("reason"))
     reached = robot.fk(result.q)
     pos_err = position_error(target, reached)
     rot_err = orientation_error(target, reached)
@@ -98,7 +102,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
                     "pos_err_xyz_m": pos_err.tolist(),
                     "pos_err_m": float(np.linalg.norm(pos_err)),
                     "rot_err_rad": float(rot_err),
-                    "reason": None if result.found else result.extras.get("reason"),
+                    "reason": reason,
                 }
             )
         )
@@ -108,8 +112,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             f"found:             {'yes' if result.found else 'no'} "
             f"({result.iterations} iterations, {result.solve_time_s * 1e6:.0f} us)"
         )
-        if not result.found and result.extras.get("reason"):
-            print(f"reason:            {result.extras['reason']}")
+        if reason is not None:
+            print(f"reason:            {reason}")
         print("q [rad]:           " + " ".join(f"{v:.9f}" for v in result.q))
         print(
             f"position error:    {np.linalg.norm(pos_err):.3e} m  "
@@ -132,7 +136,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for warning in plan.warnings:
         print(f"{PROG}: warning: {warning}", file=sys.stderr)
     out = Path(args.out) if args.out is not None else default_run_dir(path, plan.config.name)
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    progress = args.progress is not False
     run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress, overwrite=args.overwrite)
     print(run_table(load_run(run_dir, steps=False)).to_markdown(), end="")
     print(f"run directory: {run_dir}")
@@ -166,7 +170,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ssrms_compare.report.reproduce import reproduce
 
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    progress = args.progress is not False
     paper_figs = {} if args.paper_figs is None else {"paper_figs_dir": Path(args.paper_figs)}
     print(reproduce(Path(args.out), args.quick, progress=progress, **paper_figs))
     return 0
@@ -193,7 +197,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from ssrms_compare.study.sweep import run_sweep
 
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    progress = args.progress is not False
     result = run_sweep(
         find_sweep_spec(args.spec),
         Path(args.out),

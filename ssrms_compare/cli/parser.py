@@ -54,17 +54,18 @@ def _finite(text: str) -> float:
 
 
 def _add_progress_options(parser: argparse.ArgumentParser) -> None:
-    """``--progress`` / ``--no-progress`` (default: a progress bar when stderr is a terminal)."""
+    """``--progress`` / ``--no-progress`` (default: on; a bar on a terminal, else lines)."""
     progress = parser.add_mutually_exclusive_group()
     progress.add_argument(
         "--progress",
         dest="progress",
         action="store_true",
         default=None,
-        help="draw a progress bar on stderr (default: when stderr is a terminal)",
+        help="show progress on stderr (the default): a bar on a terminal, else one line per "
+        "finished method, run or stage with the elapsed time and an estimate of what is left",
     )
     progress.add_argument(
-        "--no-progress", dest="progress", action="store_false", help="no progress bar"
+        "--no-progress", dest="progress", action="store_false", help="print no progress"
     )
 
 

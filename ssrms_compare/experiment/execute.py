@@ -27,8 +27,6 @@ import concurrent.futures
 import datetime
 import math
 import multiprocessing
-import sys
-import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, Future
@@ -43,12 +41,12 @@ from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
 from ssrms_compare.experiment import record
 from ssrms_compare.experiment.metrics import StepMeter, summarize
 from ssrms_compare.experiment.plan import ExperimentPlan, MethodJob, load_robot, plan_experiment
+from ssrms_compare.experiment.progress import Progress
 from ssrms_compare.experiment.schema import ExperimentConfig
 from ssrms_compare.rundir import files as write
 
 __all__ = [
     "MethodOutcome",
-    "ProgressBar",
     "SerialExecutor",
     "execute_plan",
     "run_experiment",
@@ -210,63 +208,6 @@ class SerialExecutor(Executor):
         return future
 
 
-class ProgressBar:
-    """A one-line progress bar on a stream (stderr), redrawn at most 10 times a second.
-
-    Args:
-        total: Total units of work (steps over every method).
-        stream: Where to draw.
-        label: Text before the bar.
-    """
-
-    def __init__(self, total: int, stream: TextIO | None = None, label: str = "") -> None:
-        self.total = max(int(total), 1)
-        self.stream = stream if stream is not None else sys.stderr
-        self.label = label
-        self.done = 0
-        self._base: dict[str, int] = {}
-        self._current: dict[str, int] = {}
-        self._last_draw = 0.0
-        self._started = time.monotonic()
-        self._lock = threading.Lock()
-
-    def method_progress(self, method: str, steps_done: int) -> None:
-        """A method has done ``steps_done`` steps."""
-        with self._lock:
-            self._current[method] = steps_done
-            self.done = sum(self._current.values())
-            self._draw(method)
-
-    def _draw(self, method: str, force: bool = False) -> None:
-        now = time.monotonic()
-        if not force and now - self._last_draw < 0.1:
-            return
-        self._last_draw = now
-        fraction = min(self.done / self.total, 1.0)
-        width = 30
-        filled = round(fraction * width)
-        elapsed = now - self._started
-        line = (
-            f"\r{self.label}[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}% "
-            f"{self.done}/{self.total} steps  {elapsed:6.1f} s  {method:<12}"
-        )
-        self.stream.write(line)
-        self.stream.flush()
-
-    def abort(self) -> None:
-        """End the line without drawing (an error message follows)."""
-        with self._lock:
-            self.stream.write("\n")
-            self.stream.flush()
-
-    def close(self) -> None:
-        """Draw the final state and end the line."""
-        with self._lock:
-            self._draw("done", force=True)
-            self.stream.write("\n")
-            self.stream.flush()
-
-
 def execute_plan(
     plan: ExperimentPlan,
     out_dir: str | Path,
@@ -288,9 +229,9 @@ def execute_plan(
         out_dir: The run directory to write (replaced if it holds a previous run and
             ``overwrite``).
         jobs: Methods run at once in a process pool (1: one after the other, here).
-        progress: Draw a progress bar on stderr.
+        progress: Show progress on stderr (a bar on a terminal, else a line per method).
         executor: Run the tasks on this executor instead (``jobs`` is then ignored).
-        progress_stream: Where the progress bar goes (stderr by default).
+        progress_stream: Where the progress goes (stderr by default).
         overwrite: Whether a previous run in ``out_dir`` may be replaced (the ``run``
             command's ``--overwrite``; files no run writes are never deleted:
             :mod:`ssrms_compare.rundir.staging`).
@@ -318,11 +259,11 @@ def execute_plan(
             )
     serial = isinstance(executor, SerialExecutor)
     bar = (
-        ProgressBar(plan.n_steps * len(plan.tasks), progress_stream, f"{config.name} ")
+        Progress(plan.n_steps * len(plan.tasks), config.name, "steps", progress_stream)
         if progress
         else None
     )
-    callback = bar.method_progress if (bar is not None and serial) else None
+    callback = bar.item_at if (bar is not None and serial) else None
 
     try:
         with write.staged(out_dir) as staging:
@@ -342,8 +283,8 @@ def execute_plan(
                 steps = staging / "steps" / f"{task.method}.csv"
                 write.write_steps(steps, *record.steps_table(outcome, task, solve_tol))
                 write.write_traces(staging / "traces", task.method, outcome.traces, task.times_s)
-                if bar is not None and not serial:
-                    bar.method_progress(task.method, plan.n_steps)
+                if bar is not None:
+                    bar.finish(task.method, plan.n_steps)
             if bar is not None:
                 bar.close()
             write.write_summary(
@@ -383,7 +324,7 @@ def run_experiment(
         methods: Run these methods instead of the config's; each must be able to run.
         seed: Use this seed instead of the config's.
         jobs: Methods run at once in a process pool (1: one after the other).
-        progress: Draw a progress bar on stderr.
+        progress: Show progress on stderr (a bar on a terminal, else a line per method).
         executor: Run on this :class:`concurrent.futures.Executor` (``jobs`` is then ignored).
         overwrite: Whether a previous run in ``out_dir`` may be replaced (files no run
             writes are never deleted).

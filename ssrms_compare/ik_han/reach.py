@@ -27,6 +27,7 @@ from ssrms_compare.model.robot import Robot
 __all__ = [
     "FAR_POSE_FACTOR",
     "REACH_TOLERANCE_M",
+    "explain_unreachable",
     "far_pose_reason",
     "reach_bound_m",
     "unreachable_waypoint",
@@ -81,17 +82,38 @@ def far_pose_reason(robot: Robot, target: pin.SE3) -> str | None:
     return None
 
 
+def explain_unreachable(robot: Robot, target: pin.SE3, detail: str | None = None) -> str:
+    """Why a target has no solution, in the user's terms first (the reach), internals after.
+
+    Args:
+        robot: The arm.
+        target: The pose that was not reached.
+        detail: The method's own reason (e.g. IK-HAN's azimuth samples), printed after.
+    """
+    distance = _distance_from_base(robot, target.translation)
+    bound = reach_bound_m(robot)
+    if distance > bound + REACH_TOLERANCE_M:
+        text = (
+            f"beyond the arm's reach of {bound:.4g} m: the target is {distance:.4g} m from the "
+            "first joint (the reach is the sum of the link lengths)"
+        )
+    else:
+        text = (
+            f"within the arm's reach of {bound:.4g} m ({distance:.4g} m from the first joint), "
+            "but no joint angles within the limits put the tool at this pose"
+        )
+    return f"{text}; details: {detail}" if detail else text
+
+
 def unreachable_waypoint(robot: Robot, target: pin.SE3) -> str | None:
     """Why ``target`` cannot be reached (``None``: it may be): closed form or reach bound."""
     distance = _distance_from_base(robot, target.translation)
     bound = reach_bound_m(robot)
     if distance > bound + REACH_TOLERANCE_M:
-        return (
-            f"{distance:.6g} m from the first joint, beyond the reach bound {bound:.6g} m "
-            f"(sum of the link lengths)"
-        )
+        return explain_unreachable(robot, target)
     if robot.is_ssrms:
         from ssrms_compare.ik_han.queries import unreachable_reason
 
-        return unreachable_reason(robot, target)
+        reason = unreachable_reason(robot, target)
+        return None if reason is None else explain_unreachable(robot, target, reason)
     return None

@@ -28,12 +28,14 @@ from __future__ import annotations
 import json
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from ssrms_compare.errors import ConfigError
 from ssrms_compare.experiment import run_experiment
 from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
+from ssrms_compare.experiment.progress import Progress
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
 from ssrms_compare.study.sweep import run_sweep
@@ -97,6 +99,21 @@ CASES: tuple[ReproduceCase, ...] = (
 SWEEPS: tuple[str, ...] = ("seeds", "pso_size", "weights", "start_branches")
 #: Processes of the one pool the sweeps share.
 SWEEP_WORKERS = 2
+#: The share of the work of each stage (the wall times of a full reproduce on the 2-core
+#: reference machine [s]), from which the progress lines estimate the time left.
+STAGE_WEIGHTS: dict[str, float] = {
+    "free_motion": 16.2,
+    "static_obstacles": 21.2,
+    "dynamic_obstacles": 17.1,
+    "random_poses": 39.2,
+    "panda_generality": 0.9,
+    "complexity": 3.6,
+    "sweep_seeds": 22.3,
+    "sweep_pso_size": 18.0,
+    "sweep_weights": 8.8,
+    "sweep_start_branches": 10.6,
+    "report": 32.7,
+}
 
 #: ``paper_figs/`` file -> (report file, paper figure, what it shows).
 PAPER_FIGS_FILES: dict[str, tuple[str, str, str]] = {
@@ -241,7 +258,8 @@ def reproduce(
         out_dir: Where to write (``runs/``, ``complexity/``, ``report/``).
         quick: The short versions (<= 60 s on a 2-core machine).
         experiments_dir: The experiment configs; those shipped with the package by default.
-        progress: Print one line per stage (and let the runner show its progress bar).
+        progress: Print one line per stage to stderr (name, time, estimate of what is left)
+            and let the runs and sweeps show theirs (:mod:`ssrms_compare.experiment.progress`).
         paper_figs_dir: When given, also export the paper's figures there
             (:func:`export_paper_figures`).
 
@@ -255,26 +273,48 @@ def reproduce(
     out.mkdir(parents=True, exist_ok=True)
     directory = Path(experiments_dir) if experiments_dir is not None else default_experiments_dir()
     configs = [(case, _config_path(case, directory, quick)) for case in CASES]
-    say = print if progress else (lambda *args, **kwargs: None)
+    names = [case.name for case, _ in configs] + ["complexity"]
+    names += [f"sweep_{name}" for name in SWEEPS] + ["report"]
+    stage_progress = (
+        Progress(
+            sum(STAGE_WEIGHTS.get(n, 1.0) for n in names),
+            "reproduce",
+            "stages",
+            bar=False,
+            items=len(names),
+        )
+        if progress
+        else None
+    )
+
+    def say(text: str) -> None:
+        if stage_progress is not None:
+            stage_progress.line(text)
+
+    def stage_done(name: str, seconds: float) -> None:
+        stages[name] = seconds
+        if stage_progress is not None:
+            stage_progress.finish(name, STAGE_WEIGHTS.get(name, 1.0), note=f" in {seconds:.1f} s")
+
     stages: dict[str, float] = {}
     run_dirs: list[Path] = []
     for case, config in configs:
         start = time.perf_counter()
-        say(f"reproduce: {case.name} ({config})", flush=True)
+        say(f"reproduce: {case.name} ({config})")
         run_dir = run_experiment(
             config, out / "runs" / case.name, progress=progress, exclude=case.skip_methods
         )
         run_dirs.append(Path(run_dir))
-        stages[case.name] = time.perf_counter() - start
+        stage_done(case.name, time.perf_counter() - start)
     start = time.perf_counter()
-    say("reproduce: complexity study", flush=True)
+    say("reproduce: complexity study")
     complexity_dir = run_complexity_study(out / "complexity", quick=quick)
-    stages["complexity"] = time.perf_counter() - start
-    sweep_dirs = _run_sweeps(out / "sweeps", quick, stages, say, progress)
+    stage_done("complexity", time.perf_counter() - start)
+    sweep_dirs = _run_sweeps(out / "sweeps", quick, stages, say, progress, stage_done)
     start = time.perf_counter()
-    say("reproduce: report", flush=True)
+    say("reproduce: report")
     report = write_report([*run_dirs, complexity_dir, *sweep_dirs], out / "report")
-    stages["report"] = time.perf_counter() - start
+    stage_done("report", time.perf_counter() - start)
     if paper_figs_dir is not None:
         export_paper_figures(report.parent, paper_figs_dir, quick=quick)
     stages["total"] = sum(stages.values())
@@ -291,7 +331,7 @@ def reproduce(
         + "\n",
         encoding="utf-8",
     )
-    say(f"reproduce: done in {stages['total']:.1f} s; report at {report}", flush=True)
+    say(f"reproduce: done in {stages['total']:.1f} s; report at {report}")
     return report
 
 
@@ -300,7 +340,12 @@ def _sweep_spec(name: str, quick: bool) -> Path:
 
 
 def _run_sweeps(
-    out: Path, quick: bool, stages: dict[str, float], say, progress: bool
+    out: Path,
+    quick: bool,
+    stages: dict[str, float],
+    say: Callable[[str], None],
+    progress: bool,
+    stage_done: Callable[[str, float], None] | None = None,
 ) -> list[Path]:
     """Run every sweep of :data:`SWEEPS` on one pool; their wall times go into ``stages``."""
     directories: list[Path] = []
@@ -312,12 +357,16 @@ def _run_sweeps(
         for name in SWEEPS:
             start = time.perf_counter()
             spec = _sweep_spec(name, quick)
-            say(f"reproduce: sweep {name} ({spec})", flush=True)
+            say(f"reproduce: sweep {name} ({spec})")
             result = run_sweep(
                 spec, out / name, executor=pool, workers=SWEEP_WORKERS, yes=True, progress=progress
             )
             directories.append(result.out_dir)
-            stages[f"sweep_{name}"] = time.perf_counter() - start
+            seconds = time.perf_counter() - start
+            if stage_done is not None:
+                stage_done(f"sweep_{name}", seconds)
+            else:
+                stages[f"sweep_{name}"] = seconds
     return directories
 
 

@@ -49,11 +49,12 @@ from ssrms_compare.experiment.execute import SerialExecutor, execute_plan
 from ssrms_compare.experiment.machine import git_commit, machine_info, package_versions
 from ssrms_compare.experiment.parsing import parse_config
 from ssrms_compare.experiment.plan import plan_experiment
+from ssrms_compare.experiment.progress import Progress
 from ssrms_compare.experiment.schema import config_to_dict
 from ssrms_compare.rundir.atomic import format_cell, write_csv, write_json, write_text_atomic
 from ssrms_compare.rundir.format import SOLVE_SUMMARY_COLUMNS, SUMMARY_COLUMNS
 from ssrms_compare.rundir.read import read_csv
-from ssrms_compare.study.sweep_executors import PointProgress, open_executor
+from ssrms_compare.study.sweep_executors import open_executor
 from ssrms_compare.study.sweep_spec import SweepSpec, expand_points, load_spec, resolve_point
 from ssrms_compare.study.sweep_stats import fitness_columns
 
@@ -331,7 +332,8 @@ def run_sweep(
         workers: Processes of the pool or of the Dask ``LocalCluster``.
         scheduler: Address of an existing Dask scheduler (``executor="dask"``).
         yes: Start a plan of more than :data:`MAX_RUNS_WITHOUT_YES` runs.
-        progress: Draw a progress bar counting runs.
+        progress: Show progress on stderr (a bar counting runs on a terminal, else a line
+            per finished run).
         progress_stream: Where the bar goes (stderr by default).
 
     Raises:
@@ -415,7 +417,7 @@ def run_sweep(
         manifest("running")
         bar = None
         if progress and todo:
-            bar = PointProgress(len(todo), progress_stream, f"{plan.spec.name} ")
+            bar = Progress(len(todo), f"sweep {plan.spec.name}", "runs", progress_stream)
         completed: Iterable[tuple[concurrent.futures.Future, SweepRun]]
         if isinstance(pool, SerialExecutor):
             completed = ((pool.submit(run_point, r.data, r.where, r.stem), r) for r in todo)
@@ -435,7 +437,7 @@ def run_sweep(
                     result.done.append(run.run_id)
                     status[run.run_id] = "done"
                 if bar is not None:
-                    bar.update(failed=status[run.run_id] == "failed")
+                    bar.finish(run.run_id, 1, failed=status[run.run_id] == "failed")
                 manifest("running")
         except BaseException:
             if bar is not None:

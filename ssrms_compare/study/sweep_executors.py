@@ -1,4 +1,4 @@
-"""Where the points of a sweep run: a local process pool or a Dask cluster; the progress bar.
+"""Where the points of a sweep run: a local process pool or a Dask cluster.
 
 :func:`open_executor` yields a :class:`concurrent.futures.Executor` and a record of it for the
 sweep's manifest:
@@ -25,17 +25,16 @@ import contextlib
 import logging
 import multiprocessing
 import sys
-import threading
 import time
 from collections.abc import Iterator
 from concurrent.futures import Executor
-from typing import Any, TextIO
+from typing import Any
 
 from ssrms_compare.errors import InvalidInputError, SolverNotInstalledError
 from ssrms_compare.experiment.execute import SerialExecutor
 from ssrms_compare.experiment.machine import machine_info
 
-__all__ = ["EXECUTORS", "POOL_START_METHOD", "PointProgress", "open_executor", "warm_worker"]
+__all__ = ["EXECUTORS", "POOL_START_METHOD", "open_executor", "warm_worker"]
 
 #: How the local pool starts its workers.
 POOL_START_METHOD: str = "fork" if sys.platform.startswith("linux") else "spawn"
@@ -156,55 +155,3 @@ def open_executor(
         client.close()
         if cluster is not None:
             cluster.close()
-
-
-class PointProgress:
-    """A one-line bar counting the runs (point x seed) of a sweep, redrawn <= 10 times a second.
-
-    The runner's :class:`~ssrms_compare.experiment.execute.ProgressBar` counts the steps of
-    the methods of one run; this one counts runs.
-
-    Args:
-        total: Runs to do (the skipped ones are not counted).
-        stream: Where to draw (stderr by default).
-        label: Text before the bar.
-    """
-
-    def __init__(self, total: int, stream: TextIO | None = None, label: str = "") -> None:
-        self.total = max(int(total), 1)
-        self.stream = stream if stream is not None else sys.stderr
-        self.label = label
-        self.done = 0
-        self.failed = 0
-        self._started = time.monotonic()
-        self._last = 0.0
-        self._lock = threading.Lock()
-        self._draw(force=True)
-
-    def update(self, failed: bool = False) -> None:
-        """One more run finished (``failed``: with an error)."""
-        with self._lock:
-            self.done += 1
-            self.failed += int(failed)
-            self._draw()
-
-    def _draw(self, force: bool = False) -> None:
-        now = time.monotonic()
-        if not force and now - self._last < 0.1 and self.done < self.total:
-            return
-        self._last = now
-        width = 30
-        filled = round(min(self.done / self.total, 1.0) * width)
-        failed = f", {self.failed} failed" if self.failed else ""
-        self.stream.write(
-            f"\r{self.label}[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-            f"runs{failed}  {now - self._started:6.1f} s"
-        )
-        self.stream.flush()
-
-    def close(self) -> None:
-        """Draw the final state and end the line."""
-        with self._lock:
-            self._draw(force=True)
-            self.stream.write("\n")
-            self.stream.flush()
