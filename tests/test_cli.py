@@ -82,6 +82,9 @@ def test_list(capsys):
     assert "free_motion " in out and "Paper V-A" in out
     assert "random_poses " in out and "static_obstacles " in out
     assert "quick/free_motion " in out
+    # the sweep specs too, by the name `sweep` takes, with their descriptions
+    assert "sweeps (" in out and "  seeds " in out and "  quick/pso_size " in out
+    assert "10 seeds of ik-han" in out
 
 
 def test_fk_matches_the_model(capsys, ssrms):

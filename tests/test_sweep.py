@@ -380,3 +380,20 @@ def test_fitness_columns_against_a_hand_computation(tmp_path):
     assert got["ik-han-grid"] == {"fitness_mean": pytest.approx(1.125), "fitness_gap": 0.0}
     assert got["dls"] == {"fitness_mean": None, "fitness_gap": None}
     assert np.isfinite(got["ik-han"]["fitness_gap"])
+
+
+def test_sweep_without_out_writes_runs_sweeps_name_and_prints_a_line_per_run(
+    tmp_path, monkeypatch, capsys
+):
+    monkeypatch.chdir(tmp_path)
+    spec = write_spec(
+        tmp_path / "tiny.toml",
+        '[sweep]\nbase = "smoke"\nmethods = ["dls"]\nseeds = 2\n',
+    )
+    assert main(["sweep", str(spec)]) == 0
+    captured = capsys.readouterr()
+    assert (tmp_path / "runs" / "sweeps" / "tiny" / "sweep.csv").is_file()
+    assert f"sweep directory: {Path('runs') / 'sweeps' / 'tiny'}" in captured.out
+    lines = [line for line in captured.err.splitlines() if line.startswith("sweep tiny: ")]
+    assert len(lines) == 2 and "(1/2 runs)" in lines[0] and "(2/2 runs)" in lines[1]
+    assert all(" done " in line and "elapsed" in line for line in lines)

@@ -16,11 +16,13 @@ from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.experiment.catalog import (
     configs_in,
     default_run_dir,
+    default_sweep_dir,
     describe,
     experiment_dirs,
     experiment_name,
     find_experiment,
     find_sweep_spec,
+    sweep_specs_in,
 )
 from ssrms_compare.model.paper import THETA_INI
 
@@ -36,6 +38,12 @@ def _cmd_list(args: argparse.Namespace) -> int:
         print(f"experiments ({directory}):")
         for path in configs_in(directory):
             print(f"  {experiment_name(path, directory):<24} {describe(path)}")
+        specs = sweep_specs_in(directory)
+        if specs:
+            print(f"sweeps ({directory / 'sweeps'}; ssrms-compare sweep NAME):")
+        for path in specs:
+            name = path.relative_to(directory / "sweeps").with_suffix("").as_posix()
+            print(f"  {name:<24} {describe(path, 'sweep')}")
     return 0
 
 
@@ -198,9 +206,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from ssrms_compare.study.sweep import run_sweep
 
     progress = args.progress is not False
+    spec = find_sweep_spec(args.spec)
+    out = Path(args.out) if args.out is not None else default_sweep_dir(spec)
     result = run_sweep(
-        find_sweep_spec(args.spec),
-        Path(args.out),
+        spec,
+        out,
         executor=args.executor,
         workers=args.workers,
         scheduler=args.scheduler,

@@ -250,7 +250,12 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
         metavar="SPEC",
         help="a sweep spec (TOML), or the name of one in experiments/sweeps/ (quick/NAME too)",
     )
-    p_sweep.add_argument("--out", metavar="DIR", required=True, help="the sweep directory")
+    p_sweep.add_argument(
+        "--out",
+        metavar="DIR",
+        help="the sweep directory (default: runs/sweeps/<spec>, runs/sweeps/quick/<spec> for a "
+        "quick spec)",
+    )
     p_sweep.add_argument(
         "--executor",
         choices=("local", "dask"),

@@ -16,11 +16,13 @@ __all__ = [
     "SHIPPED_EXPERIMENTS",
     "configs_in",
     "default_run_dir",
+    "default_sweep_dir",
     "describe",
     "experiment_dirs",
     "experiment_name",
     "find_experiment",
     "find_sweep_spec",
+    "sweep_specs_in",
 ]
 
 #: The experiment configs shipped with the package (``ssrms_compare/experiments/``, package data).
@@ -78,14 +80,31 @@ def default_run_dir(config_path: Path, experiment: str) -> Path:
     return Path("runs") / experiment
 
 
-def describe(path: Path) -> str:
-    """The ``experiment.description`` of a config, ``(malformed TOML)`` if it cannot be read."""
+def default_sweep_dir(spec_path: Path) -> Path:
+    """``runs/sweeps/<spec>``; ``runs/sweeps/quick/<spec>`` for a spec of ``sweeps/quick``."""
+    if spec_path.resolve().parent.name == "quick":
+        return Path("runs") / "sweeps" / "quick" / spec_path.stem
+    return Path("runs") / "sweeps" / spec_path.stem
+
+
+def sweep_specs_in(directory: Path) -> list[Path]:
+    """The sweep specs of an experiments directory: ``sweeps/*.toml``, then ``sweeps/quick/``."""
+    return sorted((directory / "sweeps").glob("*.toml")) + sorted(
+        (directory / "sweeps").glob("quick/*.toml")
+    )
+
+
+def describe(path: Path, table: str = "experiment") -> str:
+    """The ``description`` of a config's ``[experiment]`` (or a spec's ``[sweep]``) table.
+
+    ``(malformed TOML)`` when the file cannot be read.
+    """
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, tomllib.TOMLDecodeError):
         return "(malformed TOML)"
-    experiment = data.get("experiment", {})
-    return str(experiment.get("description", "")) if isinstance(experiment, dict) else ""
+    section = data.get(table, {})
+    return str(section.get("description", "")) if isinstance(section, dict) else ""
 
 
 def find_sweep_spec(name_or_path: str) -> Path:
