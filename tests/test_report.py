@@ -191,12 +191,15 @@ def test_a_run_without_ik_han_skips_its_figures_with_a_line(tmp_path):
     report = write_report([run], tmp_path / "report")
     text = report.read_text()
     for line in (
-        "convergence index (52) (paper Fig. 15): skipped",
-        "X2 activity: skipped",
-        "manipulability with X3 and X4: skipped",
-        "minimum clearance over time: skipped, the run has no obstacles",
+        "free_motion: convergence index (52) (paper Fig. 15): skipped",
+        "free_motion: X2 activity: skipped",
+        "free_motion: manipulability with X3 and X4: skipped",
+        "free_motion: minimum clearance over time: skipped, the run has no obstacles",
     ):
         assert line in text
+    # the list at the end names the case of every skipped figure
+    listed = text.split("## Skipped figures", 1)[1].strip().splitlines()
+    assert listed and all(line.startswith("- free_motion: ") for line in listed)
     assert not (report.parent / "free_motion_convergence.png").exists()
     assert (report.parent / "free_motion_configurations.png").stat().st_size > 10_000
     table2 = {row["method"]: row for row in _read_csv(report.parent / "table2.csv")}

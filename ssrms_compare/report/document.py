@@ -119,6 +119,10 @@ class Document:
         )
         self.add(f"![{caption}]({path.name})", "", caption, "")
 
+    def skip_case(self, case: str, what: str, why: str) -> None:
+        """:meth:`skip` for a figure of one case: the line names the case first."""
+        self.skip(f"{case}: {what}", why)
+
     def skip(self, what: str, why: str) -> None:
         """Say that a figure is skipped, and why (also listed at the end of the report)."""
         line = f"{what}: skipped, {why}."

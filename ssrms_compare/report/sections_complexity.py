@@ -94,7 +94,9 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
                 f"slope {fit.slope:.2f}; eq. (59) dashed, scaled) and over the grid.",
             )
     else:
-        w.skip("IK-HAN swarm-size study", "IK-HAN did not run (see the notes above)")
+        w.skip_case(
+            "complexity", "IK-HAN swarm-size study", "IK-HAN did not run (see the notes above)"
+        )
     methods = results.dof_methods()
     if methods:
         dofs = sorted({int(r["dof"]) for r in results.dof})
@@ -146,7 +148,7 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
             f"{fit_loglog(n_range, flops_eq61(n_range)).slope:.2f} over this range).",
         )
     else:
-        w.skip("DOF study", "none of its methods ran (see the notes above)")
+        w.skip_case("complexity", "DOF study", "none of its methods ran (see the notes above)")
     sentences = agreement_sentences(results)
     if sentences:
         w.add("### Does the measurement agree with the paper's O() claims?", "")

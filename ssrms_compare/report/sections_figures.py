@@ -46,11 +46,11 @@ def configuration_figures(w: Document, run: RunData, label: str) -> None:
     what = f"configurations{paper_tag(run, 'configurations')}"
     robot = _load_robot(run.robot)
     if robot is None:
-        w.skip(what, f"no model for robot {run.robot!r} (ssrms and panda are known)")
+        w.skip_case(label, what, f"no model for robot {run.robot!r} (ssrms and panda are known)")
         return
     method = pick_method(run, ("t", *(f"q{i + 1}" for i in range(robot.nq))))
     if method is None:
-        w.skip(what, f"no method has the {robot.nq} joint columns q1..q{robot.nq}")
+        w.skip_case(label, what, f"no method has the {robot.nq} joint columns q1..q{robot.nq}")
         return
     steps = run.steps[method]
     q = np.column_stack([steps[f"q{i + 1}"] for i in range(robot.nq)])
@@ -88,7 +88,7 @@ def time_series_figures(w: Document, run: RunData, label: str) -> None:
     # e_o and joints (14c-d, 17e)
     method = pick_method(run, ("t", "q1"))
     if method is None:
-        w.skip("e_o and joint trajectories", "no joint data")
+        w.skip_case(label, "e_o and joint trajectories", "no joint data")
     else:
         steps = run.steps[method]
         nq = sum(1 for c in steps if c.startswith("q") and c[1:].isdigit())
@@ -108,7 +108,7 @@ def time_series_figures(w: Document, run: RunData, label: str) -> None:
     # errors over time (16, 19) and histograms (20)
     method = pick_method(run, ("pos_err_x_m", "rot_err_rad"))
     if method is None:
-        w.skip("errors over time", "no error columns")
+        w.skip_case(label, "errors over time", "no error columns")
         return
     steps = run.steps[method]
     err = np.column_stack([steps[f"pos_err_{a}_m"] for a in "xyz"])
@@ -161,7 +161,9 @@ def ik_han_figures(w: Document, run: RunData, label: str) -> None:
     what = f"convergence index (52){paper_tag(run, 'convergence')}"
     traced = [m for m in run.methods if m in run.traces]
     if not traced:
-        w.skip(what, "no method wrote a PSO trace (traces/<method>.csv; IK-HAN did not run)")
+        w.skip_case(
+            label, what, "no method wrote a PSO trace (traces/<method>.csv; IK-HAN did not run)"
+        )
     else:
         method = next((m for m in PREFERRED_METHODS if m in traced), traced[0])
         ci = convergence_index(run.traces[method])
@@ -206,7 +208,7 @@ def ik_han_figures(w: Document, run: RunData, label: str) -> None:
     what = f"X2 activity{paper_tag(run, 'x2_active')}"
     method = pick_method(run, ("extra_x2_active",))
     if method is None:
-        w.skip(what, "no method recorded extra_x2_active (IK-HAN did not run)")
+        w.skip_case(label, what, "no method recorded extra_x2_active (IK-HAN did not run)")
     else:
         steps = run.steps[method]
         active = steps["extra_x2_active"]
@@ -236,7 +238,7 @@ def ik_han_figures(w: Document, run: RunData, label: str) -> None:
     what = f"manipulability with X3 and X4{paper_tag(run, 'manipulability_tasks')}"
     method = pick_method(run, ("manipulability", "extra_X3", "extra_X4"))
     if method is None:
-        w.skip(what, "no method recorded extra_X3 and extra_X4 (IK-HAN did not run)")
+        w.skip_case(label, what, "no method recorded extra_X3 and extra_X4 (IK-HAN did not run)")
     else:
         steps = run.steps[method]
         fig = figures.manipulability_tasks_figure(
@@ -264,7 +266,7 @@ def comparison_figures(w: Document, run: RunData, label: str) -> None:
     """Every method side by side: distributions, errors over time, clearance."""
     methods = [m for m in run.methods if run.has(m, "pos_err_m") and run.has(m, "step_time_s")]
     if not methods:
-        w.skip("per-method distributions", "no steps files with errors and times")
+        w.skip_case(label, "per-method distributions", "no steps files with errors and times")
         return
     colors = figures.method_colors(methods)
     labels = {m: method_title(run, m) for m in methods}
@@ -297,7 +299,7 @@ def comparison_figures(w: Document, run: RunData, label: str) -> None:
     )
     with_clearance = [m for m in methods if run.has(m, "min_clearance_m")]
     if not run.manifest.get("obstacles") or not with_clearance:
-        w.skip("minimum clearance over time", "the run has no obstacles")
+        w.skip_case(label, "minimum clearance over time", "the run has no obstacles")
         return
     safety = (run.manifest.get("safety") or {}).get("safety_margin_m")
     fig = figures.clearance_figure(

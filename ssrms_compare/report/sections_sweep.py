@@ -52,6 +52,54 @@ _PANELS: tuple[tuple[str, bool], ...] = (
 )
 
 
+#: Metrics whose values below this are exact to rounding [the metric's printed unit]: a panel
+#: whose every value is below it says so instead of drawing noise as a trend.
+ROUNDING_FLOOR: dict[str, float] = {"pos_err_max_mm": 1e-6, "rot_err_max_deg": 1e-6}
+
+
+def _override_label(key: str, value: str) -> str:
+    """``generations 5`` for ``options.ik-han.iterations = 4``, the paper's word.
+
+    Generation 0 is the initial swarm, so a search of ``iterations`` has ``iterations + 1``.
+    """
+    if key.endswith(".iterations"):
+        try:
+            return f"generations {int(float(value)) + 1}"
+        except ValueError:
+            pass
+    return f"{_short(key)} {value}"
+
+
+def _rounding_panel(ax, metric: SweepMetric, lines: Mapping[str, Spread], xlabel: str) -> bool:
+    """Say "within rounding" on ``ax`` when every value of the panel is below its floor."""
+    floor = ROUNDING_FLOOR.get(metric.key)
+    values = [
+        v
+        for spread in lines.values()
+        for seq in (spread.median, spread.p5, spread.p95)
+        for v in seq
+        if math.isfinite(v)
+    ]
+    if floor is None or not values or max(abs(v) for v in values) >= floor:
+        return False
+    unit = metric.title.rsplit("[", 1)[-1].rstrip("]") if "[" in metric.title else ""
+    ax.text(
+        0.5,
+        0.5,
+        f"every value within rounding:\n{min(values):.2g} to {max(values):.2g} {unit}\n"
+        f"(all < {floor:g} {unit}: exact; no trend to show)",
+        ha="center",
+        va="center",
+        transform=ax.transAxes,
+        fontsize=8,
+    )
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(metric.title)
+    return True
+
+
 def base_case(base: str) -> str:
     """The case a sweep's ``base`` names (``quick/free_motion`` -> ``free_motion``)."""
     return Path(base).stem
@@ -144,7 +192,7 @@ def _figure(w: Document, sweep: SweepData, rows: list[dict[str, str]], tag: str)
 
     def line_label(method: str, rest: tuple[str, ...]) -> str:
         return ", ".join(
-            [method, *(f"{_short(k)} {v}" for k, v in zip(split, rest, strict=True) if v != ANY)]
+            [method, *(_override_label(k, v) for k, v in zip(split, rest, strict=True) if v != ANY)]
         )
 
     panels = []
@@ -160,6 +208,7 @@ def _figure(w: Document, sweep: SweepData, rows: list[dict[str, str]], tag: str)
     base_colors = method_colors(methods)
     labels = [line_label(m, rest) for m, rest in line_keys]
     colors = base_colors if not split else method_colors(labels)
+    rounded: list[str] = []
     for ax, (metric, log_y) in zip(axes, panels, strict=True):
         lines: dict[str, Spread] = {}
         for (method, rest), label in zip(line_keys, labels, strict=True):
@@ -180,25 +229,43 @@ def _figure(w: Document, sweep: SweepData, rows: list[dict[str, str]], tag: str)
                     out.append(math.nan if v is None else float(v) * metric.scale)
             if any(math.isfinite(v) for v in med):
                 lines[label] = Spread(med, lo, hi)
+        xlabel = "setting" if x_key == "label" else _short(x_key)
+        if x_key.endswith(".iterations"):
+            xlabel = "iterations (generations - 1)"
+        if _rounding_panel(ax, metric, lines, xlabel):
+            rounded.append(metric.title)
+            continue
         sensitivity_plot(
             values,
             lines,
-            xlabel="setting" if x_key == "label" else _short(x_key),
+            xlabel=xlabel,
             ylabel=metric.title,
             log_y=log_y,
             colors=colors,
             legend=False,
             ax=ax,
         )
-    handles, names = axes[0].get_legend_handles_labels()
+    handles, names = next(
+        (h for h in (ax.get_legend_handles_labels() for ax in axes) if h[0]), ([], [])
+    )
     fig.legend(handles, names, loc="outside right upper", fontsize=7)
     n_seeds = sorted({int(s["n_seeds"]) for s in stats})
     caption = (
         f"Sweep `{sweep.name}` ({tag}): {', '.join(m.title for m, _ in panels)} against "
         f"`{x_key}`; points: median over {'/'.join(map(str, n_seeds))} seed(s), error bars: "
         "[5 %, 95 %] over the seeds; one line per method"
-        + (f" and {', '.join(_short(k) for k in split)}" if split else "")
+        + (
+            " and "
+            + ", ".join("generations" if k.endswith(".iterations") else _short(k) for k in split)
+            if split
+            else ""
+        )
         + "."
+        + (
+            f" {', '.join(rounded)}: every value is exact to rounding, so no trend is drawn."
+            if rounded
+            else ""
+        )
     )
     w.figure(fig, f"sweep_{case_label(sweep.name)}_{case_label(tag)}", caption)
 

@@ -70,6 +70,28 @@ def readable_log_axis(ax, which: str = "y") -> None:
     axis.set_minor_formatter(NullFormatter())
 
 
+def legend_below(
+    fig: Figure, handles: Sequence, ncol: int | None = None, where: str = "lower center"
+) -> None:
+    """One legend for the whole figure, outside its axes and data (constrained layout).
+
+    Args:
+        fig: The figure (its constrained layout makes room for the legend).
+        handles: The legend's artists (lines, patches), with their labels.
+        ncol: Columns (default: up to 3 below, 1 on the right).
+        where: ``"lower center"`` (below the axes) or ``"right upper"`` (beside them).
+    """
+    if not handles:
+        return
+    fig.legend(
+        handles=list(handles),
+        loc=f"outside {where}",
+        ncol=ncol or (min(3, len(handles)) if where.startswith("lower") else 1),
+        fontsize="small",
+        frameon=False,
+    )
+
+
 def method_colors(methods: Sequence[str]) -> dict[str, str]:
     """A fixed colour per method, in run order (so every figure of a report agrees)."""
     palette = [to_hex(colormaps["tab10"](i)) for i in range(10)]

@@ -11,6 +11,7 @@ from ssrms_compare.report.figures.base import (
     LOG_FLOOR,
     axes_row,
     figure_of,
+    legend_below,
     log_values,
     method_colors,
     readable_log_axis,
@@ -121,7 +122,7 @@ def clearance_figure(
     """
     methods = list(t_s)
     colors = colors or method_colors(methods)
-    (ax,) = axes_row(None if ax is None else [ax], 1, 8.0, 4.3)
+    (ax,) = axes_row(None if ax is None else [ax], 1, 10.0, 4.3)
     for m in methods:
         ax.plot(t_s[m], 1e3 * np.asarray(clearance_m[m]), color=colors[m], lw=1.2, label=m)
     ax.axhline(0.0, color="black", lw=1.5, label="collision (clearance 0, i.e. $d = \\xi_0$)")
@@ -136,6 +137,7 @@ def clearance_figure(
     ax.set_xlabel("t [s]")
     ax.set_ylabel("minimum link-obstacle clearance [mm]")
     ax.set_title("minimum clearance, every method")
-    ax.legend(fontsize="small")
+    handles, _ = ax.get_legend_handles_labels()
+    legend_below(figure_of(ax), handles, where="right upper")  # beside the data, never on it
     ax.grid(alpha=0.3)
     return figure_of(ax)

@@ -12,6 +12,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 from ssrms_compare.report.figures.base import (
     axes_row,
     figure_of,
+    legend_below,
     method_colors,
     readable_log_axis,
 )
@@ -150,5 +151,5 @@ def dof_scaling_figure(
             handles.append(line)
         twin.set_yscale("log")
         twin.set_ylabel("flop count of the paper's formula [flop]")
-    ax.legend(handles=handles, fontsize="small", loc="upper left")
+    legend_below(figure_of(ax), handles, ncol=3)  # below the axes: the data fill them
     return figure_of(ax)

@@ -12,6 +12,7 @@ from ssrms_compare.report.figures.base import (
     LOG_FLOOR,
     axes_row,
     figure_of,
+    legend_below,
 )
 
 
@@ -31,8 +32,9 @@ def convergence_figure(
         threshold: A level drawn on the log panel (the paper: 0.2 % after generation 12).
         axes: Two axes (linear and log scale).
     """
-    axes = axes_row(axes, 2, 11.0, 4.3)
+    axes = axes_row(axes, 2, 11.0, 4.8)
     colors = ["tab:blue", "tab:red", "tab:green", "tab:purple"]
+    handles: list = []
     for (label, matrix), color in zip(groups.items(), colors, strict=False):
         matrix = np.asarray(matrix, dtype=float)
         matrix = matrix[np.all(np.isfinite(matrix), axis=1)]
@@ -49,14 +51,16 @@ def convergence_figure(
             )
             ax.fill_between(generations, lo5, hi95, color=color, alpha=0.15, lw=0)
             ax.fill_between(generations, lo25, hi75, color=color, alpha=0.3, lw=0)
-            ax.plot(generations, mid, color=color, marker="o", ms=3, label=f"median, {name}")
-    band = [
-        Patch(color="grey", alpha=0.45, label="25-75 %"),
-        Patch(color="grey", alpha=0.15, label="5-95 %"),
-    ]
+            (line,) = ax.plot(generations, mid, color=color, marker="o", ms=3)
+        # the swatches are drawn as the bands are: the group's colour at the bands' alpha
+        line.set_label(f"median, {name}")
+        handles += [
+            line,
+            Patch(color=color, alpha=0.3, lw=0, label=f"25-75 %, {label}"),
+            Patch(color=color, alpha=0.15, lw=0, label=f"5-95 %, {label}"),
+        ]
+    legend_below(figure_of(axes[0]), handles, ncol=max(1, len(handles) // 3))  # a column a group
     for ax in axes:
-        handles, _ = ax.get_legend_handles_labels()
-        ax.legend(handles=handles + band, fontsize="small")
         ax.set_xlabel("PSO generation g [-]")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("convergence index $c_g$ (eq. 52) [-]")
