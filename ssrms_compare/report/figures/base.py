@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from matplotlib import colormaps
@@ -71,7 +72,10 @@ def readable_log_axis(ax, which: str = "y") -> None:
 
 
 def legend_below(
-    fig: Figure, handles: Sequence, ncol: int | None = None, where: str = "lower center"
+    fig: Figure,
+    handles: Sequence,
+    ncol: int | None = None,
+    where: Literal["lower center", "right upper"] = "lower center",
 ) -> None:
     """One legend for the whole figure, outside its axes and data (constrained layout).
 
@@ -85,7 +89,7 @@ def legend_below(
         return
     fig.legend(
         handles=list(handles),
-        loc=f"outside {where}",
+        loc="outside lower center" if where == "lower center" else "outside right upper",
         ncol=ncol or (min(3, len(handles)) if where.startswith("lower") else 1),
         fontsize="small",
         frameon=False,
