@@ -149,3 +149,36 @@ def test_cli_view_writes_the_html_and_refuses_bad_input_in_one_line(tiny_run, tm
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and text in err
+
+
+def test_html_labels_the_method_and_the_time_of_the_frame_shown(tiny_run, tmp_path):
+    """The label's script, run by node with a stand-in viewer at keyframe 3 (fps 25)."""
+    import re
+    import shutil
+    import subprocess
+
+    from ssrms_compare.report.viewer import view
+
+    info = view(tiny_run, html=tmp_path / "scene.html", max_frames=7, fps=25)
+    html = (tmp_path / "scene.html").read_text()
+    assert 'id="ssrms-label"' in html
+    script = re.findall(r"<script>\n(.*?)</script>", html, flags=re.S)[-1]
+    assert "ssrmsTimes" in script
+    if shutil.which("node") is None:
+        pytest.skip("node is not installed: the label's script is not run")
+    stand_in = (
+        "var label = {textContent: ''};\n"
+        "var document = {getElementById: () => label};\n"
+        "var viewer = {animator: {actions: [{time: 3 / 25 + 0.001}]}};\n"
+        "var setInterval = () => 0;\n"
+    )
+    done = subprocess.run(
+        ["node", "-e", stand_in + script + "\nconsole.log(label.textContent);"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    experiment = json.loads((tiny_run / "manifest.json").read_text())["experiment"]
+    expected = f"{experiment}: {info['method']}\nt = {info['frame_times_s'][3]:.1f} s"
+    assert done.stdout.rstrip("\n") == expected

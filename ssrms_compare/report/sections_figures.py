@@ -69,8 +69,15 @@ def configuration_figures(w: Document, run: RunData, label: str) -> None:
     path = None
     if {"x", "y", "z"} <= set(run.waypoints):
         path = np.column_stack([run.waypoints[c] for c in "xyz"])
+    safety = run.manifest.get("safety") or {}
     fig = figures.configurations_figure(
-        points, t[indices], obstacles, target_path_m=path, method=method_title(run, method)
+        points,
+        t[indices],
+        obstacles,
+        target_path_m=path,
+        method=method_title(run, method),
+        collision_distance_m=float(safety.get("collision_distance_m") or 0.0),
+        safety_margin_m=float(safety.get("safety_margin_m") or 0.0),
     )
     paper_figure(
         w,
@@ -78,8 +85,10 @@ def configuration_figures(w: Document, run: RunData, label: str) -> None:
         "configurations",
         fig,
         f"{label}, {method_title(run, method)}: the arm at {len(indices)} times in two views "
-        f"(links as lines through the joint origins, obstacles as red spheres of their "
-        f"radius, desired tool path dashed){paper_tag(run, 'configurations')}.",
+        f"(links as lines through the joint origins, obstacles as red dots at their centre "
+        f"and spheres of their radius, the translucent sphere r + xi_0 where a link axis is "
+        f"in collision and the wire sphere r + xi_0 + xi of the safety margin, desired tool "
+        f"path dashed){paper_tag(run, 'configurations')}.",
     )
 
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import base64
 import importlib
+import json
 from pathlib import Path
 from typing import Any
 
@@ -72,8 +73,38 @@ class RecordingWindow:
         raise InvalidInputError("view: a recorded scene has no image")
 
 
-def scene_html(commands: list[bytes]) -> str:
-    """The self-contained HTML of meshcat's static export for recorded ``commands``."""
+def _overlay(title: str, times_s: list[float], fps: int) -> str:
+    """A label over the scene: the case and method, and the run's time of the shown frame.
+
+    The time follows meshcat's animation (``viewer.animator``: the largest time of its
+    actions [s of the clip], ``fps`` keyframes a second, keyframe k = step ``times_s[k]``).
+    """
+    title_js = json.dumps(title)
+    return (
+        '<div id="ssrms-label" style="position: fixed; top: 8px; left: 8px; z-index: 10; '
+        "padding: 4px 8px; background: rgba(255,255,255,0.85); font: 14px monospace; "
+        'white-space: pre;"></div>\n<script>\n'
+        f"var ssrmsTimes = {json.dumps([round(t, 3) for t in times_s])}, ssrmsFps = {fps};\n"
+        'var ssrmsLabel = document.getElementById("ssrms-label");\n'
+        "function ssrmsDraw() {\n"
+        "  var a = viewer.animator, t = 0;\n"
+        "  if (a && a.actions) { t = a.actions.reduce((m, x) => Math.max(m, x.time), 0); }\n"
+        "  var k = Math.min(ssrmsTimes.length - 1, Math.max(0, Math.round(t * ssrmsFps)));\n"
+        f"  ssrmsLabel.textContent = {title_js} + "
+        '"\\nt = " + ssrmsTimes[k].toFixed(1) + " s";\n'
+        "}\n"
+        "ssrmsDraw(); setInterval(ssrmsDraw, 100);\n"
+        "</script>\n"
+    )
+
+
+def scene_html(commands: list[bytes], overlay: str = "") -> str:
+    """The self-contained HTML of meshcat's static export for recorded ``commands``.
+
+    Args:
+        commands: The recorded scene commands.
+        overlay: HTML placed after the viewer (:func:`_overlay`: the method and time label).
+    """
     from meshcat.servers.zmqserver import VIEWER_ROOT
 
     script = (Path(VIEWER_ROOT) / "main.min.js").read_text(encoding="utf-8")
@@ -93,7 +124,7 @@ def scene_html(commands: list[bytes]) -> str:
         f"<script>\n{script}\n</script>\n<script>\n"
         'var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));\n'
         "var chain = Promise.resolve();\n"
-        f"{calls}</script>\n</body>\n</html>\n"
+        f"{calls}</script>\n{overlay}</body>\n</html>\n"
     )
 
 
@@ -187,7 +218,12 @@ def _load_scene(vis: Any, run: RunData, method: str | None, max_frames: int, fps
         viz.viewer = live
     vis.set_animation(animation, play=True, repetitions=_REPETITIONS)
     _set_camera(vis, np.vstack([path.T, tool.T, [robot.fk(q).translation for q in qs[:1]]]))
-    return {"method": method, "frames": len(picks), "t_end_s": float(times[picks[-1]])}
+    return {
+        "method": method,
+        "frames": len(picks),
+        "t_end_s": float(times[picks[-1]]),
+        "frame_times_s": [float(times[k]) for k in picks],
+    }
 
 
 def view(
@@ -235,7 +271,9 @@ def view(
         out.parent.mkdir(parents=True, exist_ok=True)
         partial = out.with_name(out.name + ".partial")
         try:
-            partial.write_text(scene_html(window.commands), encoding="utf-8")
+            title = f"{run.experiment}: {info['method']}"
+            overlay = _overlay(title, info["frame_times_s"], fps)
+            partial.write_text(scene_html(window.commands, overlay), encoding="utf-8")
             partial.replace(out)
         finally:
             partial.unlink(missing_ok=True)

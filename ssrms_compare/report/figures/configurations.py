@@ -55,6 +55,8 @@ def _draw_configurations(
     azimuth_deg: float = -60.0,
     title: str | None = None,
     link_width: float = 5.0,
+    collision_distance_m: float = 0.0,
+    safety_margin_m: float = 0.0,
 ) -> list:
     """Stick figures of arm configurations among sphere obstacles, on a 3-D axes.
 
@@ -69,6 +71,12 @@ def _draw_configurations(
         azimuth_deg: View azimuth [deg].
         title: Axes title.
         link_width: Line width of the links [pt].
+        collision_distance_m: xi_0, the link capsules' radius [m]: a link axis (the lines
+            drawn) within ``r + xi_0`` of an obstacle's centre is in collision; drawn as a
+            translucent sphere.
+        safety_margin_m: xi [m]: the safety sphere ``r + xi_0 + xi`` is drawn as a wire frame.
+            An obstacle smaller than a pixel (radius 0) is a dot at its centre, so these
+            spheres show where it is and what it does.
 
     Returns:
         The legend handles.
@@ -93,24 +101,60 @@ def _draw_configurations(
         ax.scatter(*points[-1], color=color, marker="o", s=30, edgecolors="black", depthshade=False)
         handles.append(Line2D([], [], color=color, lw=link_width, label=f"arm at t = {t:.1f} s"))
     extents = [np.vstack(all_points)]
+    span = float(np.ptp(np.vstack(all_points), axis=0).max()) if all_points else 1.0
+    pixel = span / 400.0  # about one pixel of a 3-D panel of the figure
     for ob in obstacles:
         center = np.asarray(ob.center_m, dtype=float)
-        ax.plot_surface(
-            *_sphere_mesh(center, max(ob.radius_m, 0.02)),
-            color=OBSTACLE_COLOR,
-            alpha=0.55,
-            linewidth=0,
-            shade=True,
-        )
-        extents.append(np.vstack([center - ob.radius_m, center + ob.radius_m]))
-    if obstacles:
-        handles.append(
-            Patch(
+        if ob.radius_m > pixel:
+            ax.plot_surface(
+                *_sphere_mesh(center, ob.radius_m),
                 color=OBSTACLE_COLOR,
                 alpha=0.55,
-                label="obstacle" + ("s" if len(obstacles) > 1 else ""),
+                linewidth=0,
+                shade=True,
             )
-        )
+        ax.scatter(*center, color=OBSTACLE_COLOR, marker="o", s=14, depthshade=False)
+        if collision_distance_m > 0:
+            ax.plot_surface(
+                *_sphere_mesh(center, ob.radius_m + collision_distance_m),
+                color=OBSTACLE_COLOR,
+                alpha=0.2,
+                linewidth=0,
+                shade=False,
+            )
+        outer = ob.radius_m + collision_distance_m + safety_margin_m
+        if safety_margin_m > 0:
+            ax.plot_wireframe(
+                *_sphere_mesh(center, outer, 16), color=OBSTACLE_COLOR, alpha=0.35, lw=0.4
+            )
+        extents.append(np.vstack([center - outer, center + outer]))
+    if obstacles:
+        plural = "s" if len(obstacles) > 1 else ""
+        radii = sorted({f"{ob.radius_m:g}" for ob in obstacles})
+        handles.append(
+            Line2D(
+                [], [], color=OBSTACLE_COLOR, marker="o", ls="",
+                label=f"obstacle{plural} (radius {', '.join(radii)} m)",
+            )
+        )  # fmt: skip
+        if collision_distance_m > 0:
+            handles.append(
+                Patch(
+                    color=OBSTACLE_COLOR,
+                    alpha=0.2,
+                    label="collision: a link axis within r + xi_0 "
+                    f"(xi_0 = {collision_distance_m:g} m)",
+                )
+            )
+        if safety_margin_m > 0:
+            handles.append(
+                Patch(
+                    facecolor="none",
+                    edgecolor=OBSTACLE_COLOR,
+                    alpha=0.6,
+                    label=f"safety sphere r + xi_0 + xi (xi = {safety_margin_m:g} m)",
+                )
+            )
     if target_path_m is not None and len(target_path_m):
         path = np.asarray(target_path_m, dtype=float)
         ax.plot(path[:, 0], path[:, 1], path[:, 2], color="black", ls="--", lw=1.2)
@@ -179,8 +223,13 @@ def configurations_figure(
     target_path_m: np.ndarray | None = None,
     method: str = "",
     views: Sequence[tuple[str, float, float]] = CONFIGURATION_VIEWS,
+    collision_distance_m: float = 0.0,
+    safety_margin_m: float = 0.0,
 ) -> Figure:
-    """Configurations in two views side by side (Figs. 14a-b and 17a-d)."""
+    """Configurations in two views side by side (Figs. 14a-b and 17a-d).
+
+    ``collision_distance_m`` and ``safety_margin_m``: see :func:`_draw_configurations`.
+    """
     fig = new_figure(12.0, 6.6)
     axes = [fig.add_subplot(1, len(views), i + 1, projection="3d") for i in range(len(views))]
     for ax, (name, elevation, azimuth) in zip(axes, views, strict=True):
@@ -193,6 +242,8 @@ def configurations_figure(
             elevation_deg=elevation,
             azimuth_deg=azimuth,
             title=f"{method}: {name}" if method else name,
+            collision_distance_m=collision_distance_m,
+            safety_margin_m=safety_margin_m,
         )
     fig.legend(
         handles=handles, loc="outside lower center", ncols=min(len(handles), 5), fontsize="small"
