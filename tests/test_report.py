@@ -293,3 +293,14 @@ def test_methods_the_run_skipped_are_named_with_their_reason(runs, tmp_path):
     (run / "manifest.json").write_text(json.dumps(manifest))
     text = write_report([run], tmp_path / "report").read_text()
     assert "*Not run: `pink`: the Pink library is not installed.*" in text
+
+
+def test_an_empty_cell_is_a_dash_in_markdown_and_latex_alike():
+    """table2.tex had an empty cell where table2.md printed a dash (a Cell("", "") of a row)."""
+    from ssrms_compare.report.table2 import table2
+
+    table = table2([], None, ())
+    for row in table.rows:
+        for cell in row:
+            assert (cell.markdown == "–") == (cell.tex == "--"), (cell.text, cell.latex)
+    assert " &  &" not in table.to_latex() and "& \\\\" not in table.to_latex()

@@ -57,8 +57,8 @@ class Cell:
 
     @property
     def tex(self) -> str:
-        """LaTeX text (``--`` for a missing value)."""
-        if self.latex is not None:
+        """LaTeX text (``--`` for a missing value, as Markdown prints a dash)."""
+        if self.latex:
             return self.latex
         return latex_escape(self.text) if self.text else MISSING_LATEX
 
@@ -259,7 +259,7 @@ _TRACK_COLUMNS = (
     _Column("step_time_max_us", "time max [us]", "f1"),
     _Column("collisions", "collisions", "int"),
     _Column("min_clearance_m", "min. clearance [mm]", "f1", 1e3),
-    _Column("max_joint_jump_rad", "max joint jump [rad]", "sig3"),
+    _Column("max_joint_jump_rad", "max joint jump (2-norm) [rad]", "sig3"),
     _Column("manipulability_min", "min. manipulability", "sig3"),
     _Column("limit_margin_min_rad", "min. limit margin [rad]", "f3"),
     _Column("branch_switches", "branch switches", "int"),
@@ -326,4 +326,13 @@ def run_table(run: RunData, label: str | None = None) -> Table:
         run.summary,
         run.mode,
         run.manifest.get("method_options"),
+        notes=(JOINT_JUMP_NOTE,),
     )
+
+
+#: What the joint-jump column is, printed under every per-case table.
+JOINT_JUMP_NOTE = (
+    "max joint jump (2-norm): the largest |q_k - q_{k-1}| over the steps, the Euclidean norm "
+    "over all joints together (the first step from q0; in solve mode the distance from the "
+    "seed), so it is at least the largest single-joint step."
+)
