@@ -25,6 +25,7 @@ with an index; ``ssrms-compare reproduce --out runs/reproduce --paper-figs paper
 
 from __future__ import annotations
 
+import datetime
 import json
 import shutil
 import time
@@ -35,6 +36,7 @@ from pathlib import Path
 from ssrms_compare.errors import ConfigError
 from ssrms_compare.experiment import run_experiment
 from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
+from ssrms_compare.experiment.machine import machine_info
 from ssrms_compare.experiment.progress import Progress
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
@@ -271,6 +273,8 @@ def reproduce(
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    started_utc = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    cpu_start = time.process_time()
     directory = Path(experiments_dir) if experiments_dir is not None else default_experiments_dir()
     configs = [(case, _config_path(case, directory, quick)) for case in CASES]
     names = [case.name for case, _ in configs] + ["complexity"]
@@ -315,8 +319,6 @@ def reproduce(
     say("reproduce: report")
     report = write_report([*run_dirs, complexity_dir, *sweep_dirs], out / "report")
     stage_done("report", time.perf_counter() - start)
-    if paper_figs_dir is not None:
-        export_paper_figures(report.parent, paper_figs_dir, quick=quick)
     stages["total"] = sum(stages.values())
     (out / "reproduce.json").write_text(
         json.dumps(
@@ -325,12 +327,17 @@ def reproduce(
                 "configs": {c.name: str(p) for c, p in configs},
                 "sweeps": {name: str(_sweep_spec(name, quick)) for name in SWEEPS},
                 "wall_time_s": {k: round(v, 3) for k, v in stages.items()},
+                "cpu_time_s": round(time.process_time() - cpu_start, 3),
+                "machine": machine_info(),
+                "date_utc": started_utc,
             },
             indent=2,
         )
         + "\n",
         encoding="utf-8",
     )
+    if paper_figs_dir is not None:
+        export_paper_figures(report.parent, paper_figs_dir, quick=quick)
     say(f"reproduce: done in {stages['total']:.1f} s; report at {report}")
     return report
 
@@ -420,6 +427,13 @@ def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool =
             continue
         shutil.copyfile(path, dest / name)
         lines.append(f"| `{name}` | {paper} | {captions.get(source, what)} |")
+    timings = report_dir.parent / "reproduce.json"
+    if timings.is_file():  # the stage times, machine and date: the docs' number blocks
+        shutil.copyfile(timings, dest / "reproduce.json")
+        lines.append(
+            "| `reproduce.json` | - | the wall time of every stage, the machine and the date "
+            "(read by `scripts/docs_numbers.py`) |"
+        )
     if missing:
         lines += ["", "Not produced:", "", *missing]
     readme = dest / "README.md"

@@ -1,0 +1,222 @@
+"""Rewrite (or check) the generated number blocks of README.md and docs/*.md from measured data.
+
+Usage::
+
+    python scripts/docs_numbers.py --from paper_figs --check      # exit 1 on a stale block
+    python scripts/docs_numbers.py --from runs/reproduce --write  # a reproduce directory
+
+A block is a marked region of a Markdown file::
+
+    <!-- numbers:NAME -->
+    ...generated text...
+    <!-- /numbers -->
+
+and :data:`BLOCKS` holds the function that writes each NAME from a source: a ``reproduce``
+output directory (``reproduce.json``, ``report/table2.csv``) or the committed ``paper_figs/``
+(``table2.csv`` and, when ``reproduce --paper-figs`` copied it, ``reproduce.json``). A block
+whose source file is missing is left as it is and listed. Every generated block names the
+machine and the date it was measured on. ``tests/test_docs_numbers.py`` fails when a block
+disagrees with the committed ``paper_figs/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import re
+import sys
+import textwrap
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+#: The Markdown files that may hold blocks.
+DOC_FILES: tuple[str, ...] = ("README.md", "docs/*.md")
+BLOCK = re.compile(
+    r"(?P<open><!-- numbers:(?P<name>[a-z0-9_]+) -->\n)(?P<body>.*?)(?P<close><!-- /numbers -->)",
+    re.S,
+)
+
+
+class MissingSourceError(Exception):
+    """The source has no file this block is made from."""
+
+
+@dataclass(frozen=True)
+class Source:
+    """Where the numbers come from: a reproduce directory or ``paper_figs/``."""
+
+    root: Path
+
+    def file(self, *candidates: str) -> Path:
+        """The first of ``candidates`` (paths relative to the root) that exists."""
+        for name in candidates:
+            path = self.root / name
+            if path.is_file():
+                return path
+        raise MissingSourceError(" or ".join(str(self.root / c) for c in candidates))
+
+    def reproduce(self) -> dict:
+        """``reproduce.json``."""
+        return json.loads(self.file("reproduce.json").read_text(encoding="utf-8"))
+
+    def table2(self) -> dict[str, dict[str, str]]:
+        """``table2.csv`` by its ``method`` column."""
+        path = self.file("table2.csv", "report/table2.csv")
+        with path.open(newline="", encoding="utf-8") as handle:
+            return {row["method"]: row for row in csv.DictReader(handle)}
+
+    def machine(self) -> str:
+        """``CPU, N cores, date`` of the reproduce run (from ``reproduce.json``)."""
+        data = self.reproduce()
+        machine = data.get("machine") or {}
+        date = str(data.get("date_utc", "date not recorded"))[:10]
+        return f"{machine.get('cpu', 'unknown CPU')}, {machine.get('cores', '?')} cores, {date}"
+
+
+def _wrap(text: str) -> str:
+    """Lines of at most 96 characters (the docs' width)."""
+    return textwrap.fill(text, width=96, break_on_hyphens=False, break_long_words=False)
+
+
+def _seconds(value: float) -> str:
+    if value < 60:
+        return f"{value:.1f} s"
+    minutes, seconds = divmod(round(value), 60)
+    return f"{minutes} min {seconds:02d} s"
+
+
+def _stage_sums(times: dict[str, float]) -> tuple[float, float, float, float]:
+    sweeps = sum(v for k, v in times.items() if k.startswith("sweep"))
+    other = {"complexity", "report", "total"}
+    cases = sum(v for k, v in times.items() if not k.startswith("sweep") and k not in other)
+    return cases, times.get("complexity", 0.0), sweeps, times.get("report", 0.0)
+
+
+def _reproduce_block(source: Source, quick: bool) -> str:
+    data = source.reproduce()
+    if bool(data.get("quick")) != quick:
+        raise MissingSourceError(f"{source.root}: reproduce.json is of a {'' if quick else 'non-'}"
+                            "quick run")  # fmt: skip
+    times = data["wall_time_s"]
+    cases, complexity, sweeps, report = _stage_sums(times)
+    what = "`reproduce --quick`" if quick else "The full `reproduce`"
+    return _wrap(
+        f"{what} took {_seconds(times['total'])} by the `total` of its `reproduce.json` "
+        f"(cases {cases:.1f} s, complexity study {complexity:.1f} s, sweeps {sweeps:.1f} s, "
+        f"report {report:.1f} s; {source.machine()})."
+    )
+
+
+def reproduce_full(source: Source) -> str:
+    """The stage times of a full ``reproduce``."""
+    return _reproduce_block(source, quick=False)
+
+
+def reproduce_quick(source: Source) -> str:
+    """The stage times of ``reproduce --quick``."""
+    return _reproduce_block(source, quick=True)
+
+
+def table2_ik_han(source: Source) -> str:
+    """IK-HAN's row of Table 2, measured beside printed."""
+    row = source.table2()["IK-HAN (ik-han)"]
+    try:
+        where = source.machine()
+    except MissingSourceError:  # an older paper_figs/: the machine from table2.tex's title
+        title = source.file("table2.tex", "report/table2.tex").read_text().splitlines()[0]
+        match = re.search(r"seed \d+, (.*)\)$", title.replace("\\_", "_"))
+        where = (match[1] if match else "unknown machine") + ", date not recorded"
+    return _wrap(
+        f"Table 2 reproduced (`paper_figs/table2.md`; {where}): IK-HAN's largest position "
+        f"error on the dynamic-obstacles case is {row['position [mm] measured']} mm (paper "
+        f"{row['position [mm] paper']} mm), its largest orientation error "
+        f"{row['orientation [deg] measured']} deg (paper {row['orientation [deg] paper']} deg), "
+        f"its mean time per step {row['time/step mean [ms] measured']} ms (paper "
+        f"{row['time/step [ms] paper']} ms on an i5-6300HQ)."
+    )
+
+
+#: Block name -> the function that writes its text from a source.
+BLOCKS: dict[str, Callable[[Source], str]] = {
+    "reproduce_full": reproduce_full,
+    "reproduce_quick": reproduce_quick,
+    "table2_ik_han": table2_ik_han,
+}
+
+
+def doc_files(repo: Path = REPO) -> list[Path]:
+    """The Markdown files that may hold blocks."""
+    files: list[Path] = []
+    for pattern in DOC_FILES:
+        files += sorted(repo.glob(pattern))
+    return files
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one block gave: ``ok``, ``stale`` (with the new text), ``missing`` (no source)."""
+
+    path: Path
+    name: str
+    status: str
+    detail: str = ""
+
+
+def process(text: str, path: Path, source: Source) -> tuple[str, list[Outcome]]:
+    """The text with every block regenerated, and what each block gave.
+
+    Raises:
+        KeyError: a block of an unknown name.
+    """
+    outcomes: list[Outcome] = []
+
+    def replace(match: re.Match) -> str:
+        name = match["name"]
+        if name not in BLOCKS:
+            raise KeyError(f"{path}: unknown numbers block {name!r}; known: {', '.join(BLOCKS)}")
+        try:
+            body = BLOCKS[name](source).rstrip("\n") + "\n"
+        except MissingSourceError as exc:
+            outcomes.append(Outcome(path, name, "missing", str(exc)))
+            return match[0]
+        status = "ok" if body == match["body"] else "stale"
+        outcomes.append(Outcome(path, name, status, body))
+        return match["open"] + body + match["close"]
+
+    return BLOCK.sub(replace, text), outcomes
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    parser.add_argument("--from", dest="source", required=True, help="reproduce dir or paper_figs")
+    mode = parser.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--write", action="store_true", help="rewrite the blocks")
+    mode.add_argument("--check", action="store_true", help="exit 1 when a block is stale")
+    parser.add_argument("--repo", default=str(REPO), help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    source = Source(Path(args.source))
+    stale = 0
+    for path in doc_files(Path(args.repo)):
+        text = path.read_text(encoding="utf-8")
+        new, outcomes = process(text, path, source)
+        for outcome in outcomes:
+            if outcome.status == "stale":
+                stale += 1
+                print(f"{outcome.path}: block {outcome.name!r} disagrees with {source.root}")
+            elif outcome.status == "missing":
+                print(f"{outcome.path}: block {outcome.name!r} left as is: no {outcome.detail}")
+        if args.write and new != text:
+            path.write_text(new, encoding="utf-8")
+    if args.check and stale:
+        print(
+            f"{stale} stale block(s): python scripts/docs_numbers.py --from {args.source} --write"
+        )
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

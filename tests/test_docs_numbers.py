@@ -1,0 +1,77 @@
+"""The generated number blocks of README.md and docs/ agree with the committed paper_figs/."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+import sys
+
+import pytest
+from conftest import REPO
+
+spec = importlib.util.spec_from_file_location("docs_numbers", REPO / "scripts" / "docs_numbers.py")
+docs_numbers = importlib.util.module_from_spec(spec)
+sys.modules["docs_numbers"] = docs_numbers  # dataclasses look their module up
+spec.loader.exec_module(docs_numbers)
+
+PAPER_FIGS = docs_numbers.Source(REPO / "paper_figs")
+
+
+def test_every_block_agrees_with_the_committed_paper_figs():
+    checked = []
+    for path in docs_numbers.doc_files(REPO):
+        _, outcomes = docs_numbers.process(path.read_text(encoding="utf-8"), path, PAPER_FIGS)
+        for outcome in outcomes:
+            assert outcome.status != "stale", (
+                f"{path.relative_to(REPO)}: numbers block {outcome.name!r} disagrees with "
+                "paper_figs/; run: python scripts/docs_numbers.py --from paper_figs --write"
+            )
+            checked += [outcome.name] if outcome.status == "ok" else []
+    assert "table2_ik_han" in checked  # the README's Table 2 numbers are checked
+
+
+def test_an_edited_block_is_reported_stale(tmp_path, capsys):
+    repo = tmp_path / "repo"
+    (repo / "docs").mkdir(parents=True)
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    assert "is 2.154e-12 mm" in text
+    (repo / "README.md").write_text(text.replace("is 2.154e-12 mm", "is 2.155e-12 mm"))
+    code = docs_numbers.main(["--from", str(REPO / "paper_figs"), "--check", "--repo", str(repo)])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert f"{repo / 'README.md'}: block 'table2_ik_han' disagrees with" in out
+    assert (
+        docs_numbers.main(["--from", str(REPO / "paper_figs"), "--write", "--repo", str(repo)]) == 0
+    )
+    assert "is 2.154e-12 mm" in (repo / "README.md").read_text()
+
+
+def test_blocks_are_written_from_a_reproduce_directory_with_machine_and_date(tmp_path):
+    out = tmp_path / "reproduce"
+    (out / "report").mkdir(parents=True)
+    shutil.copyfile(REPO / "paper_figs" / "table2.csv", out / "report" / "table2.csv")
+    times = {"free_motion": 10.0, "complexity": 2.0, "sweep_seeds": 5.0, "report": 20.0}
+    (out / "reproduce.json").write_text(
+        json.dumps(
+            {
+                "quick": True,
+                "wall_time_s": {**times, "total": 37.0},
+                "machine": {"cpu": "Test CPU", "cores": 2},
+                "date_utc": "2026-12-17T10:00:00+00:00",
+            }
+        )
+    )
+    source = docs_numbers.Source(out)
+    text = docs_numbers.reproduce_quick(source).replace("\n", " ")
+    assert text.startswith("`reproduce --quick` took 37.0 s")
+    assert "cases 10.0 s, complexity study 2.0 s, sweeps 5.0 s, report 20.0 s" in text
+    assert "Test CPU, 2 cores, 2026-12-17" in text
+    with pytest.raises(docs_numbers.MissingSourceError):
+        docs_numbers.reproduce_full(source)  # a quick run does not write the full run's block
+    assert "Test CPU, 2 cores, 2026-12-17" in docs_numbers.table2_ik_han(source).replace("\n", " ")
+
+
+def test_an_unknown_block_name_is_an_error(tmp_path):
+    with pytest.raises(KeyError, match="unknown numbers block 'nope'"):
+        docs_numbers.process("<!-- numbers:nope -->\nx\n<!-- /numbers -->\n", tmp_path, PAPER_FIGS)
