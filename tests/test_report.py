@@ -304,3 +304,31 @@ def test_an_empty_cell_is_a_dash_in_markdown_and_latex_alike():
         for cell in row:
             assert (cell.markdown == "–") == (cell.tex == "--"), (cell.text, cell.latex)
     assert " &  &" not in table.to_latex() and "& \\\\" not in table.to_latex()
+
+
+@pytest.mark.slow
+def test_a_report_drawn_on_a_pool_is_the_same_file_for_file(runs, report, tmp_path):
+    """The cases' sections on two worker processes give the same files as one process."""
+    import concurrent.futures
+    import multiprocessing
+
+    from ssrms_compare.study.sweep_executors import POOL_START_METHOD
+
+    context = multiprocessing.get_context(POOL_START_METHOD)
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=context) as pool:
+        again = write_report(
+            [runs["track"], runs["solve"], runs["complexity"]], tmp_path / "pool", executor=pool
+        )
+    names = sorted(p.name for p in report.parent.iterdir())
+    assert sorted(p.name for p in again.parent.iterdir()) == names
+    def untimed(path):  # index.json records the GIF's and viewer's render times
+        items = json.loads(path.read_text())
+        for item in items["items"]:
+            item.pop("render_s", None)
+        return items
+
+    assert untimed(again.parent / "index.json") == untimed(report.parent / "index.json")
+    for name in names:
+        if name.endswith((".gif", ".html")) or name == "index.json":
+            continue  # GIF and viewer frames: tests/test_animation.py, test_viewer.py
+        assert (again.parent / name).read_bytes() == (report.parent / name).read_bytes(), name

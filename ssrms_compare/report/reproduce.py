@@ -30,6 +30,7 @@ import json
 import shutil
 import time
 from collections.abc import Callable
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -314,11 +315,20 @@ def reproduce(
     say("reproduce: complexity study")
     complexity_dir = run_complexity_study(out / "complexity", quick=quick)
     stage_done("complexity", time.perf_counter() - start)
-    sweep_dirs = _run_sweeps(out / "sweeps", quick, stages, say, progress, stage_done)
     start = time.perf_counter()
-    say("reproduce: report")
-    report = write_report([*run_dirs, complexity_dir, *sweep_dirs], out / "report")
-    stage_done("report", time.perf_counter() - start)
+    # One pool of SWEEP_WORKERS processes for the sweeps and then the report's case sections
+    # (figures, GIFs, viewers), while this process draws the studies' sections.
+    with open_executor("local", SWEEP_WORKERS) as (pool, _):
+        stages["sweeps_pool_start"] = time.perf_counter() - start
+        sweep_dirs = _run_sweeps(
+            out / "sweeps", quick, stages, say, progress, stage_done, pool=pool
+        )
+        start = time.perf_counter()
+        say("reproduce: report")
+        report = write_report(
+            [*run_dirs, complexity_dir, *sweep_dirs], out / "report", executor=pool
+        )
+        stage_done("report", time.perf_counter() - start)
     stages["total"] = sum(stages.values())
     (out / "reproduce.json").write_text(
         json.dumps(
@@ -353,27 +363,33 @@ def _run_sweeps(
     say: Callable[[str], None],
     progress: bool,
     stage_done: Callable[[str, float], None] | None = None,
+    pool: Executor | None = None,
 ) -> list[Path]:
-    """Run every sweep of :data:`SWEEPS` on one pool; their wall times go into ``stages``."""
+    """Run every sweep of :data:`SWEEPS` on one pool; their wall times go into ``stages``.
+
+    ``pool``: the pool to use (else one of :data:`SWEEP_WORKERS` processes is opened here).
+    """
     directories: list[Path] = []
     if not SWEEPS:
         return directories
-    start = time.perf_counter()
-    with open_executor("local", SWEEP_WORKERS) as (pool, _):
-        stages["sweeps_pool_start"] = time.perf_counter() - start
-        for name in SWEEPS:
-            start = time.perf_counter()
-            spec = _sweep_spec(name, quick)
-            say(f"reproduce: sweep {name} ({spec})")
-            result = run_sweep(
-                spec, out / name, executor=pool, workers=SWEEP_WORKERS, yes=True, progress=progress
-            )
-            directories.append(result.out_dir)
-            seconds = time.perf_counter() - start
-            if stage_done is not None:
-                stage_done(f"sweep_{name}", seconds)
-            else:
-                stages[f"sweep_{name}"] = seconds
+    if pool is None:
+        start = time.perf_counter()
+        with open_executor("local", SWEEP_WORKERS) as (own, _):
+            stages["sweeps_pool_start"] = time.perf_counter() - start
+            return _run_sweeps(out, quick, stages, say, progress, stage_done, own)
+    for name in SWEEPS:
+        start = time.perf_counter()
+        spec = _sweep_spec(name, quick)
+        say(f"reproduce: sweep {name} ({spec})")
+        result = run_sweep(
+            spec, out / name, executor=pool, workers=SWEEP_WORKERS, yes=True, progress=progress
+        )
+        directories.append(result.out_dir)
+        seconds = time.perf_counter() - start
+        if stage_done is not None:
+            stage_done(f"sweep_{name}", seconds)
+        else:
+            stages[f"sweep_{name}"] = seconds
     return directories
 
 

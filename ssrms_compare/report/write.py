@@ -28,6 +28,8 @@ from __future__ import annotations
 import json
 import shutil
 from collections.abc import Sequence
+from concurrent.futures import Executor
+from dataclasses import dataclass
 from pathlib import Path
 
 from ssrms_compare.errors import InvalidInputError
@@ -64,7 +66,9 @@ def check_report_dir(out: Path) -> None:
         )
 
 
-def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
+def write_report(
+    run_dirs: Sequence[str | Path], out_dir: str | Path, *, executor: Executor | None = None
+) -> Path:
     """Write ``report.md``, its PNG figures and its tables (CSV, LaTeX, Markdown).
 
     Args:
@@ -74,6 +78,8 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
             in the order the report shows them.
         out_dir: Where to write: absent (created; removed again, with the parents created,
             if the report fails), empty, or a previous report (it holds ``index.json``).
+        executor: Render the cases' sections (figures, GIFs, viewers) on this pool while the
+            studies' sections are drawn here; the report is the same file for file.
 
     Returns:
         The path of ``report.md``.
@@ -111,7 +117,7 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
         current = current.parent
     out.mkdir(parents=True, exist_ok=True)
     try:
-        return _write(out, runs, complexity, sweeps)
+        return _write(out, runs, complexity, sweeps, executor)
     except BaseException:
         if created:
             shutil.rmtree(created[0], ignore_errors=True)  # out, created by this call
@@ -147,11 +153,44 @@ def seeds_sweep(sweeps: Sequence[SweepData]) -> SweepData | None:
     return next((s for s in sweeps if s.name == "seeds"), None)
 
 
+@dataclass(frozen=True)
+class _Part:
+    """What one section gave: its Markdown lines, ``index.json`` items and skipped lines."""
+
+    lines: list[str]
+    index: list[dict[str, object]]
+    skipped: list[str]
+
+
+def _run_part(out: Path, run: RunData | Path, label: str, seeds: SweepData | Path | None) -> _Part:
+    """One case's section (:func:`run_section`), here or in a pool worker (paths are read)."""
+    if isinstance(run, Path):
+        run = load_run(run)
+    if isinstance(seeds, Path):
+        seeds = load_sweep(seeds)
+    w = Document(out)
+    w.label_of = {id(run): label}
+    run_section(w, run, label, seeds)
+    return _Part(w.lines, w.index, w.skipped)
+
+
+def _studies_part(
+    out: Path, complexity: ComplexityResults | None, sweeps: Sequence[SweepData]
+) -> _Part:
+    """The complexity and sensitivity sections."""
+    w = Document(out)
+    if complexity is not None:
+        complexity_section(w, complexity)
+    sensitivity_section(w, sweeps)
+    return _Part(w.lines, w.index, w.skipped)
+
+
 def _write(
     out: Path,
     runs: list[RunData],
     complexity: ComplexityResults | None,
     sweeps: Sequence[SweepData] = (),
+    executor: Executor | None = None,
 ) -> Path:
     labels = run_labels(runs)
     seeds = seeds_sweep(sweeps)
@@ -165,11 +204,21 @@ def _write(
         table2_section(w, runs, labels, complexity, seeds)
     if runs or complexity is not None:
         conclusions_section(w, runs, labels, complexity)
-    for run, label in zip(runs, labels, strict=True):
-        run_section(w, run, label, seeds)
-    if complexity is not None:
-        complexity_section(w, complexity)
-    sensitivity_section(w, sweeps)
+    seeds_dir = None if seeds is None else seeds.path
+    if executor is not None:  # each case on the pool; the studies meanwhile here
+        futures = [
+            executor.submit(_run_part, out, run.path, label, seeds_dir)
+            for run, label in zip(runs, labels, strict=True)
+        ]
+        tail = _studies_part(out, complexity, sweeps)
+        parts = [future.result() for future in futures]
+    else:
+        parts = [_run_part(out, run, label, seeds) for run, label in zip(runs, labels, strict=True)]
+        tail = _studies_part(out, complexity, sweeps)
+    for part in (*parts, tail):
+        w.lines += part.lines
+        w.index += part.index
+        w.skipped += part.skipped
     if w.skipped:
         w.add("## Skipped figures", "")
         w.add(*(f"- {line}" for line in w.skipped), "")
