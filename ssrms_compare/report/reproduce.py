@@ -275,7 +275,7 @@ def reproduce(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     started_utc = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
-    cpu_start = time.process_time()
+    cpu_start = _cpu_seconds()
     directory = Path(experiments_dir) if experiments_dir is not None else default_experiments_dir()
     configs = [(case, _config_path(case, directory, quick)) for case in CASES]
     names = [case.name for case, _ in configs] + ["complexity"]
@@ -337,7 +337,7 @@ def reproduce(
                 "configs": {c.name: str(p) for c, p in configs},
                 "sweeps": {name: str(_sweep_spec(name, quick)) for name in SWEEPS},
                 "wall_time_s": {k: round(v, 3) for k, v in stages.items()},
-                "cpu_time_s": round(time.process_time() - cpu_start, 3),
+                "cpu_time_s": round(_cpu_seconds() - cpu_start, 3),
                 "machine": machine_info(),
                 "date_utc": started_utc,
             },
@@ -350,6 +350,17 @@ def reproduce(
         export_paper_figures(report.parent, paper_figs_dir, quick=quick)
     say(f"reproduce: done in {stages['total']:.1f} s; report at {report}")
     return report
+
+
+def _cpu_seconds() -> float:
+    """CPU time [s] of this process and of its finished children (the pool's workers)."""
+    try:
+        import resource  # POSIX only
+    except ImportError:
+        return time.process_time()
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def _sweep_spec(name: str, quick: bool) -> Path:
