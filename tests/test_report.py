@@ -321,6 +321,7 @@ def test_a_report_drawn_on_a_pool_is_the_same_file_for_file(runs, report, tmp_pa
         )
     names = sorted(p.name for p in report.parent.iterdir())
     assert sorted(p.name for p in again.parent.iterdir()) == names
+
     def untimed(path):  # index.json records the GIF's and viewer's render times
         items = json.loads(path.read_text())
         for item in items["items"]:

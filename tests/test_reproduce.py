@@ -97,8 +97,10 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     calls = []
 
     def run_experiment(
-        config, out_dir, methods=None, seed=None, jobs=1, progress=False, exclude=()
-    ):
+        config, out_dir, methods=None, seed=None, jobs=1, progress=False, exclude=(),
+        executor=None,
+    ):  # fmt: skip
+        assert executor is not None  # the methods of a case run on the shared pool
         calls.append(config)
         return write_tiny_run(out_dir / "run-0", experiment=config.stem, n_steps=10)
 
@@ -137,13 +139,16 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     assert "## Complexity study" in text
     timing = json.loads((tmp_path / "out" / "reproduce.json").read_text())
     assert set(timing["wall_time_s"]) == {
+        "pool_start",
         "free_motion",
         "dynamic_obstacles",
         "complexity",
         "report",
         "total",
     }
+    assert timing["cpu_time_s"] > 0 and timing["machine"]["cores"] and timing["date_utc"]
     assert (tmp_path / "paper_figs" / "fig14ab_free_motion_configurations.png").is_file()
+    assert (tmp_path / "paper_figs" / "reproduce.json").is_file()  # docs_numbers reads it
     assert (
         "These files come from `--quick` runs"
         in (tmp_path / "paper_figs" / "README.md").read_text()

@@ -8,6 +8,7 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -179,7 +180,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ssrms_compare.report.reproduce import reproduce
 
     progress = args.progress is not False
-    paper_figs = {} if args.paper_figs is None else {"paper_figs_dir": Path(args.paper_figs)}
+    paper_figs: dict[str, Any] = (
+        {} if args.paper_figs is None else {"paper_figs_dir": Path(args.paper_figs)}
+    )
     print(reproduce(Path(args.out), args.quick, progress=progress, **paper_figs))
     return 0
 

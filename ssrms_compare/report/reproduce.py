@@ -254,6 +254,7 @@ def reproduce(
     experiments_dir: str | Path | None = None,
     progress: bool = False,
     paper_figs_dir: str | Path | None = None,
+    case_workers: int = SWEEP_WORKERS,
 ) -> Path:
     """Run every experiment and the complexity study, then write the report.
 
@@ -265,6 +266,10 @@ def reproduce(
             and let the runs and sweeps show theirs (:mod:`ssrms_compare.experiment.progress`).
         paper_figs_dir: When given, also export the paper's figures there
             (:func:`export_paper_figures`).
+        case_workers: Methods of a case run at once on the pool (1: one after the other in
+            this process, each method's step times measured alone; 2, the default: one per
+            core, the same numbers in about half the time, the step times measured beside
+            another method).
 
     Returns:
         The path of ``report.md``.
@@ -303,23 +308,28 @@ def reproduce(
 
     stages: dict[str, float] = {}
     run_dirs: list[Path] = []
-    for case, config in configs:
-        start = time.perf_counter()
-        say(f"reproduce: {case.name} ({config})")
-        run_dir = run_experiment(
-            config, out / "runs" / case.name, progress=progress, exclude=case.skip_methods
-        )
-        run_dirs.append(Path(run_dir))
-        stage_done(case.name, time.perf_counter() - start)
     start = time.perf_counter()
-    say("reproduce: complexity study")
-    complexity_dir = run_complexity_study(out / "complexity", quick=quick)
-    stage_done("complexity", time.perf_counter() - start)
-    start = time.perf_counter()
-    # One pool of SWEEP_WORKERS processes for the sweeps and then the report's case sections
-    # (figures, GIFs, viewers), while this process draws the studies' sections.
+    # One pool of SWEEP_WORKERS processes (one per core) for everything but the complexity
+    # study: the methods of each case (two at a time), the sweeps' runs, and the report's case
+    # sections (figures, GIFs, viewers) while this process draws the studies' sections.
     with open_executor("local", SWEEP_WORKERS) as (pool, _):
-        stages["sweeps_pool_start"] = time.perf_counter() - start
+        stages["pool_start"] = time.perf_counter() - start
+        for case, config in configs:
+            start = time.perf_counter()
+            say(f"reproduce: {case.name} ({config})")
+            run_dir = run_experiment(
+                config,
+                out / "runs" / case.name,
+                progress=progress,
+                exclude=case.skip_methods,
+                executor=pool if case_workers > 1 else None,
+            )
+            run_dirs.append(Path(run_dir))
+            stage_done(case.name, time.perf_counter() - start)
+        start = time.perf_counter()
+        say("reproduce: complexity study")  # alone: it measures step times
+        complexity_dir = run_complexity_study(out / "complexity", quick=quick)
+        stage_done("complexity", time.perf_counter() - start)
         sweep_dirs = _run_sweeps(
             out / "sweeps", quick, stages, say, progress, stage_done, pool=pool
         )
