@@ -160,7 +160,8 @@ def test_configurations_draw_one_line_per_arm_and_one_sphere_per_obstacle(ssrms)
         xs, ys, zs = line.get_data_3d()
         np.testing.assert_allclose(np.column_stack([xs, ys, zs]), points)
         assert to_rgba(line.get_color())[:3] != to_rgba(figures.OBSTACLE_COLOR)[:3]
-    assert len(ax.collections) - 2 * len(arms) - 1 == len(obstacles)  # joints, tools, base
+    # joints and tools per arm, the base, a dot and a sphere per obstacle
+    assert len(ax.collections) - 2 * len(arms) - 1 == 2 * len(obstacles)
     # The sphere is drawn with its radius: the surface spans centre +- radius.
     surface = [c for c in ax.collections if c.__class__.__name__ == "Poly3DCollection"]
     assert len(surface) == 2

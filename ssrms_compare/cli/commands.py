@@ -8,6 +8,7 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -16,11 +17,13 @@ from ssrms_compare.errors import InvalidInputError, MethodNotApplicableError, Wo
 from ssrms_compare.experiment.catalog import (
     configs_in,
     default_run_dir,
+    default_sweep_dir,
     describe,
     experiment_dirs,
     experiment_name,
     find_experiment,
     find_sweep_spec,
+    sweep_specs_in,
 )
 from ssrms_compare.model.paper import THETA_INI
 
@@ -36,6 +39,12 @@ def _cmd_list(args: argparse.Namespace) -> int:
         print(f"experiments ({directory}):")
         for path in configs_in(directory):
             print(f"  {experiment_name(path, directory):<24} {describe(path)}")
+        specs = sweep_specs_in(directory)
+        if specs:
+            print(f"sweeps ({directory / 'sweeps'}; ssrms-compare sweep NAME):")
+        for path in specs:
+            name = path.relative_to(directory / "sweeps").with_suffix("").as_posix()
+            print(f"  {name:<24} {describe(path, 'sweep')}")
     return 0
 
 
@@ -118,6 +127,7 @@ def _cmd_fk(args: argparse.Namespace) -> int:
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
+    from ssrms_compare.ik_han.reach import explain_unreachable
     from ssrms_compare.methods import make_method
     from ssrms_compare.model.poses import orientation_error, pose_from_paper, position_error
 
@@ -135,6 +145,9 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             f"solve a lone pose; run it in one: ssrms-compare run smoke --methods {method_name}"
         )
     result = method.solve(target, seed)
+    reason = None
+    if not result.found:
+        reason = explain_unreachable(robot, target, result.extras.get("reason"))
     reached = robot.fk(result.q)
     pos_err = position_error(target, reached)
     rot_err = orientation_error(target, reached)
@@ -151,7 +164,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
                     "pos_err_xyz_m": pos_err.tolist(),
                     "pos_err_m": float(np.linalg.norm(pos_err)),
                     "rot_err_rad": float(rot_err),
-                    "reason": None if result.found else result.extras.get("reason"),
+                    "reason": reason,
                 }
             )
         )
@@ -161,8 +174,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             f"found:             {'yes' if result.found else 'no'} "
             f"({result.iterations} iterations, {result.solve_time_s * 1e6:.0f} us)"
         )
-        if not result.found and result.extras.get("reason"):
-            print(f"reason:            {result.extras['reason']}")
+        if reason is not None:
+            print(f"reason:            {reason}")
         print("q [rad]:           " + " ".join(f"{v:.9f}" for v in result.q))
         print(
             f"position error:    {np.linalg.norm(pos_err):.3e} m  "
@@ -185,7 +198,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for warning in plan.warnings:
         print(f"{PROG}: warning: {warning}", file=sys.stderr)
     out = Path(args.out) if args.out is not None else default_run_dir(path, plan.config.name)
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    progress = args.progress is not False
     run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress, overwrite=args.overwrite)
     print(run_table(load_run(run_dir, steps=False)).to_markdown(), end="")
     print(f"run directory: {run_dir}")
@@ -219,8 +232,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ssrms_compare.report.reproduce import reproduce
 
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
-    paper_figs = {} if args.paper_figs is None else {"paper_figs_dir": Path(args.paper_figs)}
+    progress = args.progress is not False
+    paper_figs: dict[str, Any] = (
+        {} if args.paper_figs is None else {"paper_figs_dir": Path(args.paper_figs)}
+    )
     print(reproduce(Path(args.out), args.quick, progress=progress, **paper_figs))
     return 0
 
@@ -246,11 +261,13 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from ssrms_compare.study.sweep import run_sweep
 
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    progress = args.progress is not False
+    spec = find_sweep_spec(args.spec)
+    out = Path(args.out) if args.out is not None else default_sweep_dir(spec)
     try:
         result = run_sweep(
-            find_sweep_spec(args.spec),
-            Path(args.out),
+            spec,
+            out,
             executor=args.executor,
             workers=args.workers,
             scheduler=args.scheduler,

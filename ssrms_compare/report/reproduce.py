@@ -25,15 +25,20 @@ with an index; ``ssrms-compare reproduce --out runs/reproduce --paper-figs paper
 
 from __future__ import annotations
 
+import datetime
 import json
 import shutil
 import time
+from collections.abc import Callable
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 
 from ssrms_compare.errors import ConfigError
 from ssrms_compare.experiment import run_experiment
 from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
+from ssrms_compare.experiment.machine import machine_info
+from ssrms_compare.experiment.progress import Progress
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
 from ssrms_compare.study.sweep import run_sweep
@@ -129,6 +134,21 @@ SWEEPS: tuple[str, ...] = (
 )
 #: Processes of the one pool the sweeps share.
 SWEEP_WORKERS = 2
+#: The share of the work of each stage (the wall times of a full reproduce on the 2-core
+#: reference machine [s]), from which the progress lines estimate the time left.
+STAGE_WEIGHTS: dict[str, float] = {
+    "free_motion": 16.2,
+    "static_obstacles": 21.2,
+    "dynamic_obstacles": 17.1,
+    "random_poses": 39.2,
+    "panda_generality": 0.9,
+    "complexity": 3.6,
+    "sweep_seeds": 22.3,
+    "sweep_pso_size": 18.0,
+    "sweep_weights": 8.8,
+    "sweep_start_branches": 10.6,
+    "report": 32.7,
+}
 
 #: ``paper_figs/`` file -> (report file, paper figure, what it shows).
 PAPER_FIGS_FILES: dict[str, tuple[str, str, str]] = {
@@ -266,6 +286,7 @@ def reproduce(
     experiments_dir: str | Path | None = None,
     progress: bool = False,
     paper_figs_dir: str | Path | None = None,
+    case_workers: int = SWEEP_WORKERS,
 ) -> Path:
     """Run every experiment and the complexity study, then write the report.
 
@@ -273,9 +294,14 @@ def reproduce(
         out_dir: Where to write (``runs/``, ``complexity/``, ``report/``).
         quick: The short versions (<= 60 s on a 2-core machine).
         experiments_dir: The experiment configs; those shipped with the package by default.
-        progress: Print one line per stage (and let the runner show its progress bar).
+        progress: Print one line per stage to stderr (name, time, estimate of what is left)
+            and let the runs and sweeps show theirs (:mod:`ssrms_compare.experiment.progress`).
         paper_figs_dir: When given, also export the paper's figures there
             (:func:`export_paper_figures`).
+        case_workers: Methods of a case run at once on the pool (1: one after the other in
+            this process, each method's step times measured alone; 2, the default: one per
+            core, the same numbers in about half the time, the step times measured beside
+            another method).
 
     Returns:
         The path of ``report.md``.
@@ -285,31 +311,66 @@ def reproduce(
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    started_utc = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    cpu_start = _cpu_seconds()
     directory = Path(experiments_dir) if experiments_dir is not None else default_experiments_dir()
     configs = [(case, _config_path(case, directory, quick)) for case in CASES]
-    say = print if progress else (lambda *args, **kwargs: None)
+    names = [case.name for case, _ in configs] + ["complexity"]
+    names += [f"sweep_{name}" for name in SWEEPS] + ["report"]
+    stage_progress = (
+        Progress(
+            sum(STAGE_WEIGHTS.get(n, 1.0) for n in names),
+            "reproduce",
+            "stages",
+            bar=False,
+            items=len(names),
+        )
+        if progress
+        else None
+    )
+
+    def say(text: str) -> None:
+        if stage_progress is not None:
+            stage_progress.line(text)
+
+    def stage_done(name: str, seconds: float) -> None:
+        stages[name] = seconds
+        if stage_progress is not None:
+            stage_progress.finish(name, STAGE_WEIGHTS.get(name, 1.0), note=f" in {seconds:.1f} s")
+
     stages: dict[str, float] = {}
     run_dirs: list[Path] = []
-    for case, config in configs:
+    start = time.perf_counter()
+    # One pool of SWEEP_WORKERS processes (one per core) for everything but the complexity
+    # study: the methods of each case (two at a time), the sweeps' runs, and the report's case
+    # sections (figures, GIFs, viewers) while this process draws the studies' sections.
+    with open_executor("local", SWEEP_WORKERS) as (pool, _):
+        stages["pool_start"] = time.perf_counter() - start
+        for case, config in configs:
+            start = time.perf_counter()
+            say(f"reproduce: {case.name} ({config})")
+            run_dir = run_experiment(
+                config,
+                out / "runs" / case.name,
+                progress=progress,
+                exclude=case.skip_methods + (case.quick_skip_methods if quick else ()),
+                executor=pool if case_workers > 1 else None,
+            )
+            run_dirs.append(Path(run_dir))
+            stage_done(case.name, time.perf_counter() - start)
         start = time.perf_counter()
-        say(f"reproduce: {case.name} ({config})", flush=True)
-        exclude = case.skip_methods + (case.quick_skip_methods if quick else ())
-        run_dir = run_experiment(
-            config, out / "runs" / case.name, progress=progress, exclude=exclude
+        say("reproduce: complexity study")  # alone: it measures step times
+        complexity_dir = run_complexity_study(out / "complexity", quick=quick)
+        stage_done("complexity", time.perf_counter() - start)
+        sweep_dirs = _run_sweeps(
+            out / "sweeps", quick, stages, say, progress, stage_done, pool=pool
         )
-        run_dirs.append(Path(run_dir))
-        stages[case.name] = time.perf_counter() - start
-    start = time.perf_counter()
-    say("reproduce: complexity study", flush=True)
-    complexity_dir = run_complexity_study(out / "complexity", quick=quick)
-    stages["complexity"] = time.perf_counter() - start
-    sweep_dirs = _run_sweeps(out / "sweeps", quick, stages, say, progress)
-    start = time.perf_counter()
-    say("reproduce: report", flush=True)
-    report = write_report([*run_dirs, complexity_dir, *sweep_dirs], out / "report")
-    stages["report"] = time.perf_counter() - start
-    if paper_figs_dir is not None:
-        export_paper_figures(report.parent, paper_figs_dir, quick=quick)
+        start = time.perf_counter()
+        say("reproduce: report")
+        report = write_report(
+            [*run_dirs, complexity_dir, *sweep_dirs], out / "report", executor=pool
+        )
+        stage_done("report", time.perf_counter() - start)
     stages["total"] = sum(stages.values())
     (out / "reproduce.json").write_text(
         json.dumps(
@@ -318,14 +379,30 @@ def reproduce(
                 "configs": {c.name: str(p) for c, p in configs},
                 "sweeps": {name: str(_sweep_spec(name, quick)) for name in SWEEPS},
                 "wall_time_s": {k: round(v, 3) for k, v in stages.items()},
+                "cpu_time_s": round(_cpu_seconds() - cpu_start, 3),
+                "machine": machine_info(),
+                "date_utc": started_utc,
             },
             indent=2,
         )
         + "\n",
         encoding="utf-8",
     )
-    say(f"reproduce: done in {stages['total']:.1f} s; report at {report}", flush=True)
+    if paper_figs_dir is not None:
+        export_paper_figures(report.parent, paper_figs_dir, quick=quick)
+    say(f"reproduce: done in {stages['total']:.1f} s; report at {report}")
     return report
+
+
+def _cpu_seconds() -> float:
+    """CPU time [s] of this process and of its finished children (the pool's workers)."""
+    try:
+        import resource  # POSIX only
+    except ImportError:
+        return time.process_time()
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def _sweep_spec(name: str, quick: bool) -> Path:
@@ -333,24 +410,39 @@ def _sweep_spec(name: str, quick: bool) -> Path:
 
 
 def _run_sweeps(
-    out: Path, quick: bool, stages: dict[str, float], say, progress: bool
+    out: Path,
+    quick: bool,
+    stages: dict[str, float],
+    say: Callable[[str], None],
+    progress: bool,
+    stage_done: Callable[[str, float], None] | None = None,
+    pool: Executor | None = None,
 ) -> list[Path]:
-    """Run every sweep of :data:`SWEEPS` on one pool; their wall times go into ``stages``."""
+    """Run every sweep of :data:`SWEEPS` on one pool; their wall times go into ``stages``.
+
+    ``pool``: the pool to use (else one of :data:`SWEEP_WORKERS` processes is opened here).
+    """
     directories: list[Path] = []
     if not SWEEPS:
         return directories
-    start = time.perf_counter()
-    with open_executor("local", SWEEP_WORKERS) as (pool, _):
-        stages["sweeps_pool_start"] = time.perf_counter() - start
-        for name in SWEEPS:
-            start = time.perf_counter()
-            spec = _sweep_spec(name, quick)
-            say(f"reproduce: sweep {name} ({spec})", flush=True)
-            result = run_sweep(
-                spec, out / name, executor=pool, workers=SWEEP_WORKERS, yes=True, progress=progress
-            )
-            directories.append(result.out_dir)
-            stages[f"sweep_{name}"] = time.perf_counter() - start
+    if pool is None:
+        start = time.perf_counter()
+        with open_executor("local", SWEEP_WORKERS) as (own, _):
+            stages["sweeps_pool_start"] = time.perf_counter() - start
+            return _run_sweeps(out, quick, stages, say, progress, stage_done, own)
+    for name in SWEEPS:
+        start = time.perf_counter()
+        spec = _sweep_spec(name, quick)
+        say(f"reproduce: sweep {name} ({spec})")
+        result = run_sweep(
+            spec, out / name, executor=pool, workers=SWEEP_WORKERS, yes=True, progress=progress
+        )
+        directories.append(result.out_dir)
+        seconds = time.perf_counter() - start
+        if stage_done is not None:
+            stage_done(f"sweep_{name}", seconds)
+        else:
+            stages[f"sweep_{name}"] = seconds
     return directories
 
 
@@ -404,6 +496,13 @@ def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool =
             continue
         shutil.copyfile(path, dest / name)
         lines.append(f"| `{name}` | {paper} | {captions.get(source, what)} |")
+    timings = report_dir.parent / "reproduce.json"
+    if timings.is_file():  # the stage times, machine and date: the docs' number blocks
+        shutil.copyfile(timings, dest / "reproduce.json")
+        lines.append(
+            "| `reproduce.json` | - | the wall time of every stage, the machine and the date "
+            "(read by `scripts/docs_numbers.py`) |"
+        )
     if missing:
         lines += ["", "Not produced:", "", *missing]
     readme = dest / "README.md"

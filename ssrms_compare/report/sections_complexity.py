@@ -98,7 +98,9 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
                 f"slope {fit.slope:.2f}; eq. (59) dashed, scaled) and over the grid.",
             )
     else:
-        w.skip("IK-HAN swarm-size study", "IK-HAN did not run (see the notes above)")
+        w.skip_case(
+            "complexity", "IK-HAN swarm-size study", "IK-HAN did not run (see the notes above)"
+        )
     methods = results.dof_methods()
     if methods:
         dofs = sorted({int(r["dof"]) for r in results.dof})
@@ -157,7 +159,7 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
         )
         _counts_table(w, results, methods, dofs, by)
     else:
-        w.skip("DOF study", "none of its methods ran (see the notes above)")
+        w.skip_case("complexity", "DOF study", "none of its methods ran (see the notes above)")
     if results.split:
         _split_section(w, results)
     sentences = agreement_sentences(results)

@@ -58,8 +58,8 @@ class Cell:
 
     @property
     def tex(self) -> str:
-        """LaTeX text (``--`` for a missing value)."""
-        if self.latex is not None:
+        """LaTeX text (``--`` for a missing value, as Markdown prints a dash)."""
+        if self.latex:
             return self.latex
         return latex_escape(self.text) if self.text else MISSING_LATEX
 
@@ -275,7 +275,7 @@ _TRACK_COLUMNS = (
     Column("step_time_max_us", "time max [us]", "f1"),
     Column("collisions", "collisions", "int"),
     Column("min_clearance_m", "min. clearance [mm]", "f1", 1e3),
-    Column("max_joint_jump_rad", "max joint jump [rad]", "sig3"),
+    Column("max_joint_jump_rad", "max joint jump (2-norm) [rad]", "sig3"),
     Column("manipulability_min", "min. manipulability", "sig3"),
     Column("limit_margin_min_rad", "min. limit margin [rad]", "f3"),
     Column("branch_switches", "branch switches", "int"),
@@ -342,7 +342,7 @@ def run_table(run: RunData, label: str | None = None) -> Table:
         run.summary,
         run.mode,
         run.manifest.get("method_options"),
-        notes=_obstacle_blind_note(run),
+        notes=(JOINT_JUMP_NOTE, *_obstacle_blind_note(run)),
     )
 
 
@@ -367,3 +367,11 @@ def _obstacle_blind_note(run: RunData) -> tuple[str, ...]:
         f"{', '.join(blind)}: no collision term, they know nothing of the obstacles (their "
         "collisions and clearance are measured, not avoided).",
     )
+
+
+#: What the joint-jump column is, printed under every per-case table.
+JOINT_JUMP_NOTE = (
+    "max joint jump (2-norm): the largest |q_k - q_{k-1}| over the steps, the Euclidean norm "
+    "over all joints together (the first step from q0; in solve mode the distance from the "
+    "seed), so it is at least the largest single-joint step."
+)

@@ -27,11 +27,14 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from concurrent.futures import Executor
+from dataclasses import dataclass
 from pathlib import Path
 
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.report.document import Document, run_labels
 from ssrms_compare.report.sections_complexity import complexity_section
+from ssrms_compare.report.sections_conclusions import conclusions_section
 from ssrms_compare.report.sections_header import header_section, table2_section
 from ssrms_compare.report.sections_paper import paper_section
 from ssrms_compare.report.sections_peers import peers_section
@@ -95,7 +98,9 @@ def check_report_dir(out: Path) -> None:
         )
 
 
-def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
+def write_report(
+    run_dirs: Sequence[str | Path], out_dir: str | Path, *, executor: Executor | None = None
+) -> Path:
     """Write ``report.md``, its PNG figures and its tables (CSV, LaTeX, Markdown).
 
     Args:
@@ -107,6 +112,8 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
             files. The report is built in staging beside it and put in place by one rename,
             only if ``out_dir`` still holds what it held at the start; nothing is left if the
             report fails.
+        executor: Render the cases' sections (figures, GIFs, viewers) on this pool while the
+            studies' sections are drawn here; the report is the same file for file.
 
     Returns:
         The path of ``report.md``.
@@ -145,7 +152,7 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
         else:
             runs.append(load_run(directory))
     with staged(out, expected=before, check=check_report_dir, layout=None, what="report") as tmp:
-        path = _write(tmp, runs, complexity, sweeps)
+        path = _write(tmp, runs, complexity, sweeps, executor)
     return out / path.name
 
 
@@ -173,11 +180,51 @@ def seeds_sweep(sweeps: Sequence[SweepData]) -> SweepData | None:
     return next((s for s in sweeps if s.name == "seeds"), None)
 
 
+@dataclass(frozen=True)
+class _Part:
+    """What one section gave: its Markdown lines, ``index.json`` items and skipped lines."""
+
+    lines: list[str]
+    index: list[dict[str, object]]
+    skipped: list[str]
+
+
+def _run_part(out: Path, run: RunData | Path, label: str, seeds: SweepData | Path | None) -> _Part:
+    """One case's section (:func:`run_section`), here or in a pool worker (paths are read)."""
+    if isinstance(run, Path):
+        run = load_run(run)
+    if isinstance(seeds, Path):
+        seeds = load_sweep(seeds)
+    w = Document(out)
+    w.label_of = {id(run): label}
+    run_section(w, run, label, seeds)
+    return _Part(w.lines, w.index, w.skipped)
+
+
+def _studies_part(
+    out: Path,
+    runs: list[RunData],
+    labels: list[str],
+    complexity: ComplexityResults | None,
+    sweeps: Sequence[SweepData],
+) -> _Part:
+    """The peers, complexity, sensitivity and paper sections (here, not on the pool)."""
+    w = Document(out)
+    w.label_of = {id(run): label for run, label in zip(runs, labels, strict=True)}
+    peers_section(w, runs, labels)
+    if complexity is not None:
+        complexity_section(w, complexity)
+    sensitivity_section(w, sweeps)
+    paper_section(w, sweeps, runs)
+    return _Part(w.lines, w.index, w.skipped)
+
+
 def _write(
     out: Path,
     runs: list[RunData],
     complexity: ComplexityResults | None,
     sweeps: Sequence[SweepData] = (),
+    executor: Executor | None = None,
 ) -> Path:
     labels = run_labels(runs)
     seeds = seeds_sweep(sweeps)
@@ -189,13 +236,23 @@ def _write(
         w.lines[2:2] = [note, ""]
     if runs or not sweeps:
         table2_section(w, runs, labels, complexity, seeds)
-    for run, label in zip(runs, labels, strict=True):
-        run_section(w, run, label, seeds)
-    peers_section(w, runs, labels)
-    if complexity is not None:
-        complexity_section(w, complexity)
-    sensitivity_section(w, sweeps)
-    paper_section(w, sweeps, runs)
+    if runs or complexity is not None:
+        conclusions_section(w, runs, labels, complexity)
+    seeds_dir = None if seeds is None else seeds.path
+    if executor is not None:  # each case on the pool; the studies meanwhile here
+        futures = [
+            executor.submit(_run_part, out, run.path, label, seeds_dir)
+            for run, label in zip(runs, labels, strict=True)
+        ]
+        tail = _studies_part(out, runs, labels, complexity, sweeps)
+        parts = [future.result() for future in futures]
+    else:
+        parts = [_run_part(out, run, label, seeds) for run, label in zip(runs, labels, strict=True)]
+        tail = _studies_part(out, runs, labels, complexity, sweeps)
+    for part in (*parts, tail):
+        w.lines += part.lines
+        w.index += part.index
+        w.skipped += part.skipped
     if w.skipped:
         w.add("## Skipped figures", "")
         w.add(*(f"- {line}" for line in w.skipped), "")

@@ -56,12 +56,13 @@ from ssrms_compare.experiment.machine import git_commit, machine_info, package_v
 from ssrms_compare.experiment.parsing import parse_config
 from ssrms_compare.experiment.plan import plan_experiment
 from ssrms_compare.experiment.pool import LocalPool
+from ssrms_compare.experiment.progress import Progress
 from ssrms_compare.experiment.schema import config_to_dict
 from ssrms_compare.rundir.atomic import format_cell, write_csv, write_json, write_text_atomic
 from ssrms_compare.rundir.format import SOLVE_SUMMARY_COLUMNS, SUMMARY_COLUMNS
 from ssrms_compare.rundir.read import read_csv, validate_run
 from ssrms_compare.rundir.staging import Snapshot, foreign_entries, snapshot, staged
-from ssrms_compare.study.sweep_executors import PointProgress, open_executor
+from ssrms_compare.study.sweep_executors import open_executor
 from ssrms_compare.study.sweep_spec import (
     SweepSpec,
     expand_points,
@@ -439,7 +440,8 @@ def run_sweep(
         workers: Processes of the pool or of the Dask ``LocalCluster``.
         scheduler: Address of an existing Dask scheduler (``executor="dask"``).
         yes: Start a plan of more than :data:`MAX_RUNS_WITHOUT_YES` runs.
-        progress: Draw a progress bar counting runs.
+        progress: Show progress on stderr (a bar counting runs on a terminal, else a line
+            per finished run).
         progress_stream: Where the bar goes (stderr by default).
 
     Raises:
@@ -520,7 +522,7 @@ def run_sweep(
         manifest("running")
         bar = None
         if progress and todo:
-            bar = PointProgress(len(todo), progress_stream, f"{plan.spec.name} ")
+            bar = Progress(len(todo), f"sweep {plan.spec.name}", "runs", progress_stream)
         try:
             for run, files, reason in _outcomes(pool, todo):
                 if files is None:  # a failed run is recorded; the others go on
@@ -536,7 +538,7 @@ def run_sweep(
                         result.done.append(run.run_id)
                         status[run.run_id] = "done"
                 if bar is not None:
-                    bar.update(failed=status[run.run_id] == "failed")
+                    bar.finish(run.run_id, 1, failed=status[run.run_id] == "failed")
                 manifest("running")
         except BaseException:
             if isinstance(pool, LocalPool):
