@@ -22,6 +22,8 @@ from ssrms_compare.study import (
     run_complexity_study,
     synthetic_chain,
 )
+from ssrms_compare.study.formulas import fit_overhead
+from ssrms_compare.study.split import SPLIT_CATEGORIES
 
 
 def test_flop_counts_are_the_papers_formulas():
@@ -99,6 +101,7 @@ def test_the_study_measures_what_is_registered_and_notes_the_rest(tmp_path):
         iterations=(5, 10),
         dof_methods=("dls", "no-such-method"),
         dofs=(7, 14),
+        split_steps=5,
         timed_steps=6,
         warmup_steps=1,
         min_timed_steps=3,
@@ -108,6 +111,19 @@ def test_the_study_measures_what_is_registered_and_notes_the_rest(tmp_path):
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["mode"] == "complexity" and manifest["machine"]["cores"] >= 1
     assert "no-such-method: not registered in this installation, skipped" in results.notes
+    # The step split: every method in both implementations (ik-han compiled only), the parts
+    # adding up to the step, the method's own kind of work present.
+    split = {(r["method"], r["variant"]): r for r in results.split}
+    expected = {("ik-han", "compiled")} if "ik-han" in method_names() else set()
+    for method in ("jpi", "dls", "ik-clo", "qp"):
+        expected |= {(method, "numpy"), (method, "compiled")}
+    assert set(split) == expected
+    for (method, _), row in split.items():
+        parts = sum(row[f"{c}_mean_s"] for c in SPLIT_CATEGORIES)
+        assert parts == pytest.approx(row["step_time_mean_s"], rel=1e-9)
+        assert row["search_mean_s" if method == "ik-han" else "linalg_mean_s"] > 0.0
+        assert (row["collision_mean_s"] > 0.0) == (method == "qp")
+        assert (row["kinematics_mean_s"] > 0.0) == (method != "ik-han")
     rows = list(csv.DictReader((out / "dof.csv").open()))
     assert [(r["method"], r["dof"]) for r in rows] == [("dls", "7"), ("dls", "14")]
     for row in rows:
@@ -180,6 +196,7 @@ def test_ik_clo_is_measured_beside_jpi_against_eq_60(tmp_path):
         iterations=(5,),
         dof_methods=("ik-clo",),
         dofs=(7, 14),
+        split_steps=5,
         timed_steps=4,
         warmup_steps=1,
         min_timed_steps=3,
@@ -191,3 +208,17 @@ def test_ik_clo_is_measured_beside_jpi_against_eq_60(tmp_path):
     assert all(float(r["found_rate"]) == 1.0 for r in rows)
     sentence = agreement_sentences(results)["ik-clo"]
     assert sentence.startswith("ik-clo: the paper claims o(n^2) for IK-CLO (eq. 60")
+
+
+def test_overhead_fit_finds_the_overhead_and_the_exponent():
+    """t = a + b n^k on the DOF grid: the fit recovers a, b, k and the crossover (a / b)^(1/k)."""
+    n = np.array([7, 14, 28, 50, 100, 200, 400], dtype=float)
+    for a, b, k in ((40e-6, 2e-9, 2.0), (100e-6, 1e-9, 3.0), (30e-6, 3e-7, 1.0)):
+        fit = fit_overhead(n, a + b * n**k)
+        assert fit.k == pytest.approx(k, abs=1e-9)
+        assert fit.a == pytest.approx(a, rel=1e-6) and fit.b == pytest.approx(b, rel=1e-6)
+        assert fit.crossover == pytest.approx((a / b) ** (1 / k), rel=1e-6)
+    flat = fit_overhead(n, np.full(n.shape, 50e-6))
+    assert flat.b == 0.0 and flat.crossover == math.inf
+    with pytest.raises(InvalidInputError):
+        fit_overhead([7, 14], [1.0, 2.0])

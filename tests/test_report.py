@@ -53,6 +53,7 @@ def runs(tmp_path_factory):
         iterations=(5, 10),
         dof_methods=("dls",),
         dofs=(7, 12, 20),
+        split_steps=5,
         timed_steps=8,
         warmup_steps=2,
         min_timed_steps=4,

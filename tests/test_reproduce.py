@@ -110,6 +110,7 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
         particles=(5,),
         iterations=(5, 10),
         dofs=(7, 10),
+        split_steps=5,
         dof_methods=("dls",),
         timed_steps=3,
         warmup_steps=1,
