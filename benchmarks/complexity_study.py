@@ -2,7 +2,10 @@
 
 Usage (from the repository root)::
 
-    PYTHONPATH=$PWD python benchmarks/complexity_study.py [--quick] [--out DIR]
+    PYTHONPATH=$PWD python benchmarks/complexity_study.py [--quick] [--out DIR] [--dofs N ...]
+
+``--dofs 7 50 400 800`` measures other chain sizes than the study's (beyond 400 joints a
+chain's ``pinocchio.Data`` needs n^3 x 8 x 4 bytes: 16 GB at n = 800; mind the memory).
 
 Writes the study to DIR (default ``runs/complexity``) and prints the median time per step of
 every measured point, the fitted log-log slopes and one verdict per method.
@@ -11,10 +14,12 @@ every measured point, the fitted log-log slopes and one verdict per method.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import tempfile
 
 from ssrms_compare.experiment.machine import machine_info
 from ssrms_compare.study import (
+    ComplexitySettings,
     agreement_sentences,
     load_complexity,
     run_complexity_study,
@@ -25,11 +30,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the small grid of reproduce --quick")
     parser.add_argument("--out", default=None, help="results directory (default: a temp dir)")
+    parser.add_argument("--dofs", type=int, nargs="+", help="numbers of joints of the chains")
     args = parser.parse_args()
     out = args.out or tempfile.mkdtemp(prefix="complexity-")
     machine = machine_info()
     print(f"machine: {machine['cpu']}, {machine['cores']} cores, Python {machine['python']}")
-    results = load_complexity(run_complexity_study(out, quick=args.quick))
+    settings = ComplexitySettings.quick() if args.quick else ComplexitySettings()
+    if args.dofs:
+        settings = dataclasses.replace(settings, dofs=tuple(args.dofs))
+    results = load_complexity(run_complexity_study(out, settings))
     for note in results.notes:
         print(f"note: {note}")
     if results.swarm:
