@@ -9,6 +9,7 @@ from typing import Any, NoReturn
 from ssrms_compare.cli import commands
 from ssrms_compare.cli._common import PROG
 from ssrms_compare.model import values
+from ssrms_compare.model.robot import ROBOTS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -138,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_list.set_defaults(func=commands._cmd_list)
 
-    robots = ("ssrms", "ssrms-table1", "panda")
+    robots = tuple(ROBOTS)
     p_fk = sub.add_parser(
         "fk",
         help="forward kinematics of the tool",
@@ -232,6 +233,9 @@ def _add_view_parser(sub: Any) -> None:
         "--html", metavar="FILE", help="write one self-contained HTML file instead of serving"
     )
     p_view.add_argument("--open", action="store_true", help="open the live viewer's browser tab")
+    p_view.add_argument(
+        "--overwrite", action="store_true", help="replace an existing --html file (else refused)"
+    )
     p_view.set_defaults(func=commands._cmd_view)
 
 

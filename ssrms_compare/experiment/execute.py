@@ -1,32 +1,17 @@
 """Phase 2 of a run: every method on exactly the same work, measured by one function.
 
-:func:`execute_plan` runs one task per method (:func:`run_method`) on a
-:class:`concurrent.futures.Executor` (in this process, one method after the other, by default;
-a process pool with ``jobs > 1``; any other executor, e.g. a cluster's, through ``executor=``),
-then writes the run directory of ``docs/results_format.md`` through
-:mod:`ssrms_compare.rundir.files` (staged, published only when complete).
-:func:`run_experiment` is the whole job, plan then execute::
-
-    from ssrms_compare.experiment import run_experiment
-    run_dir = run_experiment("experiments/free_motion.toml", "runs/free_motion")
-
-Every method gets the same waypoints (rebuilt from the same 4x4 matrices in every process),
-``dt``, start configuration and obstacles. Per method: ``prepare(waypoints, q0)`` (untimed,
-its return is recorded in the manifest), ``reset(q0)``, then ``step(target, dt)`` per waypoint
-(track mode) or ``solve(target, q_seed)`` per pose (solve mode). The time of a step is the
-method's own ``StepResult.solve_time_s``; the runner measures every configuration afterwards,
-outside every clock, with :class:`ssrms_compare.experiment.metrics.StepMeter`. Scalar extras
-become ``extra_<key>`` columns; the per-step arrays a method declares in
-:attr:`~ssrms_compare.methods.base.IKMethod.TRACE_EXTRAS` become ``traces/<method>.csv``.
-The same config and seed reproduce every number except the times.
+:func:`execute_plan` runs each :class:`~.plan.MethodJob` (:func:`run_method`: ``prepare``,
+``reset``, then one ``step`` per waypoint or ``solve`` per pose, timed by the method's own
+``solve_time_s`` and measured afterwards by :class:`~.metrics.StepMeter`) on an executor, then
+writes the run directory (docs/results_format.md). :func:`run_experiment` is plan + execute.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import concurrent.futures.process
 import datetime
 import math
-import multiprocessing
 import sys
 import threading
 import time
@@ -39,10 +24,11 @@ from typing import Any, TextIO
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
+from ssrms_compare.errors import InvalidInputError, SsrmsCompareError, WorkerDiedError
 from ssrms_compare.experiment import record
 from ssrms_compare.experiment.metrics import StepMeter, summarize
 from ssrms_compare.experiment.plan import ExperimentPlan, MethodJob, load_robot, plan_experiment
+from ssrms_compare.experiment.pool import LocalPool
 from ssrms_compare.experiment.schema import ExperimentConfig
 from ssrms_compare.rundir import files as write
 
@@ -123,7 +109,7 @@ def run_method(task: MethodJob, progress: ProgressCallback | None = None) -> Met
     robot = load_robot(task.robot)
     targets = [pin.SE3(np.array(T)) for T in task.targets]
     q_start = np.array(task.q_start, dtype=float)
-    method = make_method(task.method, robot, obstacles=task.obstacles, **task.options)
+    method = make_method(task.method, robot, obstacles=task.obstacles, options=task.options)
     trace_keys = type(method).TRACE_EXTRAS
     clock = time.perf_counter()
     prepared = method.prepare(targets, q_start.copy()) or {}
@@ -301,6 +287,7 @@ def execute_plan(
     out_dir = Path(out_dir)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidInputError(f"--jobs must be an integer >= 1, got {jobs!r}")
+    before = write.snapshot(out_dir)  # published only if out_dir still holds this
     write.check_out_dir(out_dir, overwrite)
     config = plan.config
     solve_tol = plan.tasks[0].solve_tolerances
@@ -309,13 +296,8 @@ def execute_plan(
 
     own_executor = executor is None
     if executor is None:
-        if jobs == 1:
-            executor = SerialExecutor()
-        else:
-            executor = concurrent.futures.ProcessPoolExecutor(
-                max_workers=min(jobs, len(plan.tasks)),
-                mp_context=multiprocessing.get_context("spawn"),
-            )
+        # jobs > 1: a LocalPool, started by spawn (the reason is in experiment/pool.py)
+        executor = SerialExecutor() if jobs == 1 else LocalPool(min(jobs, len(plan.tasks)))
     serial = isinstance(executor, SerialExecutor)
     bar = (
         ProgressBar(plan.n_steps * len(plan.tasks), progress_stream, f"{config.name} ")
@@ -325,7 +307,9 @@ def execute_plan(
     callback = bar.method_progress if (bar is not None and serial) else None
 
     try:
-        with write.staged(out_dir) as staging:
+        with write.staged(
+            out_dir, expected=before, check=lambda path: write.check_out_dir(path, overwrite)
+        ) as staging:
             write.write_waypoints(staging, plan.tasks[0].times_s, plan.waypoint_poses)
             completed: Iterable[tuple[Future, MethodJob]]
             if serial:  # one method after the other, each written as soon as it is done
@@ -337,7 +321,13 @@ def execute_plan(
                 completed = ((f, futures[f]) for f in concurrent.futures.as_completed(futures))
             outcomes: dict[str, MethodOutcome] = {}
             for future, task in completed:
-                outcome = future.result()
+                try:
+                    outcome = future.result()
+                except concurrent.futures.process.BrokenProcessPool:
+                    raise WorkerDiedError(
+                        f"a worker process died while running method {task.method!r} "
+                        f"(killed, or out of memory); nothing was written"
+                    ) from None
                 outcomes[task.method] = outcome
                 steps = staging / "steps" / f"{task.method}.csv"
                 write.write_steps(steps, *record.steps_table(outcome, task, solve_tol))
@@ -356,6 +346,8 @@ def execute_plan(
     except BaseException:
         if bar is not None:
             bar.abort()
+        if own_executor and isinstance(executor, LocalPool):
+            executor.terminate()  # an interrupt or a failure: stop the workers now
         raise
     finally:
         if own_executor:

@@ -34,8 +34,9 @@ from ssrms_compare.errors import (
     UnreachableTargetError,
 )
 from ssrms_compare.experiment.parsing import load_config
-from ssrms_compare.experiment.schema import ExperimentConfig
+from ssrms_compare.experiment.schema import SHARED_OPTIONS, ExperimentConfig
 from ssrms_compare.experiment.sizes import check_size, size_warning
+from ssrms_compare.experiment.start_checks import start_warnings
 from ssrms_compare.experiment.trajectories import (
     Waypoints,
     base_axis,
@@ -46,7 +47,7 @@ from ssrms_compare.ik_han.queries import nearest_configuration
 from ssrms_compare.ik_han.reach import unreachable_waypoint
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.poses import orientation_error, pose_from_paper, pose_to_paper
-from ssrms_compare.model.robot import Robot
+from ssrms_compare.model.robot import Robot, load_robot_named
 
 __all__ = [
     "SHARED_OPTIONS",
@@ -59,9 +60,6 @@ __all__ = [
 
 #: FK(q0) and an explicit start pose must agree to this [m] and [rad].
 START_POSE_TOLERANCE = 1e-6
-#: Options the runner fills from ``[safety]`` and the run seed when a method has them and the
-#: config does not set them: every method then avoids the same obstacles with the same margins.
-SHARED_OPTIONS = ("collision_distance_m", "safety_margin_m", "seed")
 
 
 # ---------------------------------------------------------------------- robots
@@ -73,12 +71,7 @@ def load_robot(name: str) -> Robot:
     cache: dict[str, Robot] = getattr(_ROBOTS, "cache", None) or {}
     _ROBOTS.cache = cache
     if name not in cache:
-        from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
-
-        loaders = {"ssrms": load_ssrms, "ssrms-table1": load_ssrms_table1, "panda": load_panda}
-        if name not in loaders:
-            raise InvalidInputError(f"unknown robot {name!r}; known robots: {', '.join(loaders)}")
-        cache[name] = loaders[name]()
+        cache[name] = load_robot_named(name)
     return cache[name]
 
 
@@ -90,7 +83,8 @@ class MethodJob:
     Attributes:
         robot: Robot name (rebuilt in the worker).
         method: Method name.
-        options: Its options (as passed to ``make_method``).
+        options: Its ``Options`` dataclass, built once from the config (``make_method``'s
+            ``options=``).
         obstacles: The obstacles.
         mode: ``track`` or ``solve``.
         times_s: Time (track) or pose index (solve) of every target, shape (N,).
@@ -102,7 +96,7 @@ class MethodJob:
 
     robot: str
     method: str
-    options: dict[str, Any]
+    options: Any
     obstacles: tuple[SphereObstacle, ...]
     mode: str
     times_s: np.ndarray
@@ -216,8 +210,8 @@ def _resolve_methods(
     robot: Robot,
     override: Sequence[str] | None,
     exclude: tuple[str, ...] = (),
-) -> tuple[list[tuple[str, dict[str, Any], dict[str, Any]]], list[tuple[str, str]]]:
-    """``(name, options given to make_method, resolved options)`` per method, and the skipped."""
+) -> tuple[list[tuple[str, Any]], list[tuple[str, str]]]:
+    """``(name, options)`` per method (its ``Options`` dataclass), and the skipped."""
     from ssrms_compare.methods import get_method_class, make_method, method_names
 
     where = config.where
@@ -235,7 +229,7 @@ def _resolve_methods(
     else:
         names = list(config.methods)
         key = "experiment.methods"
-    chosen: list[tuple[str, dict[str, Any], dict[str, Any]]] = []
+    chosen: list[tuple[str, Any]] = []
     skipped: list[tuple[str, str]] = []
     for name in (n for n in names if n not in exclude):
         label = key if key == "--methods" else f"{where}: key '{key}'"
@@ -243,18 +237,9 @@ def _resolve_methods(
             cls = get_method_class(name)
         except SsrmsCompareError as exc:
             raise type(exc)(f"{label}: {exc}") from None
-        fields = {f.name for f in dataclasses.fields(cls.Options)}
-        options = config.options_for(name)
-        shared = {
-            "collision_distance_m": config.safety.collision_distance_m,
-            "safety_margin_m": config.safety.safety_margin_m,
-            "seed": config.seed,
-        }
-        for option in SHARED_OPTIONS:
-            if option in fields and option not in options:
-                options[option] = shared[option]
         try:
-            method = make_method(name, robot, obstacles=config.obstacles, **options)
+            options = config.options_for(cls.name)
+            make_method(name, robot, obstacles=config.obstacles, options=options)
         except (MethodNotApplicableError, SolverNotInstalledError) as exc:
             if explicit:
                 raise type(exc)(f"{label}: {exc}") from None
@@ -262,8 +247,7 @@ def _resolve_methods(
             continue
         except SsrmsCompareError as exc:
             raise ConfigError(f"{where}: key 'options.{name}': {exc}") from None
-        resolved = dataclasses.asdict(method.options)
-        chosen.append((name, options, resolved))
+        chosen.append((name, options))
     if not chosen:
         reasons = "; ".join(f"{name}: {reason}" for name, reason in skipped) or "none registered"
         raise ConfigError(f"{where}: no method can run on robot {robot.name!r} ({reasons})")
@@ -295,6 +279,11 @@ def plan_experiment(
             raise InvalidInputError(f"--seed must be an integer >= 0, got {seed!r}")
         config = config.replace(seed=seed)
     if methods is not None:
+        if isinstance(methods, str) or not all(isinstance(m, str) for m in methods):
+            raise InvalidInputError(
+                f"methods must be a list of method names, got {methods!r}"
+                + (f" (a string: write [{methods!r}])" if isinstance(methods, str) else "")
+            )
         config = config.replace(methods=tuple(methods))
     robot = load_robot(config.robot)
     chosen, skipped = _resolve_methods(config, robot, methods, tuple(exclude))
@@ -324,6 +313,14 @@ def plan_experiment(
             _check_reachability(config, robot, waypoints)
         times = waypoints.times_s
         targets = waypoints.homogeneous()
+        warnings += start_warnings(  # q0 in an obstacle, a first waypoint out of speed
+            robot,
+            q_start,
+            robot.fk(q_start),
+            waypoints.poses[0],
+            float(times[0]),
+            config.obstacles,
+        )
         dt_s: float | None = config.trajectory.dt_s
     else:
         assert config.poses is not None
@@ -371,12 +368,12 @@ def plan_experiment(
             dt_s=dt_s,
             solve_tolerances=None if config.mode == "track" else solve_tolerances,
         )
-        for name, options, _ in chosen
+        for name, options in chosen
     )
     return ExperimentPlan(
         config=config,
         tasks=tasks,
-        method_options={name: resolved for name, _, resolved in chosen},
+        method_options={name: dataclasses.asdict(options) for name, options in chosen},
         skipped=tuple(skipped),
         warnings=tuple(warnings),
         start=start_record,

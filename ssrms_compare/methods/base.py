@@ -7,8 +7,9 @@ An IK method is built on a :class:`~ssrms_compare.model.robot.Robot` with
   per trajectory waypoint (the paper's "efficiency": the time between adjacent waypoints);
 * position level: :meth:`IKMethod.solve` iterates from a seed to tolerance.
 
-Options of a method are a frozen dataclass (``Options``) declared on its class; an unknown
-option name or a value of the wrong type is an error that names it. Methods register
+Options of a method are a frozen dataclass (``Options``, a
+:class:`~ssrms_compare.model.options.MethodOptions`) declared on its class; building it checks
+every value once, and an error names the option. Methods register
 themselves with :func:`register`; every module of :mod:`ssrms_compare.methods` is imported on
 the first registry lookup, so a new method only needs a new module.
 """
@@ -19,7 +20,6 @@ import dataclasses
 import importlib
 import pkgutil
 import time
-import typing
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -31,13 +31,15 @@ import pinocchio as pin
 from ssrms_compare.errors import (
     InvalidInputError,
     MethodNotApplicableError,
+    SsrmsCompareError,
     UnknownMethodError,
     UnknownOptionError,
 )
 from ssrms_compare.methods import _guard
-from ssrms_compare.model import values
 from ssrms_compare.model.collision import SphereObstacle
+from ssrms_compare.model.options import MethodOptions, check_fields
 from ssrms_compare.model.robot import Robot
+from ssrms_compare.model.values import ValueCheckError, positive
 
 __all__ = [
     "IKMethod",
@@ -61,7 +63,9 @@ class StepResult:
             method keeps its configuration).
         found: Whether the method produced a configuration it stands by.
         solve_time_s: Time of the method's own work [s] (validation, logging and the
-            measurements of the runner are outside the clock).
+            measurements of the runner are outside the clock). A method returns ``nan`` (the
+            default) to be timed by the base class, which then sets it on the result: a
+            method makes a new result for every call.
         iterations: Iterations the method used (PSO generations, Newton steps...).
         extras: Method-specific traces (``reason`` when not found, fitness history...).
     """
@@ -74,38 +78,21 @@ class StepResult:
 
 
 @dataclass(frozen=True)
-class NoOptions:
+class NoOptions(MethodOptions):
     """Options of a method that has none."""
 
 
-def _hints(options_cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(options_cls)
-
-
-def _check_type(method: str, key: str, value: Any, expected: Any) -> Any:
-    """Check (and mildly coerce: int to float, list to tuple) one option value.
-
-    The check is :func:`ssrms_compare.model.values.by_annotation`; this names the option.
-    """
-    try:
-        return values.by_annotation(value, expected)
-    except values.ValueCheckError as exc:
-        if not exc.what:
-            raise UnknownOptionError(
-                f"{method}: option {key!r} has the wrong type: {value!r}"
-            ) from None
-        raise UnknownOptionError(
-            f"{method}: option {key!r} must be {exc.what}, got {exc.value!r}"
-        ) from None
-
-
 def build_options(options_cls: type, options: dict[str, Any], method: str) -> Any:
-    """Validate ``options`` against the dataclass ``options_cls`` and build it.
+    """Build the options dataclass ``options_cls`` from ``options``, checked once.
+
+    The checks are those of :func:`ssrms_compare.model.options.check_fields` (type, finite,
+    range) and the class's own; a plain dataclass (not a ``MethodOptions``) gets the field
+    checks too.
 
     Raises:
         UnknownOptionError: an unknown name (the message lists the valid ones) or a value of
-            the wrong type; ``ValueError`` raised by the dataclass's own checks is re-raised as
-            :class:`InvalidInputError`.
+            the wrong type; a bad value is :class:`InvalidInputError`. Both name the method and
+            the option, and carry it as ``option`` (``None`` for a rule between options).
     """
     valid = {f.name for f in dataclasses.fields(options_cls)}
     unknown = sorted(set(options) - valid)
@@ -113,12 +100,17 @@ def build_options(options_cls: type, options: dict[str, Any], method: str) -> An
         raise UnknownOptionError(
             f"{method}: unknown option(s) {unknown}; valid options: {sorted(valid) or 'none'}"
         )
-    hints = _hints(options_cls)
-    checked = {k: _check_type(method, k, v, hints.get(k, Any)) for k, v in options.items()}
     try:
-        return options_cls(**checked)
+        built = options_cls(**options)
+        if not isinstance(built, MethodOptions):
+            check_fields(built)
     except (ValueError, TypeError) as exc:
-        raise InvalidInputError(f"{method}: {exc}") from exc
+        kind = type(exc) if isinstance(exc, SsrmsCompareError) else InvalidInputError
+        error: Exception = kind(f"{method}: {exc}")
+        error.option = getattr(exc, "option", None)  # type: ignore[attr-defined]
+        error.problem = getattr(exc, "problem", None)  # type: ignore[attr-defined]
+        raise error from None
+    return built
 
 
 class IKMethod(ABC):
@@ -132,7 +124,8 @@ class IKMethod(ABC):
     Args:
         robot: The robot to solve for.
         obstacles: Sphere obstacles of the scene; methods without a collision term ignore them.
-        **options: Fields of ``Options``.
+        options: An ``Options`` built already (the plan's); ``fields`` then change some.
+        **fields: Fields of ``Options``.
 
     Raises:
         MethodNotApplicableError: the method cannot run on this robot.
@@ -151,7 +144,11 @@ class IKMethod(ABC):
     NEEDS_PREPARE: ClassVar[bool] = False
 
     def __init__(
-        self, robot: Robot, obstacles: Iterable[SphereObstacle] = (), **options: Any
+        self,
+        robot: Robot,
+        obstacles: Iterable[SphereObstacle] = (),
+        options: Any = None,
+        **fields: Any,
     ) -> None:
         reason = self.not_applicable_reason(robot)
         if reason is not None:
@@ -159,14 +156,29 @@ class IKMethod(ABC):
                 f"method {self.name!r} does not apply to robot {robot.name!r}: {reason}"
             )
         self.robot = robot
+        self._guard = _guard.Guard(robot)
         self.obstacles: tuple[SphereObstacle, ...] = tuple(obstacles)
         for ob in self.obstacles:
             if not isinstance(ob, SphereObstacle):
                 raise InvalidInputError(
                     f"{self.name}: obstacles must be SphereObstacle, got {ob!r}"
                 )
-        self.options = build_options(self.Options, options, self.name)
+        self.options = self._options(options, fields)
         self._q: np.ndarray | None = None
+
+    @classmethod
+    def _options(cls, options: Any, fields: dict[str, Any]) -> Any:
+        """``options`` (an ``Options`` built already), with ``fields`` changed, or built anew."""
+        if options is None:
+            return build_options(cls.Options, fields, cls.name)
+        if type(options) is not cls.Options:
+            raise InvalidInputError(
+                f"{cls.name}: options must be {cls.Options.__name__}, got {type(options).__name__}"
+            )
+        if not fields:
+            return options
+        given = {f.name: getattr(options, f.name) for f in dataclasses.fields(cls.Options)}
+        return build_options(cls.Options, {**given, **fields}, cls.name)
 
     @classmethod
     def not_applicable_reason(cls, robot: Robot) -> str | None:
@@ -212,14 +224,20 @@ class IKMethod(ABC):
             InvalidInputError: a non-finite or absurdly far target, a bad ``dt``.
             SolverError: a third-party solver failed (its message is kept).
         """
-        _guard.check_target(self.name, self.robot, target)
-        if not (np.isfinite(dt) and dt > 0.0):
-            raise InvalidInputError(f"{self.name}: dt must be finite and > 0 [s], got {dt!r}")
-        q_prev = self.q
+        homogeneous = self._guard.target(self.name, target)
+        try:
+            dt = positive(dt)
+        except ValueCheckError:
+            raise InvalidInputError(
+                f"{self.name}: dt must be finite and > 0 [s], got {dt!r}"
+            ) from None
+        if self._q is None:
+            raise InvalidInputError(f"{self.name}: call reset(q0) before step()")
+        q_prev = self._q.copy()
         start = time.perf_counter()
         result = _guard.run_solver(self.name, lambda: self._step(target, float(dt), q_prev))
         elapsed = time.perf_counter() - start
-        result = _guard.checked_result(self.robot, target, self._timed(result, elapsed), q_prev)
+        result = self._guard.result(target, homogeneous, self._timed(result, elapsed), q_prev)
         self._q = np.array(result.q, dtype=float)
         return result
 
@@ -228,17 +246,19 @@ class IKMethod(ABC):
 
         Does not change the tracking state.
         """
-        _guard.check_target(self.name, self.robot, target)
-        seed = self.robot.check_q(q_seed, "q_seed")
+        homogeneous = self._guard.target(self.name, target)
+        seed = self._guard.finite_q(q_seed, "q_seed")
         start = time.perf_counter()
         result = _guard.run_solver(self.name, lambda: self._solve(target, seed.copy()))
         elapsed = time.perf_counter() - start
-        return _guard.checked_result(self.robot, target, self._timed(result, elapsed), seed)
+        return self._guard.result(target, homogeneous, self._timed(result, elapsed), seed)
 
     @staticmethod
     def _timed(result: StepResult, elapsed_s: float) -> StepResult:
-        if np.isnan(result.solve_time_s):
-            return dataclasses.replace(result, solve_time_s=elapsed_s)
+        if result.solve_time_s != result.solve_time_s:  # nan: the base class's clock
+            # The result is the one the method just made for this call (see StepResult): it
+            # gets its time in place, a fifth of the cost of a copy through replace().
+            object.__setattr__(result, "solve_time_s", elapsed_s)
         return result
 
     def _reset(self, q0: np.ndarray) -> None:  # noqa: B027 - optional hook
@@ -316,6 +336,14 @@ def make_method(name: str, robot: Robot, **options: Any) -> IKMethod:
     Args:
         name: A registered name (see :func:`method_names`).
         robot: The robot.
-        **options: ``obstacles=`` (sphere obstacles) and the fields of the method's ``Options``.
+        **options: ``obstacles=`` (sphere obstacles), ``options=`` (the method's ``Options``
+            built already) and the fields of the method's ``Options``.
+
+    Raises:
+        InvalidInputError: ``robot`` is not a :class:`~ssrms_compare.model.robot.Robot`.
     """
+    if not isinstance(robot, Robot):
+        raise InvalidInputError(
+            f"make_method: robot must be a Robot (load_ssrms(), load_panda()), got {robot!r}"
+        )
     return get_method_class(name)(robot, **options)

@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.ik_han.geometry import branch_of, kinematic_constants, not_ssrms_reason
+from ssrms_compare.ik_han.options import SearchOptions
 from ssrms_compare.ik_han.printed import (
     circle_axis,
     closed_form,
@@ -36,10 +37,9 @@ from ssrms_compare.ik_han.printed import (
     x2_printed,
 )
 from ssrms_compare.ik_han.pso import RandomStream, random_count
-from ssrms_compare.ik_han.tasks import PAPER_WEIGHTS, TASK_NAMES
+from ssrms_compare.ik_han.tasks import TASK_NAMES
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 from ssrms_compare.model.collision import SphereObstacle
-from ssrms_compare.model.dh import BOOM_RADIUS_M
 from ssrms_compare.model.robot import Robot
 
 __all__ = ["IkHanPrinted", "IkHanPrintedOptions"]
@@ -51,63 +51,17 @@ EO_READINGS = ("printed", "unit", "circle", "stale")
 
 
 @dataclass(frozen=True)
-class IkHanPrintedOptions:
-    """Options of ``ik-han-printed`` (those of ``ik-han`` that apply, plus the reading).
+class IkHanPrintedOptions(SearchOptions):
+    """Options of ``ik-han-printed``: IK-HAN's search options and the reading of eq. (38).
 
     Attributes:
-        particles: Swarm size (n_max).
-        iterations: Generations after the initial swarm (r_max).
-        inertia: Inertia weight w of eq. (39).
-        cognitive: Acceleration h1.
-        social: Acceleration h2.
-        weights: lambda1..lambda4 of eq. (41).
-        tasks: The tasks switched on, a subset of X1, X2, X3, X4.
-        collision_distance_m: xi_0 [m].
-        safety_margin_m: xi [m].
-        eo: ``"printed"``, ``"unit"`` or ``"circle"`` (module docstring).
+        eo: ``"printed"``, ``"unit"``, ``"circle"`` or ``"stale"`` (module docstring).
         reference_frame: Components of eq. (35): ``"world"`` (the paper's world) or
             ``"frame0"`` (D-H frame 0).
-        seed: Seed of the PSO's random numbers.
     """
 
-    particles: int = 15
-    iterations: int = 15
-    inertia: float = 0.79
-    cognitive: float = 1.532
-    social: float = 1.49
-    weights: tuple[float, ...] = PAPER_WEIGHTS
-    tasks: tuple[str, ...] = ("X1", "X3", "X4")
-    collision_distance_m: float = BOOM_RADIUS_M
-    safety_margin_m: float = 0.05
     eo: Literal["printed", "unit", "circle", "stale"] = "circle"
     reference_frame: Literal["world", "frame0"] = "world"
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if self.particles < 1 or self.iterations < 0:
-            raise ValueError(
-                f"particles must be >= 1 and iterations >= 0, got {self.particles}, "
-                f"{self.iterations}"
-            )
-        if len(self.weights) != 4 or not all(math.isfinite(w) and w >= 0.0 for w in self.weights):
-            raise ValueError(f"weights must be 4 finite numbers >= 0, got {self.weights!r}")
-        unknown = [t for t in self.tasks if t not in TASK_NAMES]
-        if unknown or not self.tasks or len(set(self.tasks)) != len(self.tasks):
-            raise ValueError(
-                f"tasks must be distinct names of {list(TASK_NAMES)}, got {self.tasks}"
-            )
-        if self.eo not in EO_READINGS:
-            raise ValueError(f"eo must be one of {list(EO_READINGS)}, got {self.eo!r}")
-        if self.reference_frame not in ("world", "frame0"):
-            raise ValueError(
-                f"reference_frame must be world or frame0, got {self.reference_frame!r}"
-            )
-        for name in ("inertia", "cognitive", "social", "collision_distance_m", "safety_margin_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-        if self.seed < 0:
-            raise ValueError(f"seed must be >= 0, got {self.seed}")
 
 
 def _signs(q: np.ndarray) -> tuple[int, int, int]:
@@ -186,7 +140,12 @@ class IkHanPrinted(IKMethod):
         e_e = H0[:3, 2]
         e_b = np.array([0.0, 1.0, 0.0])
         x1 = delta**2
-        x3 = 1.0 / np.linalg.norm(e_b - e_o, axis=1) + 1.0 / np.linalg.norm(e_e - e_o, axis=1)
+        near_b = np.linalg.norm(e_b - e_o, axis=1)
+        near_e = np.linalg.norm(e_e - e_o, axis=1)
+        if self.options.x3 == "abs":  # the nearer of +-e_o (ik-han's option x3 = "abs")
+            near_b = np.minimum(near_b, np.linalg.norm(e_b + e_o, axis=1))
+            near_e = np.minimum(near_e, np.linalg.norm(e_e + e_o, axis=1))
+        x3 = 1.0 / near_b + 1.0 / near_e
         x4 = ((e_b + e_e) @ e_o.T) ** 2
         B = self._k.base
         o = self.options

@@ -11,8 +11,10 @@ own scratch space call :meth:`Robot.new_data`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -31,10 +33,13 @@ from ssrms_compare.model.dh import (
 )
 
 __all__ = [
+    "ROBOTS",
+    "KnownRobot",
     "Robot",
     "SsrmsGeometry",
     "load_example_robot",
     "load_panda",
+    "load_robot_named",
     "load_ssrms",
     "load_ssrms_table1",
     "load_urdf",
@@ -87,6 +92,8 @@ class Robot:
         name: A short name (``ssrms``, ``panda``).
         ssrms: The SSRMS constants when the model is the paper's arm, else ``None``; IK-HAN and
             the RBF network only apply when it is set.
+        urdf_xml: The text of the URDF the model was built from (``None`` when built
+            otherwise); outside libraries that read a URDF (``rtb-*``, ``ikpy``) load this one.
     """
 
     def __init__(
@@ -96,6 +103,7 @@ class Robot:
         tool_frame: str,
         name: str,
         ssrms: SsrmsGeometry | None = None,
+        urdf_xml: str | None = None,
     ) -> None:
         if not model.existFrame(tool_frame):
             raise ModelError(f"robot {name!r} has no frame named {tool_frame!r}")
@@ -110,17 +118,19 @@ class Robot:
         self.tool_frame = tool_frame
         self.tool_frame_id = model.getFrameId(tool_frame)
         self.ssrms = ssrms
+        self.urdf_xml = urdf_xml
         # Frames of the joints (the child body frame of every joint), in joint order.
-        self.joint_frame_ids: list[int] = []
-        for joint_id in range(1, model.njoints):
-            frame_ids = [
-                fid
-                for fid, frame in enumerate(model.frames)
-                if frame.parentJoint == joint_id and frame.type == pin.FrameType.BODY
-            ]
-            self.joint_frame_ids.append(
-                frame_ids[0] if frame_ids else model.getFrameId(model.names[joint_id])
-            )
+        # One pass over the frames (model.frames copies the list on every access).
+        first_body: dict[int, int] = {}
+        for fid, frame in enumerate(model.frames):
+            if frame.type == pin.FrameType.BODY:
+                first_body.setdefault(int(frame.parentJoint), fid)
+        self.joint_frame_ids: list[int] = [
+            first_body[joint_id]
+            if joint_id in first_body
+            else model.getFrameId(model.names[joint_id])
+            for joint_id in range(1, model.njoints)
+        ]
 
     # ------------------------------------------------------------------ properties
     @property
@@ -148,8 +158,19 @@ class Robot:
         """Whether this is the paper's SSRMS-type arm (IK-HAN applies)."""
         return self.ssrms is not None
 
+    #: Whether :meth:`new_data` hands out :attr:`data` itself instead of a fresh one (set on
+    #: long synthetic chains: a ``pinocchio.Data`` holds n x n x n tensors, 4 GB and seconds
+    #: to build at n = 400; one method at a time, as the complexity study runs them, may
+    #: share it, since every method recomputes the kinematics it reads).
+    share_data: bool = False
+
     def new_data(self) -> pin.Data:
-        """A fresh ``pinocchio.Data`` for a caller that needs its own scratch space."""
+        """A fresh ``pinocchio.Data`` for a caller that needs its own scratch space.
+
+        The robot's own :attr:`data` when :attr:`share_data` is set.
+        """
+        if self.share_data:
+            return self.data
         return self.model.createData()
 
     # ------------------------------------------------------------------ checks
@@ -159,7 +180,12 @@ class Robot:
         Raises:
             InvalidInputError: wrong length or a non-finite entry.
         """
-        arr = np.asarray(q, dtype=float).reshape(-1)
+        try:
+            arr = np.asarray(q, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InvalidInputError(
+                f"{name} must be {self.nq} joint angles [rad] for robot {self.name!r}, got {q!r}"
+            ) from None
         if arr.shape[0] != self.nq:
             raise InvalidInputError(
                 f"{name} must have {self.nq} entries for robot {self.name!r}, got {arr.shape[0]}"
@@ -319,7 +345,7 @@ def _load_ssrms_xml(
     except (RuntimeError, ValueError) as exc:
         raise ModelError(f"cannot parse the SSRMS URDF {str(urdf_path)!r}: {exc}") from exc
     _name_capsules(collision)
-    return Robot(model, collision, "tool", name, ssrms=geometry)
+    return Robot(model, collision, "tool", name, ssrms=geometry, urdf_xml=xml)
 
 
 def _name_capsules(collision: pin.GeometryModel) -> None:
@@ -382,7 +408,8 @@ def load_urdf(
     except (RuntimeError, ValueError) as exc:
         raise ModelError(f"cannot parse URDF {str(path)!r}: {exc}") from exc
     model, collision = _lock(model, collision, locked_joints or [], pin.neutral(model))
-    return Robot(model, collision, tool_frame, name or path.stem)
+    xml = path.read_text(encoding="utf-8")
+    return Robot(model, collision, tool_frame, name or path.stem, urdf_xml=xml)
 
 
 #: example-robot-data names the experiments know, with their tool frame and locked joints.
@@ -415,9 +442,42 @@ def load_example_robot(name: str, tool_frame: str | None = None) -> Robot:
         tool = "panda_hand"
     q_ref = wrapper.q0 if wrapper.q0 is not None else pin.neutral(wrapper.model)
     model, collision = _lock(wrapper.model, wrapper.collision_model, locked, q_ref)
-    return Robot(model, collision, tool, name)
+    urdf = getattr(wrapper, "urdf", None)
+    xml = Path(urdf).read_text(encoding="utf-8") if urdf and Path(urdf).is_file() else None
+    return Robot(model, collision, tool, name, urdf_xml=xml)
 
 
 def load_panda() -> Robot:
     """The Franka Panda of example-robot-data, fingers locked (7 arm joints)."""
     return load_example_robot("panda")
+
+
+class KnownRobot(NamedTuple):
+    """A robot a config, a run directory or the command line can name.
+
+    Attributes:
+        load: Builds it.
+        joints: Its number of joints (known without building it).
+    """
+
+    load: Callable[[], Robot]
+    joints: int
+
+
+#: The one table of robot names (configs, run directories, the command line, the report).
+ROBOTS: dict[str, KnownRobot] = {
+    "ssrms": KnownRobot(load_ssrms, 7),
+    "ssrms-table1": KnownRobot(load_ssrms_table1, 7),
+    "panda": KnownRobot(load_panda, 7),
+}
+
+
+def load_robot_named(name: str) -> Robot:
+    """A new robot from :data:`ROBOTS`.
+
+    Raises:
+        InvalidInputError: an unknown name (the message lists the known ones).
+    """
+    if name not in ROBOTS:
+        raise InvalidInputError(f"unknown robot {name!r}; known robots: {', '.join(ROBOTS)}")
+    return ROBOTS[name].load()

@@ -99,10 +99,9 @@ def scene_html(commands: list[bytes]) -> str:
 
 def _robot_for(run: RunData):
     """The run's robot by its name (``ssrms``, ``ssrms-table1``, ``panda``)."""
-    from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
+    from ssrms_compare.model.robot import ROBOTS
 
-    loaders = {"ssrms-table1": load_ssrms_table1, "panda": load_panda}
-    return loaders.get(run.robot, load_ssrms)()
+    return ROBOTS.get(run.robot, ROBOTS["ssrms"]).load()
 
 
 def _trajectory(run: RunData, method: str | None) -> tuple[str, np.ndarray, np.ndarray]:
@@ -190,6 +189,21 @@ def _load_scene(vis: Any, run: RunData, method: str | None, max_frames: int, fps
     return {"method": method, "frames": len(picks), "t_end_s": float(times[picks[-1]])}
 
 
+def _check_html_out(out: Path, overwrite: bool) -> None:
+    """Raise unless the HTML file ``out`` may be written (the run's overwrite rule)."""
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InvalidInputError(f"--html {str(out)!r}: {str(parent)!r} is a file")
+            break
+    if out.is_dir():
+        raise InvalidInputError(f"--html {str(out)!r} is a directory: give a file name")
+    if out.exists() and not overwrite:
+        raise InvalidInputError(
+            f"--html {str(out)!r} already exists; give --overwrite to replace it, or another name"
+        )
+
+
 def view(
     run_dir: str | Path,
     method: str | None = None,
@@ -199,6 +213,7 @@ def view(
     max_frames: int = 500,
     fps: int = 25,
     open_browser: bool = False,
+    overwrite: bool = False,
 ) -> dict[str, Any]:
     """Show a run in meshcat, live or as one self-contained HTML file.
 
@@ -212,6 +227,7 @@ def view(
         max_frames: At most this many keyframes (steps evenly spaced).
         fps: Keyframes per second of the animation.
         open_browser: Live only: open the viewer's URL in the browser.
+        overwrite: Replace an existing ``html`` file (else refused, like a previous run).
 
     Returns:
         ``method``, ``frames`` (keyframes), ``t_end_s``, and ``path`` (the HTML) or ``url``
@@ -222,6 +238,8 @@ def view(
         SolverNotInstalledError: meshcat is not installed (the message says what to install).
         InvalidInputError: a missing run directory, an unknown method, or a solve run.
     """
+    if html is not None:
+        _check_html_out(Path(html), overwrite)
     run = load_run(run_dir)
     if run.mode != "track":
         raise InvalidInputError(f"{run.path}: only tracking runs can be played, not {run.mode!r}")
@@ -232,6 +250,7 @@ def view(
         window = RecordingWindow()
         info = _load_scene(meshcat.Visualizer(window=window), run, method, max_frames, fps)
         out = Path(html)
+        _check_html_out(out, overwrite)
         out.parent.mkdir(parents=True, exist_ok=True)
         partial = out.with_name(out.name + ".partial")
         try:

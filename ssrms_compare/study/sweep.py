@@ -9,17 +9,19 @@
    one per point x seed, each with its validated config. A run's id is the SHA-256 of its
    resolved config (``config_to_dict``, canonical JSON), so it is the same on every rerun and
    on every machine; ``point`` is the same hash without the seed (the seeds of one point).
-2. The runs whose ``DIR/points/<id>/`` is a complete run directory of the same config are
-   skipped; the others are submitted, one task per run (all its methods, one after the
-   other, in the worker: :func:`run_point`).
+2. The runs whose ``DIR/points/<id>/`` is an intact run directory of the same config (every
+   file read and checked, checksums included) are skipped; the others are submitted, one
+   task per run (all its methods, one after the other, in the worker: :func:`run_point`).
 3. **The client writes every result.** A worker runs the experiment into a temporary
    directory of its own machine and returns the files' contents; the client writes them into
    a staging directory beside ``DIR/points/<id>`` (every file atomically) and renames it
-   into place. Workers need no shared file system, a lost or killed worker leaves nothing
-   half-written, and only one process ever writes in ``DIR``.
+   into place (:func:`ssrms_compare.rundir.staging.staged`: only if the point's directory
+   still holds what it held when the sweep started). Workers need no shared file system, a
+   lost or killed worker leaves nothing half-written, and only one process writes in ``DIR``.
 4. A run that raises is recorded (manifest ``failed``, with its reason) and the others go on;
-   an interrupted sweep (Ctrl-C) loses only the runs in flight. After every finished run
-   ``manifest.json`` is rewritten; at the end (or on an interrupt) ``sweep.csv``.
+   a worker that dies fails only the run it held (the local pool is rebuilt for the rest);
+   an interrupted sweep (Ctrl-C, SIGTERM) loses only the runs in flight. After every
+   finished run ``manifest.json`` is rewritten; at the end (or on an interrupt) ``sweep.csv``.
 
 ``sweep.csv`` is long: one row per run x method, the point's columns (``point``, ``base``,
 ``label``, every override key), then ``seed``, ``run``, ``method``, ``status`` (``done``,
@@ -34,27 +36,39 @@ import contextlib
 import datetime
 import hashlib
 import json
-import os
-import shutil
 import tempfile
 import time
-from collections.abc import Iterable
+from collections.abc import Iterator
 from concurrent.futures import Executor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from ssrms_compare.errors import ConfigError, InvalidInputError
+from ssrms_compare.errors import (
+    ConfigError,
+    InvalidInputError,
+    SsrmsCompareError,
+    WorkerDiedError,
+)
 from ssrms_compare.experiment.execute import SerialExecutor, execute_plan
 from ssrms_compare.experiment.machine import git_commit, machine_info, package_versions
 from ssrms_compare.experiment.parsing import parse_config
 from ssrms_compare.experiment.plan import plan_experiment
+from ssrms_compare.experiment.pool import LocalPool
 from ssrms_compare.experiment.schema import config_to_dict
 from ssrms_compare.rundir.atomic import format_cell, write_csv, write_json, write_text_atomic
 from ssrms_compare.rundir.format import SOLVE_SUMMARY_COLUMNS, SUMMARY_COLUMNS
-from ssrms_compare.rundir.read import read_csv
+from ssrms_compare.rundir.read import read_csv, validate_run
+from ssrms_compare.rundir.staging import Snapshot, foreign_entries, snapshot, staged
 from ssrms_compare.study.sweep_executors import PointProgress, open_executor
-from ssrms_compare.study.sweep_spec import SweepSpec, expand_points, load_spec, resolve_point
+from ssrms_compare.study.sweep_spec import (
+    SweepSpec,
+    expand_points,
+    load_spec,
+    resolve_point,
+    too_many_runs,
+)
 from ssrms_compare.study.sweep_stats import fitness_columns
 
 __all__ = [
@@ -149,14 +163,21 @@ class SweepResult:
     wall_time_s: float = 0.0
 
 
-def plan_sweep(spec: SweepSpec | str | Path) -> SweepPlan:
+def plan_sweep(spec: SweepSpec | str | Path, max_runs: int | None = None) -> SweepPlan:
     """Expand a spec into its runs (a spec path is read with :func:`load_spec`).
+
+    Args:
+        spec: The spec or its path.
+        max_runs: Refuse a spec of more runs, counted from its shape before it is expanded.
 
     Raises:
         ConfigError: a bad spec; two runs that resolve to the same config.
+        InvalidInputError: more than ``max_runs`` runs.
     """
     if not isinstance(spec, SweepSpec):
-        spec = load_spec(spec)
+        spec = load_spec(spec, max_runs)
+    elif max_runs is not None and spec.n_runs > max_runs:
+        raise too_many_runs(spec.path, spec.n_runs, len(spec.seeds), max_runs)
     runs: list[SweepRun] = []
     seen: dict[str, SweepRun] = {}
     for point in expand_points(spec):
@@ -215,37 +236,45 @@ def run_point(data: dict[str, Any], where: str, stem: str) -> dict[str, str]:
 
 # ---------------------------------------------------------------------- on disk
 def _complete(run_dir: Path, full_hash: str) -> bool:
-    """A complete run directory whose manifest holds the config of ``full_hash``."""
+    """An intact run directory whose manifest holds the config of ``full_hash``.
+
+    Intact: every file read and checked (:func:`ssrms_compare.rundir.read.validate_run`:
+    every row every column, every number parses, one summary row per method, the step
+    count, the manifest's types and checksums). Anything less is run again.
+    """
     try:
         manifest = json.loads((run_dir / "manifest.json").read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
+    except (OSError, ValueError):
         return False
-    if not (run_dir / "summary.csv").is_file() or not isinstance(manifest, dict):
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("config"), dict):
         return False
-    return "config" in manifest and config_hash(manifest["config"]) == full_hash
+    if config_hash(manifest["config"]) != full_hash:
+        return False
+    return validate_run(run_dir) is None
 
 
-def _publish(points_dir: Path, run_id: str, files: dict[str, str]) -> None:
-    """Write a run's files into a staging directory, then rename it to ``points/<run_id>``."""
-    target = points_dir / run_id
-    staging = points_dir / f".{run_id}.partial-{os.getpid()}-{time.monotonic_ns()}"
-    try:
+def _check_point_dir(path: Path) -> None:
+    if path.is_dir() and foreign_entries(path):
+        raise InvalidInputError(
+            f"sweep point {str(path)!r} holds files a run did not write "
+            f"({', '.join(foreign_entries(path)[:3])}); it is not replaced"
+        )
+
+
+def _publish(points_dir: Path, run_id: str, files: dict[str, str], expected: Snapshot) -> None:
+    """Write a run's files into staging, then rename it to ``points/<run_id>``.
+
+    Published only if ``points/<run_id>`` still holds ``expected`` (its state when the sweep
+    started: :func:`ssrms_compare.rundir.staging.staged`).
+    """
+    with staged(
+        points_dir / run_id, expected=expected, check=_check_point_dir, what="sweep point"
+    ) as staging:
         for relative, text in files.items():
             path = Path(relative)
             if path.is_absolute() or ".." in path.parts:
                 raise InvalidInputError(f"a worker returned a file outside its run: {relative!r}")
-            path = staging / path
-            write_text_atomic(path, text)
-        if target.exists():
-            old = points_dir / f".{run_id}.old-{os.getpid()}-{time.monotonic_ns()}"
-            os.replace(target, old)
-            os.replace(staging, target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(staging, target)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+            write_text_atomic(staging / path, text)
 
 
 def _check_out_dir(out_dir: Path) -> None:
@@ -309,6 +338,85 @@ def _write_sweep_csv(
     write_csv(out_dir / "sweep.csv", columns, rows)
 
 
+# ---------------------------------------------------------------------- the pool
+#: A local pool that lost workers more often than this stops the sweep (finished runs kept).
+MAX_POOL_REBUILDS = 3
+
+
+def _reason(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}".replace("\n", " ")
+
+
+def _outcomes(
+    pool: Executor, todo: list[SweepRun]
+) -> Iterator[tuple[SweepRun, dict[str, str] | None, str]]:
+    """Run ``todo`` on ``pool``; yields ``(run, files or None, failure reason)`` as they end.
+
+    On a :class:`LocalPool` at most one run per worker is in flight. When a worker dies, only
+    the run it held fails; the other runs in flight are run again on a rebuilt pool (a run in
+    flight at two deaths fails). After :data:`MAX_POOL_REBUILDS` rebuilds, or when another
+    executor's process pool breaks, :class:`WorkerDiedError` stops the sweep.
+    """
+    if isinstance(pool, SerialExecutor):
+        for run in todo:
+            future = pool.submit(run_point, run.data, run.where, run.stem)
+            exc = future.exception()
+            yield (run, None, _reason(exc)) if exc is not None else (run, future.result(), "")
+        return
+    if not isinstance(pool, LocalPool):
+        futures = {pool.submit(run_point, r.data, r.where, r.stem): r for r in todo}
+        for future in concurrent.futures.as_completed(futures):
+            exc = future.exception()
+            if isinstance(exc, BrokenProcessPool):
+                raise WorkerDiedError(
+                    f"a worker process of the executor died while running {futures[future].run_id}"
+                    f"; the sweep stopped (finished runs are kept: run the same command again)"
+                )
+            run = futures[future]
+            yield (run, None, _reason(exc)) if exc is not None else (run, future.result(), "")
+        return
+    queue = list(todo)
+    running: dict[concurrent.futures.Future, SweepRun] = {}
+    strikes: dict[str, int] = {}
+    while queue or running:
+        while queue and len(running) < pool.workers:
+            run = queue.pop(0)
+            running[pool.submit_tracked(run.run_id, run_point, run.data, run.where, run.stem)] = run
+        done, _ = concurrent.futures.wait(running, return_when=concurrent.futures.FIRST_COMPLETED)
+        broken = [f for f in done if isinstance(f.exception(), BrokenProcessPool)]
+        for future in done:
+            if future in broken:
+                continue
+            run = running.pop(future)
+            exc = future.exception()
+            yield (run, None, _reason(exc)) if exc is not None else (run, future.result(), "")
+        if not broken:
+            continue
+        # a worker died: every run still in flight is lost with the pool
+        concurrent.futures.wait(running, timeout=5.0)
+        lost = list(running.values())
+        running.clear()
+        culprits = pool.culprits([run.run_id for run in lost])
+        again = []
+        for run in lost:
+            strikes[run.run_id] = strikes.get(run.run_id, 0) + 1
+            if run.run_id in culprits or strikes[run.run_id] > 1:
+                how = culprits.get(run.run_id, "died")
+                yield run, None, f"WorkerDied: its worker process {how} while running it"
+            else:
+                again.append(run)
+        queue[:0] = again
+        if not queue:
+            break
+        if pool.rebuilds >= MAX_POOL_REBUILDS:
+            raise WorkerDiedError(
+                f"worker processes died {pool.rebuilds + 1} times; the sweep stopped with "
+                f"{len(queue)} runs not done (finished runs are kept: run the same command "
+                f"again to resume)"
+            )
+        pool.rebuild()
+
+
 # ---------------------------------------------------------------------- the sweep
 def run_sweep(
     spec: SweepSpec | str | Path,
@@ -338,13 +446,8 @@ def run_sweep(
         SsrmsCompareError: a bad spec, too many runs without ``yes``, a bad ``out_dir`` or
             executor; nothing is written then.
     """
-    plan = plan_sweep(spec)
+    plan = plan_sweep(spec, None if yes else MAX_RUNS_WITHOUT_YES)
     out_dir = Path(out_dir)
-    if len(plan.runs) > MAX_RUNS_WITHOUT_YES and not yes:
-        raise InvalidInputError(
-            f"{plan.spec.path}: the sweep has {len(plan.runs)} runs ({plan.n_points} points x "
-            f"{len(plan.spec.seeds)} seeds), more than {MAX_RUNS_WITHOUT_YES}: pass --yes"
-        )
     _check_out_dir(out_dir)
     started_utc = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     clock = time.perf_counter()
@@ -353,12 +456,14 @@ def run_sweep(
     status: dict[str, str] = {}
     reasons: dict[str, str] = {}
     todo = []
+    before: dict[str, Snapshot] = {}
     for run in plan.runs:
         if _complete(points_dir / run.run_id, run.config_hash):
             status[run.run_id] = "done"
             result.skipped.append(run.run_id)
         else:
             todo.append(run)
+            before[run.run_id] = snapshot(points_dir / run.run_id)
     opened = (
         contextlib.nullcontext(
             (executor, {"executor": type(executor).__name__, "workers": workers})
@@ -416,28 +521,26 @@ def run_sweep(
         bar = None
         if progress and todo:
             bar = PointProgress(len(todo), progress_stream, f"{plan.spec.name} ")
-        completed: Iterable[tuple[concurrent.futures.Future, SweepRun]]
-        if isinstance(pool, SerialExecutor):
-            completed = ((pool.submit(run_point, r.data, r.where, r.stem), r) for r in todo)
-        else:
-            futures = {pool.submit(run_point, r.data, r.where, r.stem): r for r in todo}
-            completed = ((f, futures[f]) for f in concurrent.futures.as_completed(futures))
         try:
-            for future, run in completed:
-                try:
-                    files = future.result()
-                except Exception as exc:  # a failed run is recorded; the others go on
-                    reason = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+            for run, files, reason in _outcomes(pool, todo):
+                if files is None:  # a failed run is recorded; the others go on
                     result.failed.append((run.run_id, reason))
                     status[run.run_id], reasons[run.run_id] = "failed", reason
                 else:
-                    _publish(points_dir, run.run_id, files)
-                    result.done.append(run.run_id)
-                    status[run.run_id] = "done"
+                    try:
+                        _publish(points_dir, run.run_id, files, before[run.run_id])
+                    except SsrmsCompareError as exc:  # its place changed: kept, not replaced
+                        result.failed.append((run.run_id, str(exc)))
+                        status[run.run_id], reasons[run.run_id] = "failed", str(exc)
+                    else:
+                        result.done.append(run.run_id)
+                        status[run.run_id] = "done"
                 if bar is not None:
                     bar.update(failed=status[run.run_id] == "failed")
                 manifest("running")
         except BaseException:
+            if isinstance(pool, LocalPool):
+                pool.terminate()  # stop the workers now, do not wait for their runs
             if bar is not None:
                 bar.close()
             _write_sweep_csv(out_dir, plan, status, reasons)
