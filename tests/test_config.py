@@ -57,10 +57,8 @@ def test_free_motion_config():
     assert (options.particles, options.iterations, options.inertia) == (15, 14, 0.79)
     assert options.safety_margin_m == config.safety.safety_margin_m
     variant = load_config(EXPERIMENTS / "free_motion_swarm5x10_variant.toml")
-    assert (variant.options_for("ik-han").particles, variant.options_for("ik-han").iterations) == (
-        5,
-        9,
-    )
+    swarm = variant.options_for("ik-han")
+    assert (swarm.particles, swarm.iterations) == (5, 9)
     assert variant.trajectory == config.trajectory
 
 
@@ -419,9 +417,7 @@ def test_unreachable_waypoints_are_refused_on_every_robot(tmp_path):
         plan_experiment(write(tmp_path, far))
     panda = (EXPERIMENTS / "quick" / "panda_generality.toml").read_text()
     far = panda.replace("center_m = [0.407", "center_m = [40.7")
-    with pytest.raises(
-        ConfigError, match="beyond the arm's reach of 1.09 m: the target is 5.345 m from the first"
-    ):
+    with pytest.raises(ConfigError, match="beyond the reach bound 1.0"):
         plan_experiment(write(tmp_path, far))
     off = far.replace("seed = 0", "seed = 0\ncheck_reachability = false")
     assert plan_experiment(write(tmp_path, off), methods=["dls"]).n_steps == 40

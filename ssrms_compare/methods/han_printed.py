@@ -26,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.ik_han.geometry import branch_of, kinematic_constants, not_ssrms_reason
-from ssrms_compare.ik_han.options import TaskName
+from ssrms_compare.ik_han.options import SearchOptions
 from ssrms_compare.ik_han.printed import (
     circle_axis,
     closed_form,
@@ -37,11 +37,9 @@ from ssrms_compare.ik_han.printed import (
     x2_printed,
 )
 from ssrms_compare.ik_han.pso import RandomStream, random_count
-from ssrms_compare.ik_han.tasks import PAPER_WEIGHTS, TASK_NAMES
+from ssrms_compare.ik_han.tasks import TASK_NAMES
 from ssrms_compare.methods.base import IKMethod, StepResult, register
 from ssrms_compare.model.collision import SphereObstacle
-from ssrms_compare.model.dh import BOOM_RADIUS_M
-from ssrms_compare.model.options import MethodOptions, at_least, option
 from ssrms_compare.model.robot import Robot
 
 __all__ = ["IkHanPrinted", "IkHanPrintedOptions"]
@@ -53,42 +51,17 @@ EO_READINGS = ("printed", "unit", "circle", "stale")
 
 
 @dataclass(frozen=True)
-class IkHanPrintedOptions(MethodOptions):
-    """Options of ``ik-han-printed`` (those of ``ik-han`` that apply, plus the reading).
+class IkHanPrintedOptions(SearchOptions):
+    """Options of ``ik-han-printed``: IK-HAN's search options and the reading of eq. (38).
 
     Attributes:
-        particles: Swarm size (n_max).
-        iterations: Generations after the initial swarm (r_max).
-        inertia: Inertia weight w of eq. (39).
-        cognitive: Acceleration h1.
-        social: Acceleration h2.
-        weights: lambda1..lambda4 of eq. (41).
-        tasks: The tasks switched on, a subset of X1, X2, X3, X4.
-        collision_distance_m: xi_0 [m].
-        safety_margin_m: xi [m].
-        eo: ``"printed"``, ``"unit"`` or ``"circle"`` (module docstring).
+        eo: ``"printed"``, ``"unit"``, ``"circle"`` or ``"stale"`` (module docstring).
         reference_frame: Components of eq. (35): ``"world"`` (the paper's world) or
             ``"frame0"`` (D-H frame 0).
-        seed: Seed of the PSO's random numbers.
     """
 
-    particles: int = option(15, at_least(1))
-    iterations: int = option(15, at_least(0))
-    inertia: float = option(0.79, at_least(0))
-    cognitive: float = option(1.532, at_least(0))
-    social: float = option(1.49, at_least(0))
-    weights: tuple[float, ...] = option(PAPER_WEIGHTS, at_least(0), length=4)
-    tasks: tuple[TaskName, ...] = ("X1", "X3", "X4")
-    collision_distance_m: float = option(BOOM_RADIUS_M, at_least(0), unit="m")
-    safety_margin_m: float = option(0.05, at_least(0), unit="m")
     eo: Literal["printed", "unit", "circle", "stale"] = "circle"
     reference_frame: Literal["world", "frame0"] = "world"
-    seed: int = option(0, at_least(0))
-
-    def check(self) -> None:
-        """The tasks: at least one, none twice."""
-        if not self.tasks or len(set(self.tasks)) != len(self.tasks):
-            raise ValueError(f"tasks must be a non-empty list without repeats, got {self.tasks}")
 
 
 def _signs(q: np.ndarray) -> tuple[int, int, int]:
@@ -167,7 +140,12 @@ class IkHanPrinted(IKMethod):
         e_e = H0[:3, 2]
         e_b = np.array([0.0, 1.0, 0.0])
         x1 = delta**2
-        x3 = 1.0 / np.linalg.norm(e_b - e_o, axis=1) + 1.0 / np.linalg.norm(e_e - e_o, axis=1)
+        near_b = np.linalg.norm(e_b - e_o, axis=1)
+        near_e = np.linalg.norm(e_e - e_o, axis=1)
+        if self.options.x3 == "abs":  # the nearer of +-e_o (ik-han's option x3 = "abs")
+            near_b = np.minimum(near_b, np.linalg.norm(e_b + e_o, axis=1))
+            near_e = np.minimum(near_e, np.linalg.norm(e_e + e_o, axis=1))
+        x3 = 1.0 / near_b + 1.0 / near_e
         x4 = ((e_b + e_e) @ e_o.T) ** 2
         B = self._k.base
         o = self.options
