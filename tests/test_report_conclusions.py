@@ -53,7 +53,7 @@ def test_the_best_method_per_criterion_is_the_summary_extreme(run_dir):
     by_criterion = {row[0].text: row for row in table.rows}
     times = {r["method"]: float(r["step_time_median_us"]) for r in run.summary}
     best, other = sorted(times, key=times.get)
-    row = by_criterion["time: median per step (solve)"]
+    row = by_criterion["time: median per step"]
     assert row[1].text == best
     assert row[3].text.startswith(f"{times[other] / times[best]:.3g}x smaller than {other}")
     clearance = {r["method"]: float(r["min_clearance_m"]) for r in run.summary}

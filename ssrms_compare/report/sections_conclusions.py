@@ -67,7 +67,7 @@ class Criterion:
 CRITERIA: tuple[Criterion, ...] = (
     Criterion("accuracy: max position error", "pos_err_max_mm", True, "mm"),
     Criterion("accuracy: max orientation error", "rot_err_max_deg", True, "deg"),
-    Criterion("time: median per step (solve)", "step_time_median_us", True, "us", style="f1"),
+    Criterion("time: median per step", "step_time_median_us", True, "us", style="f1"),
     Criterion(
         "clearance: minimum", "min_clearance_m", False, "mm", 1e3, "f1", needs_obstacles=True
     ),
