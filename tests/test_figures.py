@@ -159,13 +159,39 @@ def test_configurations_draw_one_line_per_arm_and_one_sphere_per_obstacle(ssrms)
         xs, ys, zs = line.get_data_3d()
         np.testing.assert_allclose(np.column_stack([xs, ys, zs]), points)
         assert to_rgba(line.get_color())[:3] != to_rgba(figures.OBSTACLE_COLOR)[:3]
-    assert len(ax.collections) - 2 * len(arms) - 1 == len(obstacles)  # joints, tools, base
+    # joints, tools, base; per obstacle its sphere and the dot at its centre
+    assert len(ax.collections) - 2 * len(arms) - 1 == 2 * len(obstacles)
     # The sphere is drawn with its radius: the surface spans centre +- radius.
     surface = [c for c in ax.collections if c.__class__.__name__ == "Poly3DCollection"]
     assert len(surface) == 2
     # The view keeps equal scales on the three axes (spheres look like spheres).
     spans = [np.ptp(lim) for lim in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())]
     np.testing.assert_allclose(spans, spans[0])
+
+
+def test_a_point_obstacle_is_a_dot_with_its_collision_and_safety_spheres(ssrms):
+    """Radius 0 (below a pixel): no body sphere; r + xi_0 translucent, r + xi_0 + xi wire."""
+    q = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
+    fig = figures.configurations_figure(
+        [_arm_points(ssrms, q)],
+        [0.0],
+        [figures.ObstacleSphere((-1.2, 0.13, -1.2), 0.0, "b1")],
+        collision_distance_m=0.11325,
+        safety_margin_m=0.05,
+    )
+    ax = fig.axes[0]
+    surfaces = [c for c in ax.collections if c.__class__.__name__ == "Poly3DCollection"]
+    assert len(surfaces) == 1  # the collision sphere only (no body sphere of radius 0)
+    outer = 0.11325 + 0.05  # the view holds the whole safety sphere
+    for (low, high), centre in zip(
+        (ax.get_xlim(), ax.get_ylim(), ax.get_zlim()), (-1.2, 0.13, -1.2), strict=True
+    ):
+        assert low <= centre - outer and centre + outer <= high
+    wires = [line for line in ax.collections if line.__class__.__name__ == "Line3DCollection"]
+    assert wires  # the safety sphere
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "obstacle (radius 0 m)" in labels
+    assert any(text.startswith("safety sphere r + xi_0 + xi (xi = 0.05 m)") for text in labels)
 
 
 def test_figures_draw_on_the_axes_they_are_given():
