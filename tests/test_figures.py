@@ -10,6 +10,7 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.image import imread
 
+from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.report import figures
 
 T = np.linspace(0.0, 10.0, 101)
@@ -26,7 +27,7 @@ def _builders(ssrms):
     q = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
     times = np.linspace(0.0, 10.0, 7)  # 7 snapshots: a two-row legend, as in the report
     arms = [_arm_points(ssrms, q + 0.02 * t) for t in times]
-    obstacles = [figures.ObstacleSphere((-1.0, 0.5, 1.0), 0.2, "b1")]
+    obstacles = [SphereObstacle((-1.0, 0.5, 1.0), 0.2, "b1")]
     c = np.exp(-0.4 * np.arange(16))[None, :] * RNG.uniform(0.5, 1.0, (30, 1))
     c[:, -1] = 0.0
     methods = ("ik-han", "dls", "qp (daqp)")
@@ -147,8 +148,8 @@ def test_configurations_draw_one_line_per_arm_and_one_sphere_per_obstacle(ssrms)
     q = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
     arms = [_arm_points(ssrms, q), _arm_points(ssrms, q + 0.3)]
     obstacles = [
-        figures.ObstacleSphere((-1.0, 0.5, 1.0), 0.2, "b1"),
-        figures.ObstacleSphere((-1.2, 0.4, 0.8), 0.1, "b2"),
+        SphereObstacle((-1.0, 0.5, 1.0), 0.2, "b1"),
+        SphereObstacle((-1.2, 0.4, 0.8), 0.1, "b2"),
     ]
     fig = figures.new_figure()
     ax = fig.add_subplot(projection="3d")
@@ -161,9 +162,15 @@ def test_configurations_draw_one_line_per_arm_and_one_sphere_per_obstacle(ssrms)
         assert to_rgba(line.get_color())[:3] != to_rgba(figures.OBSTACLE_COLOR)[:3]
     # joints, tools, base; per obstacle its sphere and the dot at its centre
     assert len(ax.collections) - 2 * len(arms) - 1 == 2 * len(obstacles)
-    # The sphere is drawn with its radius: the surface spans centre +- radius.
+    # The sphere is drawn with its radius: every vertex of the surface is at the radius from
+    # the centre, and the surface spans centre +- radius from pole to pole.
     surface = [c for c in ax.collections if c.__class__.__name__ == "Poly3DCollection"]
     assert len(surface) == 2
+    for mesh, ob in zip(surface, obstacles, strict=True):
+        points = np.asarray(mesh._faces, dtype=float).reshape(-1, 3)  # 3D vertices (mpl 3.11)
+        radii = np.linalg.norm(points - np.array(ob.center_m), axis=1)
+        np.testing.assert_allclose(radii, ob.radius_m, rtol=1e-12)
+        assert np.ptp(points[:, 2]) == pytest.approx(2 * ob.radius_m, rel=1e-12)
     # The view keeps equal scales on the three axes (spheres look like spheres).
     spans = [np.ptp(lim) for lim in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())]
     np.testing.assert_allclose(spans, spans[0])
@@ -175,7 +182,7 @@ def test_a_point_obstacle_is_a_dot_with_its_collision_and_safety_spheres(ssrms):
     fig = figures.configurations_figure(
         [_arm_points(ssrms, q)],
         [0.0],
-        [figures.ObstacleSphere((-1.2, 0.13, -1.2), 0.0, "b1")],
+        [SphereObstacle((-1.2, 0.13, -1.2), 0.0, "b1")],
         collision_distance_m=0.11325,
         safety_margin_m=0.05,
     )
@@ -223,6 +230,14 @@ def test_convergence_bands_are_percentiles_of_the_index():
     fig = figures.convergence_figure({"all": c}, threshold=None)
     median = fig.axes[0].get_lines()[0].get_ydata()
     np.testing.assert_allclose(median, np.median(c, axis=0))
+    # 21 rows sorted by construction: the 5/25/50/75/95th percentiles are rows 1, 5, 10, 15, 19
+    np.testing.assert_allclose(median, c[10])
+    outer, inner = (band.get_paths()[0].vertices for band in fig.axes[0].collections[:2])
+    for vertices, (low, high) in ((outer, (c[1], c[19])), (inner, (c[5], c[15]))):
+        for g in range(6):
+            ys = vertices[np.isclose(vertices[:, 0], g), 1]
+            assert ys.min() == pytest.approx(low[g], abs=1e-12)
+            assert ys.max() == pytest.approx(high[g], abs=1e-12)
 
 
 def test_method_colours_are_stable_and_distinct():

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from independent_fk import ssrms_tool_pose
 
 from ssrms_compare import InvalidInputError, ModelError, load_ssrms, load_urdf
 
@@ -26,7 +27,8 @@ def test_jacobian_matches_finite_differences(ssrms, rng):
             # angular velocity in world axes: log3(R(q+) R(q-)^T) / (2 eps)
             J_fd[3:, k] = pin.log3(Tp.rotation @ Tm.rotation.T) / (2 * eps)
         assert np.max(np.abs(J - J_fd)) < 1e-7
-        assert T0 is not None
+        # FK itself against the modified D-H chain of Table 1 written out here (paper frame).
+        np.testing.assert_allclose(T0.homogeneous, ssrms_tool_pose(q), atol=1e-12)
 
 
 def test_manipulability_is_sqrt_det_and_zero_at_home(ssrms, rng):
