@@ -12,7 +12,9 @@ path the two obstacles stay more than 1.2 m from the arm, so no collision row is
 ``sphere on path`` rows add a 5 cm sphere on the tool path (40 waypoints) so that the collision
 constraints are active. The time is each step's ``solve_time_s`` (the method's own work, as the
 base class measures it); rbf-nn's training happens in ``prepare``, outside the clock, and is
-reported apart. Medians and 95th percentiles are over all steps of all repeats.
+reported apart. ``call`` is the median wall time of the public ``step`` and, in brackets, the
+median of what it adds to ``solve_time_s`` (the checks of ``methods/_guard.py``, the copies).
+Medians and 95th percentiles are over all steps of all repeats.
 """
 
 from __future__ import annotations
@@ -56,6 +58,7 @@ SSRMS_METHODS: dict[str, tuple[str, dict, float | None]] = {
     "pink-osqp": ("pink", {"solver": "osqp"}, None),
     "pink-daqp": ("pink", {"solver": "daqp"}, None),
     "pink-proxqp": ("pink", {"solver": "proxqp"}, None),
+    "ik-han": ("ik-han", {}, None),
 }
 
 
@@ -83,22 +86,28 @@ def ssrms_scenario() -> tuple[object, np.ndarray, list[pin.SE3], pin.SE3, pin.SE
 def run(method, q0: np.ndarray, waypoints: list[pin.SE3], repeats: int) -> dict[str, np.ndarray]:
     """Track ``waypoints`` ``repeats`` times; per-step times and qp timings."""
     times, build, solve, rows, position_errors, rotation_errors = [], [], [], [], [], []
+    walls, query = [], []
     robot = method.robot
     for _ in range(repeats):
         method.reset(q0)
         for target in waypoints:
+            start = time.perf_counter()
             result = method.step(target, DT_S)
+            walls.append(time.perf_counter() - start)
             times.append(result.solve_time_s)
             reached = robot.fk(result.q)  # outside the method's clock
             position_errors.append(np.linalg.norm(target.translation - reached.translation))
             rotation_errors.append(np.linalg.norm(pin.log3(target.rotation @ reached.rotation.T)))
             build.append(result.extras.get("qp_build_time_s", np.nan))
             solve.append(result.extras.get("qp_solve_time_s", np.nan))
+            query.append(result.extras.get("qp_query_time_s", np.nan))
             rows.append(result.extras.get("collision_rows", 0))
     return {
         "time": np.array(times),
+        "wall": np.array(walls),
         "build": np.array(build),
         "solve": np.array(solve),
+        "query": np.array(query),
         "rows": np.array(rows),
         "position_error": np.array(position_errors),
         "rotation_error": np.array(rotation_errors),
@@ -129,6 +138,23 @@ def report(
             f"solve {1e6 * np.nanmedian(stats['solve']):6.1f} us, "
             f"rows <= {int(stats['rows'].max())}"
         )
+        if "query" in stats and np.any(np.isfinite(stats["query"])):
+            # The QP's own overhead: build minus the kinematics and clearance queries; the
+            # step against the backend solve plus those queries (targets 30 us and 2x).
+            overhead = 1e6 * np.nanmedian(stats["build"] - stats["query"])
+            floor = np.nanmedian(stats["solve"] + stats["query"])
+            qp += (
+                f", queries {1e6 * np.nanmedian(stats['query']):6.1f} us, overhead "
+                f"{overhead:5.1f} us, step / (solve + queries) "
+                f"{np.median(stats['time']) / floor:4.2f}"
+            )
+    call = ""
+    if "wall" in stats:
+        # The public call around the method's own work: the guard's checks, the copies.
+        call = (
+            f"call {1e6 * float(np.median(stats['wall'])):7.1f} us "
+            f"(+{1e6 * float(np.median(stats['wall'] - stats['time'])):5.1f})"
+        )
     error = ""
     if "position_error" in stats:
         error = (
@@ -136,7 +162,8 @@ def report(
             f"{np.degrees(stats['rotation_error'].max()):7.4f} deg"
         )
     print(
-        f"  {label:<34} median {median:7.1f} us  p95 {p95:7.1f} us  {error}  {qp} {verdict} {note}"
+        f"  {label:<34} median {median:7.1f} us  p95 {p95:7.1f} us  {call}  {error}  {qp} "
+        f"{verdict} {note}"
     )
 
 
@@ -168,6 +195,15 @@ def bench_ssrms(names: list[str], repeats: int) -> None:
             report(label, run(method, q0, active, repeats), None)
 
 
+def bench_osqp_through_qpsolvers(repeats: int) -> None:
+    """qp-osqp set up from scratch through qpsolvers every step (the path before the kept QP)."""
+    robot, q0, waypoints, _, _ = ssrms_scenario()
+    method = make_method("qp", robot, obstacles=OBSTACLES, solver="osqp")
+    method._osqp_warm = False  # the reference path of tests/test_qp.py
+    print("SSRMS, qp-osqp through qpsolvers (a new OSQP set-up per step, no warm start):")
+    report("qp-osqp (qpsolvers per step)", run(method, q0, waypoints, repeats), None)
+
+
 def bench_osqp_algebra_lookup(repeats: int) -> None:
     """qp-osqp with osqp 1.x's per-QP lookup of its optional algebra back ends restored."""
     try:
@@ -176,13 +212,14 @@ def bench_osqp_algebra_lookup(repeats: int) -> None:
         return
     robot, q0, waypoints, _, _ = ssrms_scenario()
     method = make_method("qp", robot, obstacles=OBSTACLES, solver="osqp")
+    method._osqp_warm = False  # the lookup is per OSQP(): per qpsolvers QP
     pinned = osqp.interface.OSQP_ALGEBRA_BACKEND
     osqp.interface.OSQP_ALGEBRA_BACKEND = os.environ.get("OSQP_ALGEBRA_BACKEND")
     try:
         stats = run(method, q0, waypoints, repeats)
     finally:
         osqp.interface.OSQP_ALGEBRA_BACKEND = pinned
-    print("SSRMS, qp-osqp without the algebra pin of methods/_qp_backends.py:")
+    print("SSRMS, qp-osqp through qpsolvers without the algebra pin of methods/_qp_backends.py:")
     report("qp-osqp (algebra looked up per QP)", stats, None)
 
 
@@ -273,6 +310,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"machine: {machine()}")
     bench_ssrms(args.methods, args.repeats)
+    bench_osqp_through_qpsolvers(args.repeats)
     bench_osqp_algebra_lookup(args.repeats)
     bench_bare_pseudo_inverse(args.repeats)
     bench_solve(args.methods, args.solve_targets)

@@ -48,3 +48,14 @@ class ConfigError(SsrmsCompareError):
 
 class SolverError(SsrmsCompareError):
     """A third-party solver (OSQP, a LAPACK routine...) failed; the message is the solver's."""
+
+
+class PublishConflictError(SsrmsCompareError):
+    """A result could not be put in place: its destination changed while it was computed.
+
+    The message names the destination and where the new result was kept instead.
+    """
+
+
+class WorkerDiedError(SsrmsCompareError):
+    """A worker process of a pool died (killed, out of memory) while it held a task."""

@@ -110,7 +110,7 @@ def test_nearest_configuration_is_exact_within_limits_and_nearest(ssrms, paper_s
     assert position < 1e-9 and rotation < 1e-9
     assert ssrms.within_limits(paper_start)
     # in the paper frame theta_ini is x_ini to 0.9 mm, and the nearest exact solution is
-    # theta_ini to its rounding (2 decimals); under the literal reading it is 2.9 m away
+    # theta_ini to its rounding (2 decimals); under the literal reading it is 2.81 m away
     assert np.linalg.norm(ssrms.fk(THETA_INI).translation - x_ini.translation) < 2e-3
     assert np.max(np.abs(paper_start - THETA_INI)) < 5e-3
     best = np.linalg.norm(paper_start - THETA_INI)
@@ -374,7 +374,7 @@ def test_unreachable_targets_fail_with_a_reason_and_no_nan(ssrms):
             assert text in result.extras["reason"]
             assert np.array_equal(result.q, q0)
             assert np.array_equal(method.q, q0)
-    assert "not more than D = c2 + c4 + c6" in unreachable_reason(ssrms, at_shoulder)
+    assert "not more than |D| = |c2 + c4 + c6|" in unreachable_reason(ssrms, at_shoulder)
     assert "elbow triangle open" in unreachable_reason(ssrms, far)
     assert unreachable_reason(ssrms, ssrms.fk(q0)) is None
     with pytest.raises(UnreachableTargetError, match="elbow triangle open"):
@@ -459,15 +459,15 @@ def test_bad_input_gets_a_clear_error(ssrms, panda):
         solve_batch(ssrms, [ssrms.fk(THETA_INI)], THETA_INI, method="dls")
     with pytest.raises(UnknownOptionError, match=r"unknown option\(s\) \['particle'\]"):
         make_method("ik-han", ssrms, particle=15)
-    with pytest.raises(InvalidInputError, match=r"unknown task\(s\) \['X5'\]"):
+    with pytest.raises(UnknownOptionError, match=r"'tasks' must be a list, each one of"):
         make_method("ik-han", ssrms, tasks=["X1", "X5"])
     with pytest.raises(UnknownOptionError, match="'obstacle_model' must be one of"):
         make_method("ik-han", ssrms, obstacle_model="box")
-    with pytest.raises(InvalidInputError, match="weights must be 4 finite numbers"):
+    with pytest.raises(InvalidInputError, match="'weights' must be a list of 4 finite numbers"):
         make_method("ik-han", ssrms, weights=[0.1, 0.2])
-    with pytest.raises(InvalidInputError, match="particles must be >= 1, got 0"):
+    with pytest.raises(InvalidInputError, match="'particles' must be an integer >= 1, got 0"):
         make_method("ik-han", ssrms, particles=0)
-    with pytest.raises(InvalidInputError, match="grid_points must be >= 8"):
+    with pytest.raises(InvalidInputError, match="'grid_points' must be an integer >= 8"):
         make_method("ik-han-grid", ssrms, grid_points=4)
     for name in ("ik-han", "ik-han-grid"):
         with pytest.raises(MethodNotApplicableError, match="not SSRMS-type"):

@@ -168,7 +168,11 @@ def test_table2_rows_are_the_papers_print_beside_the_measured():
     ]
     table = table2(measured, "dyn", notes=("mine",), measured_on="seed 0")
     assert table.name == "table2"
-    assert table.header == TABLE2_HEADER and len(table.header) == 11
+    assert (
+        table.header == TABLE2_HEADER
+        and len(table.header) == 12
+        and table.header[-1] == "measured on"
+    )
     assert table.title == (
         "Table 2 of the paper (computational performance), printed and measured on run dyn (seed 0)"
     )
@@ -181,7 +185,7 @@ def test_table2_rows_are_the_papers_print_beside_the_measured():
     ]  # fmt: skip
     assert (ik_han[4], ik_han[6]) == ("0.059", "2.917")
     assert ik_han[3:9:2] == ["0.7315", "0.05912", "2.917"]  # 4 significant digits
-    assert ik_han[8] == "2.5" and ik_han[9:] == ["o(n_H)", "o(n)"]
+    assert ik_han[8] == "2.5" and ik_han[9:] == ["o(n_H)", "o(n)", "seed 0"]
     assert (table.rows[0][9].latex, table.rows[0][10].latex) == ("$o(n_H)$", "$o(n)$")
     assert jpi[0] == "IK-JPI (jpi (pinv))"
     assert (jpi[2], jpi[6]) == ("29", "3.6") and jpi[3] == "28.96"
@@ -196,8 +200,21 @@ def test_table2_rows_are_the_papers_print_beside_the_measured():
     assert rbf[3] == rbf[5] == rbf[7] == rbf[8] == "not run"
     assert rbf[10] == "" and table.rows[4][10].latex is None
     # the methods of the run that are not paper rows come last, in run order
-    assert dls == ["dls", "", "", "1.235e-05", "", "2.500e-07", "", "0.01235", "0.0111", "", "O(n)"]
-    assert table.rows[5][-1].latex == "$O(n)$"
+    assert dls[:11] == [
+        "dls",
+        "",
+        "",
+        "1.235e-05",
+        "",
+        "2.500e-07",
+        "",
+        "0.01235",
+        "0.0111",
+        "",
+        "O(n)",
+    ]
+    assert dls[11] == "seed 0" and clo[11] == "" and rbf[11] == ""  # not run: no "measured on"
+    assert table.rows[5][10].latex == "$O(n)$"
     assert qp[0] == "qp (daqp)" and qp[3] == "1"
     assert table2([], None).title.endswith("printed and measured")
 
@@ -409,7 +426,9 @@ def test_circle_start_keeps_or_sets_the_orientation_and_dt_is_checked():
     np.testing.assert_allclose(fixed.start_pose(np.eye(3)).translation, [1.2, 0.0, 0.0])
     start = pin.SE3.Identity()
     for dt in (0.0, -0.1, math.nan, math.inf):
-        with pytest.raises(InvalidInputError, match=r"^trajectory: dt_s must be finite and > 0"):
+        with pytest.raises(
+            InvalidInputError, match=r"^trajectory: dt_s must be a finite number > 0 \[s\]"
+        ):
             sample_trajectory([HoldSegment(1.0)], start, dt)
     with pytest.raises(InvalidInputError, match=r"^trajectory: no segment"):
         sample_trajectory([], start, 0.1)

@@ -53,6 +53,7 @@ def runs(tmp_path_factory):
         iterations=(5, 10),
         dof_methods=("dls",),
         dofs=(7, 12, 20),
+        split_steps=5,
         timed_steps=8,
         warmup_steps=2,
         min_timed_steps=4,
@@ -199,12 +200,15 @@ def test_a_run_without_ik_han_skips_its_figures_with_a_line(tmp_path):
     report = write_report([run], tmp_path / "report")
     text = report.read_text()
     for line in (
-        "convergence index (52) (paper Fig. 15): skipped",
-        "X2 activity: skipped",
-        "manipulability with X3 and X4: skipped",
-        "minimum clearance over time: skipped, the run has no obstacles",
+        "free_motion: convergence index (52) (paper Fig. 15): skipped",
+        "free_motion: X2 activity: skipped",
+        "free_motion: manipulability with X3 and X4: skipped",
+        "free_motion: minimum clearance over time: skipped, the run has no obstacles",
     ):
         assert line in text
+    # the list at the end names the case of every skipped figure
+    listed = text.split("## Skipped figures", 1)[1].strip().splitlines()
+    assert listed and all(line.startswith("- free_motion: ") for line in listed)
     assert not (report.parent / "free_motion_convergence.png").exists()
     assert (report.parent / "free_motion_configurations.png").stat().st_size > 10_000
     table2 = {row["method"]: row for row in _read_csv(report.parent / "table2.csv")}
@@ -234,7 +238,7 @@ def test_incomplete_run_directories_are_refused_by_name(runs, tmp_path):
         write_report([], tmp_path / "report")
     bad = shutil.copytree(runs["track"], tmp_path / "bad")
     (bad / "steps" / "dls.csv").write_text("step,t,q1\n0,0.1,abc\n")
-    with pytest.raises(InvalidInputError, match=r"dls\.csv: column 'q1' is not numeric"):
+    with pytest.raises(InvalidInputError, match=r"dls\.csv: line 2, column 'q1': 'abc' is not a"):
         load_run(bad)
 
 
@@ -298,3 +302,43 @@ def test_methods_the_run_skipped_are_named_with_their_reason(runs, tmp_path):
     (run / "manifest.json").write_text(json.dumps(manifest))
     text = write_report([run], tmp_path / "report").read_text()
     assert "*Not run: `pink`: the Pink library is not installed.*" in text
+
+
+def test_an_empty_cell_is_a_dash_in_markdown_and_latex_alike():
+    """table2.tex had an empty cell where table2.md printed a dash (a Cell("", "") of a row)."""
+    from ssrms_compare.report.table2 import table2
+
+    table = table2([], None, ())
+    for row in table.rows:
+        for cell in row:
+            assert (cell.markdown == "–") == (cell.tex == "--"), (cell.text, cell.latex)
+    assert " &  &" not in table.to_latex() and "& \\\\" not in table.to_latex()
+
+
+@pytest.mark.slow
+def test_a_report_drawn_on_a_pool_is_the_same_file_for_file(runs, report, tmp_path):
+    """The cases' sections on two worker processes give the same files as one process."""
+    import concurrent.futures
+    import multiprocessing
+
+    from ssrms_compare.study.sweep_executors import POOL_START_METHOD
+
+    context = multiprocessing.get_context(POOL_START_METHOD)
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=context) as pool:
+        again = write_report(
+            [runs["track"], runs["solve"], runs["complexity"]], tmp_path / "pool", executor=pool
+        )
+    names = sorted(p.name for p in report.parent.iterdir())
+    assert sorted(p.name for p in again.parent.iterdir()) == names
+
+    def untimed(path):  # index.json records the GIF's and viewer's render times
+        items = json.loads(path.read_text())
+        for item in items["items"]:
+            item.pop("render_s", None)
+        return items
+
+    assert untimed(again.parent / "index.json") == untimed(report.parent / "index.json")
+    for name in names:
+        if name.endswith((".gif", ".html")) or name == "index.json":
+            continue  # GIF and viewer frames: tests/test_animation.py, test_viewer.py
+        assert (again.parent / name).read_bytes() == (report.parent / name).read_bytes(), name

@@ -8,19 +8,22 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ssrms_compare.cli._common import PANDA_Q0, PROG
-from ssrms_compare.errors import InvalidInputError
+from ssrms_compare.errors import InvalidInputError, MethodNotApplicableError, WorkerDiedError
 from ssrms_compare.experiment.catalog import (
     configs_in,
     default_run_dir,
+    default_sweep_dir,
     describe,
     experiment_dirs,
     experiment_name,
     find_experiment,
     find_sweep_spec,
+    sweep_specs_in,
 )
 from ssrms_compare.model.paper import THETA_INI
 
@@ -36,19 +39,78 @@ def _cmd_list(args: argparse.Namespace) -> int:
         print(f"experiments ({directory}):")
         for path in configs_in(directory):
             print(f"  {experiment_name(path, directory):<24} {describe(path)}")
+        specs = sweep_specs_in(directory)
+        if specs:
+            print(f"sweeps ({directory / 'sweeps'}; ssrms-compare sweep NAME):")
+        for path in specs:
+            name = path.relative_to(directory / "sweeps").with_suffix("").as_posix()
+            print(f"  {name:<24} {describe(path, 'sweep')}")
     return 0
 
 
-def _robot(name: str):
+def _robot(name: str, args: argparse.Namespace | None = None):
+    urdf = getattr(args, "urdf", None)
+    if urdf is not None:
+        from ssrms_compare.model.robot import load_urdf
+
+        return load_urdf(urdf, tool_frame=args.tool_frame)  # type: ignore[union-attr]
     from ssrms_compare.experiment import load_robot
 
     return load_robot(name)
 
 
+def _cmd_arm(args: argparse.Namespace) -> int:
+    from ssrms_compare.model.robot import load_urdf
+    from ssrms_compare.model.ssrms_type import DEFAULT_TOLERANCES, SsrmsTolerances
+
+    tolerances = SsrmsTolerances(
+        angle_deg=args.angle_tol_deg or DEFAULT_TOLERANCES.angle_deg,
+        distance_m=args.distance_tol_m or DEFAULT_TOLERANCES.distance_m,
+    )
+    robot = load_urdf(
+        args.urdf,
+        tool_frame=args.tool_frame,
+        locked_joints=args.lock or None,
+        package_dirs=args.package_dir or None,
+        tolerances=tolerances,
+    )
+    geometry = robot.ssrms
+    if geometry is None:
+        raise MethodNotApplicableError(
+            f"{args.urdf}: not SSRMS-type: {robot.not_ssrms_reason} (docs/own_arm.md)"
+        )
+    record = {
+        "robot": robot.name,
+        "ssrms_type": True,
+        "c_m": [geometry.c(i) for i in range(9)],
+        "home_deg": [math.degrees(row.theta_home_rad) for row in geometry.table],
+        "joint_signs": list(geometry.signs),
+        "base_rotation": np.asarray(geometry.base_rotation).tolist(),
+        "base_origin_m": np.asarray(geometry.base_origin_m).tolist(),
+        "tool": np.asarray(geometry.tool).tolist(),
+        "deviation": {"angle_deg": geometry.deviation[0], "distance_m": geometry.deviation[1]},
+    }
+    if args.json:
+        print(json.dumps(record))
+        return 0
+    print(f"{args.urdf}: SSRMS-type (robot {robot.name!r}); IK-HAN and ik-locked apply")
+    print("c0..c8 [m]:        " + " ".join(f"{v:.6g}" for v in record["c_m"]))
+    print(
+        "home angles [deg]: "
+        + " ".join(f"{0.0 if abs(v) < 1e-9 else v:.6g}" for v in record["home_deg"])
+    )
+    print("joint senses:      " + " ".join(f"{v:+d}" for v in geometry.signs))
+    print(
+        f"largest deviation: {geometry.deviation[0]:.3g} deg, {geometry.deviation[1]:.3g} m "
+        f"(tolerances {tolerances.angle_deg:g} deg, {tolerances.distance_m:g} m)"
+    )
+    return 0
+
+
 def _cmd_fk(args: argparse.Namespace) -> int:
     from ssrms_compare.model.poses import pose_to_paper
 
-    robot = _robot(args.robot)
+    robot = _robot(args.robot, args)
     if len(args.q) != robot.nq:
         raise InvalidInputError(
             f"fk: robot {robot.name!r} has {robot.nq} joints: give {robot.nq} angles "
@@ -65,10 +127,11 @@ def _cmd_fk(args: argparse.Namespace) -> int:
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
+    from ssrms_compare.ik_han.reach import explain_unreachable
     from ssrms_compare.methods import make_method
     from ssrms_compare.model.poses import orientation_error, pose_from_paper, position_error
 
-    robot = _robot(args.robot)
+    robot = _robot(args.robot, args)
     method_name = args.method
     if method_name is None:
         method_name = "ik-han" if robot.is_ssrms else "dls"
@@ -82,6 +145,9 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             f"solve a lone pose; run it in one: ssrms-compare run smoke --methods {method_name}"
         )
     result = method.solve(target, seed)
+    reason = None
+    if not result.found:
+        reason = explain_unreachable(robot, target, result.extras.get("reason"))
     reached = robot.fk(result.q)
     pos_err = position_error(target, reached)
     rot_err = orientation_error(target, reached)
@@ -98,7 +164,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
                     "pos_err_xyz_m": pos_err.tolist(),
                     "pos_err_m": float(np.linalg.norm(pos_err)),
                     "rot_err_rad": float(rot_err),
-                    "reason": None if result.found else result.extras.get("reason"),
+                    "reason": reason,
                 }
             )
         )
@@ -108,8 +174,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             f"found:             {'yes' if result.found else 'no'} "
             f"({result.iterations} iterations, {result.solve_time_s * 1e6:.0f} us)"
         )
-        if not result.found and result.extras.get("reason"):
-            print(f"reason:            {result.extras['reason']}")
+        if reason is not None:
+            print(f"reason:            {reason}")
         print("q [rad]:           " + " ".join(f"{v:.9f}" for v in result.q))
         print(
             f"position error:    {np.linalg.norm(pos_err):.3e} m  "
@@ -132,7 +198,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for warning in plan.warnings:
         print(f"{PROG}: warning: {warning}", file=sys.stderr)
     out = Path(args.out) if args.out is not None else default_run_dir(path, plan.config.name)
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    progress = args.progress is not False
     run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress, overwrite=args.overwrite)
     print(run_table(load_run(run_dir, steps=False)).to_markdown(), end="")
     print(f"run directory: {run_dir}")
@@ -166,8 +232,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ssrms_compare.report.reproduce import reproduce
 
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
-    paper_figs = {} if args.paper_figs is None else {"paper_figs_dir": Path(args.paper_figs)}
+    progress = args.progress is not False
+    paper_figs: dict[str, Any] = (
+        {} if args.paper_figs is None else {"paper_figs_dir": Path(args.paper_figs)}
+    )
     print(reproduce(Path(args.out), args.quick, progress=progress, **paper_figs))
     return 0
 
@@ -178,7 +246,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if not Path(args.run).is_dir():
         raise InvalidInputError(f"run directory not found: {args.run!r}")
     if args.html is not None:
-        info = view(args.run, method=args.method, html=Path(args.html))
+        info = view(args.run, method=args.method, html=Path(args.html), overwrite=args.overwrite)
         print(f"{info['path']}: {info['method']}, {info['frames']} frames")
         return 0
     info = view(args.run, method=args.method, open_browser=args.open)
@@ -193,16 +261,22 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from ssrms_compare.study.sweep import run_sweep
 
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
-    result = run_sweep(
-        find_sweep_spec(args.spec),
-        Path(args.out),
-        executor=args.executor,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        yes=args.yes,
-        progress=progress,
-    )
+    progress = args.progress is not False
+    spec = find_sweep_spec(args.spec)
+    out = Path(args.out) if args.out is not None else default_sweep_dir(spec)
+    try:
+        result = run_sweep(
+            spec,
+            out,
+            executor=args.executor,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            yes=args.yes,
+            progress=progress,
+        )
+    except WorkerDiedError as exc:  # the sweep stopped; its finished runs are kept
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 1
     for run_id, reason in result.failed:
         print(f"{PROG}: warning: run {run_id} failed: {reason}", file=sys.stderr)
     print(

@@ -9,6 +9,7 @@ from typing import Any, NoReturn
 from ssrms_compare.cli import commands
 from ssrms_compare.cli._common import PROG
 from ssrms_compare.model import values
+from ssrms_compare.model.robot import ROBOTS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -54,17 +55,18 @@ def _finite(text: str) -> float:
 
 
 def _add_progress_options(parser: argparse.ArgumentParser) -> None:
-    """``--progress`` / ``--no-progress`` (default: a progress bar when stderr is a terminal)."""
+    """``--progress`` / ``--no-progress`` (default: on; a bar on a terminal, else lines)."""
     progress = parser.add_mutually_exclusive_group()
     progress.add_argument(
         "--progress",
         dest="progress",
         action="store_true",
         default=None,
-        help="draw a progress bar on stderr (default: when stderr is a terminal)",
+        help="show progress on stderr (the default): a bar on a terminal, else one line per "
+        "finished method, run or stage with the elapsed time and an estimate of what is left",
     )
     progress.add_argument(
-        "--no-progress", dest="progress", action="store_false", help="no progress bar"
+        "--no-progress", dest="progress", action="store_false", help="print no progress"
     )
 
 
@@ -138,7 +140,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_list.set_defaults(func=commands._cmd_list)
 
-    robots = ("ssrms", "ssrms-table1", "panda")
+    robots = tuple(ROBOTS)
+
+    def _urdf_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--urdf", metavar="FILE", help="an arm of your own (instead of --robot)")
+        p.add_argument(
+            "--tool-frame", default="tool", metavar="FRAME", help="with --urdf (default: tool)"
+        )
+
     p_fk = sub.add_parser(
         "fk",
         help="forward kinematics of the tool",
@@ -148,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
         "q", nargs="+", type=_finite, metavar="q", help="joint angles q1..q7 [rad] (7 numbers)"
     )
     p_fk.add_argument("--robot", choices=robots, default="ssrms")
+    _urdf_arguments(p_fk)
     p_fk.add_argument("--json", action="store_true", help="print JSON")
     p_fk.set_defaults(func=commands._cmd_fk)
 
@@ -179,8 +189,37 @@ def build_parser() -> argparse.ArgumentParser:
         help="seed configuration [rad] (default: the paper's theta_ini; the Panda's q0)",
     )
     p_ik.add_argument("--robot", choices=robots, default="ssrms")
+    _urdf_arguments(p_ik)
     p_ik.add_argument("--json", action="store_true", help="print JSON")
     p_ik.set_defaults(func=commands._cmd_ik)
+
+    p_arm = sub.add_parser(
+        "arm",
+        help="check whether a URDF is an SSRMS-type arm (IK-HAN applies)",
+        description="The structural check of docs/own_arm.md on a URDF: the verdict, and for "
+        "an SSRMS-type arm the extracted geometry (c0..c8, home angles, base, tool). Exit "
+        "code 2 when the arm is not SSRMS-type (the line names the failed condition).",
+    )
+    p_arm.add_argument("urdf", metavar="URDF", help="the URDF file")
+    p_arm.add_argument("--tool-frame", default="tool", metavar="FRAME", help="default: tool")
+    p_arm.add_argument(
+        "--angle-tol-deg", type=_finite, default=None, metavar="DEG",
+        help="parallel/perpendicular tolerance [deg] (default 1e-3)",
+    )  # fmt: skip
+    p_arm.add_argument(
+        "--distance-tol-m", type=_finite, default=None, metavar="M",
+        help="intersection tolerance [m] (default 1e-5)",
+    )  # fmt: skip
+    p_arm.add_argument(
+        "--package-dir", action="append", default=[], metavar="DIR",
+        help="where package:// meshes are looked up (repeatable)",
+    )  # fmt: skip
+    p_arm.add_argument(
+        "--lock", action="append", default=[], metavar="JOINT",
+        help="lock this joint at 0 (a gripper finger; repeatable)",
+    )  # fmt: skip
+    p_arm.add_argument("--json", action="store_true", help="print JSON")
+    p_arm.set_defaults(func=commands._cmd_arm)
 
     p_report = sub.add_parser(
         "report",
@@ -232,6 +271,9 @@ def _add_view_parser(sub: Any) -> None:
         "--html", metavar="FILE", help="write one self-contained HTML file instead of serving"
     )
     p_view.add_argument("--open", action="store_true", help="open the live viewer's browser tab")
+    p_view.add_argument(
+        "--overwrite", action="store_true", help="replace an existing --html file (else refused)"
+    )
     p_view.set_defaults(func=commands._cmd_view)
 
 
@@ -249,7 +291,12 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
         metavar="SPEC",
         help="a sweep spec (TOML), or the name of one in experiments/sweeps/ (quick/NAME too)",
     )
-    p_sweep.add_argument("--out", metavar="DIR", required=True, help="the sweep directory")
+    p_sweep.add_argument(
+        "--out",
+        metavar="DIR",
+        help="the sweep directory (default: runs/sweeps/<spec>, runs/sweeps/quick/<spec> for a "
+        "quick spec)",
+    )
     p_sweep.add_argument(
         "--executor",
         choices=("local", "dask"),

@@ -1,34 +1,17 @@
 """Phase 2 of a run: every method on exactly the same work, measured by one function.
 
-:func:`execute_plan` runs one task per method (:func:`run_method`) on a
-:class:`concurrent.futures.Executor` (in this process, one method after the other, by default;
-a process pool with ``jobs > 1``; any other executor, e.g. a cluster's, through ``executor=``),
-then writes the run directory of ``docs/results_format.md`` through
-:mod:`ssrms_compare.rundir.files` (staged, published only when complete).
-:func:`run_experiment` is the whole job, plan then execute::
-
-    from ssrms_compare.experiment import run_experiment
-    run_dir = run_experiment("experiments/free_motion.toml", "runs/free_motion")
-
-Every method gets the same waypoints (rebuilt from the same 4x4 matrices in every process),
-``dt``, start configuration and obstacles. Per method: ``prepare(waypoints, q0)`` (untimed,
-its return is recorded in the manifest), ``reset(q0)``, then ``step(target, dt)`` per waypoint
-(track mode) or ``solve(target, q_seed)`` per pose (solve mode). The time of a step is the
-method's own ``StepResult.solve_time_s``; the runner measures every configuration afterwards,
-outside every clock, with :class:`ssrms_compare.experiment.metrics.StepMeter`. Scalar extras
-become ``extra_<key>`` columns; the per-step arrays a method declares in
-:attr:`~ssrms_compare.methods.base.IKMethod.TRACE_EXTRAS` become ``traces/<method>.csv``.
-The same config and seed reproduce every number except the times.
+:func:`execute_plan` runs each :class:`~.plan.MethodJob` (:func:`run_method`: ``prepare``,
+``reset``, then one ``step`` per waypoint or ``solve`` per pose, timed by the method's own
+``solve_time_s`` and measured afterwards by :class:`~.metrics.StepMeter`) on an executor, then
+writes the run directory (docs/results_format.md). :func:`run_experiment` is plan + execute.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import concurrent.futures.process
 import datetime
 import math
-import multiprocessing
-import sys
-import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, Future
@@ -39,16 +22,18 @@ from typing import Any, TextIO
 import numpy as np
 import pinocchio as pin
 
-from ssrms_compare.errors import InvalidInputError, SsrmsCompareError
+from ssrms_compare.errors import InvalidInputError, SsrmsCompareError, WorkerDiedError
 from ssrms_compare.experiment import record
 from ssrms_compare.experiment.metrics import StepMeter, summarize
 from ssrms_compare.experiment.plan import ExperimentPlan, MethodJob, load_robot, plan_experiment
+from ssrms_compare.experiment.pool import LocalPool
+from ssrms_compare.experiment.progress import Progress
+from ssrms_compare.experiment.robot_table import RUN_URDF
 from ssrms_compare.experiment.schema import ExperimentConfig
 from ssrms_compare.rundir import files as write
 
 __all__ = [
     "MethodOutcome",
-    "ProgressBar",
     "SerialExecutor",
     "execute_plan",
     "run_experiment",
@@ -123,7 +108,7 @@ def run_method(task: MethodJob, progress: ProgressCallback | None = None) -> Met
     robot = load_robot(task.robot)
     targets = [pin.SE3(np.array(T)) for T in task.targets]
     q_start = np.array(task.q_start, dtype=float)
-    method = make_method(task.method, robot, obstacles=task.obstacles, **task.options)
+    method = make_method(task.method, robot, obstacles=task.obstacles, options=task.options)
     trace_keys = type(method).TRACE_EXTRAS
     clock = time.perf_counter()
     prepared = method.prepare(targets, q_start.copy()) or {}
@@ -210,63 +195,6 @@ class SerialExecutor(Executor):
         return future
 
 
-class ProgressBar:
-    """A one-line progress bar on a stream (stderr), redrawn at most 10 times a second.
-
-    Args:
-        total: Total units of work (steps over every method).
-        stream: Where to draw.
-        label: Text before the bar.
-    """
-
-    def __init__(self, total: int, stream: TextIO | None = None, label: str = "") -> None:
-        self.total = max(int(total), 1)
-        self.stream = stream if stream is not None else sys.stderr
-        self.label = label
-        self.done = 0
-        self._base: dict[str, int] = {}
-        self._current: dict[str, int] = {}
-        self._last_draw = 0.0
-        self._started = time.monotonic()
-        self._lock = threading.Lock()
-
-    def method_progress(self, method: str, steps_done: int) -> None:
-        """A method has done ``steps_done`` steps."""
-        with self._lock:
-            self._current[method] = steps_done
-            self.done = sum(self._current.values())
-            self._draw(method)
-
-    def _draw(self, method: str, force: bool = False) -> None:
-        now = time.monotonic()
-        if not force and now - self._last_draw < 0.1:
-            return
-        self._last_draw = now
-        fraction = min(self.done / self.total, 1.0)
-        width = 30
-        filled = round(fraction * width)
-        elapsed = now - self._started
-        line = (
-            f"\r{self.label}[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}% "
-            f"{self.done}/{self.total} steps  {elapsed:6.1f} s  {method:<12}"
-        )
-        self.stream.write(line)
-        self.stream.flush()
-
-    def abort(self) -> None:
-        """End the line without drawing (an error message follows)."""
-        with self._lock:
-            self.stream.write("\n")
-            self.stream.flush()
-
-    def close(self) -> None:
-        """Draw the final state and end the line."""
-        with self._lock:
-            self._draw("done", force=True)
-            self.stream.write("\n")
-            self.stream.flush()
-
-
 def execute_plan(
     plan: ExperimentPlan,
     out_dir: str | Path,
@@ -288,9 +216,9 @@ def execute_plan(
         out_dir: The run directory to write (replaced if it holds a previous run and
             ``overwrite``).
         jobs: Methods run at once in a process pool (1: one after the other, here).
-        progress: Draw a progress bar on stderr.
+        progress: Show progress on stderr (a bar on a terminal, else a line per method).
         executor: Run the tasks on this executor instead (``jobs`` is then ignored).
-        progress_stream: Where the progress bar goes (stderr by default).
+        progress_stream: Where the progress goes (stderr by default).
         overwrite: Whether a previous run in ``out_dir`` may be replaced (the ``run``
             command's ``--overwrite``; files no run writes are never deleted:
             :mod:`ssrms_compare.rundir.staging`).
@@ -301,6 +229,7 @@ def execute_plan(
     out_dir = Path(out_dir)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidInputError(f"--jobs must be an integer >= 1, got {jobs!r}")
+    before = write.snapshot(out_dir)  # published only if out_dir still holds this
     write.check_out_dir(out_dir, overwrite)
     config = plan.config
     solve_tol = plan.tasks[0].solve_tolerances
@@ -309,24 +238,23 @@ def execute_plan(
 
     own_executor = executor is None
     if executor is None:
-        if jobs == 1:
-            executor = SerialExecutor()
-        else:
-            executor = concurrent.futures.ProcessPoolExecutor(
-                max_workers=min(jobs, len(plan.tasks)),
-                mp_context=multiprocessing.get_context("spawn"),
-            )
+        # jobs > 1: a LocalPool, started by spawn (the reason is in experiment/pool.py)
+        executor = SerialExecutor() if jobs == 1 else LocalPool(min(jobs, len(plan.tasks)))
     serial = isinstance(executor, SerialExecutor)
     bar = (
-        ProgressBar(plan.n_steps * len(plan.tasks), progress_stream, f"{config.name} ")
+        Progress(plan.n_steps * len(plan.tasks), config.name, "steps", progress_stream)
         if progress
         else None
     )
-    callback = bar.method_progress if (bar is not None and serial) else None
+    callback = bar.item_at if (bar is not None and serial) else None
 
     try:
-        with write.staged(out_dir) as staging:
+        with write.staged(
+            out_dir, expected=before, check=lambda path: write.check_out_dir(path, overwrite)
+        ) as staging:
             write.write_waypoints(staging, plan.tasks[0].times_s, plan.waypoint_poses)
+            if config.robot_table is not None:  # the run keeps its arm (docs/own_arm.md)
+                (staging / RUN_URDF).write_text(config.robot_table.urdf(), encoding="utf-8")
             completed: Iterable[tuple[Future, MethodJob]]
             if serial:  # one method after the other, each written as soon as it is done
                 completed = (
@@ -337,13 +265,19 @@ def execute_plan(
                 completed = ((f, futures[f]) for f in concurrent.futures.as_completed(futures))
             outcomes: dict[str, MethodOutcome] = {}
             for future, task in completed:
-                outcome = future.result()
+                try:
+                    outcome = future.result()
+                except concurrent.futures.process.BrokenProcessPool:
+                    raise WorkerDiedError(
+                        f"a worker process died while running method {task.method!r} "
+                        f"(killed, or out of memory); nothing was written"
+                    ) from None
                 outcomes[task.method] = outcome
                 steps = staging / "steps" / f"{task.method}.csv"
                 write.write_steps(steps, *record.steps_table(outcome, task, solve_tol))
                 write.write_traces(staging / "traces", task.method, outcome.traces, task.times_s)
-                if bar is not None and not serial:
-                    bar.method_progress(task.method, plan.n_steps)
+                if bar is not None:
+                    bar.finish(task.method, plan.n_steps)
             if bar is not None:
                 bar.close()
             write.write_summary(
@@ -356,6 +290,8 @@ def execute_plan(
     except BaseException:
         if bar is not None:
             bar.abort()
+        if own_executor and isinstance(executor, LocalPool):
+            executor.terminate()  # an interrupt or a failure: stop the workers now
         raise
     finally:
         if own_executor:
@@ -383,7 +319,7 @@ def run_experiment(
         methods: Run these methods instead of the config's; each must be able to run.
         seed: Use this seed instead of the config's.
         jobs: Methods run at once in a process pool (1: one after the other).
-        progress: Draw a progress bar on stderr.
+        progress: Show progress on stderr (a bar on a terminal, else a line per method).
         executor: Run on this :class:`concurrent.futures.Executor` (``jobs`` is then ignored).
         overwrite: Whether a previous run in ``out_dir`` may be replaced (files no run
             writes are never deleted).

@@ -14,6 +14,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ssrms_compare.experiment.robot_table import RobotTable
 from ssrms_compare.experiment.trajectories import (
     CircleSegment,
     HoldSegment,
@@ -21,16 +22,20 @@ from ssrms_compare.experiment.trajectories import (
     Segment,
     normal_orientation,
 )
+from ssrms_compare.methods.base import build_options, get_method_class
 from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.dh import BOOM_RADIUS_M
 from ssrms_compare.model.poses import pose_from_paper
+from ssrms_compare.model.robot import ROBOTS as KNOWN_ROBOTS
 
 __all__ = [
     "ROBOTS",
+    "SHARED_OPTIONS",
     "CircleConfig",
     "ExperimentConfig",
     "HoldConfig",
     "LineConfig",
+    "OptionsTable",
     "PosesConfig",
     "SafetyConfig",
     "SegmentConfig",
@@ -39,8 +44,13 @@ __all__ = [
     "config_to_dict",
 ]
 
-#: Robots a config can name, with their number of joints.
-ROBOTS: dict[str, int] = {"ssrms": 7, "ssrms-table1": 7, "panda": 7}
+#: Options filled from ``[safety]`` and the run seed when a method has them and its
+#: ``[options.<method>]`` does not set them: every method then avoids the same obstacles with
+#: the same margins and draws from the run's seed.
+SHARED_OPTIONS = ("collision_distance_m", "safety_margin_m", "seed")
+
+#: Robots a config can name, with their number of joints (:data:`ssrms_compare.model.robot.ROBOTS`).
+ROBOTS: dict[str, int] = {name: robot.joints for name, robot in KNOWN_ROBOTS.items()}
 
 
 # ---------------------------------------------------------------------- the dataclasses
@@ -193,13 +203,42 @@ class SafetyConfig:
 
 
 @dataclass(frozen=True)
+class OptionsTable:
+    """``[options.<method>]``: the method's options, built (and checked) once, and what was given.
+
+    Attributes:
+        options: The method's ``Options`` dataclass (defaults where the table is silent).
+        given: The keys the table sets.
+    """
+
+    options: Any
+    given: tuple[str, ...]
+
+    @classmethod
+    def build(cls, method: str, table: dict[str, Any]) -> OptionsTable:
+        """Build the options of ``method`` from a table (the one check of every value).
+
+        Raises:
+            UnknownMethodError: ``method`` is not registered.
+            UnknownOptionError, InvalidInputError: as
+                :func:`ssrms_compare.methods.base.build_options`.
+        """
+        options = build_options(get_method_class(method).Options, table, method)
+        return cls(options, tuple(table))
+
+    def values(self) -> dict[str, Any]:
+        """The given keys with their (checked) values."""
+        return {key: getattr(self.options, key) for key in self.given}
+
+
+@dataclass(frozen=True)
 class ExperimentConfig:
     """One experiment, validated.
 
     Attributes:
         name: Experiment name (the file stem unless ``experiment.name`` is given).
         description: One line saying what it reproduces.
-        robot: ``ssrms`` or ``panda``.
+        robot: ``ssrms``, ``ssrms-table1``, ``panda`` or the name of a ``[robot]`` table.
         mode: ``track`` (one ``step`` per waypoint) or ``solve`` (one ``solve`` per pose).
         methods: ``"all"`` (every registered method that applies) or the names to run.
         seed: Seed of the random poses and of every method with a ``seed`` option.
@@ -212,13 +251,15 @@ class ExperimentConfig:
         poses: ``[poses]`` (solve mode).
         obstacles: ``[[obstacles]]``.
         safety: ``[safety]``.
-        method_options: ``[options.<method>]`` tables, as given (validated).
+        method_options: ``[options.<method>]`` tables (a plain dict of a table is built into
+            an :class:`OptionsTable` on construction).
         path: The file it was read from (``None`` when built in code).
+        robot_table: The ``[robot]`` table (an SSRMS-type arm of the config's own), if any.
     """
 
     name: str
     description: str = ""
-    robot: Literal["ssrms", "ssrms-table1", "panda"] = "ssrms"
+    robot: str = "ssrms"
     mode: Literal["track", "solve"] = "track"
     methods: Literal["all"] | tuple[str, ...] = "all"
     seed: int = 0
@@ -228,12 +269,41 @@ class ExperimentConfig:
     poses: PosesConfig | None = None
     obstacles: tuple[SphereObstacle, ...] = ()
     safety: SafetyConfig = field(default_factory=SafetyConfig)
-    method_options: dict[str, dict[str, Any]] = field(default_factory=dict)
+    method_options: dict[str, OptionsTable] = field(default_factory=dict)
     path: str | None = None
+    robot_table: RobotTable | None = None
 
-    def options_for(self, method: str) -> dict[str, Any]:
-        """The options the config gives ``method`` (a copy; empty when none)."""
-        return dict(self.method_options.get(method, {}))
+    def __post_init__(self) -> None:
+        tables = {
+            name: table if isinstance(table, OptionsTable) else OptionsTable.build(name, table)
+            for name, table in self.method_options.items()
+        }
+        object.__setattr__(self, "method_options", tables)
+
+    def options_for(self, method: str) -> Any:
+        """The options ``method`` runs with (its ``Options`` dataclass).
+
+        Those of its table; the :data:`SHARED_OPTIONS` it has and the table does not set are
+        filled from ``[safety]`` and ``seed``.
+
+        Raises:
+            UnknownMethodError: ``method`` is not registered.
+            InvalidInputError: a shared value breaks a rule of the method's options.
+        """
+        table = self.method_options.get(method)
+        if table is None:
+            table = OptionsTable.build(method, {})
+        options, given = table.options, table.given
+        shared = {
+            "collision_distance_m": self.safety.collision_distance_m,
+            "safety_margin_m": self.safety.safety_margin_m,
+            "seed": self.seed,
+        }
+        names = {f.name for f in dataclasses.fields(options)}
+        fill = {k: shared[k] for k in SHARED_OPTIONS if k in names and k not in given}
+        if not fill:
+            return options
+        return build_options(type(options), {**_fields(options), **fill}, method)
 
     @property
     def where(self) -> str:
@@ -260,8 +330,21 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _fields(options: Any) -> dict[str, Any]:
+    return {f.name: getattr(options, f.name) for f in dataclasses.fields(options)}
+
+
 def config_to_dict(config: ExperimentConfig) -> dict[str, Any]:
-    """The resolved config as plain JSON-ready data (the ``config`` of ``manifest.json``)."""
+    """The resolved config as plain JSON-ready data (the ``config`` of ``manifest.json``).
+
+    ``method_options`` holds what the tables give (checked); the options each method ran with
+    are the manifest's own ``method_options``.
+    """
     data = _plain(config)
     data.pop("path", None)
+    data["method_options"] = {
+        name: _plain(table.values()) for name, table in config.method_options.items()
+    }
+    if data.get("robot_table") is None:  # built-in arms: the same data (and hash) as before
+        data.pop("robot_table", None)
     return data

@@ -3,7 +3,9 @@
 Each iteration takes the error ``err = log6(T_tool^-1 T_target)`` in the tool frame, the
 Jacobian of that error ``J_err = -Jlog6(T_err^-1) J_local`` and the step
 ``v = -J_err^T (J_err J_err^T + damping I)^-1 err``, integrated as ``q <- q + step_size v``.
-Unlike the example, joints are clipped to their limits after every iteration.
+Unlike the example, joints are clipped to their limits after every iteration. The linear
+algebra of the step runs compiled (:func:`~ssrms_compare.methods._linalg_kernel.dls_velocity`);
+the numpy expression beside it is the reference.
 
 Tracking (``step``) runs at most ``step_iterations`` iterations from the previous
 configuration; ``solve`` runs at most ``max_iterations`` from the seed. Both stop when
@@ -17,11 +19,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ssrms_compare.methods._linalg_kernel import all_finite, dls_velocity
 from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.options import MethodOptions, above, at_least, option, within
 
 
 @dataclass(frozen=True)
-class DlsOptions:
+class DlsOptions(MethodOptions):
     """Options of ``dls``.
 
     Attributes:
@@ -32,19 +36,11 @@ class DlsOptions:
         max_iterations: Iteration budget of ``solve``.
     """
 
-    damping: float = 1e-10
-    step_size: float = 1.0
-    tolerance: float = 1e-10
-    step_iterations: int = 10
-    max_iterations: int = 200
-
-    def __post_init__(self) -> None:
-        if self.damping < 0:
-            raise ValueError(f"damping must be >= 0, got {self.damping}")
-        if not 0 < self.step_size <= 1:
-            raise ValueError(f"step_size must be in (0, 1], got {self.step_size}")
-        if self.step_iterations < 1 or self.max_iterations < 1:
-            raise ValueError("iteration budgets must be >= 1")
+    damping: float = option(1e-10, at_least(0))
+    step_size: float = option(1.0, within(0, 1, "(]"))
+    tolerance: float = option(1e-10, above(0), unit="m, rad")
+    step_iterations: int = option(10, at_least(1))
+    max_iterations: int = option(200, at_least(1))
 
 
 @register
@@ -61,6 +57,7 @@ class DampedLeastSquares(IKMethod):
         super().__init__(robot, obstacles, **options)
         self._data = robot.new_data()
         self._eye6 = np.eye(6)
+        self._compiled = True  # False: the numpy reference path (tests/test_linalg_kernel.py)
 
     def _iterate(self, target: pin.SE3, q: np.ndarray, budget: int) -> StepResult:
         model, data, opts = self.robot.model, self._data, self.options
@@ -75,8 +72,7 @@ class DampedLeastSquares(IKMethod):
             if err_norm < opts.tolerance or iteration == budget:
                 break
             J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL)
-            J = -pin.Jlog6(error_transform.inverse()) @ J
-            v = -J.T @ np.linalg.solve(J @ J.T + opts.damping * self._eye6, err)
+            v = self._velocity(pin.Jlog6(error_transform.inverse()), J, err)
             q = np.clip(pin.integrate(model, q, opts.step_size * v), lower, upper)
         return StepResult(
             q=q,
@@ -84,6 +80,18 @@ class DampedLeastSquares(IKMethod):
             iterations=iteration,
             extras={"error_norm": err_norm},
         )
+
+    def _velocity(self, jlog: np.ndarray, J: np.ndarray, err: np.ndarray) -> np.ndarray:
+        """``-J_err' (J_err J_err' + damping I)^-1 err`` with ``J_err = -Jlog J``.
+
+        Compiled on finite data; the numpy expression is the reference and the path of
+        non-finite data.
+        """
+        damping = self.options.damping
+        if self._compiled and all_finite(J) and all_finite(jlog) and all_finite(err):
+            return dls_velocity(jlog, J, err, damping, self._eye6)
+        J = -jlog @ J
+        return -J.T @ np.linalg.solve(J @ J.T + damping * self._eye6, err)
 
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
         del dt  # Unused: the step is position-level.

@@ -1,35 +1,9 @@
 """IK-JPI: Jacobian pseudo-inverse with joint-limit avoidance in the null space, eq. (56).
 
-The paper's eq. (56)::
-
-    dtheta = J^+ (xdot_d + Kp (x_d - x)) + (I - J^+ J) dtheta_0
-
-with ``dtheta_0`` from the gradient of the joint-limit distance printed after (56)::
-
-    vartheta(theta) = || (theta - theta_mid) / (theta_max - theta_min) ||_p
-
-How it is read here (also in ``docs/baselines.md``):
-
-* **Sign of dtheta_0.** ``vartheta`` grows as joints move away from the middle of their range,
-  so the printed ``dtheta_0 = +d vartheta / d theta`` would push the joints *toward* their
-  limits. We use ``dtheta_0 = -k0 d vartheta / d theta`` (gradient descent), which moves them
-  toward the middle in the null space of the task and so avoids the limits.
-* **x_d - x** is the full 6-D pose error ``log6(T_tool^-1 T_desired)`` (eq. (56) prints a
-  position difference), and ``xdot_d = log6(T_prev^-1 T_k) / dt`` from the previous waypoint,
-  both in the tool frame with the tool-frame Jacobian (see
-  :class:`~ssrms_compare.methods._differential.TwistReference`).
-* **J^+** is the Moore-Penrose pseudo-inverse from the SVD of J (singular values below
-  ``rcond * sigma_max`` are dropped), the computation eq. (61) counts.
-
-Tracking integrates one velocity-level update per waypoint: ``q_k = q_{k-1} + dt dtheta``.
-The method has no collision term (obstacles are ignored) and no hard joint limit: the null-space
-gradient is its only protection, and nothing clips the result.
-
-``solve`` iterates the same update toward a fixed pose with ``xdot_d = 0`` and ``Kp dt = 1``
-(a Gauss-Newton step on the 6-D error); the null-space motion is scaled by
-``min(1, |e| / null_space_fade_error)`` so that it fades out as the error vanishes and the
-iteration converges to the tolerance instead of stalling on the second-order task error that a
-null-space motion of constant size causes.
+``dtheta = J^+ (xdot_d + Kp (x_d - x)) - k0 (I - J^+ J) d vartheta / d theta`` with the 6-D
+tool-frame pose error, integrated once per waypoint (``q_k = q_{k-1} + dt dtheta``); no
+collision term, no hard limit. ``solve`` iterates it toward a fixed pose. The sign of the
+null-space term and the other readings: docs/baselines.md.
 """
 
 from __future__ import annotations
@@ -47,14 +21,16 @@ from ssrms_compare.methods._differential import (
     tracking_result,
     wrap_into_limits,
 )
-from ssrms_compare.methods._iterate import check_solve_options, iterate_to_tolerance
+from ssrms_compare.methods._iterate import iterate_to_tolerance
+from ssrms_compare.methods._linalg_kernel import all_finite, jpi_velocity
 from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.options import MethodOptions, above, at_least, option, within
 
 __all__ = ["JacobianPseudoInverse", "JpiOptions", "joint_limit_gradient"]
 
 
 @dataclass(frozen=True)
-class JpiOptions:
+class JpiOptions(MethodOptions):
     """Options of ``jpi``.
 
     Attributes:
@@ -73,28 +49,15 @@ class JpiOptions:
             down in proportion [m, rad].
     """
 
-    kp_per_s: float = 10.0
-    null_space_gain: float = 0.1
-    limit_norm_order: float = 2.0
-    rcond: float = 1e-10
-    position_tolerance_m: float = 1e-6
-    orientation_tolerance_rad: float = 1e-6
-    max_iterations: int = 100
-    solve_time_step_s: float = 0.1
-    null_space_fade_error: float = 1e-2
-
-    def __post_init__(self) -> None:
-        if not self.kp_per_s > 0:
-            raise ValueError(f"kp_per_s must be > 0 [1/s], got {self.kp_per_s}")
-        if self.null_space_gain < 0:
-            raise ValueError(f"null_space_gain must be >= 0, got {self.null_space_gain}")
-        if not self.limit_norm_order >= 1:
-            raise ValueError(f"limit_norm_order must be >= 1, got {self.limit_norm_order}")
-        if not 0 < self.rcond < 1:
-            raise ValueError(f"rcond must be in (0, 1), got {self.rcond}")
-        check_solve_options(self)
-        if not (self.solve_time_step_s > 0 and self.null_space_fade_error > 0):
-            raise ValueError("solve_time_step_s and null_space_fade_error must be > 0")
+    kp_per_s: float = option(10.0, above(0), unit="1/s")
+    null_space_gain: float = option(0.1, at_least(0), unit="rad^2/s")
+    limit_norm_order: float = option(2.0, at_least(1))
+    rcond: float = option(1e-10, within(0, 1, "()"))
+    position_tolerance_m: float = option(1e-6, above(0), unit="m")
+    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
+    max_iterations: int = option(100, at_least(1))
+    solve_time_step_s: float = option(0.1, above(0), unit="s")
+    null_space_fade_error: float = option(1e-2, above(0))
 
 
 def joint_limit_gradient(
@@ -143,6 +106,7 @@ class JacobianPseudoInverse(IKMethod):
         self._reference = TwistReference()
         self._lower = robot.model.lowerPositionLimit.copy()
         self._upper = robot.model.upperPositionLimit.copy()
+        self._compiled = True  # False: the numpy reference path (tests/test_linalg_kernel.py)
 
     def _reset(self, q0: np.ndarray) -> None:
         del q0  # Unused: only the previous waypoint is state.
@@ -151,7 +115,29 @@ class JacobianPseudoInverse(IKMethod):
     def _velocity(
         self, jacobian: np.ndarray, task_twist: np.ndarray, q: np.ndarray, null_scale: float
     ) -> np.ndarray:
-        """Eq. (56): ``J^+ task_twist + (I - J^+ J) dtheta_0`` with ``dtheta_0`` scaled."""
+        """Eq. (56): ``J^+ task_twist + (I - J^+ J) dtheta_0`` with ``dtheta_0`` scaled.
+
+        Compiled (:func:`~ssrms_compare.methods._linalg_kernel.jpi_velocity`) on finite data;
+        :meth:`_velocity_numpy` is the reference and the path of non-finite data.
+        """
+        if self._compiled and all_finite(jacobian) and all_finite(task_twist):
+            opts = self.options
+            return jpi_velocity(
+                jacobian,
+                task_twist,
+                q,
+                self._lower,
+                self._upper,
+                opts.rcond,
+                opts.null_space_gain * null_scale,
+                opts.limit_norm_order,
+            )
+        return self._velocity_numpy(jacobian, task_twist, q, null_scale)
+
+    def _velocity_numpy(
+        self, jacobian: np.ndarray, task_twist: np.ndarray, q: np.ndarray, null_scale: float
+    ) -> np.ndarray:
+        """:meth:`_velocity` in numpy and LAPACK calls (the reference of the kernel)."""
         # LAPACK's divide-and-conquer SVD directly: numpy's wrapper costs 6 us more per call.
         u, singular, vt, info = _gesdd(jacobian, full_matrices=0)
         if info != 0:

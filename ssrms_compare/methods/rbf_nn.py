@@ -1,41 +1,9 @@
 """RBF-NN: a Gaussian radial-basis-function network from tool pose to joint angles, eq. (57).
 
-The network of eq. (57)::
-
-    theta_j = sum_i w_ij exp(-1/2 (|x - o_i| / sigma_i)^2) + b_j,      j = 1..7
-
-maps a pose feature ``x`` to the joint angles. It is trained offline in :meth:`prepare` on the
-waypoints of the experiment (outside every clock) and then evaluated once per waypoint: no
-Newton polishing, no Jacobian, so the error is the network's own.
-
-* **Input.** ``x = [p, l_o log3(R_ref^T R)]`` [m]: the tool position and the rotation vector
-  relative to the first waypoint's orientation, scaled by ``orientation_scale_m`` so that both
-  parts are lengths.
-* **Training set** (how it is sampled; the labels are exact because they come from FK, and no
-  IK method is used). The sampler walks along the trajectory in joint space. It starts at
-  ``q0``. For each of ``min(N_waypoints, training_samples / samples_per_waypoint)`` waypoints
-  spread evenly along the trajectory, it draws its share of the ``training_samples``
-  configurations in batches of 16 from a Gaussian of standard deviation ``joint_spread_rad``
-  around its current centre (clipped to the joint limits) and computes their FK; whenever a
-  drawn configuration's pose is closer to the waypoint than the centre's, it becomes the
-  centre (a (1+16) random search on FK distances only). The last waypoint gets a second share,
-  so that the end of the trajectory lies inside a cloud too. Every drawn configuration is a
-  training pair ``(x(FK(q)), q)``. The clouds overlap from one waypoint to the next, so the
-  redundancy of the labels varies smoothly along the path (a network cannot learn a
-  one-to-many map; a Gaussian cloud in joint space averages the self-motion locally).
-* **Centres** ``o_i``: k-means on the training inputs (``centre_placement="kmeans"``) or the
-  occupied cells of a regular grid over their bounding box (``"grid"``).
-  ``sigma_i = width_factor *`` the distance from ``o_i`` to its nearest other centre (k-means)
-  or ``width_factor *`` the grid step (grid).
-* **Output weights** ``w`` by regularised least squares,
-  ``(Phi'Phi + lambda I) w = Phi'(theta - b)``, ``lambda = regularization * trace(Phi'Phi) / m``,
-  with ``b`` the mean of the labels (a constant output term the printed eq. (57) omits; without
-  it the Gaussians would have to carry the mean joint angles, which they cannot far from the
-  centres).
-
-The network is trained for the SSRMS arm of the paper only (``not_applicable_reason``). Without
-:meth:`prepare`, :meth:`reset` trains it around the start pose only (enough for small motions;
-``extras['trained_on']`` says so). The network's output is clipped to the joint limits.
+Trained offline in :meth:`~RbfNeuralNetworkIK.prepare` on FK samples along the experiment's
+waypoints (outside every clock; k-means or grid centres, ridge least squares with a bias), then
+evaluated once per waypoint, clipped to the joint limits: no Jacobian, no polishing, so the
+error is the network's own. SSRMS only. Sampler and readings of eq. (57): docs/baselines.md.
 """
 
 from __future__ import annotations
@@ -53,6 +21,7 @@ import scipy.spatial
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.methods._differential import pose_error_norms
 from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.model.options import MethodOptions, above, at_least, option
 from ssrms_compare.model.poses import check_pose
 
 __all__ = ["RbfNetwork", "RbfNeuralNetworkIK", "RbfNnOptions"]
@@ -61,7 +30,7 @@ _BATCH = 16
 
 
 @dataclass(frozen=True)
-class RbfNnOptions:
+class RbfNnOptions(MethodOptions):
     """Options of ``rbf-nn``.
 
     Attributes:
@@ -81,38 +50,25 @@ class RbfNnOptions:
         orientation_tolerance_rad: ... and the rotation angle below this [rad].
     """
 
-    training_samples: int = 4000
-    samples_per_waypoint: int = 64
-    joint_spread_rad: float = 0.02
-    centres: int = 300
+    training_samples: int = option(4000, at_least(_BATCH))
+    samples_per_waypoint: int = option(64, at_least(_BATCH))
+    joint_spread_rad: float = option(0.02, above(0), unit="rad")
+    centres: int = option(300, at_least(2))
     centre_placement: Literal["kmeans", "grid"] = "kmeans"
-    width_factor: float = 5.0
-    regularization: float = 1e-9
-    orientation_scale_m: float = 1.0
-    seed: int = 0
-    position_tolerance_m: float = 1e-6
-    orientation_tolerance_rad: float = 1e-6
+    width_factor: float = option(5.0, above(0))
+    regularization: float = option(1e-9, at_least(0))
+    orientation_scale_m: float = option(1.0, above(0), unit="m")
+    seed: int = option(0, at_least(0))
+    position_tolerance_m: float = option(1e-6, above(0), unit="m")
+    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
 
-    def __post_init__(self) -> None:
-        if self.samples_per_waypoint < _BATCH:
-            raise ValueError(
-                f"samples_per_waypoint must be >= {_BATCH}, got {self.samples_per_waypoint}"
-            )
+    def check(self) -> None:
+        """``training_samples >= samples_per_waypoint``."""
         if self.training_samples < self.samples_per_waypoint:
             raise ValueError(
                 f"training_samples ({self.training_samples}) must be >= samples_per_waypoint "
                 f"({self.samples_per_waypoint})"
             )
-        if not self.joint_spread_rad > 0:
-            raise ValueError(f"joint_spread_rad must be > 0, got {self.joint_spread_rad}")
-        if self.centres < 2:
-            raise ValueError(f"centres must be >= 2, got {self.centres}")
-        if not (self.width_factor > 0 and self.regularization >= 0):
-            raise ValueError("width_factor must be > 0 and regularization >= 0")
-        if not self.orientation_scale_m > 0:
-            raise ValueError(f"orientation_scale_m must be > 0, got {self.orientation_scale_m}")
-        if not (self.position_tolerance_m > 0 and self.orientation_tolerance_rad > 0):
-            raise ValueError("tolerances must be > 0")
 
 
 @dataclass(frozen=True)

@@ -38,11 +38,10 @@ _CYLINDER_SIDES = 10
 
 
 def _robot_for(run: RunData):
-    """The run's robot by its name (``ssrms``, ``ssrms-table1``, ``panda``)."""
-    from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
+    """The run's robot: the arm it keeps (``robot.urdf``), else by its name."""
+    from ssrms_compare.experiment.robot_table import robot_of_run
 
-    loaders = {"ssrms-table1": load_ssrms_table1, "panda": load_panda}
-    return loaders.get(run.robot, load_ssrms)()
+    return robot_of_run(run.path, run.robot, default="ssrms")
 
 
 def arm_segments(robot, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, float]]:

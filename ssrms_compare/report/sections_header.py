@@ -13,9 +13,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from ssrms_compare.report.document import Document, method_title
+from ssrms_compare.report.sections_paper import readings_note
 from ssrms_compare.report.sections_sweep import seed_table_of
 from ssrms_compare.report.sweep_tables import SweepData
-from ssrms_compare.report.table2 import MeasuredMethod, table2
+from ssrms_compare.report.table2 import MeasuredMethod, equal_effort_sentence, table2
 from ssrms_compare.report.tables import Cell, Table, parse_float
 from ssrms_compare.rundir.read import RunData
 from ssrms_compare.study.results import ComplexityResults
@@ -38,6 +39,9 @@ def header_section(
         "step.",
         "",
     )
+    readings = readings_note(runs)
+    if readings:
+        w.add(readings, "")
     if not runs and complexity is None:
         return  # a report of sweeps only: each sweep's section names its machine
     rows = []
@@ -203,12 +207,18 @@ def table2_section(
         "'efficiency'): the mean (the paper reports an average) and the median.",
         "The paper's machine: Intel Core i5-6300HQ 2.30 GHz, 4 cores, VS2010.",
     ]
+    readings = readings_note(runs)
+    if readings:
+        notes.append(readings)
     if complexity is not None:
         notes.append(
             "Measured complexity: the fitted log-log slope of the complexity study "
             "(IK-HAN against particles x iterations; the others against DOF on "
             "synthetic chains); see the complexity section."
         )
+        equal_effort = equal_effort_sentence(complexity)
+        if equal_effort:
+            notes.append(equal_effort)
     w.table(
         table2(measured, run_label, notes, _measured_on(runs[index]) if index is not None else "")
     )

@@ -23,6 +23,7 @@ from ssrms_compare.rundir.read import RunData
 
 __all__ = [
     "Cell",
+    "Column",
     "Table",
     "case_label",
     "case_table",
@@ -57,8 +58,8 @@ class Cell:
 
     @property
     def tex(self) -> str:
-        """LaTeX text (``--`` for a missing value)."""
-        if self.latex is not None:
+        """LaTeX text (``--`` for a missing value, as Markdown prints a dash)."""
+        if self.latex:
             return self.latex
         return latex_escape(self.text) if self.text else MISSING_LATEX
 
@@ -105,6 +106,11 @@ class Table:
         lines += ["| " + " | ".join(c.markdown for c in row) + " |" for row in self.rows]
         return "\n".join(lines) + "\n"
 
+    def to_markdown_file(self) -> str:
+        """The Markdown file: the title, the table and the notes (a file read on its own)."""
+        notes = "".join(f"- {note}\n" for note in self.notes)
+        return f"**{self.title}**\n\n{self.to_markdown()}" + (f"\n{notes}" if notes else "")
+
     def to_csv(self) -> str:
         """CSV with a header row; the cells are the formatted texts, missing values empty."""
         buffer = io.StringIO()
@@ -120,6 +126,7 @@ class Table:
         spec = "l" + "r" * (len(self.header) - 1)
         lines = [
             f"% {latex_escape(self.title)}",
+            *(f"% {latex_escape(note)}" for note in self.notes),
             f"\\begin{{tabular}}{{{spec}}}",
             "\\toprule",
             " & ".join(header) + " \\\\",
@@ -130,12 +137,12 @@ class Table:
         return "\n".join(lines) + "\n"
 
     def render(self, fmt: str) -> str:
-        """The table as ``md`` (:meth:`to_markdown`), ``csv`` or ``latex`` text.
+        """The table as ``md`` (:meth:`to_markdown_file`), ``csv`` or ``latex`` text (its files).
 
         Raises:
             InvalidInputError: another format.
         """
-        renderers = {"md": self.to_markdown, "csv": self.to_csv, "latex": self.to_latex}
+        renderers = {"md": self.to_markdown_file, "csv": self.to_csv, "latex": self.to_latex}
         if fmt not in renderers:
             raise InvalidInputError(f"unknown table format {fmt!r}; use md, csv or latex")
         return renderers[fmt]()
@@ -148,7 +155,7 @@ class Table:
         for ext, text in (
             ("csv", self.to_csv()),
             ("tex", self.to_latex()),
-            ("md", self.to_markdown()),
+            ("md", self.to_markdown_file()),
         ):
             path = out / f"{self.name}.{ext}"
             path.write_text(text, encoding="utf-8")
@@ -240,7 +247,16 @@ def method_label(method: str, options: Mapping[str, object] | None = None) -> st
 
 # ---------------------------------------------------------------------- per-case tables
 @dataclass(frozen=True)
-class _Column:
+class Column:
+    """A column of a results table: its ``summary.csv``/``sweep.csv`` key, title, format, scale.
+
+    Attributes:
+        key: The column of the CSV.
+        title: The title, with units in brackets.
+        style: The format of :func:`number_cell` (``sig4``, ``f1``, ``pct``, ``int``...).
+        scale: Factor applied before formatting (1e3: m to mm).
+    """
+
     key: str
     title: str
     style: str
@@ -248,25 +264,25 @@ class _Column:
 
 
 _TRACK_COLUMNS = (
-    _Column("found_rate", "found", "pct"),
-    _Column("pos_err_max_mm", "pos. max [mm]", "sig4"),
-    _Column("pos_err_mean_mm", "pos. mean [mm]", "sig4"),
-    _Column("pos_err_rms_mm", "pos. RMS [mm]", "sig4"),
-    _Column("rot_err_max_deg", "rot. max [deg]", "sig4"),
-    _Column("rot_err_mean_deg", "rot. mean [deg]", "sig4"),
-    _Column("step_time_median_us", "time median [us]", "f1"),
-    _Column("step_time_p95_us", "time p95 [us]", "f1"),
-    _Column("step_time_max_us", "time max [us]", "f1"),
-    _Column("collisions", "collisions", "int"),
-    _Column("min_clearance_m", "min. clearance [mm]", "f1", 1e3),
-    _Column("max_joint_jump_rad", "max joint jump [rad]", "sig3"),
-    _Column("manipulability_min", "min. manipulability", "sig3"),
-    _Column("limit_margin_min_rad", "min. limit margin [rad]", "f3"),
-    _Column("branch_switches", "branch switches", "int"),
+    Column("found_rate", "found", "pct"),
+    Column("pos_err_max_mm", "pos. max [mm]", "sig4"),
+    Column("pos_err_mean_mm", "pos. mean [mm]", "sig4"),
+    Column("pos_err_rms_mm", "pos. RMS [mm]", "sig4"),
+    Column("rot_err_max_deg", "rot. max [deg]", "sig4"),
+    Column("rot_err_mean_deg", "rot. mean [deg]", "sig4"),
+    Column("step_time_median_us", "time median [us]", "f1"),
+    Column("step_time_p95_us", "time p95 [us]", "f1"),
+    Column("step_time_max_us", "time max [us]", "f1"),
+    Column("collisions", "collisions", "int"),
+    Column("min_clearance_m", "min. clearance [mm]", "f1", 1e3),
+    Column("max_joint_jump_rad", "max joint jump (2-norm) [rad]", "sig3"),
+    Column("manipulability_min", "min. manipulability", "sig3"),
+    Column("limit_margin_min_rad", "min. limit margin [rad]", "f3"),
+    Column("branch_switches", "branch switches", "int"),
 )
 _SOLVE_COLUMNS = (
-    _Column("success_rate", "success", "pct"),
-    _Column("iterations_median", "iterations median", "f1"),
+    Column("success_rate", "success", "pct"),
+    Column("iterations_median", "iterations median", "f1"),
 )
 
 
@@ -326,4 +342,36 @@ def run_table(run: RunData, label: str | None = None) -> Table:
         run.summary,
         run.mode,
         run.manifest.get("method_options"),
+        notes=(JOINT_JUMP_NOTE, *_obstacle_blind_note(run)),
     )
+
+
+def _obstacle_blind_note(run: RunData) -> tuple[str, ...]:
+    """With obstacles: which methods of the run know nothing of them (``IGNORES_OBSTACLES``)."""
+    if not run.manifest.get("obstacles"):
+        return ()
+    from ssrms_compare.errors import SsrmsCompareError
+    from ssrms_compare.methods import get_method_class
+
+    blind = []
+    for method in run.methods:
+        try:
+            cls = get_method_class(method)
+        except SsrmsCompareError:
+            continue
+        if getattr(cls, "IGNORES_OBSTACLES", False):
+            blind.append(method)
+    if not blind:
+        return ()
+    return (
+        f"{', '.join(blind)}: no collision term, they know nothing of the obstacles (their "
+        "collisions and clearance are measured, not avoided).",
+    )
+
+
+#: What the joint-jump column is, printed under every per-case table.
+JOINT_JUMP_NOTE = (
+    "max joint jump (2-norm): the largest |q_k - q_{k-1}| over the steps, the Euclidean norm "
+    "over all joints together (the first step from q0; in solve mode the distance from the "
+    "seed), so it is at least the largest single-joint step."
+)

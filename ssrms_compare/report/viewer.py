@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import base64
 import importlib
+import json
 from pathlib import Path
 from typing import Any
 
@@ -72,8 +73,38 @@ class RecordingWindow:
         raise InvalidInputError("view: a recorded scene has no image")
 
 
-def scene_html(commands: list[bytes]) -> str:
-    """The self-contained HTML of meshcat's static export for recorded ``commands``."""
+def _overlay(title: str, times_s: list[float], fps: int) -> str:
+    """A label over the scene: the case and method, and the run's time of the shown frame.
+
+    The time follows meshcat's animation (``viewer.animator``: the largest time of its
+    actions [s of the clip], ``fps`` keyframes a second, keyframe k = step ``times_s[k]``).
+    """
+    title_js = json.dumps(title)
+    return (
+        '<div id="ssrms-label" style="position: fixed; top: 8px; left: 8px; z-index: 10; '
+        "padding: 4px 8px; background: rgba(255,255,255,0.85); font: 14px monospace; "
+        'white-space: pre;"></div>\n<script>\n'
+        f"var ssrmsTimes = {json.dumps([round(t, 3) for t in times_s])}, ssrmsFps = {fps};\n"
+        'var ssrmsLabel = document.getElementById("ssrms-label");\n'
+        "function ssrmsDraw() {\n"
+        "  var a = viewer.animator, t = 0;\n"
+        "  if (a && a.actions) { t = a.actions.reduce((m, x) => Math.max(m, x.time), 0); }\n"
+        "  var k = Math.min(ssrmsTimes.length - 1, Math.max(0, Math.round(t * ssrmsFps)));\n"
+        f"  ssrmsLabel.textContent = {title_js} + "
+        '"\\nt = " + ssrmsTimes[k].toFixed(1) + " s";\n'
+        "}\n"
+        "ssrmsDraw(); setInterval(ssrmsDraw, 100);\n"
+        "</script>\n"
+    )
+
+
+def scene_html(commands: list[bytes], overlay: str = "") -> str:
+    """The self-contained HTML of meshcat's static export for recorded ``commands``.
+
+    Args:
+        commands: The recorded scene commands.
+        overlay: HTML placed after the viewer (:func:`_overlay`: the method and time label).
+    """
     from meshcat.servers.zmqserver import VIEWER_ROOT
 
     script = (Path(VIEWER_ROOT) / "main.min.js").read_text(encoding="utf-8")
@@ -93,16 +124,15 @@ def scene_html(commands: list[bytes]) -> str:
         f"<script>\n{script}\n</script>\n<script>\n"
         'var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));\n'
         "var chain = Promise.resolve();\n"
-        f"{calls}</script>\n</body>\n</html>\n"
+        f"{calls}</script>\n{overlay}</body>\n</html>\n"
     )
 
 
 def _robot_for(run: RunData):
-    """The run's robot by its name (``ssrms``, ``ssrms-table1``, ``panda``)."""
-    from ssrms_compare.model.robot import load_panda, load_ssrms, load_ssrms_table1
+    """The run's robot: the arm it keeps (``robot.urdf``), else by its name."""
+    from ssrms_compare.experiment.robot_table import robot_of_run
 
-    loaders = {"ssrms-table1": load_ssrms_table1, "panda": load_panda}
-    return loaders.get(run.robot, load_ssrms)()
+    return robot_of_run(run.path, run.robot, default="ssrms")
 
 
 def _trajectory(run: RunData, method: str | None) -> tuple[str, np.ndarray, np.ndarray]:
@@ -187,7 +217,27 @@ def _load_scene(vis: Any, run: RunData, method: str | None, max_frames: int, fps
         viz.viewer = live
     vis.set_animation(animation, play=True, repetitions=_REPETITIONS)
     _set_camera(vis, np.vstack([path.T, tool.T, [robot.fk(q).translation for q in qs[:1]]]))
-    return {"method": method, "frames": len(picks), "t_end_s": float(times[picks[-1]])}
+    return {
+        "method": method,
+        "frames": len(picks),
+        "t_end_s": float(times[picks[-1]]),
+        "frame_times_s": [float(times[k]) for k in picks],
+    }
+
+
+def _check_html_out(out: Path, overwrite: bool) -> None:
+    """Raise unless the HTML file ``out`` may be written (the run's overwrite rule)."""
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InvalidInputError(f"--html {str(out)!r}: {str(parent)!r} is a file")
+            break
+    if out.is_dir():
+        raise InvalidInputError(f"--html {str(out)!r} is a directory: give a file name")
+    if out.exists() and not overwrite:
+        raise InvalidInputError(
+            f"--html {str(out)!r} already exists; give --overwrite to replace it, or another name"
+        )
 
 
 def view(
@@ -199,6 +249,7 @@ def view(
     max_frames: int = 500,
     fps: int = 25,
     open_browser: bool = False,
+    overwrite: bool = False,
 ) -> dict[str, Any]:
     """Show a run in meshcat, live or as one self-contained HTML file.
 
@@ -212,6 +263,7 @@ def view(
         max_frames: At most this many keyframes (steps evenly spaced).
         fps: Keyframes per second of the animation.
         open_browser: Live only: open the viewer's URL in the browser.
+        overwrite: Replace an existing ``html`` file (else refused, like a previous run).
 
     Returns:
         ``method``, ``frames`` (keyframes), ``t_end_s``, and ``path`` (the HTML) or ``url``
@@ -222,6 +274,8 @@ def view(
         SolverNotInstalledError: meshcat is not installed (the message says what to install).
         InvalidInputError: a missing run directory, an unknown method, or a solve run.
     """
+    if html is not None:
+        _check_html_out(Path(html), overwrite)
     run = load_run(run_dir)
     if run.mode != "track":
         raise InvalidInputError(f"{run.path}: only tracking runs can be played, not {run.mode!r}")
@@ -232,10 +286,13 @@ def view(
         window = RecordingWindow()
         info = _load_scene(meshcat.Visualizer(window=window), run, method, max_frames, fps)
         out = Path(html)
+        _check_html_out(out, overwrite)
         out.parent.mkdir(parents=True, exist_ok=True)
         partial = out.with_name(out.name + ".partial")
         try:
-            partial.write_text(scene_html(window.commands), encoding="utf-8")
+            title = f"{run.experiment}: {info['method']}"
+            overlay = _overlay(title, info["frame_times_s"], fps)
+            partial.write_text(scene_html(window.commands, overlay), encoding="utf-8")
             partial.replace(out)
         finally:
             partial.unlink(missing_ok=True)

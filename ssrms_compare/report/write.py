@@ -26,18 +26,24 @@ Interpretations (also in ``docs/report.md``):
 from __future__ import annotations
 
 import json
-import shutil
 from collections.abc import Sequence
+from concurrent.futures import Executor
+from dataclasses import dataclass
 from pathlib import Path
 
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.report.document import Document, run_labels
 from ssrms_compare.report.sections_complexity import complexity_section
+from ssrms_compare.report.sections_conclusions import conclusions_section
 from ssrms_compare.report.sections_header import header_section, table2_section
+from ssrms_compare.report.sections_paper import paper_section
+from ssrms_compare.report.sections_peers import peers_section
 from ssrms_compare.report.sections_run import run_section
 from ssrms_compare.report.sections_sweep import base_case, sensitivity_section
 from ssrms_compare.report.sweep_tables import SweepData, is_sweep_dir, load_sweep
+from ssrms_compare.rundir.atomic import write_text_atomic
 from ssrms_compare.rundir.read import RunData, load_run, read_json
+from ssrms_compare.rundir.staging import OWNER_FILE, Layout, foreign_entries, snapshot, staged
 from ssrms_compare.study.results import ComplexityResults, load_complexity
 
 __all__ = ["REPORT_MARKER", "check_report_dir", "write_report"]
@@ -46,24 +52,55 @@ __all__ = ["REPORT_MARKER", "check_report_dir", "write_report"]
 REPORT_MARKER = "index.json"
 
 
+def _report_files(out: Path) -> frozenset[str]:
+    """The files a previous report in ``out`` wrote (its index, report.md, every item's)."""
+    try:
+        index = json.loads((out / REPORT_MARKER).read_text(encoding="utf-8"))
+        files = {REPORT_MARKER, "report.md"}
+        files.update(str(name) for name in index.get("files") or [])  # every file it wrote
+        for item in index.get("items") or []:  # older reports: the files of its items
+            files.update(str(name) for name in item.get("files") or [])
+            if item.get("file"):
+                files.add(str(item["file"]))
+        return frozenset(files)
+    except (OSError, ValueError, AttributeError, TypeError):
+        return frozenset({REPORT_MARKER, "report.md"})
+
+
 def check_report_dir(out: Path) -> None:
-    """Raise unless ``out`` is absent, empty or a previous report (it holds ``index.json``).
+    """Raise unless ``out`` is absent, empty or a previous report holding only its own files.
+
+    A previous report is replaced as a whole (:func:`ssrms_compare.rundir.staging.staged`);
+    its own files are ``index.json``, ``report.md`` and those its index lists.
 
     Raises:
-        InvalidInputError: ``out`` is a file, or a non-empty directory that is not a report.
+        InvalidInputError: ``out`` is a file, a non-empty directory that is not a report, or a
+            report beside files it did not write.
     """
+    out = Path(out)
     if not out.exists():
         return
     if not out.is_dir():
         raise InvalidInputError(f"report output {str(out)!r} exists and is not a directory")
-    if any(out.iterdir()) and not (out / REPORT_MARKER).is_file():
+    if not any(out.iterdir()):
+        return
+    if not (out / REPORT_MARKER).is_file():
         raise InvalidInputError(
             f"report output {str(out)!r} is a non-empty directory that holds no previous "
             f"report (no {REPORT_MARKER}); choose another --out or an empty directory"
         )
+    foreign = foreign_entries(out, Layout(_report_files(out)))
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" * (len(foreign) > 3))
+        raise InvalidInputError(
+            f"report output {str(out)!r} holds files the report did not write ({shown}); a "
+            f"report never deletes them: move them, or choose another --out"
+        )
 
 
-def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
+def write_report(
+    run_dirs: Sequence[str | Path], out_dir: str | Path, *, executor: Executor | None = None
+) -> Path:
     """Write ``report.md``, its PNG figures and its tables (CSV, LaTeX, Markdown).
 
     Args:
@@ -71,8 +108,12 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
             directories (``ssrms-compare sweep``: a sensitivity section; the one named
             ``seeds`` also gives the spread over seeds under Table 2 and each case's table),
             in the order the report shows them.
-        out_dir: Where to write: absent (created; removed again, with the parents created,
-            if the report fails), empty, or a previous report (it holds ``index.json``).
+        out_dir: Where to write: absent, empty, or a previous report holding only its own
+            files. The report is built in staging beside it and put in place by one rename,
+            only if ``out_dir`` still holds what it held at the start; nothing is left if the
+            report fails.
+        executor: Render the cases' sections (figures, GIFs, viewers) on this pool while the
+            studies' sections are drawn here; the report is the same file for file.
 
     Returns:
         The path of ``report.md``.
@@ -80,10 +121,17 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
     Raises:
         InvalidInputError: no directory given, one is not a complete run directory, or
             ``out_dir`` is a non-empty directory that is not a report.
+        PublishConflictError: ``out_dir`` changed while the report was written (the new
+            report is kept beside it, under the name the message gives).
     """
+    if isinstance(run_dirs, str | Path) or not isinstance(run_dirs, Sequence):
+        raise InvalidInputError(
+            f"write_report: run_dirs must be a list of directories, got {run_dirs!r}"
+        )
     if not run_dirs:
         raise InvalidInputError("write_report needs at least one run directory")
     out = Path(out_dir)
+    before = snapshot(out)  # replaced only if out still holds this at the end
     check_report_dir(out)
     runs: list[RunData] = []
     sweeps: list[SweepData] = []
@@ -103,23 +151,9 @@ def write_report(run_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
             complexity = load_complexity(directory)
         else:
             runs.append(load_run(directory))
-    created = []
-    current = out
-    while not current.exists() and current.parent != current:
-        created.append(current)
-        current = current.parent
-    out.mkdir(parents=True, exist_ok=True)
-    try:
-        return _write(out, runs, complexity, sweeps)
-    except BaseException:
-        if created:
-            shutil.rmtree(created[0], ignore_errors=True)  # out, created by this call
-            for directory in created[1:]:  # its parents, deepest first, if empty
-                try:
-                    directory.rmdir()
-                except OSError:
-                    break
-        raise
+    with staged(out, expected=before, check=check_report_dir, layout=None, what="report") as tmp:
+        path = _write(tmp, runs, complexity, sweeps, executor)
+    return out / path.name
 
 
 def _never_run_note(runs: Sequence[RunData]) -> str:
@@ -146,11 +180,51 @@ def seeds_sweep(sweeps: Sequence[SweepData]) -> SweepData | None:
     return next((s for s in sweeps if s.name == "seeds"), None)
 
 
+@dataclass(frozen=True)
+class _Part:
+    """What one section gave: its Markdown lines, ``index.json`` items and skipped lines."""
+
+    lines: list[str]
+    index: list[dict[str, object]]
+    skipped: list[str]
+
+
+def _run_part(out: Path, run: RunData | Path, label: str, seeds: SweepData | Path | None) -> _Part:
+    """One case's section (:func:`run_section`), here or in a pool worker (paths are read)."""
+    if isinstance(run, Path):
+        run = load_run(run)
+    if isinstance(seeds, Path):
+        seeds = load_sweep(seeds)
+    w = Document(out)
+    w.label_of = {id(run): label}
+    run_section(w, run, label, seeds)
+    return _Part(w.lines, w.index, w.skipped)
+
+
+def _studies_part(
+    out: Path,
+    runs: list[RunData],
+    labels: list[str],
+    complexity: ComplexityResults | None,
+    sweeps: Sequence[SweepData],
+) -> _Part:
+    """The peers, complexity, sensitivity and paper sections (here, not on the pool)."""
+    w = Document(out)
+    w.label_of = {id(run): label for run, label in zip(runs, labels, strict=True)}
+    peers_section(w, runs, labels)
+    if complexity is not None:
+        complexity_section(w, complexity)
+    sensitivity_section(w, sweeps)
+    paper_section(w, sweeps, runs)
+    return _Part(w.lines, w.index, w.skipped)
+
+
 def _write(
     out: Path,
     runs: list[RunData],
     complexity: ComplexityResults | None,
     sweeps: Sequence[SweepData] = (),
+    executor: Executor | None = None,
 ) -> Path:
     labels = run_labels(runs)
     seeds = seeds_sweep(sweeps)
@@ -162,11 +236,23 @@ def _write(
         w.lines[2:2] = [note, ""]
     if runs or not sweeps:
         table2_section(w, runs, labels, complexity, seeds)
-    for run, label in zip(runs, labels, strict=True):
-        run_section(w, run, label, seeds)
-    if complexity is not None:
-        complexity_section(w, complexity)
-    sensitivity_section(w, sweeps)
+    if runs or complexity is not None:
+        conclusions_section(w, runs, labels, complexity)
+    seeds_dir = None if seeds is None else seeds.path
+    if executor is not None:  # each case on the pool; the studies meanwhile here
+        futures = [
+            executor.submit(_run_part, out, run.path, label, seeds_dir)
+            for run, label in zip(runs, labels, strict=True)
+        ]
+        tail = _studies_part(out, runs, labels, complexity, sweeps)
+        parts = [future.result() for future in futures]
+    else:
+        parts = [_run_part(out, run, label, seeds) for run, label in zip(runs, labels, strict=True)]
+        tail = _studies_part(out, runs, labels, complexity, sweeps)
+    for part in (*parts, tail):
+        w.lines += part.lines
+        w.index += part.index
+        w.skipped += part.skipped
     if w.skipped:
         w.add("## Skipped figures", "")
         w.add(*(f"- {line}" for line in w.skipped), "")
@@ -182,7 +268,9 @@ def _write(
         "items": w.index,
         "skipped": w.skipped,
     }
-    (out / REPORT_MARKER).write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")
     path = out / "report.md"
-    path.write_text("\n".join(w.lines).rstrip("\n") + "\n", encoding="utf-8")
+    write_text_atomic(path, "\n".join(w.lines).rstrip("\n") + "\n")
+    # every file of the report, so that a rerun knows what it may replace
+    index["files"] = sorted(p.name for p in out.iterdir() if p.is_file() and p.name != OWNER_FILE)
+    write_text_atomic(out / REPORT_MARKER, json.dumps(index, indent=2) + "\n")
     return path

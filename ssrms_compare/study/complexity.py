@@ -1,36 +1,21 @@
 """The complexity study: the paper's Section V-C-2, measured instead of asserted.
 
-Two measurements, both of the method's own work only (``StepResult.solve_time_s``), as the
-median over many tracking steps after untimed warm-up steps:
-
-* **Swarm size.** IK-HAN's step time on the SSRMS arm for every (particles, iterations) of a
-  grid from 5x5 to 60x60. Eq. (59) says the work is
-  ``N_H1 n_H + N_H2 n_H log(n_H) + N_Hd N_Hg n_AA``: a constant plus a term linear in
-  iterations x particles.
-* **Degrees of freedom.** ``jpi``, ``ik-clo``, ``qp`` and ``dls`` on synthetic serial chains
-  of 7 to 50 revolute joints built in Pinocchio
-  (:func:`~ssrms_compare.study.chains.synthetic_chain`).
-  The paper claims o(n^3) for IK-JPI (eq. 61) and o(n^2) for IK-CLO (eq. 60).
-
-Beside the times the flop counts of eqs. (59)-(61) are evaluated
-(:mod:`ssrms_compare.study.formulas`); reading the results back, the log-log fits and one
-sentence per method on whether the measurement agrees with the paper's claim are in
-:mod:`ssrms_compare.study.results`.
-
-Methods that are not registered (or cannot run on a chain) are skipped with a note recorded in
-the results.
-
-The results directory of the study is not a run directory: its ``manifest.json`` has
-``"mode": "complexity"``, and ``swarm.csv`` / ``dof.csv`` hold one row per measured point
-(columns :data:`SWARM_COLUMNS`, :data:`DOF_COLUMNS`).
+IK-HAN's step time over a grid of swarm sizes (eq. 59); ``jpi``, ``ik-clo``, ``qp``, ``dls``
+over synthetic chains of 7 to 400 joints (eqs. 60-61), far enough for per-call overhead to end;
+each method's SSRMS step split into kinematics, collision, linear algebra, search and the rest
+(:mod:`~ssrms_compare.study.split`). Times are medians of the method's own time; flop counts are
+:mod:`~ssrms_compare.study.formulas`, fits :mod:`~ssrms_compare.study.results`. Output:
+``swarm.csv``, ``dof.csv``, ``split.csv`` (docs/report.md).
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -40,8 +25,10 @@ from ssrms_compare.experiment.machine import git_commit, machine_info, package_v
 from ssrms_compare.model.paper import THETA_INI
 from ssrms_compare.model.robot import Robot
 from ssrms_compare.rundir.atomic import write_csv, write_json
+from ssrms_compare.rundir.staging import COMPLEXITY_LAYOUT, foreign_entries, snapshot, staged
 from ssrms_compare.study.chains import synthetic_chain
 from ssrms_compare.study.formulas import flops_eq59, flops_eq60, flops_eq61
+from ssrms_compare.study.split import SPLIT_COLUMNS, measure_split
 
 __all__ = [
     "DOF_COLUMNS",
@@ -77,13 +64,14 @@ class ComplexitySettings:
             does not become a point of the fit (a 100-step median was seen 2x off that way).
         dt_s: Time step of the tracking [s].
         seed: Seed of the chains' start configurations and of the PSO.
+        split_steps: Timed steps of the step split (0: no split).
     """
 
     swarm_method: str = "ik-han"
     particles: tuple[int, ...] = (5, 10, 20, 40, 60)
     iterations: tuple[int, ...] = (5, 10, 20, 40, 60)
     dof_methods: tuple[str, ...] = ("jpi", "ik-clo", "qp", "dls")
-    dofs: tuple[int, ...] = (7, 10, 14, 20, 28, 40, 50)
+    dofs: tuple[int, ...] = (7, 14, 28, 50, 100, 200, 400)
     timed_steps: int = 100
     warmup_steps: int = 10
     max_seconds_per_point: float = 0.6
@@ -91,6 +79,7 @@ class ComplexitySettings:
     repeats: int = 3
     dt_s: float = 0.1
     seed: int = 0
+    split_steps: int = 150
 
     def __post_init__(self) -> None:
         for name in ("particles", "iterations", "dofs"):
@@ -116,12 +105,13 @@ class ComplexitySettings:
         return cls(
             particles=(5, 15, 60),
             iterations=(5, 15, 60),
-            dofs=(7, 14, 28, 50),
+            dofs=(7, 14, 28, 50, 100, 200, 400),
             timed_steps=15,
             warmup_steps=3,
             max_seconds_per_point=0.25,
             min_timed_steps=5,
             repeats=1,
+            split_steps=40,
         )
 
 
@@ -262,7 +252,8 @@ def run_complexity_study(
     if settings is None:
         settings = ComplexitySettings.quick() if quick else ComplexitySettings()
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    before = snapshot(out)  # put in place only if out still holds this at the end
+    check_complexity_dir(out)
     notes: list[str] = []
     say = progress or (lambda line: None)
 
@@ -299,18 +290,20 @@ def run_complexity_study(
                 )
 
     dof_rows = []
-    chains = {n: synthetic_chain(int(n)) for n in settings.dofs}
-    for name in settings.dof_methods:
-        for n, chain in chains.items():
+    # One chain at a time: a long chain's pinocchio.Data holds n^3 tensors (4 GB at n = 400).
+    for n in dict.fromkeys(int(v) for v in settings.dofs):
+        chain = synthetic_chain(n)
+        for name in settings.dof_methods:
             method = _build(name, chain, notes)
             if method is None:
-                break
+                continue
             targets, q0 = _chain_targets(chain, settings.seed)
             try:
                 timing = _time_steps(method, chain, targets, q0, settings)
             except SsrmsCompareError as exc:
                 notes.append(f"{name}: failed on the {n}-joint chain ({exc}), skipped")
-                break
+                continue
+            del method
             dof_rows.append(
                 {
                     "method": name,
@@ -321,9 +314,63 @@ def run_complexity_study(
                 }
             )
             say(f"{name} n={n}: {timing.step_time_median_s * 1e6:.1f} us")
+        del chain
+    dof_rows.sort(key=lambda row: settings.dof_methods.index(row["method"]))
 
+    split_rows = measure_split(steps=settings.split_steps) if settings.split_steps else []
+    staging = staged(
+        out,
+        expected=before,
+        check=check_complexity_dir,
+        layout=COMPLEXITY_LAYOUT,
+        what="complexity results",
+    )
+    with staging as tmp:
+        _write_results(tmp, settings, notes, swarm_rows, dof_rows, split_rows)
+    return out
+
+
+def check_complexity_dir(out: Path) -> None:
+    """Raise unless ``out`` is absent, empty or a previous study holding only its own files.
+
+    Raises:
+        InvalidInputError: ``out`` is a file, another directory, or holds foreign files.
+    """
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise InvalidInputError(f"complexity output {str(out)!r} exists and is not a directory")
+    if not any(out.iterdir()):
+        return
+    try:
+        mode = json.loads((out / "manifest.json").read_text(encoding="utf-8")).get("mode")
+    except (OSError, ValueError, AttributeError):
+        mode = None
+    if mode != "complexity":
+        raise InvalidInputError(
+            f"complexity output {str(out)!r} is a non-empty directory that holds no previous "
+            f"complexity study; choose another directory"
+        )
+    foreign = foreign_entries(out, COMPLEXITY_LAYOUT)
+    if foreign:
+        raise InvalidInputError(
+            f"complexity output {str(out)!r} holds files the study did not write "
+            f"({', '.join(foreign[:3])}); move them, or choose another directory"
+        )
+
+
+def _write_results(
+    out: Path,
+    settings: ComplexitySettings,
+    notes: list[str],
+    swarm_rows: list[dict[str, Any]],
+    dof_rows: list[dict[str, Any]],
+    split_rows: list[dict[str, Any]],
+) -> None:
+    """``swarm.csv``, ``dof.csv``, ``split.csv`` and ``manifest.json`` of the study into ``out``."""
     _write_rows(out / "swarm.csv", SWARM_COLUMNS, swarm_rows)
     _write_rows(out / "dof.csv", DOF_COLUMNS, dof_rows)
+    _write_rows(out / "split.csv", SPLIT_COLUMNS, split_rows)
     manifest = {
         "format": 1,
         "experiment": "complexity",
@@ -338,7 +385,6 @@ def run_complexity_study(
         "git_commit": git_commit(),
     }
     write_json(out / "manifest.json", manifest)
-    return out
 
 
 _TIMING_COLUMNS = (

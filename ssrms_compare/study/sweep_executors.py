@@ -1,18 +1,15 @@
-"""Where the points of a sweep run: a local process pool or a Dask cluster; the progress bar.
+"""Where the points of a sweep run: a local process pool or a Dask cluster.
 
 :func:`open_executor` yields a :class:`concurrent.futures.Executor` and a record of it for the
 sweep's manifest:
 
 * ``local`` with one worker: the points run one after the other in this process
   (:class:`~ssrms_compare.experiment.execute.SerialExecutor`, no start-up cost);
-* ``local`` with N > 1 workers: a :class:`~concurrent.futures.ProcessPoolExecutor` of N
-  processes, started by ``fork`` on Linux (:data:`POOL_START_METHOD`) and ``spawn`` elsewhere
-  (fork is not safe on macOS). Measured on the 2-core machine with 2 workers: starting the
-  pool and loading the kernels takes 0.36 s with fork, 3.8 s with spawn and 3.9 s with
-  forkserver (each spawned worker imports everything and loads the compiled kernels from
-  numba's cache), and the three give the same numbers: neither numba (no parallel kernels, no
-  threading layer) nor Pinocchio needs a fresh interpreter. ``ProcessPoolExecutor`` forks all
-  its workers before it starts its manager thread.
+* ``local`` with N > 1 workers: a :class:`~ssrms_compare.experiment.pool.LocalPool` of N
+  processes, started by ``spawn`` like the runner's (:data:`POOL_START_METHOD`, the reason is
+  written there). Its workers ignore Ctrl-C, die on SIGTERM without a traceback and exit when
+  the parent dies; an interrupt terminates them at once; a dead worker fails only the run it
+  held and the pool is rebuilt for the rest (:func:`ssrms_compare.study.sweep.run_sweep`).
 * ``dask``: ``distributed.Client.get_executor()`` of a new ``LocalCluster`` of N worker
   processes with one thread each, or of the existing cluster at ``scheduler``
   (``tcp://HOST:PORT``). Dask is an optional extra: ``pip install 'ssrms-compare[dask]'``.
@@ -20,25 +17,21 @@ sweep's manifest:
 
 from __future__ import annotations
 
-import concurrent.futures
 import contextlib
 import logging
-import multiprocessing
-import sys
-import threading
 import time
 from collections.abc import Iterator
 from concurrent.futures import Executor
-from typing import Any, TextIO
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
 
-from ssrms_compare.errors import InvalidInputError, SolverNotInstalledError
+from ssrms_compare.errors import InvalidInputError, SolverNotInstalledError, WorkerDiedError
 from ssrms_compare.experiment.execute import SerialExecutor
 from ssrms_compare.experiment.machine import machine_info
+from ssrms_compare.experiment.pool import POOL_START_METHOD, LocalPool
 
-__all__ = ["EXECUTORS", "POOL_START_METHOD", "PointProgress", "open_executor", "warm_worker"]
+__all__ = ["EXECUTORS", "POOL_START_METHOD", "open_executor", "warm_worker"]
 
-#: How the local pool starts its workers.
-POOL_START_METHOD: str = "fork" if sys.platform.startswith("linux") else "spawn"
 #: The executors of ``ssrms-compare sweep --executor``.
 EXECUTORS: tuple[str, ...] = ("local", "dask")
 
@@ -75,6 +68,21 @@ def warm_worker(hold_s: float = 0.0) -> float:
     return time.perf_counter() - clock
 
 
+def _warm(pool: LocalPool, workers: int) -> None:
+    """Warm every worker; a worker that dies meanwhile: rebuild once, then give up."""
+    for attempt in range(2):
+        try:
+            for future in [pool.submit(warm_worker, 0.3) for _ in range(workers)]:
+                future.result()
+            return
+        except BrokenProcessPool:
+            if attempt:
+                raise WorkerDiedError(
+                    "worker processes of the pool died twice while it started; nothing was run"
+                ) from None
+            pool.rebuild()
+
+
 @contextlib.contextmanager
 def open_executor(
     kind: str, workers: int, scheduler: str | None = None
@@ -103,17 +111,16 @@ def open_executor(
             record = {"executor": "local", "workers": 1, "pool": "in-process"}
             yield SerialExecutor(), {**record, "executor_start_s": time.perf_counter() - clock}
             return
-        pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context(POOL_START_METHOD)
-        )
+        pool = LocalPool(workers)
         try:
             clock = time.perf_counter()
-            for future in [pool.submit(warm_worker, 0.3) for _ in range(workers)]:
-                future.result()
+            _warm(pool, workers)
             record = {"executor": "local", "workers": workers, "pool": POOL_START_METHOD}
             yield pool, {**record, "executor_start_s": time.perf_counter() - clock}
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        except BaseException:
+            pool.terminate()  # an interrupt or an error: stop the workers now, do not wait
+            raise
+        pool.shutdown(wait=True)
         return
     distributed = _dask()
     cluster = None
@@ -134,6 +141,11 @@ def open_executor(
             except (OSError, TimeoutError) as exc:
                 raise InvalidInputError(
                     f"--scheduler {scheduler!r}: cannot connect to the Dask scheduler ({exc})"
+                ) from None
+            except (ValueError, TypeError) as exc:  # not an address: 'garbage://:::'
+                raise InvalidInputError(
+                    f"--scheduler {scheduler!r} is not a Dask scheduler address "
+                    f"(tcp://HOST:PORT): {str(exc).splitlines()[0] if str(exc) else exc!r}"
                 ) from None
     except BaseException:
         if cluster is not None:
@@ -156,55 +168,3 @@ def open_executor(
         client.close()
         if cluster is not None:
             cluster.close()
-
-
-class PointProgress:
-    """A one-line bar counting the runs (point x seed) of a sweep, redrawn <= 10 times a second.
-
-    The runner's :class:`~ssrms_compare.experiment.execute.ProgressBar` counts the steps of
-    the methods of one run; this one counts runs.
-
-    Args:
-        total: Runs to do (the skipped ones are not counted).
-        stream: Where to draw (stderr by default).
-        label: Text before the bar.
-    """
-
-    def __init__(self, total: int, stream: TextIO | None = None, label: str = "") -> None:
-        self.total = max(int(total), 1)
-        self.stream = stream if stream is not None else sys.stderr
-        self.label = label
-        self.done = 0
-        self.failed = 0
-        self._started = time.monotonic()
-        self._last = 0.0
-        self._lock = threading.Lock()
-        self._draw(force=True)
-
-    def update(self, failed: bool = False) -> None:
-        """One more run finished (``failed``: with an error)."""
-        with self._lock:
-            self.done += 1
-            self.failed += int(failed)
-            self._draw()
-
-    def _draw(self, force: bool = False) -> None:
-        now = time.monotonic()
-        if not force and now - self._last < 0.1 and self.done < self.total:
-            return
-        self._last = now
-        width = 30
-        filled = round(min(self.done / self.total, 1.0) * width)
-        failed = f", {self.failed} failed" if self.failed else ""
-        self.stream.write(
-            f"\r{self.label}[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-            f"runs{failed}  {now - self._started:6.1f} s"
-        )
-        self.stream.flush()
-
-    def close(self) -> None:
-        """Draw the final state and end the line."""
-        with self._lock:
-            self._draw(force=True)
-            self.stream.write("\n")
-            self.stream.flush()

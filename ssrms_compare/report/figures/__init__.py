@@ -25,10 +25,13 @@ from ssrms_compare.report.figures.comparisons import (
     distributions_figure,
     errors_time_all_figure,
 )
-from ssrms_compare.report.figures.complexity import dof_scaling_figure, swarm_scaling_figure
+from ssrms_compare.report.figures.complexity import (
+    dof_scaling_figure,
+    step_split_figure,
+    swarm_scaling_figure,
+)
 from ssrms_compare.report.figures.configurations import (
     CONFIGURATION_VIEWS,
-    ObstacleSphere,
     configurations_figure,
     plot_configurations,
 )
@@ -47,7 +50,6 @@ __all__ = [
     "CONFIGURATION_VIEWS",
     "LOG_FLOOR",
     "OBSTACLE_COLOR",
-    "ObstacleSphere",
     "Spread",
     "clearance_figure",
     "configurations_figure",
@@ -66,6 +68,7 @@ __all__ = [
     "readable_log_axis",
     "save_figure",
     "sensitivity_plot",
+    "step_split_figure",
     "swarm_scaling_figure",
     "x2_active_figure",
 ]

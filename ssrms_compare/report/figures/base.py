@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from matplotlib import colormaps
@@ -68,6 +69,31 @@ def readable_log_axis(ax, which: str = "y") -> None:
     axis.set_major_locator(LogLocator(base=10.0, subs=subs))
     axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
     axis.set_minor_formatter(NullFormatter())
+
+
+def legend_below(
+    fig: Figure,
+    handles: Sequence,
+    ncol: int | None = None,
+    where: Literal["lower center", "right upper"] = "lower center",
+) -> None:
+    """One legend for the whole figure, outside its axes and data (constrained layout).
+
+    Args:
+        fig: The figure (its constrained layout makes room for the legend).
+        handles: The legend's artists (lines, patches), with their labels.
+        ncol: Columns (default: up to 3 below, 1 on the right).
+        where: ``"lower center"`` (below the axes) or ``"right upper"`` (beside them).
+    """
+    if not handles:
+        return
+    fig.legend(
+        handles=list(handles),
+        loc="outside lower center" if where == "lower center" else "outside right upper",
+        ncol=ncol or (min(3, len(handles)) if where.startswith("lower") else 1),
+        fontsize="small",
+        frameon=False,
+    )
 
 
 def method_colors(methods: Sequence[str]) -> dict[str, str]:
