@@ -99,7 +99,11 @@ MODULES: dict[str, Module] = {
     ),
     "tasks": Module(
         "ssrms_compare/ik_han/tasks.py",
-        ("tests/test_ik_han_tasks.py", "tests/test_mutation_kills.py"),
+        (
+            "tests/test_ik_han_tasks.py",
+            "tests/test_mutation_kills.py",
+            "tests/test_mutation_kills_tasks.py",
+        ),
         jit=True,
     ),
     "fitness": Module(

@@ -74,6 +74,9 @@ def jit(
         return lambda f: jit(f, inline=inline, allocates=allocates)
     njit: Any = numba.njit  # ``_nrt`` is a private keyword its type stubs do not list
     dispatcher = njit(cache=True, inline="always" if inline else "never", _nrt=allocates)(function)
+    if dispatcher is function:  # NUMBA_DISABLE_JIT=1: numba returns the function itself
+        function.py_func = function  # callers may use .py_func whether compiled or not
+        return function
     cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
     if cache_file is not None and hasattr(cache_file, "_source_stamp"):
         cache_file._source_stamp = (cache_file._source_stamp, source_digest())
