@@ -105,3 +105,20 @@ def test_cache_key_covers_every_compiled_module():
     assert all((package / name).is_file() for name in COMPILED_MODULES)
     stamp = solver.solve_pose._cache._cache_file._source_stamp
     assert stamp[1] == source_digest()
+
+
+def test_py_func_exists_with_numba_disabled():
+    """Under NUMBA_DISABLE_JIT=1 (the mutation runs of scripts/mutation.py) numba returns the
+    plain function; ``jit`` gives it ``.py_func`` (itself), so ik-locked, which calls
+    ``golden_narrow.py_func``, imports."""
+    code = (
+        "from ssrms_compare.ik_han.search import golden_narrow\n"
+        "import ssrms_compare.methods.ik_locked as m\n"
+        "print(type(golden_narrow).__name__, golden_narrow.py_func is golden_narrow, "
+        "m._narrow is golden_narrow)"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO), "NUMBA_DISABLE_JIT": "1"}
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    assert done.stdout.split() == ["function", "True", "True"]

@@ -1,7 +1,8 @@
 """``ik_han/tasks.py``'s capsule array against the URDF's collision cylinders, and its refusals.
 
 The mutation run of ``tasks.py`` (scripts/mutation.py, pure Python) runs this file: every test
-calls the tasks' functions directly and takes well under a second without numba.
+calls the tasks' functions directly and takes well under a second without numba. The URDFs
+here are generated from D-H tables: ``capsule_array`` reads the table, not the URDF's cylinders.
 """
 
 from __future__ import annotations
