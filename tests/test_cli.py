@@ -50,7 +50,8 @@ def test_run_then_table(capsys, tmp_path):
     assert code == 0, err
     assert f"run directory: {out_dir}" in out
     printed_by_run = out.split("run directory:")[0].strip()
-    assert printed_by_run.splitlines()[0].startswith("| method | found | pos. max [mm]")
+    assert printed_by_run.splitlines()[0] == "**smoke: one row per method (summary.csv)**"
+    assert printed_by_run.splitlines()[2].startswith("| method | found | pos. max [mm]")
     assert json.loads((out_dir / "manifest.json").read_text())["seed"] == 3
 
     code, out, _ = run_cli(capsys, "table", str(out_dir))
@@ -58,8 +59,8 @@ def test_run_then_table(capsys, tmp_path):
     with open(out_dir / "summary.csv", newline="") as stream:
         (summary,) = list(csv.DictReader(stream))
     lines = out.strip().splitlines()
-    assert lines[2].startswith("| dls | 100.0% |")
-    assert f"| {int(summary['collisions'])} |" in lines[2]
+    assert lines[4].startswith("| dls | 100.0% |")
+    assert f"| {int(summary['collisions'])} |" in lines[4]
 
 
 def test_run_accepts_an_experiment_name(capsys, tmp_path, monkeypatch):

@@ -417,7 +417,7 @@ def test_unreachable_waypoints_are_refused_on_every_robot(tmp_path):
         plan_experiment(write(tmp_path, far))
     panda = (EXPERIMENTS / "quick" / "panda_generality.toml").read_text()
     far = panda.replace("center_m = [0.407", "center_m = [40.7")
-    with pytest.raises(ConfigError, match="beyond the reach bound 1.0"):
+    with pytest.raises(ConfigError, match=r"beyond the arm's reach of 1\.09 m"):
         plan_experiment(write(tmp_path, far))
     off = far.replace("seed = 0", "seed = 0\ncheck_reachability = false")
     assert plan_experiment(write(tmp_path, off), methods=["dls"]).n_steps == 40

@@ -204,7 +204,9 @@ def test_fk_arguments():
             _one_error_line(err)
             return
         assert out.startswith("position [m]:")
-        if robot == "ssrms":  # the printed position (9 decimals) is the hand D-H chain's
+        # the printed position (9 decimals) is the hand D-H chain's; angles of 1e8 rad lose
+        # ~1e-8 of their phase in any two trig implementations, so those are left out
+        if robot == "ssrms" and all(abs(float(v)) <= 1e3 for v in q):
             printed = np.array([float(v) for v in out.splitlines()[0].split(":")[1].split()])
             expected = ssrms_tool_pose([float(v) for v in q])[:3, 3]
             np.testing.assert_allclose(printed, expected, rtol=0, atol=1e-8)

@@ -93,7 +93,7 @@ def test_method_on_the_circle_is_exact_and_as_printed_is_not():
     result = exact.step(target, 0.1)
     assert result.found
     assert np.linalg.norm(ROBOT.fk(result.q).translation - target.translation) < 1e-9
-    printed = make_method("ik-han-printed", ROBOT, particles=5, iterations=4)
+    printed = make_method("ik-han-printed", ROBOT, eo="printed", particles=5, iterations=4)
     printed.reset(q0)
     result = printed.step(target, 0.1)
     assert abs(result.extras["eo_plane_error_m"]) > 0.1

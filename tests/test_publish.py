@@ -189,7 +189,7 @@ def test_run_into_a_directory_that_gets_a_user_file(capsys, tmp_path, monkeypatc
         write_summary(*args, **kwargs)
 
     monkeypatch.setattr(files, "write_summary", and_a_user_file)
-    code = main(["run", str(SMOKE), "--methods", "dls", "--out", str(out)])
+    code = main(["run", str(SMOKE), "--methods", "dls", "--out", str(out), "--no-progress"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1, err
     assert "changed while this command ran (it now holds notes.txt)" in err

@@ -300,8 +300,12 @@ def test_a_killed_sweep_worker_fails_only_its_run_and_sigterm_ends_the_workers(t
     while not (out / "manifest.json").is_file():
         assert time.monotonic() < deadline and proc.poll() is None
         time.sleep(0.1)
-    time.sleep(3.0)  # the runs are on the workers
     workers = _children(proc.pid)
+    while not workers:  # the pool's workers (spawned: they take a few seconds to start)
+        assert time.monotonic() < deadline and proc.poll() is None, "the sweep ended first"
+        time.sleep(0.05)
+        workers = _children(proc.pid)
+    time.sleep(0.5)  # the runs are on the workers
     os.kill(workers[-1], signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=300)
     assert "Traceback" not in stderr

@@ -47,7 +47,9 @@ def test_the_report_shows_each_case_settings_table(tmp_path):
     (run / "manifest.json").write_text(json.dumps(manifest))
     report = write_report([run], tmp_path / "report").read_text()
     settings = (tmp_path / "report" / "dynamic_obstacles_settings.md").read_text()
-    assert "### Settings" in report and settings.strip() in report
+    title, *body = settings.strip().splitlines()
+    assert "### Settings" in report and title in report  # the report's title adds the files
+    assert "\n".join(body) in report
     assert "| ik-han | swarm | particles = 10; iterations = 14 |" in settings
     assert "| dls |  | defaults (none recorded) |" in settings.replace("–", "")
 

@@ -200,7 +200,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else default_run_dir(path, plan.config.name)
     progress = args.progress is not False
     run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress, overwrite=args.overwrite)
-    print(run_table(load_run(run_dir, steps=False)).to_markdown(), end="")
+    print(run_table(load_run(run_dir, steps=False)).render("md"), end="")
     print(f"run directory: {run_dir}")
     return 0
 

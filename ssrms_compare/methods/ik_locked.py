@@ -71,7 +71,7 @@ class IkLockedGridOptions(GridOptions, IkLockedOptions):
 
 #: ``golden_narrow`` as Python (the same arithmetic: no fastmath), called from this Python loop
 #: without the cost of a compiled call per step.
-_narrow = golden_narrow.py_func
+_narrow = getattr(golden_narrow, "py_func", golden_narrow)  # plain under NUMBA_DISABLE_JIT
 
 
 class Locked6R:
