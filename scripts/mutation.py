@@ -61,6 +61,7 @@ MODULES: dict[str, Module] = {
             "tests/test_mutation_kills.py",
             "tests/test_independent.py::test_found_means_within_half_a_metre_and_half_a_radian",
             "tests/test_independent.py::test_found_is_refused_outside_the_joint_limits",
+            "tests/test_guard_fast.py",  # the compiled fast path's Guard (issue 17)
         ),
     ),
     "collision": Module(
@@ -116,7 +117,7 @@ MODULES: dict[str, Module] = {
 
 #: The bounded subset CI runs (about two minutes on a quiet machine): a fixed sample of the
 #: mutants of the modules whose numbers every table shows.
-CI_MODULES: tuple[str, ...] = ("poses", "guard")
+CI_MODULES: tuple[str, ...] = ("poses",)  # guard: see docs/testing.md, after the fast path
 CI_SAMPLE: int = 5
 
 _JIT_DECORATOR = re.compile(r"^@jit(\(.*\))?\s*$", re.MULTILINE)

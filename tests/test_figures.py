@@ -244,3 +244,11 @@ def test_method_colours_are_stable_and_distinct():
     colours = figures.method_colors(["ik-han", "jpi", "qp", "dls"])
     assert colours == figures.method_colors(["ik-han", "jpi", "qp", "dls"])
     assert len(set(colours.values())) == 4
+
+
+def test_twenty_methods_get_twenty_colours():
+    """A run of every method and peer (14 today) must not reuse a colour within one figure."""
+    names = [f"m{i}" for i in range(20)]
+    colours = figures.method_colors(names)
+    assert len(set(colours.values())) == 20
+    assert colours["m0"] == "#1f77b4" and colours["m10"] != colours["m0"]  # tab10 first

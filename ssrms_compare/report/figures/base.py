@@ -97,9 +97,15 @@ def legend_below(
 
 
 def method_colors(methods: Sequence[str]) -> dict[str, str]:
-    """A fixed colour per method, in run order (so every figure of a report agrees)."""
+    """A fixed colour per method, in run order (so every figure of a report agrees).
+
+    The first ten are matplotlib's ``tab10``; past ten (a run of every method and peer) the
+    darkest and a middle shade of each hue group of ``tab20b`` follow, so that no two of the
+    first twenty methods share a colour.
+    """
     palette = [to_hex(colormaps["tab10"](i)) for i in range(10)]
-    return {m: palette[i % 10] for i, m in enumerate(methods)}
+    palette += [to_hex(colormaps["tab20b"](i)) for i in (0, 4, 8, 12, 16, 2, 6, 10, 14, 18)]
+    return {m: palette[i % len(palette)] for i, m in enumerate(methods)}
 
 
 def log_values(values: np.ndarray) -> tuple[np.ndarray, bool]:
