@@ -207,6 +207,13 @@ def table2_section(
         "'efficiency'): the mean (the paper reports an average) and the median.",
         "The paper's machine: Intel Core i5-6300HQ 2.30 GHz, 4 cores, VS2010.",
     ]
+    executor = runs[index].manifest.get("executor") if index is not None else None
+    if executor not in (None, "SerialExecutor"):
+        notes.append(
+            f"The run's methods ran on a pool of worker processes (executor `{executor}` in its "
+            "manifest): a method's time may be measured while another method runs on the other "
+            "core; `reproduce(case_workers=1)`, or `run` without `--jobs`, measures each alone."
+        )
     readings = readings_note(runs)
     if readings:
         notes.append(readings)
