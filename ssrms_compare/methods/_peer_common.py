@@ -27,11 +27,13 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import ModelError
+from ssrms_compare.model.options import MethodOptions, above, at_least, option
 from ssrms_compare.model.poses import orientation_error
 from ssrms_compare.model.robot import Robot
 
 __all__ = [
     "FK_AGREEMENT_TOLERANCE",
+    "PeerOptions",
     "Verdict",
     "check_same_kinematics",
     "judge",
@@ -118,6 +120,21 @@ def check_same_kinematics(
             f"{method}: the library's model of robot {robot.name!r} differs from the run's "
             f"(FK differs by {worst:.3g}; tolerance {FK_AGREEMENT_TOLERANCE:g})"
         )
+
+
+@dataclass(frozen=True)
+class PeerOptions(MethodOptions):
+    """Options every URDF-reading peer shares: the found rule's tolerances and the seed.
+
+    Attributes:
+        position_tolerance_m: Found when the position error is below this [m] ...
+        orientation_tolerance_rad: ... and the rotation angle below this [rad].
+        seed: Seed of the random restarts (the runner fills it from ``[experiment] seed``).
+    """
+
+    position_tolerance_m: float = option(1e-6, above(0), unit="m")
+    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
+    seed: int = option(0, at_least(0))
 
 
 @dataclass(frozen=True)

@@ -46,6 +46,7 @@ import pinocchio as pin
 
 from ssrms_compare.errors import ModelError, SolverNotInstalledError
 from ssrms_compare.methods._peer_common import (
+    PeerOptions,
     Verdict,
     check_same_kinematics,
     judge,
@@ -54,7 +55,7 @@ from ssrms_compare.methods._peer_common import (
     urdf_path_to,
 )
 from ssrms_compare.methods.base import IKMethod, StepResult, register
-from ssrms_compare.model.options import MethodOptions, above, at_least, option
+from ssrms_compare.model.options import above, at_least, option
 
 __all__ = ["IkpyOptions", "IkpyPeer", "import_ikpy"]
 
@@ -73,26 +74,21 @@ def import_ikpy() -> Any:
 
 
 @dataclass(frozen=True)
-class IkpyOptions(MethodOptions):
+class IkpyOptions(PeerOptions):
     """Options of ``ikpy``.
 
     Attributes:
-        position_tolerance_m: Found when the position error is below this [m] ...
-        orientation_tolerance_rad: ... and the rotation angle below this [rad].
+        tolerances and seed: those of ``PeerOptions``.
         optimizer: ikpy's optimizer, ``"least_squares"`` (its default) or ``"scalar"``.
         tol: ikpy's ``tol`` (scipy's ftol/xtol) [-]; ``None``: scipy's default.
         optimizer_budget: ikpy's ``optimizer_budget`` (scipy's max_nfev); ``None``: scipy's.
         restarts: Random restarts after a first answer that is not found (ikpy has none).
-        seed: Seed of the restarts (the runner fills it from ``[experiment] seed``).
     """
 
-    position_tolerance_m: float = option(1e-6, above(0), unit="m")
-    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
     optimizer: Literal["least_squares", "scalar"] = "least_squares"
     tol: float | None = option(None, above(0))
     optimizer_budget: int | None = option(None, at_least(1))
     restarts: int = option(0, at_least(0))
-    seed: int = option(0, at_least(0))
 
 
 @register

@@ -64,6 +64,7 @@ import pinocchio as pin
 
 from ssrms_compare.errors import ModelError, SolverNotInstalledError
 from ssrms_compare.methods._peer_common import (
+    PeerOptions,
     Verdict,
     check_same_kinematics,
     judge,
@@ -71,7 +72,7 @@ from ssrms_compare.methods._peer_common import (
     peer_extras,
 )
 from ssrms_compare.methods.base import IKMethod, StepResult, register
-from ssrms_compare.model.options import MethodOptions, above, at_least, option
+from ssrms_compare.model.options import above, at_least, option
 
 __all__ = [
     "RtbGnOptions",
@@ -100,28 +101,23 @@ def import_rtb(method: str = "rtb") -> Any:
 
 
 @dataclass(frozen=True)
-class RtbOptions(MethodOptions):
+class RtbOptions(PeerOptions):
     """Options shared by ``rtb-lm``, ``rtb-gn`` and ``rtb-nr``.
 
     Attributes:
-        position_tolerance_m: Found when the position error is below this [m] ...
-        orientation_tolerance_rad: ... and the rotation angle below this [rad].
+        tolerances and seed: those of ``PeerOptions``.
         tol: The library's residual tolerance on ``E = 1/2 |e|^2`` [m^2, rad^2]; ``None``:
             ``1/2 min(position_tolerance_m, orientation_tolerance_rad)^2``.
         ilimit: Iterations per search (the library's default 30).
         slimit: Searches per call, the first from the seed, the others random restarts (the
             library's default 100).
         joint_limits: The library rejects answers outside the joint limits (its default).
-        seed: Seed of the random restarts (the runner fills it from ``[experiment] seed``).
     """
 
-    position_tolerance_m: float = option(1e-6, above(0), unit="m")
-    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
     tol: float | None = option(None, above(0))
     ilimit: int = option(30, at_least(1))
     slimit: int = option(100, at_least(1))
     joint_limits: bool = True
-    seed: int = option(0, at_least(0))
 
     @property
     def residual_tolerance(self) -> float:
