@@ -262,28 +262,33 @@ def test_pool_workers_exit_when_their_parent_is_killed():
     assert not any(_alive(pid) for pid in workers)
 
 
-@pytest.mark.skip(
-    reason="flaky on 2026-12-17: in 2 of 6 quiet runs the SIGKILLed worker's task ran to its end "
-    "and no BrokenProcessPool came (CI and the report of that day say so); the end-to-end "
-    "kill tests of sweeps (test_a_killed_sweep_worker_..., test_fuzz_rundirs) still run"
-)
 def test_a_dead_worker_is_the_culprit_of_its_task_only():
+    """A SIGKILLed worker breaks the pool at once, and only its task is blamed.
+
+    Until 2026-12-17 this failed about 1 run in 5: CPython's ``submit`` wakes the executor's
+    manager thread before it spawns the new task's worker, so the manager could wait without
+    that worker's sentinel and notice the kill only when the other 30 s task ended (the test
+    then saw a normal result). ``LocalPool._wake`` fixes it; each kill below must be noticed
+    within 10 s, long before either sleeping task would end, for either worker.
+    """
     from ssrms_compare.experiment.pool import LocalPool
 
     pool = LocalPool(2)
     try:
-        futures = {pool.submit_tracked(key, time.sleep, 30): key for key in ("a", "b")}
-        deadline = time.monotonic() + 60
-        while len(pool._where) < 2 and time.monotonic() < deadline:  # both started
-            pool._drain()
-            time.sleep(0.05)
-        victim = pool._where["a"]
-        os.kill(victim, signal.SIGKILL)
-        for future in futures:
-            with pytest.raises(concurrent.futures.process.BrokenProcessPool):
-                future.result(timeout=60)
-        assert pool.culprits(["a", "b"]) == {"a": "killed by SIGKILL"}
-        pool.rebuild()
+        for victim_key in ("b", "a"):  # the worker spawned last, then the first
+            futures = {pool.submit_tracked(key, time.sleep, 30): key for key in ("a", "b")}
+            deadline = time.monotonic() + 60
+            while len(pool._where) < 2 and time.monotonic() < deadline:  # both started
+                pool._drain()
+                time.sleep(0.05)
+            os.kill(pool._where[victim_key], signal.SIGKILL)
+            killed = time.monotonic()
+            for future in futures:
+                with pytest.raises(concurrent.futures.process.BrokenProcessPool):
+                    future.result(timeout=10)
+            assert time.monotonic() - killed < 10
+            assert pool.culprits(["a", "b"]) == {victim_key: "killed by SIGKILL"}
+            pool.rebuild()
         assert pool.submit(sum, [1, 2]).result(timeout=60) == 3
     finally:
         pool.terminate()

@@ -9,6 +9,8 @@
 * is stopped at once by :meth:`LocalPool.terminate` (``SIGTERM``, then ``SIGKILL`` after a
   grace time): the runner and the sweep call it on an interrupt instead of waiting for the
   running tasks;
+* notices a dead worker at once, even one spawned by the latest submit (see
+  :meth:`LocalPool._wake`);
 * tells which task a dead worker held (:meth:`LocalPool.culprits`: every task reports its
   worker's pid when it starts) and can be rebuilt (:meth:`LocalPool.rebuild`).
 """
@@ -111,13 +113,36 @@ class LocalPool(concurrent.futures.Executor):
         """Submit ``fn(*args, **kwargs)`` (keyword arguments are not tracked)."""
         assert self._pool is not None
         if kwargs:
-            return self._pool.submit(fn, *args, **kwargs)
-        return self._pool.submit(_tracked, None, fn, *args)
+            future = self._pool.submit(fn, *args, **kwargs)
+        else:
+            future = self._pool.submit(_tracked, None, fn, *args)
+        self._wake()
+        return future
 
     def submit_tracked(self, key: Hashable, fn: Callable[..., Any], *args: Any) -> Future:
         """Submit ``fn(*args)`` under ``key`` (see :meth:`culprits`)."""
         assert self._pool is not None
-        return self._pool.submit(_tracked, key, fn, *args)
+        future = self._pool.submit(_tracked, key, fn, *args)
+        self._wake()
+        return future
+
+    def _wake(self) -> None:
+        """Make the executor's manager thread look at its worker processes again.
+
+        CPython's ``ProcessPoolExecutor.submit`` (3.9 to 3.13) wakes its manager thread
+        *before* it spawns the worker the new task needs (``_adjust_process_count``). The
+        manager may then rebuild the list of worker sentinels it waits on without that worker
+        and sleep until the next result: a worker killed meanwhile is noticed only when another
+        task ends (measured: 1 of 5 kills went unnoticed for the 20 s another task ran). Waking
+        it once more after ``submit`` has returned, when the worker is in the pool's process
+        table, closes that window.
+        """
+        wakeup = getattr(self._pool, "_executor_manager_thread_wakeup", None)
+        try:
+            if wakeup is not None:
+                wakeup.wakeup()
+        except (OSError, ValueError):  # the pool is shutting down: nothing to watch
+            pass
 
     def _drain(self) -> None:
         while True:
@@ -143,6 +168,13 @@ class LocalPool(concurrent.futures.Executor):
         deadline = time.monotonic() + timeout_s
         for process in processes.values():
             process.join(max(0.0, deadline - time.monotonic()))
+            # The executor's manager thread joins the same processes when the pool breaks. Of
+            # two threads reaping one child, the loser's waitpid fails (ECHILD) and
+            # multiprocessing reports exitcode None until the winner has stored the status:
+            # read it again for a moment instead of taking None for "still running".
+            # (is_alive() has the same race; a live worker has used up the deadline in join.)
+            while process.exitcode is None and time.monotonic() < deadline:
+                time.sleep(0.01)
             self._exits[process.pid] = process.exitcode
         time.sleep(0.05)
         self._drain()
