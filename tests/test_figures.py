@@ -252,3 +252,20 @@ def test_twenty_methods_get_twenty_colours():
     colours = figures.method_colors(names)
     assert len(set(colours.values())) == 20
     assert colours["m0"] == "#1f77b4" and colours["m10"] != colours["m0"]  # tab10 first
+
+
+def test_each_binary_x2_series_has_a_panel_of_its_own():
+    active = ((T > 3) & (T < 6)).astype(float)
+    binding = ((T > 4) & (T < 5)).astype(float)
+    fig = figures.x2_active_figure(T, active, binding=binding, method="ik-han")
+    axes = fig.get_axes()
+    assert len(axes) == 2
+    for ax, name, values in zip(axes, ("x2_active", "x2_binding"), (active, binding), strict=True):
+        assert list(ax.get_yticks()) == [0.0, 1.0] and ax.get_ylim() == (-0.1, 1.1)
+        assert ax.get_ylabel() == f"{name} [-]"
+        (line,) = ax.get_lines()
+        assert np.array_equal(line.get_ydata(), values)
+        assert f"{name} = 1 in {int(values.sum())} of {T.size} steps" in ax.get_title()
+    assert axes[0].get_shared_x_axes().joined(axes[0], axes[1])
+    # without binding: one panel
+    assert len(figures.x2_active_figure(T, active).get_axes()) == 1

@@ -123,44 +123,47 @@ def x2_active_figure(
     *,
     binding: np.ndarray | None = None,
     method: str = "",
-    ax=None,
+    axes=None,
 ) -> Figure:
     """When the obstacle task X2 is active (Fig. 18a); 1 = active, 0 = free motion.
 
     The paper's Fig. 18a prints the opposite coding ("0" avoidance, "1" free motion); this
-    figure uses 1 for "X2 active" and says so on the axis.
+    figure uses 1 for "X2 active" and says so on the axis. Each binary series has a panel of
+    its own (one 0/1 axis each, the panels share the time axis).
 
     Args:
         t_s: Step times [s].
         active: ``x2_active`` per step (0/1): the arm keeping its elbow orientation, or the
             solution, is inside d_s.
         binding: ``x2_binding`` per step (0/1), when recorded: the X2-free optimum of the same
-            step is inside d_s (X2 changed the solution); drawn 2 above ``active`` (a band of
-            its own, so the four tick labels do not overlap).
+            step is inside d_s (X2 changed the solution); drawn in a second panel below.
         method: Method name for the title.
-        ax: An axes to draw on.
+        axes: One axes (``active`` only) or two (with ``binding``) to draw on.
     """
-    (ax,) = axes_row(None if ax is None else [ax], 1, 7.0, 3.2)
-    active = np.asarray(active, dtype=float)
-    ax.step(t_s, active, where="post", color="tab:red", lw=1.2, label="x2_active")
-    ax.fill_between(t_s, 0, active, step="post", color="tab:red", alpha=0.2)
-    ticks: list[float] = [0.0, 1.0]
-    names = ["0: free motion", "1: X2 active"]
-    count = int(np.nansum(active))
-    title = f"X2 active in {count} of {len(active)} steps"
+    series = [("x2_active", np.asarray(active, dtype=float), "tab:red", "X2 active")]
     if binding is not None:
-        binding = np.asarray(binding, dtype=float)
-        ax.step(t_s, 2.0 + binding, where="post", color="tab:blue", lw=1.2, label="x2_binding")
-        ax.fill_between(t_s, 2.0, 2.0 + binding, step="post", color="tab:blue", alpha=0.2)
-        ticks, names = [*ticks, 2.0, 3.0], [*names, "0: X2 not binding", "1: X2 binding"]
-        title = f"x2_active {count}, x2_binding {int(np.nansum(binding))} of {len(active)} steps"
-        ax.legend(fontsize="small", loc="center right")
-    ax.set_yticks(ticks, names)
-    ax.set_ylim(-0.1, 1.1 if binding is None else 3.1)
-    ax.set_xlabel("t [s]")
-    ax.set_title(f"{method + ': ' if method else ''}{title}")
-    ax.grid(alpha=0.3)
-    return figure_of(ax)
+        series.append(("x2_binding", np.asarray(binding, dtype=float), "tab:blue", "X2 binding"))
+    if axes is None:
+        fig = new_figure(7.0, 2.2 + 1.3 * len(series))
+        axes = list(np.atleast_1d(fig.subplots(len(series), 1, sharex=True)))
+    else:
+        axes = list(np.atleast_1d(axes))
+        if len(axes) != len(series):
+            raise ValueError(f"expected {len(series)} axes, got {len(axes)}")
+    n = len(series[0][1])
+    for ax, (name, values, color, words) in zip(axes, series, strict=True):
+        ax.step(t_s, values, where="post", color=color, lw=1.2)
+        ax.fill_between(t_s, 0, values, step="post", color=color, alpha=0.2)
+        ax.set_yticks([0.0, 1.0], ["0", f"1: {words}"])
+        ax.set_ylim(-0.1, 1.1)
+        ax.set_ylabel(f"{name} [-]")
+        ax.set_title(f"{name} = 1 in {int(np.nansum(values))} of {n} steps", fontsize="medium")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t [s]")
+    figure_of(axes[0]).suptitle(
+        f"{method + ': ' if method else ''}when the obstacle task X2 acts (Fig. 18a)"
+    )
+    return figure_of(axes[0])
 
 
 def pearson_correlation(a: np.ndarray, b: np.ndarray) -> float:
