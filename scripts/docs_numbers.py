@@ -98,8 +98,8 @@ def _stage_sums(times: dict[str, float]) -> tuple[float, float, float, float]:
 def _reproduce_block(source: Source, quick: bool) -> str:
     data = source.reproduce()
     if bool(data.get("quick")) != quick:
-        raise MissingSourceError(f"{source.root}: reproduce.json is of a {'' if quick else 'non-'}"
-                            "quick run")  # fmt: skip
+        kind = "full" if quick else "quick"
+        raise MissingSourceError(f"{source.root}: reproduce.json is of a {kind} run")
     times = data["wall_time_s"]
     cases, complexity, sweeps, report = _stage_sums(times)
     what = "`reproduce --quick`" if quick else "The full `reproduce`"
@@ -139,11 +139,88 @@ def table2_ik_han(source: Source) -> str:
     )
 
 
+def _cases(source: Source) -> list[dict[str, str]]:
+    path = source.file("cases.csv")
+    with path.open(newline="", encoding="utf-8") as handle:
+        return list(csv.DictReader(handle))
+
+
+def _cell(text: str, spec: str) -> str:
+    """A CSV cell in ``spec`` format; empty or NaN cells stay empty."""
+    return "" if text in ("", "nan") else format(float(text), spec)
+
+
+def ik_locked_cases(source: Source) -> str:
+    """``docs/ik_locked.md``'s table: ik-han, ik-locked and ik-locked-grid in every case."""
+    rows = [r for r in _cases(source) if r["method"] in ("ik-han", "ik-locked", "ik-locked-grid")]
+    if not rows:
+        raise MissingSourceError(f"{source.root}/cases.csv: no ik-han/ik-locked rows")
+    lines = [
+        f"Measured in the `reproduce` of {source.machine()} (`cases.csv`; the step median is each "
+        "step's own `solve_time_s`, the wall time the method's whole run on the pool):",
+        "",
+        "| case (steps) | method | found | pos. error max [mm] | step median [us] | max joint "
+        "jump, norm [rad] | min clearance [m] | collisions | method wall [s] |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    previous = None
+    for r in rows:
+        case = f"{r['case']} ({int(float(r['n_steps'])):,})" if r["case"] != previous else ""
+        previous = r["case"]
+        lines.append(
+            f"| {case} | `{r['method']}` | {float(r['found_rate']):.3f} | "
+            f"{_cell(r['pos_err_max_mm'], '.1e')} | {_cell(r['step_time_median_us'], ',.0f')} | "
+            f"{_cell(r['max_joint_jump_rad'], '.3f')} | {_cell(r['min_clearance_m'], '.4f')} | "
+            f"{r['collisions']} | {_cell(r['method_wall_time_s'], '.1f')} |"
+        )
+    return _wrap(lines[0]) + "\n" + "\n".join(lines[1:])
+
+
+def sweeps_reproduce(source: Source) -> str:
+    """``docs/sweeps.md``: the wall time of every sweep in a ``reproduce``."""
+    data = source.reproduce()
+    times = data["wall_time_s"]
+    sweeps = {k[len("sweep_") :]: v for k, v in times.items() if k.startswith("sweep_")}
+    if not sweeps:
+        raise MissingSourceError(f"{source.root}/reproduce.json: no sweep stages")
+    parts = ", ".join(f"`{name}` {value:.1f} s" for name, value in sweeps.items())
+    what = "`reproduce --quick`" if data.get("quick") else "the full `reproduce`"
+    return _wrap(
+        f"In {what} ({source.machine()}; one pool of 2 workers shared by every sweep) the "
+        f"sweeps took {sum(sweeps.values()):.1f} s: {parts}; the whole `reproduce` took "
+        f"{_seconds(times['total'])}."
+    )
+
+
+def viewer_gifs(source: Source) -> str:
+    """``docs/viewer.md``'s table of the report's GIFs: frames, size and pixels."""
+    from PIL import Image
+
+    rows = []
+    for case in ("free_motion", "static_obstacles", "dynamic_obstacles"):
+        try:
+            path = source.file(f"anim_{case}.gif", f"report/{case}_motion.gif")
+        except MissingSourceError:
+            continue
+        with Image.open(path) as image:
+            frames, (width, height) = getattr(image, "n_frames", 1), image.size
+        rows.append(
+            f"| {case} | {frames} | {path.stat().st_size / 1000:,.0f} kB | {width} x {height} |"
+        )
+    if not rows:
+        raise MissingSourceError(f"{source.root}: no GIF of a paper case")
+    head = f"The GIFs of the `reproduce` of {source.machine()}:"
+    return head + "\n\n| run | frames | size | pixels |\n|---|---:|---:|---:|\n" + "\n".join(rows)
+
+
 #: Block name -> the function that writes its text from a source.
 BLOCKS: dict[str, Callable[[Source], str]] = {
     "reproduce_full": reproduce_full,
     "reproduce_quick": reproduce_quick,
     "table2_ik_han": table2_ik_han,
+    "ik_locked_cases": ik_locked_cases,
+    "sweeps_reproduce": sweeps_reproduce,
+    "viewer_gifs": viewer_gifs,
 }
 
 

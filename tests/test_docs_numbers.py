@@ -75,3 +75,42 @@ def test_blocks_are_written_from_a_reproduce_directory_with_machine_and_date(tmp
 def test_an_unknown_block_name_is_an_error(tmp_path):
     with pytest.raises(KeyError, match="unknown numbers block 'nope'"):
         docs_numbers.process("<!-- numbers:nope -->\nx\n<!-- /numbers -->\n", tmp_path, PAPER_FIGS)
+
+
+def test_the_case_blocks_come_from_cases_csv_and_an_edit_is_stale(tmp_path):
+    source = docs_numbers.Source(tmp_path)
+    with pytest.raises(docs_numbers.MissingSourceError):
+        docs_numbers.ik_locked_cases(source)  # no cases.csv: the block is left as it is
+    (tmp_path / "reproduce.json").write_text(
+        json.dumps(
+            {
+                "quick": False,
+                "wall_time_s": {"sweep_seeds": 4.25, "sweep_printed": 10.0, "total": 99.0},
+                "machine": {"cpu": "Test CPU", "cores": 2},
+                "date_utc": "2026-12-17T10:00:00+00:00",
+            }
+        )
+    )
+    header = "case,method,n_steps,found_rate,pos_err_max_mm,rot_err_max_deg,step_time_median_us,"
+    header += "max_joint_jump_rad,min_clearance_m,collisions,method_wall_time_s\n"
+    (tmp_path / "cases.csv").write_text(
+        header
+        + "static_obstacles,ik-han,1000,1.0,1.8e-12,1e-13,61.6,0.0951,0.050009,0,0.452\n"
+        + "static_obstacles,jpi,1000,1.0,1e-6,1e-7,40,0.2,0.01,3,0.2\n"
+        + "static_obstacles,ik-locked,1000,0.999,1.9e-12,1e-13,4220.4,0.2391,0.05,0,4.43\n"
+    )
+    lines = docs_numbers.ik_locked_cases(source).splitlines()
+    rows = [line for line in lines if line.startswith("| ")][1:]
+    assert rows == [
+        "| static_obstacles (1,000) | `ik-han` | 1.000 | 1.8e-12 | 62 | 0.095 | 0.0500 | 0 | 0.5 |",
+        "|  | `ik-locked` | 0.999 | 1.9e-12 | 4,220 | 0.239 | 0.0500 | 0 | 4.4 |",
+    ]  # jpi is not in this table
+    text = docs_numbers.sweeps_reproduce(source).replace("\n", " ")
+    assert "the sweeps took 14.2 s: `seeds` 4.2 s, `printed` 10.0 s" in text
+    assert "Test CPU, 2 cores, 2026-12-17" in text and "took 1 min 39 s" in text
+    block = "<!-- numbers:ik_locked_cases -->\n" + "\n".join(lines) + "\n<!-- /numbers -->\n"
+    _, (outcome,) = docs_numbers.process(block, tmp_path / "x.md", source)
+    assert outcome.status == "ok"
+    edited = block.replace("4,220", "4,221")
+    _, (outcome,) = docs_numbers.process(edited, tmp_path / "x.md", source)
+    assert outcome.status == "stale"

@@ -150,6 +150,9 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     assert timing["cpu_time_s"] > 0 and timing["machine"]["cores"] and timing["date_utc"]
     assert (tmp_path / "paper_figs" / "fig14ab_free_motion_configurations.png").is_file()
     assert (tmp_path / "paper_figs" / "reproduce.json").is_file()  # docs_numbers reads it
+    with (tmp_path / "paper_figs" / "cases.csv").open(newline="") as handle:  # and this
+        cases = [(row["case"], row["method"]) for row in csv.DictReader(handle)]
+    assert {case for case, _ in cases} == {"free_motion", "dynamic_obstacles"} and cases
     assert (
         "These files come from `--quick` runs"
         in (tmp_path / "paper_figs" / "README.md").read_text()

@@ -10,6 +10,8 @@ the report. Layout of ``out_dir``::
                            seeds of Table 2 and the case tables, the sensitivity section
     report/report.md       the report, its figures and tables
     reproduce.json         wall time of every stage [s] (kept out of the report, so reports diff)
+    cases.csv              every case's summary rows with the methods' wall times
+                           (ssrms_compare.report.case_table; the docs' per-case tables)
 
 ``--quick`` (<= 60 s on a 2-core machine) uses ``experiments/quick/<case>.toml`` when it
 exists (shorter trajectories, fewer random poses), the full config otherwise, and the small
@@ -39,6 +41,7 @@ from ssrms_compare.experiment import run_experiment
 from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
 from ssrms_compare.experiment.machine import machine_info
 from ssrms_compare.experiment.progress import Progress
+from ssrms_compare.report.case_table import write_case_table
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
 from ssrms_compare.study.sweep import run_sweep
@@ -388,6 +391,9 @@ def reproduce(
         + "\n",
         encoding="utf-8",
     )
+    write_case_table(
+        [(c.name, d) for (c, _), d in zip(configs, run_dirs, strict=True)], out / "cases.csv"
+    )
     if paper_figs_dir is not None:
         export_paper_figures(report.parent, paper_figs_dir, quick=quick)
     say(f"reproduce: done in {stages['total']:.1f} s; report at {report}")
@@ -502,6 +508,13 @@ def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool =
         lines.append(
             "| `reproduce.json` | - | the wall time of every stage, the machine and the date "
             "(read by `scripts/docs_numbers.py`) |"
+        )
+    cases = report_dir.parent / "cases.csv"
+    if cases.is_file():  # the per-case numbers the docs quote (ssrms_compare.report.case_table)
+        shutil.copyfile(cases, dest / "cases.csv")
+        lines.append(
+            "| `cases.csv` | - | every case's summary rows and method wall times (read by "
+            "`scripts/docs_numbers.py`) |"
         )
     if missing:
         lines += ["", "Not produced:", "", *missing]
