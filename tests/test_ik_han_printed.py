@@ -98,3 +98,16 @@ def test_method_on_the_circle_is_exact_and_as_printed_is_not():
     result = printed.step(target, 0.1)
     assert abs(result.extras["eo_plane_error_m"]) > 0.1
     assert np.linalg.norm(ROBOT.fk(result.q).translation - target.translation) > 0.1
+
+
+def test_the_hand_cross_and_norms_are_numpys_bit_for_bit():
+    from ssrms_compare.ik_han.printed import cross, norms
+
+    rng = np.random.default_rng(11)
+    a = rng.normal(size=(257, 3)) * 10.0 ** rng.integers(-8, 8, size=(257, 1))
+    b = rng.normal(size=(257, 3))
+    for x, y in ((a, b), (a[0], b), (a, b[3]), (a[5], b[7])):
+        assert np.array_equal(cross(x, y), np.cross(x, y))
+    assert np.array_equal(norms(a), np.linalg.norm(a, axis=-1))
+    assert np.array_equal(norms(a[:1]), np.linalg.norm(a[:1], axis=1))
+    assert cross(np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])).tolist() == [0, 0, 1]

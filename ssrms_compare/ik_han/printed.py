@@ -99,7 +99,7 @@ def printed_orientation(
     # A e = (2 eta0^2 - 1) e + 2 eta0 (eta_v x e) + 2 eta_v (eta_v . e)
     rotated = (
         (2.0 * eta0**2 - 1.0)[:, None] * e_r0[None, :]
-        + 2.0 * eta0[:, None] * np.cross(eta_v, e_r0[None, :])
+        + 2.0 * eta0[:, None] * cross(eta_v, e_r0[None, :])
         + 2.0 * eta_v * (eta_v @ e_r0)[:, None]
     )
     return e_d[None, :] + rotated
@@ -113,20 +113,37 @@ def initial_azimuth(axis: np.ndarray, d: float, e_r0: np.ndarray, e_o: np.ndarra
     """
     r = e_r0 - (e_r0 @ axis) * axis
     o = e_o - (e_o @ axis) * axis
-    psi = math.atan2(float(np.cross(r, o) @ axis), float(r @ o))
+    psi = math.atan2(float(cross(r, o) @ axis), float(r @ o))
     return 2.0 * math.atan2(math.tan(psi / 2.0), d) if abs(psi) < math.pi else math.pi
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` over the last axis (length 3), broadcast, with ``numpy.cross``'s operations.
+
+    The same products and differences, in the same order, as ``numpy.cross`` (bit for bit,
+    tested) without its axis handling, which was a third of this module's time per step.
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+
+
+def norms(v: np.ndarray) -> np.ndarray:
+    """``numpy.linalg.norm(v, axis=-1)`` of a real array, without numpy's dispatch.
+
+    numpy's own operations, ``sqrt(add.reduce(v * v, axis=-1))`` (bit for bit, tested).
+    """
+    return np.sqrt(np.add.reduce(v * v, axis=-1))
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / norms(v)[..., None]
 
 
 def signed_angles(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray:
     """Eqs. (16)-(17): ``sgn([a x b] . axis) arccos(a . b / |a| |b|)``, row by row [rad]."""
-    a = np.broadcast_to(a, np.broadcast_shapes(np.shape(a), np.shape(b)))
-    b = np.broadcast_to(b, a.shape)
-    cos = np.sum(a * b, axis=-1) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1))
-    sign = np.where(np.sum(np.cross(a, b) * axis, axis=-1) >= 0.0, 1.0, -1.0)
+    cos = np.add.reduce(a * b, axis=-1) / (norms(a) * norms(b))  # broadcast row by row
+    sign = np.where(np.add.reduce(cross(a, b) * axis, axis=-1) >= 0.0, 1.0, -1.0)
     return sign * np.arccos(np.clip(cos, -1.0, 1.0))
 
 
@@ -165,10 +182,10 @@ def closed_form(
     """
     s_s, s_e, s_w = signs
     e_e, x_d7, p07 = H0[:3, 2], H0[:3, 0], H0[:3, 3]
-    cross2 = np.cross(_Z1[None, :], e_o)
-    cross6 = np.cross(e_e[None, :], e_o)
-    n2 = np.linalg.norm(cross2, axis=1)
-    n6 = np.linalg.norm(cross6, axis=1)
+    cross2 = cross(_Z1[None, :], e_o)
+    cross6 = cross(e_e[None, :], e_o)
+    n2 = norms(cross2)
+    n6 = norms(cross6)
     defined = (n2 > 1e-9) & (n6 > 1e-9)
     n2 = np.where(defined, n2, 1.0)
     n6 = np.where(defined, n6, 1.0)
@@ -180,15 +197,15 @@ def closed_form(
     p_o6 = p07 - c[8] * e_e  # (8)
     p_o5 = p_o6[None, :] - c[7] * z6  # (9)
     p35 = p_o5 - p_o3 - (c[4] + c[6]) * e_o  # (12), fix 2
-    n35 = np.linalg.norm(p35, axis=1)
+    n35 = norms(p35)
     a3, a5 = c[3], c[5]
     cos3 = (a3**2 - a5**2 + n35**2) / (2.0 * a3 * n35)
     cos4 = (a3**2 + a5**2 - n35**2) / (2.0 * a3 * a5)
     feasible = defined & (np.abs(cos4) < 1.0) & (np.abs(cos3) <= 1.0)
     th3p = np.arccos(np.clip(cos3, -1.0, 1.0))  # (20)
     th4p = np.arccos(np.clip(cos4, -1.0, 1.0))
-    side = np.cross(e_o, p35)
-    side_n = np.linalg.norm(side, axis=1)
+    side = cross(e_o, p35)
+    side_n = norms(side)
     feasible &= side_n > 1e-12
     side = side / np.where(side_n > 1e-12, side_n, 1.0)[:, None]
     p_o4p = (  # (21)
@@ -203,11 +220,11 @@ def closed_form(
     q[:, 0] = signed_angles(_Z0[None, :], z2, _Z1[None, :])  # (15)-(17), fix 3
     q[:, 1] = signed_angles(_Z1[None, :], e_o, z2)  # (18)
     q[:, 2] = signed_angles(z2, p34, e_o)  # (24)
-    sgn4 = np.where(np.sum(np.cross(p34, p45) * e_o, axis=1) >= 0.0, 1.0, -1.0)
+    sgn4 = np.where(np.sum(cross(p34, p45) * e_o, axis=1) >= 0.0, 1.0, -1.0)
     q[:, 3] = sgn4 * (math.pi - th4p)  # (25)
     q[:, 4] = signed_angles(p45, p56, e_o)  # (26), fix 4
     q[:, 5] = signed_angles(e_o, e_e[None, :], z6)  # (19)
-    x7 = math.cos(home7_rad) * np.cross(z6, e_e[None, :]) + math.sin(home7_rad) * z6
+    x7 = math.cos(home7_rad) * cross(z6, e_e[None, :]) + math.sin(home7_rad) * z6
     q[:, 6] = signed_angles(x7, x_d7[None, :], e_e[None, :])  # (28), geometric (27)
     return PrintedGeometry(q, feasible, p34, p45)
 
