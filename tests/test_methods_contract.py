@@ -97,3 +97,18 @@ def test_dls_reaches_random_targets_from_a_nearby_seed(ssrms, rng):
         assert result.found
         assert np.linalg.norm(position_error(target, reached)) < 1e-6
         assert np.linalg.norm(pin.log3(target.rotation @ reached.rotation.T)) < 1e-6
+
+
+def test_method_discovery_is_thread_safe():
+    """Threads that look a method up at once all find it (reproduce runs cases in threads)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import concurrent.futures as f\n"
+        "from ssrms_compare.methods import base\n"
+        "with f.ThreadPoolExecutor(8) as t:\n"
+        "    found = list(t.map(lambda _: base.get_method_class('dls').name, range(8)))\n"
+        "assert found == ['dls'] * 8, found\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

@@ -131,22 +131,16 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
         experiments_dir=experiments,
         paper_figs_dir=tmp_path / "paper_figs",
     )
-    assert calls == [
-        experiments / "quick" / "free_motion.toml",
-        experiments / "dynamic_obstacles.toml",
-    ]
+    assert sorted(calls) == sorted(  # the cases run at once, the longest started first
+        [experiments / "quick" / "free_motion.toml", experiments / "dynamic_obstacles.toml"]
+    )
     text = report.read_text()
     assert "## Case `free_motion`" in text and "## Case `dynamic_obstacles`" in text
     assert "## Complexity study" in text
     timing = json.loads((tmp_path / "out" / "reproduce.json").read_text())
-    assert set(timing["wall_time_s"]) == {
-        "pool_start",
-        "free_motion",
-        "dynamic_obstacles",
-        "complexity",
-        "report",
-        "total",
-    }
+    assert set(timing["wall_time_s"]) == {"pool_start", "cases", "complexity", "report", "total"}
+    assert set(timing["case_wall_time_s"]) == {"free_motion", "dynamic_obstacles"}
+    assert max(timing["case_wall_time_s"].values()) <= timing["wall_time_s"]["cases"]
     assert timing["cpu_time_s"] > 0 and timing["machine"]["cores"] and timing["date_utc"]
     assert (tmp_path / "paper_figs" / "fig14ab_free_motion_configurations.png").is_file()
     assert (tmp_path / "paper_figs" / "reproduce.json").is_file()  # docs_numbers reads it
@@ -185,3 +179,51 @@ def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
         assert len(executors) == 1 and not isinstance(calls[0][2], str)
         assert all(c[3] == module.SWEEP_WORKERS and c[4] for c in calls)
         assert set(stages) == {"sweeps_pool_start", *(f"sweep_{n}" for n in module.SWEEPS)}
+
+
+def test_cases_run_at_once_on_the_pool_and_the_first_failure_stops_them(tmp_path, monkeypatch):
+    """_run_cases: every case in a thread (longest first), results in case order; a failing
+    case terminates the pool and its error is raised once the other threads have ended."""
+    import threading
+    import time
+
+    class Pool:
+        terminated = False
+
+        def terminate(self):
+            Pool.terminated = True
+
+    started, overlapping, lock = [], [], threading.Lock()
+    running = set()
+
+    def run_experiment(config, out_dir, progress=False, exclude=(), executor=None):
+        with lock:
+            started.append(out_dir.name)
+            running.add(out_dir.name)
+            overlapping.append(len(running))
+        time.sleep(1.5 if executor is not None else 0.0)  # > the 4 staggers: all five at once
+        with lock:
+            running.discard(out_dir.name)
+        if out_dir.name == "static_obstacles" and fail:
+            raise ConfigError("static_obstacles broke")
+        return out_dir
+
+    monkeypatch.setattr(module, "run_experiment", run_experiment)
+    configs = [(case, tmp_path / f"{case.name}.toml") for case in CASES]
+    seen: dict[str, float] = {}
+    fail = False
+    dirs = module._run_cases(
+        configs, tmp_path, False, Pool(), lambda t: None, seen.__setitem__, False
+    )
+    assert dirs == [tmp_path / case.name for case in CASES]
+    by_weight = sorted(CASES, key=lambda c: -module.STAGE_WEIGHTS.get(c.name, 1.0))
+    assert started == [case.name for case in by_weight] and max(overlapping) == len(CASES)
+    assert set(seen) == {case.name for case in CASES} and not Pool.terminated
+    fail = True
+    with pytest.raises(ConfigError, match="static_obstacles broke"):
+        module._run_cases(configs, tmp_path, False, Pool(), lambda t: None, seen.__setitem__, False)
+    assert Pool.terminated
+    started.clear()  # without a pool: one after the other, in case order
+    fail = False
+    module._run_cases(configs, tmp_path, False, None, lambda t: None, seen.__setitem__, False)
+    assert started == [case.name for case in CASES]

@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import pkgutil
+import threading
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Sequence
@@ -279,6 +280,7 @@ class IKMethod(ABC):
 # ---------------------------------------------------------------------- registry
 _REGISTRY: dict[str, type[IKMethod]] = {}
 _DISCOVERED = False
+_DISCOVERY_LOCK = threading.RLock()
 
 
 def register(cls: type[IKMethod]) -> type[IKMethod]:
@@ -292,15 +294,22 @@ def register(cls: type[IKMethod]) -> type[IKMethod]:
 
 
 def _discover() -> None:
-    """Import every module of ``ssrms_compare.methods`` once (each registers its methods)."""
+    """Import every module of ``ssrms_compare.methods`` once (each registers its methods).
+
+    Thread-safe: a second thread waits until the first has imported every module (the flag is
+    set only then), instead of reading a registry that is still being filled.
+    """
     global _DISCOVERED
     if _DISCOVERED:
         return
-    _DISCOVERED = True
-    package = importlib.import_module("ssrms_compare.methods")
-    for info in pkgutil.iter_modules(package.__path__):
-        if info.name != "method" and not info.name.startswith("_"):
-            importlib.import_module(f"ssrms_compare.methods.{info.name}")
+    with _DISCOVERY_LOCK:
+        if _DISCOVERED:
+            return
+        package = importlib.import_module("ssrms_compare.methods")
+        for info in pkgutil.iter_modules(package.__path__):
+            if info.name != "method" and not info.name.startswith("_"):
+                importlib.import_module(f"ssrms_compare.methods.{info.name}")
+        _DISCOVERED = True
 
 
 def method_names() -> list[str]:

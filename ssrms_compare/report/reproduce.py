@@ -27,6 +27,7 @@ with an index; ``ssrms-compare reproduce --out runs/reproduce --paper-figs paper
 
 from __future__ import annotations
 
+import concurrent.futures
 import datetime
 import json
 import shutil
@@ -137,20 +138,26 @@ SWEEPS: tuple[str, ...] = (
 )
 #: Processes of the one pool the sweeps share.
 SWEEP_WORKERS = 2
+#: Between the starts of two concurrent cases [s] (their methods then queue in start order).
+CASE_STAGGER_S = 0.3
 #: The share of the work of each stage (the wall times of a full reproduce on the 2-core
 #: reference machine [s]), from which the progress lines estimate the time left.
 STAGE_WEIGHTS: dict[str, float] = {
-    "free_motion": 16.2,
-    "static_obstacles": 21.2,
-    "dynamic_obstacles": 17.1,
-    "random_poses": 39.2,
-    "panda_generality": 0.9,
-    "complexity": 3.6,
-    "sweep_seeds": 22.3,
-    "sweep_pso_size": 18.0,
-    "sweep_weights": 8.8,
-    "sweep_start_branches": 10.6,
-    "report": 32.7,
+    "free_motion": 39.2,
+    "static_obstacles": 40.6,
+    "dynamic_obstacles": 33.4,
+    "random_poses": 83.3,
+    "panda_generality": 4.0,
+    "complexity": 18.9,
+    "sweep_seeds": 54.5,
+    "sweep_pso_size": 37.8,
+    "sweep_weights": 17.8,
+    "sweep_start_branches": 17.8,
+    "sweep_printed": 50.0,
+    "sweep_hold_swarms": 6.0,
+    "sweep_fig21_seeds": 7.6,
+    "sweep_avoidance": 16.3,
+    "report": 49.8,
 }
 
 #: ``paper_figs/`` file -> (report file, paper figure, what it shows).
@@ -342,25 +349,27 @@ def reproduce(
             stage_progress.finish(name, STAGE_WEIGHTS.get(name, 1.0), note=f" in {seconds:.1f} s")
 
     stages: dict[str, float] = {}
-    run_dirs: list[Path] = []
+    run_wall: dict[str, float] = {}  # each case's own wall time (concurrent: they overlap)
     start = time.perf_counter()
     # One pool of SWEEP_WORKERS processes (one per core) for everything but the complexity
-    # study: the methods of each case (two at a time), the sweeps' runs, and the report's case
-    # sections (figures, GIFs, viewers) while this process draws the studies' sections.
+    # study: the methods of every case (all cases at once, see _run_cases), the sweeps' runs,
+    # and the report's case sections (figures, GIFs, viewers) while this process draws the
+    # studies' sections.
     with open_executor("local", SWEEP_WORKERS) as (pool, _):
         stages["pool_start"] = time.perf_counter() - start
-        for case, config in configs:
-            start = time.perf_counter()
-            say(f"reproduce: {case.name} ({config})")
-            run_dir = run_experiment(
-                config,
-                out / "runs" / case.name,
-                progress=progress,
-                exclude=case.skip_methods + (case.quick_skip_methods if quick else ()),
-                executor=pool if case_workers > 1 else None,
-            )
-            run_dirs.append(Path(run_dir))
-            stage_done(case.name, time.perf_counter() - start)
+        start = time.perf_counter()
+
+        def case_done(name: str, seconds: float) -> None:
+            run_wall[name] = seconds
+            if stage_progress is not None:
+                weight = STAGE_WEIGHTS.get(name, 1.0)
+                stage_progress.finish(name, weight, note=f" in {seconds:.1f} s")
+
+        run_dirs = _run_cases(
+            configs, out / "runs", quick, pool if case_workers > 1 else None, say, case_done,
+            progress,
+        )  # fmt: skip
+        stages["cases"] = time.perf_counter() - start
         start = time.perf_counter()
         say("reproduce: complexity study")  # alone: it measures step times
         complexity_dir = run_complexity_study(out / "complexity", quick=quick)
@@ -382,6 +391,7 @@ def reproduce(
                 "configs": {c.name: str(p) for c, p in configs},
                 "sweeps": {name: str(_sweep_spec(name, quick)) for name in SWEEPS},
                 "wall_time_s": {k: round(v, 3) for k, v in stages.items()},
+                "case_wall_time_s": {k: round(v, 3) for k, v in run_wall.items()},
                 "cpu_time_s": round(_cpu_seconds() - cpu_start, 3),
                 "machine": machine_info(),
                 "date_utc": started_utc,
@@ -398,6 +408,60 @@ def reproduce(
         export_paper_figures(report.parent, paper_figs_dir, quick=quick)
     say(f"reproduce: done in {stages['total']:.1f} s; report at {report}")
     return report
+
+
+def _run_cases(
+    configs: list[tuple[ReproduceCase, Path]],
+    out: Path,
+    quick: bool,
+    pool: Executor | None,
+    say: Callable[[str], None],
+    done: Callable[[str, float], None],
+    progress: bool,
+) -> list[Path]:
+    """Run every case; returns the run directories in the order of ``configs``.
+
+    On a pool every case runs at once, each in a thread of this process that plans it and
+    submits its methods to the one pool (the cases' methods queue there, two at a time): no
+    core waits at the end of a case for its longest method. The cases start longest first
+    (:data:`STAGE_WEIGHTS`), :data:`CASE_STAGGER_S` apart, so that their methods queue in that
+    order. The numbers are those of one case after the other: each method's run is the same
+    work in a worker process, measured beside another method as before. The first failure
+    (or an interrupt) terminates the pool, waits for the other threads, and is raised.
+    Without a pool: one case after the other, their methods in this process.
+    """
+
+    def one(case: ReproduceCase, config: Path, concurrent: bool) -> Path:
+        clock = time.perf_counter()
+        say(f"reproduce: {case.name} ({config})")
+        run_dir = run_experiment(
+            config,
+            out / case.name,
+            progress=progress and not concurrent,  # one bar at a time on a terminal
+            exclude=case.skip_methods + (case.quick_skip_methods if quick else ()),
+            executor=pool,
+        )
+        done(case.name, time.perf_counter() - clock)
+        return Path(run_dir)
+
+    if pool is None:
+        return [one(case, config, False) for case, config in configs]
+    order = sorted(configs, key=lambda item: -STAGE_WEIGHTS.get(item[0].name, 1.0))
+    threads = concurrent.futures.ThreadPoolExecutor(len(order), thread_name_prefix="case")
+    futures: dict[concurrent.futures.Future, str] = {}
+    try:
+        for case, config in order:
+            futures[threads.submit(one, case, config, True)] = case.name
+            time.sleep(CASE_STAGGER_S)
+        finished = {futures[f]: f.result() for f in concurrent.futures.as_completed(futures)}
+    except BaseException:
+        terminate = getattr(pool, "terminate", None)
+        if terminate is not None:
+            terminate()  # the other cases' runs end at once (BrokenProcessPool in their threads)
+        threads.shutdown(wait=True, cancel_futures=True)
+        raise
+    threads.shutdown(wait=True)
+    return [finished[case.name] for case, _ in configs]
 
 
 def _cpu_seconds() -> float:
