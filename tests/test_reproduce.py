@@ -96,15 +96,13 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     """With a stand-in runner (tiny runs from the fixture): configs, layout, report, timing."""
     calls = []
 
-    def run_experiment(
-        config, out_dir, methods=None, seed=None, jobs=1, progress=False, exclude=(),
-        executor=None,
-    ):  # fmt: skip
+    def execute_plan(plan, out_dir, progress=False, executor=None):
         assert executor is not None  # the methods of a case run on the shared pool
-        calls.append(config)
-        return write_tiny_run(out_dir / "run-0", experiment=config.stem, n_steps=10)
+        calls.append(plan)
+        return write_tiny_run(out_dir / "run-0", experiment=plan.stem, n_steps=10)
 
-    monkeypatch.setattr(module, "run_experiment", run_experiment)
+    monkeypatch.setattr(module, "plan_experiment", lambda config, exclude=(): config)
+    monkeypatch.setattr(module, "execute_plan", execute_plan)
     cases = (module.ReproduceCase("free_motion", ""), module.ReproduceCase("dynamic_obstacles", ""))
     monkeypatch.setattr(module, "CASES", cases)
     monkeypatch.setattr(module, "SWEEPS", ())
@@ -182,8 +180,8 @@ def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
 
 
 def test_cases_run_at_once_on_the_pool_and_the_first_failure_stops_them(tmp_path, monkeypatch):
-    """_run_cases: every case in a thread (longest first), results in case order; a failing
-    case terminates the pool and its error is raised once the other threads have ended."""
+    """_run_cases: every case in a thread (planned and started longest first), results in case
+    order; a failing case terminates the pool and its error is raised once the others ended."""
     import threading
     import time
 
@@ -196,19 +194,20 @@ def test_cases_run_at_once_on_the_pool_and_the_first_failure_stops_them(tmp_path
     started, overlapping, lock = [], [], threading.Lock()
     running = set()
 
-    def run_experiment(config, out_dir, progress=False, exclude=(), executor=None):
+    def execute_plan(plan, out_dir, progress=False, executor=None):
         with lock:
             started.append(out_dir.name)
             running.add(out_dir.name)
             overlapping.append(len(running))
-        time.sleep(1.5 if executor is not None else 0.0)  # > the 4 staggers: all five at once
+        time.sleep(1.0 if executor is not None else 0.0)  # all five run at once
         with lock:
             running.discard(out_dir.name)
         if out_dir.name == "static_obstacles" and fail:
             raise ConfigError("static_obstacles broke")
         return out_dir
 
-    monkeypatch.setattr(module, "run_experiment", run_experiment)
+    monkeypatch.setattr(module, "plan_experiment", lambda config, exclude=(): config)
+    monkeypatch.setattr(module, "execute_plan", execute_plan)
     configs = [(case, tmp_path / f"{case.name}.toml") for case in CASES]
     seen: dict[str, float] = {}
     fail = False

@@ -4,7 +4,7 @@
 obstacles), the random-pose benchmark, the Panda case and the complexity study, then writes
 the report. Layout of ``out_dir``::
 
-    runs/<case>/...        one run directory per case (run_experiment)
+    runs/<case>/...        one run directory per case (plan_experiment, execute_plan)
     complexity/            the complexity study (ssrms_compare.study.complexity)
     sweeps/<name>/         the sweeps of SWEEPS (ssrms_compare.study.sweep): the spread over
                            seeds of Table 2 and the case tables, the sensitivity section
@@ -38,9 +38,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ssrms_compare.errors import ConfigError
-from ssrms_compare.experiment import run_experiment
 from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
+from ssrms_compare.experiment.execute import execute_plan
 from ssrms_compare.experiment.machine import machine_info
+from ssrms_compare.experiment.plan import ExperimentPlan, plan_experiment
 from ssrms_compare.experiment.progress import Progress
 from ssrms_compare.report.case_table import write_case_table
 from ssrms_compare.report.write import write_report
@@ -138,8 +139,6 @@ SWEEPS: tuple[str, ...] = (
 )
 #: Processes of the one pool the sweeps share.
 SWEEP_WORKERS = 2
-#: Between the starts of two concurrent cases [s] (their methods then queue in start order).
-CASE_STAGGER_S = 0.3
 #: The share of the work of each stage (the wall times of a full reproduce on the 2-core
 #: reference machine [s]), from which the progress lines estimate the time left.
 STAGE_WEIGHTS: dict[str, float] = {
@@ -421,38 +420,47 @@ def _run_cases(
 ) -> list[Path]:
     """Run every case; returns the run directories in the order of ``configs``.
 
-    On a pool every case runs at once, each in a thread of this process that plans it and
-    submits its methods to the one pool (the cases' methods queue there, two at a time): no
-    core waits at the end of a case for its longest method. The cases start longest first
-    (:data:`STAGE_WEIGHTS`), :data:`CASE_STAGGER_S` apart, so that their methods queue in that
-    order. The numbers are those of one case after the other: each method's run is the same
-    work in a worker process, measured beside another method as before. The first failure
-    (or an interrupt) terminates the pool, waits for the other threads, and is raised.
-    Without a pool: one case after the other, their methods in this process.
+    On a pool every case runs at once: each is planned here, one after the other (planning
+    imports the optional back ends: imports in several threads at once can break a package
+    like sympy), then run by a thread of this process that queues its methods on the one pool
+    (two at a time there) and writes the run directory: no core waits at the end of a case for
+    its longest method. The cases are planned and started longest first
+    (:data:`STAGE_WEIGHTS`), so their methods queue in that order. The numbers are those of one
+    case after the other: each method's run is the same work in a worker process, measured
+    beside another method as before. The first failure (or an interrupt) terminates the pool,
+    waits for the other threads, and is raised. Without a pool: one case after the other, their
+    methods in this process.
     """
 
-    def one(case: ReproduceCase, config: Path, concurrent: bool) -> Path:
-        clock = time.perf_counter()
-        say(f"reproduce: {case.name} ({config})")
-        run_dir = run_experiment(
-            config,
+    def exclude(case: ReproduceCase) -> tuple[str, ...]:
+        return case.skip_methods + (case.quick_skip_methods if quick else ())
+
+    def execute(case: ReproduceCase, plan: ExperimentPlan, concurrent: bool, clock: float) -> Path:
+        run_dir = execute_plan(
+            plan,
             out / case.name,
             progress=progress and not concurrent,  # one bar at a time on a terminal
-            exclude=case.skip_methods + (case.quick_skip_methods if quick else ()),
             executor=pool,
         )
         done(case.name, time.perf_counter() - clock)
         return Path(run_dir)
 
     if pool is None:
-        return [one(case, config, False) for case, config in configs]
+        dirs = []
+        for case, config in configs:
+            clock = time.perf_counter()
+            say(f"reproduce: {case.name} ({config})")
+            dirs.append(execute(case, plan_experiment(config, exclude=exclude(case)), False, clock))
+        return dirs
     order = sorted(configs, key=lambda item: -STAGE_WEIGHTS.get(item[0].name, 1.0))
     threads = concurrent.futures.ThreadPoolExecutor(len(order), thread_name_prefix="case")
     futures: dict[concurrent.futures.Future, str] = {}
     try:
         for case, config in order:
-            futures[threads.submit(one, case, config, True)] = case.name
-            time.sleep(CASE_STAGGER_S)
+            clock = time.perf_counter()
+            say(f"reproduce: {case.name} ({config})")
+            plan = plan_experiment(config, exclude=exclude(case))
+            futures[threads.submit(execute, case, plan, True, clock)] = case.name
         finished = {futures[f]: f.result() for f in concurrent.futures.as_completed(futures)}
     except BaseException:
         terminate = getattr(pool, "terminate", None)
