@@ -62,6 +62,7 @@ MODULES: dict[str, Module] = {
             "tests/test_independent.py::test_found_means_within_half_a_metre_and_half_a_radian",
             "tests/test_independent.py::test_found_is_refused_outside_the_joint_limits",
             "tests/test_guard_fast.py",  # the compiled fast path's Guard (issue 17)
+            "tests/test_mutation_kills_guard.py",  # the fast path decides the clear cases
         ),
     ),
     "collision": Module(
@@ -96,6 +97,7 @@ MODULES: dict[str, Module] = {
         "ssrms_compare/report/table2.py",  # test_report.py builds a whole report: minutes
         (
             "tests/test_mutation_kills.py::test_table2_rows_are_the_papers_print_beside_the_measured",
+            "tests/test_mutation_kills_table2.py",  # the equal-effort sentence
         ),
     ),
     "tasks": Module(
