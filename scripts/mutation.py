@@ -107,12 +107,17 @@ MODULES: dict[str, Module] = {
     ),
     "fitness": Module(
         "ssrms_compare/ik_han/fitness.py",
-        ("tests/test_independent.py::test_fitness_41_with_the_papers_weights_by_hand",),
+        (
+            "tests/test_independent.py::test_fitness_41_with_the_papers_weights_by_hand",
+            "tests/test_mutation_kills_fitness.py",  # X2, the nearest score, joints at risk
+        ),
         jit=True,
     ),
     "closed_form": Module(
         "ssrms_compare/ik_han/closed_form.py",
-        ("tests/test_ik_han_geometry.py",),
+        (  # test_ik_han_geometry.py runs thousands of poses: minutes per mutant in pure Python
+            "tests/test_mutation_kills_closed_form.py",
+        ),
         jit=True,
     ),
 }

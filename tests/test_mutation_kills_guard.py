@@ -54,7 +54,10 @@ def test_guard_target_decides_reachable_targets_without_the_python_check(ssrms, 
         np.testing.assert_array_equal(guard.target("m", target), target.homogeneous)
     assert count.calls == 0
     far = pin.SE3(start.rotation, base + np.array([0.0, 0.0, 1e4]))
-    with pytest.raises(InvalidInputError, match=r"is 1e\+04 m from the base of 'ssrms', more than 1000 times its reach"):
+    with pytest.raises(
+        InvalidInputError,
+        match=r"is 1e\+04 m from the base of 'ssrms', more than 1000 times its reach",
+    ):
         guard.target("m", far)
     assert count.calls == 1
 
