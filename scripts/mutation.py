@@ -122,9 +122,9 @@ MODULES: dict[str, Module] = {
     ),
 }
 
-#: The bounded subset CI runs (about two minutes on a quiet machine): a fixed sample of the
-#: mutants of the modules whose numbers every table shows.
-CI_MODULES: tuple[str, ...] = ("poses",)  # guard: see docs/testing.md, after the fast path
+#: The bounded subset CI runs (under a minute on a quiet machine): a fixed sample of the
+#: mutants of the modules whose numbers every table shows (the error, the found rule).
+CI_MODULES: tuple[str, ...] = ("poses", "guard")
 CI_SAMPLE: int = 5
 
 _JIT_DECORATOR = re.compile(r"^@jit(\(.*\))?\s*$", re.MULTILINE)

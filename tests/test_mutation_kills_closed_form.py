@@ -154,13 +154,14 @@ def test_every_branch_is_the_hand_chain_at_its_joints(ssrms):
         for phi in (own, -2.9, -1.7, -0.6, 0.5, 1.6, 2.7):
             e_o = np.empty(3)
             cf.orientation_on_circle(circle, basis, phi, e_o)
-            frames, origins, plane = np.empty((8, 3, 3)), np.empty((8, 3)), np.empty(17)
-            cf.prepare_frames(H, CIRCLE_C, frames, origins)
             solutions = []
             for branch in range(8):
+                # NaN-filled: every entry the hand chain is compared with must be written
+                frames, origins, plane = _nan((8, 3, 3)), _nan((8, 3)), _nan(17)
+                cf.prepare_frames(H, CIRCLE_C, frames, origins)
                 status = cf.branch_frames(e_o, branch, H, CIRCLE_C, frames, origins, plane)
                 reach_status = cf.branch_reach(e_o, branch, H, CIRCLE_C, origins[6], np.empty(9))
-                points = (np.empty((8, 3, 3)), np.empty((8, 3)), np.empty(17))
+                points = (_nan((8, 3, 3)), _nan((8, 3)), _nan(17))
                 cf.prepare_frames(H, CIRCLE_C, points[0], points[1])
                 assert cf.branch_points(e_o, branch, H, CIRCLE_C, *points) == status
                 assert reach_status == status
@@ -184,6 +185,10 @@ def test_every_branch_is_the_hand_chain_at_its_joints(ssrms):
             if phi == own:
                 assert any(np.max(np.abs(np.angle(np.exp(1j * (s - q))))) < 1e-9 for s in solutions)
     assert feasible >= 200  # of 6 x 7 x 8 = 336
+
+
+def _nan(shape):
+    return np.full(shape, math.nan)
 
 
 def _check_signs_and_plane(frames, e_o, plane, branch):

@@ -65,14 +65,26 @@ def _wrap(delta):
 class _Scene:
     """The arrays of a direct call of :func:`fitness.evaluate`, target FK(q_prev + STEP)."""
 
-    def __init__(self, robot, obstacles=(), *, exact=True, x2=True, x3_abs=False, continuous=True):
+    def __init__(
+        self,
+        robot,
+        obstacles=(),
+        *,
+        exact=True,
+        x2=True,
+        x3_abs=False,
+        continuous=True,
+        tasks_on=None,
+        q_prev=Q_PREV,
+        step=STEP,
+    ):
         k = geo.kinematic_constants(robot)
         self.robot, self.base = robot, k.base
-        self.pose = robot.fk(Q_PREV + STEP)
+        self.pose = robot.fk(q_prev + step)
         constants = solver_constants(
             k.c,
             weights=LAMBDA,
-            tasks_on=(True, x2, True, True),
+            tasks_on=(True, x2, True, True) if tasks_on is None else tasks_on,
             exact=exact,
             collision_distance_m=XI0,
             safety_margin_m=XI,
@@ -85,7 +97,7 @@ class _Scene:
         self.work = fitness.workspace(array.shape[0], capsules.shape[0], 0)
         H = k.to_frame0(self.pose.homogeneous)
         self.target, self.branch, has_circle = solver._target(
-            H, Q_PREV, continuous, self.problem, self.work, np.empty(INFO_COUNT)
+            H, q_prev, continuous, self.problem, self.work, np.empty(INFO_COUNT)
         )
         assert has_circle
 
@@ -350,3 +362,43 @@ def test_joints_at_risk_are_checked_only_when_flagged(ssrms):
     f, status = scene.score(0.3, report=True, target=flags(continuous=False))
     assert (f, status) == (free_f, 0)
     assert scene.q[2] == pytest.approx(q_star[2] + 2 * math.pi, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "tasks_on",
+    [(True, False, True, False), (True, False, False, True), (True, False, False, False)],
+)
+def test_only_the_tasks_switched_on_enter_the_fitness(ssrms, tasks_on):
+    """With X3 or X4 (or both) off the fitness (41) is the sum over the tasks that are on, with
+    or without the report; the report still gives every X."""
+    scene = _Scene(ssrms, tasks_on=tasks_on)
+    for delta in (-2.5, 0.3, 2.9):
+        f, status = scene.score(delta)
+        assert status == 0
+        x = _hand_tasks(ssrms, scene.q, Q_PREV)
+        np.testing.assert_allclose(scene.tasks, [x[0], 0.0, x[1], x[2]], rtol=1e-9, atol=1e-15)
+        on = [(LAMBDA[0], x[0])] + [
+            (LAMBDA[k], value) for k, value in ((2, x[1]), (3, x[2])) if tasks_on[k]
+        ]
+        expected = sum(weight * value for weight, value in on)
+        assert f == pytest.approx(expected, rel=1e-12)
+        scene.dirty()
+        assert scene.score(delta, report=False) == pytest.approx((expected, 0), rel=1e-12)
+
+
+def test_the_fast_feasibility_is_the_full_closed_forms_near_the_reach(ssrms):
+    """A target with the arm nearly straight (joint 4 at 0.15 rad): part of the circle is out of
+    reach. The score without the report (the first half of the closed form only, from the wrist
+    point O6) has the status of the full closed form for every azimuth and branch."""
+    q_far = Q_PREV.copy()
+    q_far[3] = 0.15
+    scene = _Scene(ssrms, q_prev=q_far, step=np.zeros(7))
+    statuses = set()
+    for delta in np.linspace(-math.pi, math.pi, 24, endpoint=False):
+        for branch in range(8):
+            full = scene.score(delta, branch)
+            scene.dirty()
+            assert scene.score(delta, branch, report=False) == pytest.approx(full, rel=1e-12)
+            assert (full[0] == math.inf) == (full[1] != 0)
+            statuses.add(full[1])
+    assert {0, 3} <= statuses  # feasible and out of reach both occur
