@@ -210,7 +210,7 @@ def _check_signs_and_plane(frames, e_o, plane, branch):
     assert np.linalg.norm(frames[4][:3, 3] - corner - C[4] * e_o) < 1e-9  # O4 = O4' + c4 e_o
 
 
-def _hand_status(H, e_o, branch):
+def _hand_status(H, e_o, branch, C=C):
     """The status from the geometry: e_o along e_b or e_e is singular; otherwise the triangle
     O3 - O4' - O5' with sides c3, c5 and |w| closes iff |c3 - c5| < |w| < c3 + c5."""
     s_shoulder, _, s_wrist = _signs(None, branch)
@@ -262,3 +262,59 @@ def test_statuses_are_the_elbow_triangle_and_the_singular_axes():
         assert cf.branch_reach(E_B.copy(), 0, H, CIRCLE_C, np.zeros(3), arm) == 1
         assert cf.branch_reach(-e_e, 5, H, CIRCLE_C, np.zeros(3), arm) == 2
     assert {cf.STATUS_FEASIBLE, cf.STATUS_OUT_OF_REACH} <= seen
+
+
+def test_a_shorter_forearm_folds_the_elbow_triangle():
+    """An own arm with c5 = 1.0 m (c3 = 1.5 m): wrist points 0.3 to 1.2 m from the shoulder
+    fold the triangle (|w| <= c3 - c5 = 0.5 m) for some elbow orientations; the status is the
+    hand triangle's everywhere."""
+    c = list(C)
+    c[5] = 1.0
+    c_array = np.array(c)
+    seen = set()
+    for reach, tilt in ((0.75, 0.4), (0.9, -1.1), (1.2, 2.2)):
+        H = np.eye(4)
+        H[:3, :3] = (_rot(0, tilt) @ _rot(2, 0.7 * tilt))[:3, :3]
+        H[:3, 3] = np.array([0.0, c[0], 0.0]) + reach * _unit(np.array([-0.3, 0.8, 0.5]))
+        H[:3, 3] += c[8] * H[:3, 2]
+        H = np.ascontiguousarray(H)
+        circle = np.empty(6)
+        assert cf.target_circle(H, c_array, circle)
+        basis = np.empty(6)
+        cf.paper_basis(circle, basis)
+        for phi in np.linspace(-math.pi, math.pi, 16, endpoint=False):
+            e_o = np.empty(3)
+            cf.orientation_on_circle(circle, basis, phi, e_o)
+            for branch in range(8):
+                o6 = H[:3, 3] - c[8] * H[:3, 2]
+                status = cf.branch_reach(e_o, branch, H, c_array, o6, np.empty(9))
+                assert status == _hand_status(H, e_o, branch, c)
+                seen.add(status)
+    assert {cf.STATUS_FEASIBLE, cf.STATUS_FOLDED} <= seen
+
+
+def test_an_elbow_orientation_along_a_frame_axis(ssrms):
+    """e_o = (1, 0, 0) exactly, on the circle of a target with O6 = (D, c0 + 1, 1.5) and the
+    tool along z (eq. (31): e_o . (O6 - O1) = D): two of its components are 0, and every
+    feasible branch is still the hand chain at its joints."""
+    H = np.eye(4)
+    H[:3, 3] = (D, C[0] + 1.0, 1.5 + C[8])
+    e_o = np.array([1.0, 0.0, 0.0])
+    circle = _circle(H)
+    assert e_o @ circle[:3] == pytest.approx(circle[3], abs=1e-15)  # on the circle
+    fixed = geo.kinematic_constants(ssrms).fixed
+    feasible = 0
+    for branch in range(8):
+        frames, origins, plane = _nan((8, 3, 3)), _nan((8, 3)), _nan(17)
+        cf.prepare_frames(H, CIRCLE_C, frames, origins)
+        status = cf.branch_frames(e_o, branch, H, CIRCLE_C, frames, origins, plane)
+        assert status == _hand_status(H, e_o, branch)
+        if status:
+            continue
+        q = np.empty(7)
+        cf.joint_angles(frames, fixed, q)
+        got = np.array(chain(q))
+        assert np.max(np.abs(got[7] - H)) < 1e-9
+        assert np.max(np.abs(frames - got[:, :3, :3])) < 1e-9
+        feasible += 1
+    assert feasible == 8
