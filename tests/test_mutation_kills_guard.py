@@ -105,3 +105,25 @@ def test_guard_result_decides_found_and_reasoned_results_without_the_python_chec
     assert count.calls == 1
     assert not checked.found
     assert checked.extras["reason"].startswith("not converged in 9 iterations: ")
+
+
+def test_guard_result_accepts_joints_within_the_limit_tolerance_itself(ssrms, monkeypatch):
+    """Joints 0.5 LIMIT_TOLERANCE_RAD (1e-9 rad) beyond the lower and the upper limit are within
+    the contract (Robot.within_limits(q, 1e-9)): the fast path accepts them itself; 2e-9 rad
+    beyond is handed over and refused with the limits' reason (the amount beyond the limit)."""
+    count = _Count(_guard.checked_result)
+    monkeypatch.setattr(_guard, "checked_result", count)
+    guard = Guard(ssrms)
+    q = Q.copy()
+    q[1] = ssrms.lower_rad[1] - 0.5 * _guard.LIMIT_TOLERANCE_RAD
+    q[4] = ssrms.upper_rad[4] + 0.5 * _guard.LIMIT_TOLERANCE_RAD
+    target = ssrms.fk(q)
+    edge = StepResult(q, True, iterations=2)
+    assert guard.result(target, target.homogeneous, edge, Q) is edge
+    assert count.calls == 0
+    q_out = q.copy()
+    q_out[4] = ssrms.upper_rad[4] + 2e-9
+    outside = guard.result(target, target.homogeneous, StepResult(q_out, True, iterations=2), Q)
+    assert count.calls == 1
+    assert not outside.found
+    assert outside.extras["reason"] == "joints outside their limits by 2e-09 rad"
