@@ -2,18 +2,21 @@
 
 :func:`write_animation` reads a run directory (the q of ``steps/<method>.csv``, the desired
 path of ``waypoints.csv``, the obstacles and the safety margin of ``manifest.json``) and writes
-one GIF with one 3-D panel per method, all on the same axes and view:
+one GIF with one panel per method, all in the same orthographic view (elevation and azimuth as
+matplotlib's ``view_init``, drawn in 2-D: :func:`view_basis`):
 
 * the arm: every collision capsule of the robot model (Pinocchio's collision model, the
-  geometry coal measures the clearance on) as a low-polygon cylinder of the capsule's radius
-  between its two end points (the hemispherical caps are left out);
-* the obstacles: a dot at the centre, a solid sphere of the obstacle's radius (radius 0: a
-  point) and a transparent sphere of radius r + xi, the safety margin: the capsule's surface
-  stays out of it when the clearance is at least xi;
-* the desired tool path (grey), the path the tool took so far (the method's colour);
-* the time stamp of the frame and, per panel, the step's position error.
+  geometry coal measures the clearance on) as a stroke of the capsule's diameter with round
+  ends between its two end points (the capsule's outline in an orthographic view);
+* the obstacles: a dot at the centre, a disc of the obstacle's radius (radius 0: a point) and
+  a transparent disc of radius r + xi, the safety margin: the capsule's surface stays out of
+  it when the clearance is at least xi; nearer things are drawn over farther ones;
+* the desired tool path (grey), the path the tool took so far (orange), the world axes;
+* the time stamp of the frame and, per panel, the method and the step's position error.
 
-Built with ``matplotlib.animation.FuncAnimation`` and the ``PillowWriter`` (pip extra ``[gif]``).
+Written frame by frame with matplotlib's ``PillowWriter`` (pip extra ``[gif]``). Drawing in 2-D
+instead of matplotlib's 3-D axes (surfaces re-sorted and re-shaded every frame) takes about a
+fifth of the time for the same picture.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from matplotlib.patches import Circle
 
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.rundir.read import RunData, load_run
@@ -34,7 +38,6 @@ __all__ = ["DEFAULT_METHODS", "arm_segments", "write_animation"]
 #: Methods drawn when none are named (those present in the run).
 DEFAULT_METHODS: tuple[str, ...] = ("ik-han", "jpi", "qp")
 _COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
-_CYLINDER_SIDES = 10
 
 
 def _robot_for(run: RunData):
@@ -62,27 +65,29 @@ def arm_segments(robot, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, flo
     return segments
 
 
-def _cylinder(start: np.ndarray, end: np.ndarray, radius: float):
-    axis = end - start
-    length = float(np.linalg.norm(axis))
-    w = axis / length if length > 0 else np.array([0.0, 0.0, 1.0])
-    helper = np.array([1.0, 0.0, 0.0]) if abs(w[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(w, helper)
-    u /= np.linalg.norm(u)
-    v = np.cross(w, u)
-    angles = np.linspace(0.0, 2.0 * math.pi, _CYLINDER_SIDES + 1)
-    ring = radius * (np.outer(np.cos(angles), u) + np.outer(np.sin(angles), v))
-    points = np.stack([start + ring, end + ring])  # (2, sides + 1, 3)
-    return points[..., 0], points[..., 1], points[..., 2]
+def view_basis(elevation_deg: float, azimuth_deg: float) -> np.ndarray:
+    """Rows: the screen's right and up axes and the direction to the viewer (unit vectors).
+
+    The camera of matplotlib's ``view_init(elev, azim)``: it looks at the scene from the
+    direction (cos e cos a, cos e sin a, sin e); a point p is drawn at (right . p, up . p),
+    and a larger ``toward . p`` is nearer the viewer.
+    """
+    e, a = math.radians(elevation_deg), math.radians(azimuth_deg)
+    toward = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+    right = np.array([-math.sin(a), math.cos(a), 0.0])
+    return np.vstack([right, np.cross(toward, right), toward])
 
 
-def _sphere(centre: np.ndarray, radius: float, n: int = 12):
-    u, v = np.meshgrid(np.linspace(0, 2 * math.pi, n), np.linspace(0, math.pi, n // 2 + 1))
-    return (
-        centre[0] + radius * np.cos(u) * np.sin(v),
-        centre[1] + radius * np.sin(u) * np.sin(v),
-        centre[2] + radius * np.cos(v),
-    )
+def _draw_world_axes(ax, right_up: np.ndarray, corner: tuple[float, float], half: float) -> None:
+    """The world's x, y, z as short strokes from a corner of the panel, each with its name."""
+    length = 0.15 * half
+    for k, name in enumerate("xyz"):
+        d = right_up[:, k] * length
+        ax.plot([corner[0], corner[0] + d[0]], [corner[1], corner[1] + d[1]], color="0.4",
+                lw=1.0, zorder=6)  # fmt: skip
+        if np.hypot(*d) > 0.2 * length:  # an axis seen end-on gets no label
+            ax.text(corner[0] + 1.3 * d[0], corner[1] + 1.3 * d[1], name, fontsize=6,
+                    color="0.3", ha="center", va="center", zorder=6)  # fmt: skip
 
 
 def _joint_trajectory(run: RunData, method: str) -> tuple[np.ndarray, np.ndarray]:
@@ -163,56 +168,85 @@ def write_animation(
     points += [np.array([ob["center_m"]]) for ob in obstacles]
     cloud = np.vstack(points)
     centre = 0.5 * (cloud.min(axis=0) + cloud.max(axis=0))
-    half = 0.5 * float(np.max(cloud.max(axis=0) - cloud.min(axis=0))) + 0.15
+    basis = view_basis(*view)
+    right_up, toward = basis[:2], basis[2]
+    screen = cloud @ right_up.T  # the square panel holds everything, with a border
+    centre2 = 0.5 * (screen.min(axis=0) + screen.max(axis=0))
+    reach = max([float(ob.get("radius_m", 0.0)) + margin for ob in obstacles] + [0.0])
+    half = 0.5 * float(np.max(np.ptp(screen, axis=0))) + max(0.15, reach)
+    depth_span = max(float(np.ptp(cloud @ toward)), 1e-9)
+
+    def zorder(point: np.ndarray) -> float:
+        """Nearer the viewer: drawn later (2 .. 3 for the scene, 5 for the paths)."""
+        return 2.0 + float((point - centre) @ toward) / depth_span + 0.5
 
     fig = plt.figure(figsize=(3.4 * len(chosen), 3.8), dpi=dpi)
-    axes = [fig.add_subplot(1, len(chosen), k + 1, projection="3d") for k in range(len(chosen))]
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.0, top=0.84, wspace=0.0)
+    axes = [fig.add_subplot(1, len(chosen), k + 1) for k in range(len(chosen))]
     stamp = fig.suptitle("", fontsize=10)
     errors = {m: run.steps[m].get("pos_err_m", np.full(n_steps, np.nan)) for m in chosen}
+    # Points per metre of the panels (equal aspect, square limits): a capsule's stroke is its
+    # diameter on the screen.
+    box = axes[0].get_position()
+    panel_in = min(box.width * fig.get_figwidth(), box.height * fig.get_figheight())
+    points_per_m = panel_in * 72.0 / (2.0 * half)
 
-    # What does not move is drawn once; a frame replaces the arm's surfaces, extends the tool's
-    # path and rewrites the titles (clearing and redrawing everything costs 3x the time).
+    # What does not move is drawn once; a frame moves the arm's strokes (and their depth
+    # order), extends the tool's path and rewrites the titles.
     tool_lines: dict[str, Any] = {}
-    arm_surfaces: dict[str, list] = {m: [] for m in chosen}
+    arm_lines: dict[str, list] = {}
     titles: dict[str, Any] = {}
-    for ax, method in zip(axes, chosen, strict=True):
-        ax.plot(*path.T, color="0.2", lw=3.0, zorder=10)
-        (tool_lines[method],) = ax.plot([], [], [], color="orange", lw=1.2, zorder=11)
+    for k, (ax, method) in enumerate(zip(axes, chosen, strict=True)):
+        colour = _COLOURS[k % len(_COLOURS)]
+        screen = path @ right_up.T
+        ax.plot(*screen.T, color="0.2", lw=2.0, zorder=5)
+        (tool_lines[method],) = ax.plot([], [], color="orange", lw=1.2, zorder=5.1)
         for ob in obstacles:
             c = np.asarray(ob["center_m"], dtype=float)
             r = float(ob.get("radius_m", 0.0))
-            ax.scatter(*c, color="k", s=10, depthshade=False)
-            if r > 0:
-                ax.plot_surface(*_sphere(c, r), color="0.3", alpha=0.6, linewidth=0)
+            c2, z = right_up @ c, zorder(c)
             if r + margin > 0:
-                ax.plot_surface(*_sphere(c, r + margin), color="red", alpha=0.3, lw=0)
-        ax.set_xlim(centre[0] - half, centre[0] + half)
-        ax.set_ylim(centre[1] - half, centre[1] + half)
-        ax.set_zlim(centre[2] - half, centre[2] + half)
-        ax.set_box_aspect((1, 1, 1))
-        ax.view_init(elev=view[0], azim=view[1])
-        ax.set_xticks([])
-        ax.set_yticks([])
-        ax.set_zticks([])
-        titles[method] = ax.set_title("", fontsize=8)
+                disc = Circle(c2, r + margin, color="red", alpha=0.3, lw=0, zorder=z)
+                ax.add_patch(disc)
+            if r > 0:
+                ax.add_patch(Circle(c2, r, color="0.3", alpha=0.6, lw=0, zorder=z + 1e-3))
+            ax.plot(*c2, "o", color="k", ms=2.5, zorder=z + 2e-3)
+        # each capsule: a dark outline under a stroke of its colour (links that overlap on
+        # the screen stay apart)
+        arm_lines[method] = [
+            (
+                ax.plot([], [], color="0.15", lw=2.0 * radius * points_per_m + 1.2,
+                        solid_capstyle="round")[0],
+                ax.plot([], [], color=colour, lw=2.0 * radius * points_per_m,
+                        solid_capstyle="round")[0],
+            )
+            for _, _, radius in arms[method][0]
+        ]  # fmt: skip
+        ax.set_xlim(centre2[0] - half, centre2[0] + half)
+        ax.set_ylim(centre2[1] - half, centre2[1] + half)
+        ax.set_aspect("equal")
+        ax.set_axis_off()
+        _draw_world_axes(ax, right_up, (centre2[0] - 0.8 * half, centre2[1] - 0.8 * half), half)
+        # a text at a fixed place, not ax.set_title (which re-measures the axes every frame)
+        titles[method] = ax.text(
+            0.5, 1.0, "", transform=ax.transAxes, ha="center", va="bottom", fontsize=8
+        )
 
     def draw(frame: int) -> None:
         step = int(picks[frame])
-        for k, (ax, method) in enumerate(zip(axes, chosen, strict=True)):
-            colour = _COLOURS[k % len(_COLOURS)]
-            for surface in arm_surfaces[method]:
-                surface.remove()
-            arm_surfaces[method] = [
-                ax.plot_surface(*_cylinder(start, end, radius), color=colour, alpha=0.85, lw=0)
-                for start, end, radius in arms[method][frame]
-            ]
-            tool = tools[method][: step + 1]
-            tool_lines[method].set_data_3d(tool[:, 0], tool[:, 1], tool[:, 2])
+        for method in chosen:
+            for lines, (start, end, _) in zip(arm_lines[method], arms[method][frame], strict=True):
+                ends = np.vstack([start, end]) @ right_up.T
+                z = zorder(0.5 * (start + end))
+                for k, line in enumerate(lines):
+                    line.set_data(ends[:, 0], ends[:, 1])
+                    line.set_zorder(z + 1e-4 * k)
+            tool = tools[method][: step + 1] @ right_up.T
+            tool_lines[method].set_data(tool[:, 0], tool[:, 1])
             error_mm = 1e3 * float(errors[method][step])
             titles[method].set_text(f"{method}\n|e_p| = {error_mm:.2g} mm")
         stamp.set_text(f"{run.experiment}   t = {trajectories[chosen[0]][0][step]:.1f} s")
 
-    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.0, top=0.84, wspace=0.0)
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = out.with_name(out.name + ".partial.gif")
