@@ -111,3 +111,29 @@ def test_the_report_media_are_written_and_linked_relative(tiny_run, tmp_path):
     manifest = {**run.manifest, "experiment": "panda_generality"}
     media_section(other, dataclasses.replace(run, manifest=manifest), "p")
     assert other.lines == [] and not (tmp_path / "other").exists()
+
+
+@pytest.mark.parametrize("view", [(25.0, 35.0), (0.0, 0.0), (60.0, -120.0), (-20.0, 200.0)])
+def test_the_gif_view_is_matplotlibs_orthographic_3d_view(view):
+    """view_basis against mplot3d's own projection (ortho, equal box): the same picture up to
+    a scale and a shift; the third row (toward the viewer) is fixed by the first two."""
+    from matplotlib.figure import Figure
+
+    from ssrms_compare.report.animation import view_basis
+
+    basis = view_basis(*view)
+    np.testing.assert_allclose(basis @ basis.T, np.eye(3), atol=1e-15)
+    np.testing.assert_allclose(np.cross(basis[0], basis[1]), basis[2], atol=1e-15)
+    ax = Figure().add_subplot(projection="3d", proj_type="ortho")
+    ax.set_xlim(-1, 1), ax.set_ylim(-1, 1), ax.set_zlim(-1, 1)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=view[0], azim=view[1])
+    from mpl_toolkits.mplot3d import proj3d
+
+    points = np.random.default_rng(2).uniform(-1, 1, size=(50, 3))
+    x, y, _ = proj3d.proj_transform(*points.T, ax.get_proj())
+    ours = points @ basis[:2].T
+    for k, theirs in enumerate((x, y)):  # theirs = scale * ours + shift, scale > 0
+        design = np.column_stack([ours[:, k], np.ones(len(points))])
+        (scale, _), residual, *_ = np.linalg.lstsq(design, theirs, rcond=None)
+        assert scale > 0 and residual[0] < 1e-20
