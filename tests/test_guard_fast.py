@@ -129,3 +129,68 @@ def test_tolerances_are_the_guard_constants(ssrms) -> None:
     guard = Guard(ssrms)
     assert guard._bounds[2, 0] == _guard.FOUND_POSITION_TOLERANCE_M
     assert guard._bounds[2, 1] == _guard.FOUND_ROTATION_TOLERANCE_RAD
+
+
+def _rotation(axis: int, angle: float) -> np.ndarray:
+    vector = np.zeros(3)
+    vector[axis] = angle
+    return pin.exp3(vector)
+
+
+def test_chain_pose_is_pinocchios_fk() -> None:
+    """The guard's compiled tool pose against Pinocchio's FK, on the arms and on x/y/z axes."""
+    from ssrms_compare.methods._guard_kernel import chain_pose
+    from ssrms_compare.model.robot import load_panda
+
+    model = pin.Model()
+    parent = 0
+    rng = np.random.default_rng(3)
+    for k, joint in enumerate([pin.JointModelRX(), pin.JointModelRY(), pin.JointModelRZ()] * 2):
+        axis = rng.normal(size=3)
+        placement = pin.SE3(pin.exp3(axis), rng.normal(size=3))
+        parent = model.addJoint(parent, joint, placement, f"j{k}")
+    model.addFrame(
+        pin.Frame(
+            "tool",
+            parent,
+            0,
+            pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3)),
+            pin.FrameType.OP_FRAME,
+        )
+    )
+    data = model.createData()
+    tool = model.getFrameId("tool")
+    chains = [(model, data, tool)]
+    for robot in (load_ssrms(), load_panda()):
+        chains.append((robot.model, robot.new_data(), robot.tool_frame_id))
+    for model_k, data_k, frame in chains:
+        placements, axes = _guard._revolute_chain(model_k, frame)
+        pose = np.zeros((4, 4))
+        for _ in range(100):
+            q = rng.uniform(-7.0, 7.0, model_k.nq)
+            chain_pose(q, placements, axes, pose)
+            pin.framesForwardKinematics(model_k, data_k, q)
+            np.testing.assert_allclose(pose, data_k.oMf[frame].homogeneous, rtol=0, atol=1e-13)
+
+
+def test_chain_needs_single_axis_revolute_joints() -> None:
+    """A prismatic or unaligned joint: no compiled chain, the guard asks Pinocchio."""
+    for joint in (pin.JointModelPZ(), pin.JointModelRevoluteUnaligned(np.array([0.6, 0.8, 0.0]))):
+        model = pin.Model()
+        first = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "a")
+        second = model.addJoint(first, joint, pin.SE3.Identity(), "b")
+        model.addFrame(pin.Frame("tool", second, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+        assert _guard._revolute_chain(model, model.getFrameId("tool")) is None
+
+
+def test_step_keeps_its_own_copy_of_the_joints(ssrms) -> None:
+    """The result's joints are not the method's state: changing them changes nothing."""
+    from ssrms_compare.methods.base import make_method
+
+    method = make_method("jpi", ssrms)
+    q0 = np.zeros(ssrms.nq) + 0.1
+    method.reset(q0)
+    result = method.step(ssrms.fk(q0), 0.1)
+    kept = method.q
+    result.q[:] = 5.0
+    np.testing.assert_array_equal(method.q, kept)

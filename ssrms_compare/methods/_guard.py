@@ -19,8 +19,9 @@ Whatever a method's own code says, :func:`guarded` makes sure that
   it ended from the target).
 
 The checks run outside the method's clock. :class:`Guard` runs them once per call on a
-compiled fast path (:mod:`ssrms_compare.methods._guard_kernel`) that only ever answers "certainly
-fine"; every other case goes to :func:`check_target` and :func:`checked_result`, which decide
+compiled fast path (:mod:`ssrms_compare.methods._guard_kernel`, which for a chain of revolute
+joints also computes the tool pose) that only ever answers "certainly fine"; every other case
+goes to :func:`check_target` and :func:`checked_result`, which decide
 and word the message, so both paths give the same results.
 """
 
@@ -46,6 +47,7 @@ __all__ = [
     "check_target",
     "checked_result",
     "run_solver",
+    "solver_error",
 ]
 
 #: A result farther than this from the target is not found [m].
@@ -85,17 +87,27 @@ def run_solver(method: str, call: Callable[[], T]) -> T:
     """Call the method's own code; third-party failures become :class:`SolverError`."""
     try:
         return call()
-    except SsrmsCompareError:
-        raise
-    except _BUGS:
-        raise
-    except Exception as exc:  # osqp.OSQPException, LinAlgError, OverflowError, RuntimeError...
-        kind = type(exc)
-        name = (
-            kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__name__}"
-        )
-        message = str(exc).strip().splitlines()[0] if str(exc).strip() else "(no message)"
-        raise SolverError(f"{method}: the solver failed ({name}: {message})") from exc
+    except Exception as exc:
+        error = solver_error(method, exc)
+        if error is exc:
+            raise
+        raise error from exc
+
+
+def solver_error(method: str, exc: Exception) -> Exception:
+    """What to raise for ``exc`` from a method's own code.
+
+    The toolkit's own errors and programming errors (``TypeError``...) are raised as they are
+    (the caller then re-raises it with a bare ``raise``); any other
+    (``osqp.OSQPException``, ``LinAlgError``, ``OverflowError``, ``RuntimeError``...) becomes a
+    :class:`SolverError` with its type and the first line of its message.
+    """
+    if isinstance(exc, (SsrmsCompareError, *_BUGS)):
+        return exc
+    kind = type(exc)
+    name = kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__name__}"
+    message = str(exc).strip().splitlines()[0] if str(exc).strip() else "(no message)"
+    return SolverError(f"{method}: the solver failed ({name}: {message})")
 
 
 def _not_found(result, q: np.ndarray, reason: str):
@@ -146,8 +158,9 @@ def checked_result(robot: Robot, target: pin.SE3, result, q_before: np.ndarray):
 class Guard:
     """The contract of one robot's results, checked once per call on the data at hand.
 
-    Computes the tool pose at the result in the robot's own ``pinocchio.Data`` (that of
-    :meth:`Robot.fk`), and holds the limits and the far-pose bound. :meth:`target` and
+    Computes the tool pose at the result in compiled code for a serial chain of single-axis
+    revolute joints (every arm the toolkit loads), else in the robot's own ``pinocchio.Data``
+    (that of :meth:`Robot.fk`), and holds the limits and the far-pose bound. :meth:`target` and
     :meth:`result` give the same answers as :func:`check_target` and :func:`checked_result`
     (to which they hand every case that is not clearly fine).
 
@@ -170,6 +183,9 @@ class Guard:
         self._bounds[2, :2] = (FOUND_POSITION_TOLERANCE_M, FOUND_ROTATION_TOLERANCE_RAD)
         self._base = np.array(base_origin_m(robot), dtype=float)
         self._far_m = FAR_POSE_FACTOR * reach_bound_m(robot)
+        self._chain = _revolute_chain(robot.model, self._frame) if self._nq >= 2 else None
+        self._pose = np.zeros((4, 4))  # the tool pose of the compiled chain, written per call
+        self._float = np.dtype(np.float64)
 
     def target(self, method: str, target: pin.SE3) -> np.ndarray:
         """:func:`check_target`; returns the target as a 4x4 homogeneous matrix.
@@ -197,21 +213,48 @@ class Guard:
         return self.robot.check_q(q, name)
 
     def result(self, target: pin.SE3, homogeneous: np.ndarray, result, q_before: np.ndarray):
-        """:func:`checked_result` of ``result``; ``homogeneous`` is ``target`` as 4x4."""
+        """:func:`checked_result` of ``result``; ``homogeneous`` is ``target`` as 4x4.
+
+        The result it returns has its joints as a 1-D float array of the robot's size.
+        """
         q = result.q
-        if (
-            type(q) is np.ndarray
-            and q.dtype == np.float64
-            and q.ndim == 1
-            and q.shape[0] == self._nq
-        ):
+        if type(q) is np.ndarray and q.dtype is self._float and q.ndim == 1:
             if not result.found:
-                if result.extras.get("reason") and kernel.all_finite(q):
+                if result.extras.get("reason") and q.shape[0] == self._nq and kernel.all_finite(q):
                     return result
-            elif kernel.all_finite(q):
+            elif self._chain is not None:
+                placements, axes = self._chain
+                code = kernel.chain_result_code(
+                    q, self._bounds, placements, axes, self._pose, homogeneous
+                )
+                if code == kernel.RESULT_OK:
+                    return result
+            elif q.shape[0] == self._nq and kernel.all_finite(q):
                 pin.forwardKinematics(self._model, self._data, q)
                 reached = pin.updateFramePlacement(self._model, self._data, self._frame)
                 code = kernel.result_code(q, self._bounds, reached.homogeneous, homogeneous)
                 if code == kernel.RESULT_OK:
                     return result
         return checked_result(self.robot, target, result, q_before)
+
+
+#: Pinocchio's single-axis revolute joints and the index of their axis.
+_AXES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
+
+
+def _revolute_chain(model: pin.Model, frame: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """The placements and axes of :func:`~._guard_kernel.chain_pose` for the tool ``frame``.
+
+    ``None`` unless the joints up to the frame's are a serial chain of single-axis revolute
+    joints, joint ``i`` on ``q[i - 1]`` (then the guard asks Pinocchio for the pose).
+    """
+    last = int(model.frames[frame].parentJoint)
+    axes = []
+    for joint in range(1, last + 1):
+        axis = _AXES.get(model.joints[joint].shortname())
+        if axis is None or model.parents[joint] != joint - 1 or model.idx_qs[joint] != joint - 1:
+            return None
+        axes.append(axis)
+    placements = [model.jointPlacements[joint].homogeneous for joint in range(1, last + 1)]
+    placements.append(model.frames[frame].placement.homogeneous)
+    return np.ascontiguousarray(placements, dtype=float), np.array(axes, dtype=np.int64)

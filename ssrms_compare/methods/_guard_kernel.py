@@ -6,7 +6,11 @@ Two predicates, each the arithmetic of the Python checks it stands for (no ``fas
   tests of :func:`ssrms_compare.model.poses.check_pose`) and it is not absurdly far from the
   base (:func:`ssrms_compare.ik_han.reach.far_pose_reason`);
 * :func:`result_code`: the joints are finite, within their limits, and the tool pose at them
-  is within the found tolerances of the target.
+  is within the found tolerances of the target;
+* :func:`chain_result_code`: the same, with the tool pose computed here from the joints for a
+  serial chain of single-axis revolute joints (:func:`chain_pose`, Pinocchio's composition
+  ``oMi = oMi_parent * jointPlacement * R_axis(q_i)`` then the tool frame's placement), so
+  the check costs one call and no Pinocchio pass.
 
 They only ever say "certainly fine": any other answer, and every answer near a threshold,
 sends the caller to the Python checks, which decide and word the message. So the fast path
@@ -27,6 +31,8 @@ __all__ = [
     "RESULT_NONFINITE",
     "RESULT_OK",
     "all_finite",
+    "chain_pose",
+    "chain_result_code",
     "result_code",
     "target_ok",
 ]
@@ -129,3 +135,66 @@ def result_code(q: np.ndarray, bounds: np.ndarray, reached: np.ndarray, target: 
     if not angle < rotation_tolerance_rad - 1e-6:
         return RESULT_FAR
     return RESULT_OK
+
+
+@_compiled
+def chain_pose(q: np.ndarray, placements: np.ndarray, axes: np.ndarray, pose: np.ndarray) -> None:
+    """The tool pose of a serial chain of revolute joints at ``q``, into ``pose`` (4x4).
+
+    Args:
+        q: The joints [rad]; joint ``i`` (of ``axes.shape[0]``) turns by ``q[i]``.
+        placements: (k + 1, 4, 4): each joint's placement in its parent's frame (Pinocchio's
+            ``jointPlacements``), then the tool frame's placement in the last joint's frame.
+        axes: (k,): each joint's axis, 0, 1 or 2 (x, y, z).
+        pose: Out: the 4x4 tool pose in the world frame.
+    """
+    for i in range(4):
+        for j in range(4):
+            pose[i, j] = 1.0 if i == j else 0.0
+    count = axes.shape[0]
+    for k in range(count + 1):
+        m = placements[k]
+        # pose = pose * m (rotation, then translation p + R t).
+        for i in range(3):
+            r0 = pose[i, 0]
+            r1 = pose[i, 1]
+            r2 = pose[i, 2]
+            pose[i, 3] += r0 * m[0, 3] + r1 * m[1, 3] + r2 * m[2, 3]
+            pose[i, 0] = r0 * m[0, 0] + r1 * m[1, 0] + r2 * m[2, 0]
+            pose[i, 1] = r0 * m[0, 1] + r1 * m[1, 1] + r2 * m[2, 1]
+            pose[i, 2] = r0 * m[0, 2] + r1 * m[1, 2] + r2 * m[2, 2]
+        if k == count:
+            break
+        # pose = pose * R_axis(q[k]): the two columns other than the axis turn.
+        c = math.cos(q[k])
+        s = math.sin(q[k])
+        a = (axes[k] + 1) % 3
+        b = (axes[k] + 2) % 3
+        for i in range(3):
+            ca = pose[i, a]
+            cb = pose[i, b]
+            pose[i, a] = c * ca + s * cb
+            pose[i, b] = c * cb - s * ca
+
+
+@_compiled
+def chain_result_code(
+    q: np.ndarray,
+    bounds: np.ndarray,
+    placements: np.ndarray,
+    axes: np.ndarray,
+    pose: np.ndarray,
+    target: np.ndarray,
+) -> int:
+    """:func:`result_code` with the tool pose from :func:`chain_pose` (written to ``pose``).
+
+    ``q`` must have ``bounds.shape[1]`` entries; another length is :data:`RESULT_NONFINITE`
+    (the caller's Python checks then word it).
+    """
+    if q.shape[0] != bounds.shape[1]:
+        return RESULT_NONFINITE
+    for i in range(q.shape[0]):
+        if not math.isfinite(q[i]):
+            return RESULT_NONFINITE
+    chain_pose(q, placements, axes, pose)
+    return result_code(q, bounds, pose, target)

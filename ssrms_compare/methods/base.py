@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import math
 import pkgutil
 import time
 from abc import ABC, abstractmethod
@@ -40,6 +41,9 @@ from ssrms_compare.model.collision import SphereObstacle
 from ssrms_compare.model.options import MethodOptions, check_fields
 from ssrms_compare.model.robot import Robot
 from ssrms_compare.model.values import ValueCheckError, positive
+
+#: The clock of a method's own work.
+_clock = time.perf_counter
 
 __all__ = [
     "IKMethod",
@@ -225,20 +229,30 @@ class IKMethod(ABC):
             SolverError: a third-party solver failed (its message is kept).
         """
         homogeneous = self._guard.target(self.name, target)
-        try:
-            dt = positive(dt)
-        except ValueCheckError:
-            raise InvalidInputError(
-                f"{self.name}: dt must be finite and > 0 [s], got {dt!r}"
-            ) from None
-        if self._q is None:
+        if not (type(dt) is float and 0.0 < dt < math.inf):
+            try:
+                dt = positive(dt)
+            except ValueCheckError:
+                raise InvalidInputError(
+                    f"{self.name}: dt must be finite and > 0 [s], got {dt!r}"
+                ) from None
+        q = self._q
+        if q is None:
             raise InvalidInputError(f"{self.name}: call reset(q0) before step()")
-        q_prev = self._q.copy()
-        start = time.perf_counter()
-        result = _guard.run_solver(self.name, lambda: self._step(target, float(dt), q_prev))
-        elapsed = time.perf_counter() - start
-        result = self._guard.result(target, homogeneous, self._timed(result, elapsed), q_prev)
-        self._q = np.array(result.q, dtype=float)
+        q_prev = q.copy()
+        start = _clock()
+        try:
+            result = self._step(target, dt, q_prev)
+        except Exception as exc:
+            error = _guard.solver_error(self.name, exc)
+            if error is exc:
+                raise
+            raise error from exc
+        elapsed = _clock() - start
+        if result.solve_time_s != result.solve_time_s:  # nan: the base class's clock (_timed)
+            object.__setattr__(result, "solve_time_s", elapsed)
+        result = self._guard.result(target, homogeneous, result, q_prev)
+        self._q = result.q.copy()
         return result
 
     def solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
@@ -248,9 +262,15 @@ class IKMethod(ABC):
         """
         homogeneous = self._guard.target(self.name, target)
         seed = self._guard.finite_q(q_seed, "q_seed")
-        start = time.perf_counter()
-        result = _guard.run_solver(self.name, lambda: self._solve(target, seed.copy()))
-        elapsed = time.perf_counter() - start
+        start = _clock()
+        try:
+            result = self._solve(target, seed.copy())
+        except Exception as exc:
+            error = _guard.solver_error(self.name, exc)
+            if error is exc:
+                raise
+            raise error from exc
+        elapsed = _clock() - start
         return self._guard.result(target, homogeneous, self._timed(result, elapsed), seed)
 
     @staticmethod
