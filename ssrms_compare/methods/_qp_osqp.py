@@ -28,6 +28,8 @@ from ssrms_compare.methods._qp_backends import info_status, solver_settings
 
 __all__ = ["OsqpSolution", "WarmOsqp"]
 
+_clock = time.perf_counter
+
 
 class OsqpSolution:
     """One solve: the velocity (``None`` unless solved), status and its times [s]."""
@@ -60,8 +62,11 @@ class _Instance:
         self.a_values[:, 0] = 1.0
         self.a_indices = indices.ravel()
         self.a_indptr = np.arange(0, n * per_column + 1, per_column, dtype=np.int32)
+        self.a_flat = self.a_values.reshape(-1)  # a view: OSQP's A values, column-major
         self.lower = np.full(n + m, -np.inf)
         self.upper = np.empty(n + m)
+        self.joint_lower = self.lower[:n]  # views: the joint bounds the caller writes
+        self.joint_upper = self.upper[:n]
         self.p_values = np.empty(n * (n + 1) // 2)
         self.linear = np.empty(n)
         self._native: Any = None
@@ -82,13 +87,20 @@ class _Instance:
 
         self._solved = SolverStatus.OSQP_SOLVED
 
-    def update(self, a_values: np.ndarray) -> None:
-        """OSQP's ``update`` of the vectors and of the matrices' values (refactorises)."""
+    def update(self) -> None:
+        """OSQP's ``update`` of the vectors and of the matrices' values (refactorises).
+
+        ``A = [I; C]`` is the identity alone without collision rows: its values are then
+        never written again.
+        """
+        a_values = self.a_flat if self.m else None
         native = self._native
         if native is None:
-            self.solver.update(
-                q=self.linear, l=self.lower, u=self.upper, Px=self.p_values, Ax=a_values
-            )
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                self.solver.update(
+                    q=self.linear, l=self.lower, u=self.upper, Px=self.p_values, Ax=a_values
+                )
             return
         native.update_data_vec(q=self.linear, l=self.lower, u=self.upper)
         native.update_data_mat(P_x=self.p_values, P_i=None, A_x=a_values, A_i=None)
@@ -97,7 +109,9 @@ class _Instance:
         """Solve (warm-started): the solution (a copy; ``None`` unless solved) and status."""
         native = self._native
         if native is None:
-            result = self.solver.solve(raise_error=False)
+            with warnings.catch_warnings():  # the wrapper's solve warns; the status says it
+                warnings.simplefilter("ignore")
+                result = self.solver.solve(raise_error=False)
             status = info_status(result.info) or "unknown"
             return (np.array(result.x) if status == "solved" else None), status
         native.solve()
@@ -130,8 +144,9 @@ class WarmOsqp:
     def instance(self, m: int) -> _Instance:
         """The problem with ``m`` collision rows: fill its value arrays, then :meth:`solve`.
 
-        ``p_values`` (P's upper triangle), ``linear``, ``lower[:n]`` and ``upper[:n]`` (the
-        joint bounds) are the caller's to write; :meth:`solve` adds the collision rows.
+        ``p_values`` (P's upper triangle), ``linear``, ``joint_lower`` and ``joint_upper``
+        (the joint bounds, views of ``lower[:n]`` and ``upper[:n]``) are the caller's to
+        write; :meth:`solve` adds the collision rows.
         """
         instance = self._instances.get(m)
         if instance is None:
@@ -140,12 +155,11 @@ class WarmOsqp:
 
     def solve(self, instance: _Instance, rows: np.ndarray, bounds: np.ndarray) -> OsqpSolution:
         """Solve ``instance`` with its values and the collision rows ``rows v <= bounds``."""
-        start = time.perf_counter()
+        start = _clock()
         n, m = self._n, instance.m
         if m:
             instance.a_values[:, 1:] = rows.T
             instance.upper[n:] = bounds
-        a_values = instance.a_values.ravel()
         if not instance.ready:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -153,14 +167,12 @@ class WarmOsqp:
                     (instance.p_values, self._triu_rows, self._triu_indptr), shape=(n, n)
                 )
                 matrix = sparse.csc_matrix(
-                    (a_values, instance.a_indices, instance.a_indptr), shape=(n + m, n)
+                    (instance.a_flat, instance.a_indices, instance.a_indptr), shape=(n + m, n)
                 )
                 instance.setup(hessian, matrix, self._settings)
         else:
-            instance.update(a_values)
-        updated = time.perf_counter()
-        with warnings.catch_warnings():  # the wrapper's solve warns; the status says it
-            warnings.simplefilter("ignore")
-            x, status = instance.solve()
-        solved = time.perf_counter()
+            instance.update()
+        updated = _clock()
+        x, status = instance.solve()
+        solved = _clock()
         return OsqpSolution(x, status, updated - start, solved - updated)

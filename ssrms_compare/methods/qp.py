@@ -27,7 +27,7 @@ from ssrms_compare.methods._differential import (
     error_gain_per_s,
 )
 from ssrms_compare.methods._iterate import iterate_to_tolerance
-from ssrms_compare.methods._linalg_kernel import qp_assemble
+from ssrms_compare.methods._linalg_kernel import all_finite, qp_assemble
 from ssrms_compare.methods._qp_backends import (
     QpSolverName,
     require_qp_solver,
@@ -40,6 +40,8 @@ from ssrms_compare.model.collision import ClearanceQuery
 from ssrms_compare.model.options import MethodOptions, above, at_least, option
 
 __all__ = ["QpOptions", "QuadraticProgramIK"]
+
+_clock = time.perf_counter
 
 
 @dataclass(frozen=True)
@@ -92,19 +94,47 @@ class QpOptions(MethodOptions):
             )
 
 
-@dataclass(frozen=True)
 class _VelocitySolution:
-    """One QP: the velocity (``None`` if not found) and what the step reports."""
+    """One QP: the velocity (``None`` if not found) and what the step reports.
 
-    velocity: np.ndarray | None
-    status: str
-    build_time_s: float
-    solve_time_s: float
-    collision_rows: int
-    #: Of ``build_time_s``: the kinematics and clearance queries [s] ...
-    query_time_s: float = 0.0
-    #: ... and the back end's own set-up (qpsolvers) or value update (OSQP kept) [s].
-    update_time_s: float = 0.0
+    Attributes:
+        velocity: The joint velocity [rad/s], or ``None``.
+        status: ``"solved"`` or the back end's status.
+        build_time_s: From the start of the step to the solver call, and after it [s] ...
+        solve_time_s: ... and the back end's solve [s].
+        collision_rows: Damper rows in the QP.
+        query_time_s: Of ``build_time_s``: the kinematics and clearance queries [s] ...
+        update_time_s: ... and the back end's own set-up (qpsolvers) or value update (OSQP
+            kept) [s].
+    """
+
+    __slots__ = (
+        "build_time_s",
+        "collision_rows",
+        "query_time_s",
+        "solve_time_s",
+        "status",
+        "update_time_s",
+        "velocity",
+    )
+
+    def __init__(
+        self,
+        velocity: np.ndarray | None,
+        status: str,
+        build_time_s: float,
+        solve_time_s: float,
+        collision_rows: int,
+        query_time_s: float = 0.0,
+        update_time_s: float = 0.0,
+    ) -> None:
+        self.velocity = velocity
+        self.status = status
+        self.build_time_s = build_time_s
+        self.solve_time_s = solve_time_s
+        self.collision_rows = collision_rows
+        self.query_time_s = query_time_s
+        self.update_time_s = update_time_s
 
 
 @register
@@ -130,6 +160,7 @@ class QuadraticProgramIK(IKMethod):
         self._upper = model.upperPositionLimit.copy()
         self._velocity_limit = model.velocityLimit.copy()
         self._limits = np.vstack([self._lower, self._upper, self._velocity_limit])
+        self._regularization = float(opts.regularization)
         weights = np.array([opts.position_weight] * 3 + [opts.orientation_weight] * 3)
         self._task_weights = weights
         self._eye_regularization = opts.regularization * np.eye(self._n)
@@ -262,10 +293,10 @@ class QuadraticProgramIK(IKMethod):
 
         ``warm``: the OSQP instances to update (the OSQP back end), else qpsolvers.
         """
-        queried = time.perf_counter()
+        queried = _clock()
         if warm is not None and self._osqp_warm:
-            instance = warm.instance(rows.shape[0])
-            n = self._n
+            m = rows.shape[0]
+            instance = warm.instance(m)
             qp_assemble(
                 jacobian,
                 self._task_weights,
@@ -273,24 +304,24 @@ class QuadraticProgramIK(IKMethod):
                 q,
                 dt,
                 self._limits,
-                self.options.regularization,
+                self._regularization,
                 instance.p_values,
                 instance.linear,
-                instance.lower[:n],
-                instance.upper[:n],
+                instance.joint_lower,
+                instance.joint_upper,
             )
             kept = warm.solve(instance, rows, bounds)
             velocity = kept.x
-            if velocity is not None and not np.all(np.isfinite(velocity)):
+            if velocity is not None and not all_finite(velocity):
                 velocity = None
             return _VelocitySolution(
-                velocity=velocity,
-                status="solved" if velocity is not None else kept.status,
-                build_time_s=(time.perf_counter() - start_s) - kept.solve_time_s,
-                solve_time_s=kept.solve_time_s,
-                collision_rows=int(rows.shape[0]),
-                query_time_s=queried - start_s,
-                update_time_s=kept.update_time_s,
+                velocity,
+                "solved" if velocity is not None else kept.status,
+                (_clock() - start_s) - kept.solve_time_s,
+                kept.solve_time_s,
+                m,
+                queried - start_s,
+                kept.update_time_s,
             )
         problem = self._problem(jacobian, twist, q, dt, rows, bounds)
         assembled = time.perf_counter()
