@@ -24,6 +24,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from ssrms_compare.methods._linalg_kernel import all_finite
 from ssrms_compare.methods.base import StepResult
 from ssrms_compare.model.robot import Robot
 
@@ -174,7 +175,7 @@ def tracking_result(q: np.ndarray, error: np.ndarray) -> StepResult:
     """
     return StepResult(
         q=q,
-        found=math.isfinite(float(q.sum())),
+        found=all_finite(q),
         iterations=1,
         extras={"error_norm": math.sqrt(float(error @ error))},
     )
