@@ -4,6 +4,7 @@ Run from the repository root::
 
     python benchmarks/bench_baselines.py            # about a minute on 2 cores
     python benchmarks/bench_baselines.py --repeats 1 --methods jpi qp-daqp
+    python benchmarks/bench_baselines.py --repeats 5 --json paper_figs/bench_baselines.json
 
 The SSRMS scenario is the paper's free-motion line from x_ini to x_t (350 waypoints, dt = 0.1 s,
 4.9 mm per step) with the two obstacles of the static-obstacle case (x_b1, x_b2, radius 0.1 m),
@@ -14,7 +15,9 @@ constraints are active. The time is each step's ``solve_time_s`` (the method's o
 base class measures it); rbf-nn's training happens in ``prepare``, outside the clock, and is
 reported apart. ``call`` is the median wall time of the public ``step`` and, in brackets, the
 median of what it adds to ``solve_time_s`` (the checks of ``methods/_guard.py``, the copies).
-Medians and 95th percentiles are over all steps of all repeats.
+Medians and 95th percentiles are over all steps of all repeats. ``--json PATH`` writes every
+row's medians (call, ``solve_time_s``, the call's overhead, the QP's split) with the machine,
+the date and the load average (benchmarks/_results.py).
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ import time
 
 import numpy as np
 import pinocchio as pin
+from _results import Results  # benchmarks/_results.py (the script's own directory)
 
 from ssrms_compare import (
     SolverNotInstalledError,
@@ -45,6 +49,8 @@ OBSTACLES = (
     SphereObstacle((-1.5297, 0.1067, -1.505), 0.1, "b2"),
 )
 DT_S = 0.1
+#: The rows of ``--json`` (``None``: not asked for).
+RESULTS: Results | None = None
 
 #: name in the table -> (method, options, target median [us] or None)
 SSRMS_METHODS: dict[str, tuple[str, dict, float | None]] = {
@@ -86,7 +92,7 @@ def ssrms_scenario() -> tuple[object, np.ndarray, list[pin.SE3], pin.SE3, pin.SE
 def run(method, q0: np.ndarray, waypoints: list[pin.SE3], repeats: int) -> dict[str, np.ndarray]:
     """Track ``waypoints`` ``repeats`` times; per-step times and qp timings."""
     times, build, solve, rows, position_errors, rotation_errors = [], [], [], [], [], []
-    walls, query = [], []
+    walls, query, update = [], [], []
     robot = method.robot
     for _ in range(repeats):
         method.reset(q0)
@@ -101,6 +107,7 @@ def run(method, q0: np.ndarray, waypoints: list[pin.SE3], repeats: int) -> dict[
             build.append(result.extras.get("qp_build_time_s", np.nan))
             solve.append(result.extras.get("qp_solve_time_s", np.nan))
             query.append(result.extras.get("qp_query_time_s", np.nan))
+            update.append(result.extras.get("qp_update_time_s", np.nan))
             rows.append(result.extras.get("collision_rows", 0))
     return {
         "time": np.array(times),
@@ -108,6 +115,7 @@ def run(method, q0: np.ndarray, waypoints: list[pin.SE3], repeats: int) -> dict[
         "build": np.array(build),
         "solve": np.array(solve),
         "query": np.array(query),
+        "update": np.array(update),
         "rows": np.array(rows),
         "position_error": np.array(position_errors),
         "rotation_error": np.array(rotation_errors),
@@ -124,10 +132,15 @@ def build(name: str, robot, **options):
 
 
 def report(
-    label: str, stats: dict[str, np.ndarray], target_us: float | None, note: str = ""
+    label: str,
+    stats: dict[str, np.ndarray],
+    target_us: float | None,
+    note: str = "",
+    section: str = "",
 ) -> None:
     median = 1e6 * float(np.median(stats["time"]))
     p95 = 1e6 * float(np.percentile(stats["time"], 95))
+    values: dict[str, float | int | None] = {"solve_time_us": median, "solve_time_p95_us": p95}
     verdict = ""
     if target_us is not None:
         verdict = f"target <= {target_us:.0f} us: {'ok' if median <= target_us else 'MISSED'}"
@@ -143,6 +156,15 @@ def report(
             # step against the backend solve plus those queries (targets 30 us and 2x).
             overhead = 1e6 * np.nanmedian(stats["build"] - stats["query"])
             floor = np.nanmedian(stats["solve"] + stats["query"])
+            values.update(
+                qp_build_us=1e6 * float(np.nanmedian(stats["build"])),
+                qp_solve_us=1e6 * float(np.nanmedian(stats["solve"])),
+                qp_query_us=1e6 * float(np.nanmedian(stats["query"])),
+                qp_update_us=1e6 * float(np.nanmedian(stats["update"])),
+                qp_overhead_us=float(overhead),
+                qp_step_over_solve_and_queries=float(np.median(stats["time"]) / floor),
+                collision_rows_max=int(stats["rows"].max()),
+            )
             qp += (
                 f", queries {1e6 * np.nanmedian(stats['query']):6.1f} us, overhead "
                 f"{overhead:5.1f} us, step / (solve + queries) "
@@ -151,10 +173,9 @@ def report(
     call = ""
     if "wall" in stats:
         # The public call around the method's own work: the guard's checks, the copies.
-        call = (
-            f"call {1e6 * float(np.median(stats['wall'])):7.1f} us "
-            f"(+{1e6 * float(np.median(stats['wall'] - stats['time'])):5.1f})"
-        )
+        values["call_us"] = 1e6 * float(np.median(stats["wall"]))
+        values["overhead_us"] = 1e6 * float(np.median(stats["wall"] - stats["time"]))
+        call = f"call {values['call_us']:7.1f} us (+{values['overhead_us']:5.1f})"
     error = ""
     if "position_error" in stats:
         error = (
@@ -165,6 +186,8 @@ def report(
         f"  {label:<34} median {median:7.1f} us  p95 {p95:7.1f} us  {call}  {error}  {qp} "
         f"{verdict} {note}"
     )
+    if RESULTS is not None:
+        RESULTS.add(section, label, steps=int(stats["time"].size), **values)
 
 
 def bench_ssrms(names: list[str], repeats: int) -> None:
@@ -182,7 +205,7 @@ def bench_ssrms(names: list[str], repeats: int) -> None:
                 f"(trained offline on {training['training_samples']} samples in "
                 f"{training['training_time_s']:.2f} s, {training['centres']} centres)"
             )
-        report(label, run(method, q0, waypoints, repeats), target, note)
+        report(label, run(method, q0, waypoints, repeats), target, note, "ssrms_free_line")
     sphere = SphereObstacle(tuple(interpolate(x_ini, x_t, 0.15).translation), 0.05, "on_path")
     active = [interpolate(x_ini, x_t, 0.2 * k / 40) for k in range(1, 41)]
     print("SSRMS, 5 cm sphere on the tool path (collision rows active), 40 steps:")
@@ -192,7 +215,7 @@ def bench_ssrms(names: list[str], repeats: int) -> None:
             continue
         method = build(name, robot, obstacles=(sphere,), **options)
         if method is not None:
-            report(label, run(method, q0, active, repeats), None)
+            report(label, run(method, q0, active, repeats), None, section="ssrms_sphere_on_path")
 
 
 def bench_osqp_through_qpsolvers(repeats: int) -> None:
@@ -201,7 +224,8 @@ def bench_osqp_through_qpsolvers(repeats: int) -> None:
     method = make_method("qp", robot, obstacles=OBSTACLES, solver="osqp")
     method._osqp_warm = False  # the reference path of tests/test_qp.py
     print("SSRMS, qp-osqp through qpsolvers (a new OSQP set-up per step, no warm start):")
-    report("qp-osqp (qpsolvers per step)", run(method, q0, waypoints, repeats), None)
+    stats = run(method, q0, waypoints, repeats)
+    report("qp-osqp (qpsolvers per step)", stats, None, section="ssrms_free_line")
 
 
 def bench_osqp_algebra_lookup(repeats: int) -> None:
@@ -220,7 +244,7 @@ def bench_osqp_algebra_lookup(repeats: int) -> None:
     finally:
         osqp.interface.OSQP_ALGEBRA_BACKEND = pinned
     print("SSRMS, qp-osqp through qpsolvers without the algebra pin of methods/_qp_backends.py:")
-    report("qp-osqp (algebra looked up per QP)", stats, None)
+    report("qp-osqp (algebra looked up per QP)", stats, None, section="ssrms_free_line")
 
 
 def bench_panda(repeats: int) -> None:
@@ -244,7 +268,7 @@ def bench_panda(repeats: int) -> None:
     }.items():
         method = build(name, robot, **options)
         if method is not None:
-            report(label, run(method, q0, waypoints, repeats), None)
+            report(label, run(method, q0, waypoints, repeats), None, section="panda_line")
 
 
 def bench_bare_pseudo_inverse(repeats: int) -> None:
@@ -270,6 +294,7 @@ def bench_bare_pseudo_inverse(repeats: int) -> None:
         "bare pinocchio + numpy pinv step",
         {"time": np.array(times), "build": np.array([np.nan]), "solve": np.array([np.nan])},
         None,
+        section="ssrms_floor",
     )
 
 
@@ -289,14 +314,32 @@ def bench_solve(names: list[str], count: int) -> None:
         method = build(name, robot, **options)
         if method is None:
             continue
-        results = [method.solve(target, seed) for target, seed in cases]
+        results, walls = [], []
+        for target, seed in cases:
+            start = time.perf_counter()
+            results.append(method.solve(target, seed))
+            walls.append(time.perf_counter() - start)
         found = sum(result.found for result in results)
         iterations = np.median([result.iterations for result in results])
         median = 1e6 * np.median([result.solve_time_s for result in results])
+        times = np.array([result.solve_time_s for result in results])
+        call = 1e6 * float(np.median(walls))
+        overhead = 1e6 * float(np.median(np.array(walls) - times))
         print(
             f"  {label:<34} found {found}/{count}  median {iterations:4.1f} iterations, "
-            f"{median:8.1f} us per solve"
+            f"{median:8.1f} us per solve, call {call:8.1f} us (+{overhead:5.1f})"
         )
+        if RESULTS is not None:
+            RESULTS.add(
+                "ssrms_solve",
+                label,
+                steps=count,
+                found=int(found),
+                iterations_median=float(iterations),
+                solve_time_us=float(median),
+                call_us=call,
+                overhead_us=overhead,
+            )
 
 
 def main() -> None:
@@ -307,7 +350,13 @@ def main() -> None:
     )
     parser.add_argument("--no-panda", action="store_true", help="skip the Panda rows")
     parser.add_argument("--solve-targets", type=int, default=100, help="targets of solve mode")
+    parser.add_argument("--json", metavar="PATH", help="write the medians, machine and date")
     args = parser.parse_args()
+    global RESULTS
+    if args.json:
+        RESULTS = Results("bench_baselines", {"repeats": args.repeats, "methods": args.methods,
+                                              "solve_targets": args.solve_targets,
+                                              "panda": not args.no_panda})  # fmt: skip
     print(f"machine: {machine()}")
     bench_ssrms(args.methods, args.repeats)
     bench_osqp_through_qpsolvers(args.repeats)
@@ -316,6 +365,8 @@ def main() -> None:
     bench_solve(args.methods, args.solve_targets)
     if not args.no_panda:
         bench_panda(args.repeats)
+    if RESULTS is not None:
+        RESULTS.write(args.json)
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ Run from the repository root::
 
     python benchmarks/bench_peers.py                 # about a minute on 2 cores
     python benchmarks/bench_peers.py --poses 20 --methods rtb-lm ik-han
+    python benchmarks/bench_peers.py --repeats 3 --json paper_figs/bench_peers.json
 
 Two workloads, in one process, every method on the same data:
 
@@ -20,7 +21,10 @@ outside the clock); for ik-han its closed form and PSO; for jpi its SVD and upda
 ``solve``, its iterations). The URDF loading of the peers and the import of their libraries
 happen at construction, outside every clock, and are printed apart. The row ``rtb-lm tol=1e-6``
 is rtb-lm with the library's own default residual tolerance: its "successes" that miss
-1e-6 m / 1e-6 rad are counted as rejected (and restarted).
+1e-6 m / 1e-6 rad are counted as rejected (and restarted). ``call`` is the median wall time of
+the public ``step`` / ``solve`` and, in brackets, what it adds to ``solve_time_s`` (the checks of
+``methods/_guard.py``). ``--json PATH`` writes the medians with the machine, the date and the
+load average (benchmarks/_results.py).
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ import time
 
 import numpy as np
 import pinocchio as pin
+from _results import Results  # benchmarks/_results.py (the script's own directory)
 
 from ssrms_compare import SolverNotInstalledError, load_ssrms, make_method, pose_from_paper
 from ssrms_compare.experiment.machine import machine_line
@@ -71,9 +76,22 @@ def errors(robot, target: pin.SE3, q: np.ndarray) -> tuple[float, float]:
     )
 
 
-def line(label: str, times: np.ndarray, extra: str) -> None:
+def line(label: str, times: np.ndarray, walls: np.ndarray, extra: str) -> dict[str, float | int]:
+    """Print one row; its medians [us]."""
     median, p95 = 1e6 * float(np.median(times)), 1e6 * float(np.percentile(times, 95))
-    print(f"  {label:<15} median {median:9.1f} us  p95 {p95:9.1f} us  {extra}")
+    call = 1e6 * float(np.median(walls))
+    overhead = 1e6 * float(np.median(walls - times))
+    print(
+        f"  {label:<15} median {median:9.1f} us  p95 {p95:9.1f} us  call {call:9.1f} us "
+        f"(+{overhead:5.1f})  {extra}"
+    )
+    return {
+        "steps": int(times.size),
+        "solve_time_us": median,
+        "solve_time_p95_us": p95,
+        "call_us": call,
+        "overhead_us": overhead,
+    }
 
 
 def main() -> None:
@@ -81,7 +99,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=1, help="passes over the 350 waypoints")
     parser.add_argument("--poses", type=int, default=100, help="random poses of the solve bench")
     parser.add_argument("--methods", nargs="+", default=list(METHODS))
+    parser.add_argument("--json", metavar="PATH", help="write the medians, machine and date")
     args = parser.parse_args()
+    results = Results(
+        "bench_peers", {"repeats": args.repeats, "poses": args.poses, "methods": args.methods}
+    )
     print(machine_line("numpy", "scipy", "pinocchio", "roboticstoolbox", "ikpy"))
     robot, q0, waypoints, poses = scenario(args.poses)
     methods = {}
@@ -99,28 +121,34 @@ def main() -> None:
             extra_rows["rtb-lm tol=1e-6"] = make_method(name, robot, tol=1e-6)
     print(f"tracking, free-motion line, {len(waypoints)} steps x {args.repeats}, per step:")
     for name, method in methods.items():
-        times, found, worst, jump = [], 0, 0.0, 0.0
+        times, walls, found, worst, jump = [], [], 0, 0.0, 0.0
         for _ in range(args.repeats):
             method.reset(q0)
             previous = q0
             for target in waypoints:
+                start = time.perf_counter()
                 result = method.step(target, DT_S)
+                walls.append(time.perf_counter() - start)
                 times.append(result.solve_time_s)
                 found += bool(result.found)
                 worst = max(worst, errors(robot, target, result.q)[0])
                 jump = max(jump, float(np.max(np.abs(result.q - previous))))
                 previous = result.q
         n = len(times)
-        line(
+        values = line(
             name,
             np.array(times),
+            np.array(walls),
             f"found {found}/{n}, max pos. err {1e3 * worst:.3g} mm, max joint jump {jump:.3g} rad",
         )
+        results.add("tracking", name, found=found, **values)
     print(f"solve, {len(poses)} random reachable poses from theta_ini, per solve:")
     for name, method in {**methods, **extra_rows}.items():
-        times, success, rejected, restarts = [], 0, 0, 0
+        times, walls, success, rejected, restarts = [], [], 0, 0, 0
         for target in poses:
+            start = time.perf_counter()
             result = method.solve(target, THETA_INI)
+            walls.append(time.perf_counter() - start)
             times.append(result.solve_time_s)
             success += bool(result.found) and max(errors(robot, target, result.q)) < TOLERANCE
             rejected += int(result.extras.get("lib_success_rejected", 0))
@@ -129,7 +157,12 @@ def main() -> None:
         if name in PEERS or name in extra_rows:
             flag = "no flag (ikpy)" if name == "ikpy" else str(rejected)
             note = f", restarts {restarts}, library successes rejected {flag}"
-        line(name, np.array(times), f"success {success}/{len(poses)}{note}")
+        values = line(
+            name, np.array(times), np.array(walls), f"success {success}/{len(poses)}{note}"
+        )
+        results.add("solve", name, success=int(success), restarts=restarts, **values)
+    if args.json:
+        results.write(args.json)
 
 
 if __name__ == "__main__":
