@@ -417,8 +417,8 @@ def counted_han_step(arguments: tuple, rand: np.ndarray) -> HanCount:
         out_q = _counted_array(np.zeros(7))
         info = _counted_array(np.zeros(_info_count()))
         history = _counted_array(np.zeros(max(len(rand), 2)))
-        solver = modules[_HAN_MODULES.index("solver")]
-        solver.solve_pose(
+        kernel: Any = modules[_HAN_MODULES.index("solver")]
+        kernel.solve_pose(
             _counted_array(H), _counted_array(q_prev), mode, continuous, *counted,
             _counted_array(rand), out_q, info, history,
         )  # fmt: skip
