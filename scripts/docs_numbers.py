@@ -13,7 +13,8 @@ A block is a marked region of a Markdown file::
 
 and :data:`BLOCKS` holds the function that writes each NAME from a source: a ``reproduce``
 output directory (``reproduce.json``, ``report/table2.csv``) or the committed ``paper_figs/``
-(``table2.csv`` and, when ``reproduce --paper-figs`` copied it, ``reproduce.json``). A block
+(``table2.csv`` and, when ``reproduce --paper-figs`` copied it, ``reproduce.json``; the
+benchmarks' ``--json`` outputs ``bench_baselines.json`` and ``bench_peers.json``). A block
 whose source file is missing is left as it is and listed. Every generated block names the
 machine and the date it was measured on. ``tests/test_docs_numbers.py`` fails when a block
 disagrees with the committed ``paper_figs/``.
@@ -139,11 +140,130 @@ def table2_ik_han(source: Source) -> str:
     )
 
 
+# ------------------------------------------------------- the benchmarks' --json files
+def _bench(source: Source, name: str) -> dict:
+    """``<name>.json`` of a benchmark's ``--json`` (``paper_figs/bench_baselines.json``)."""
+    return json.loads(source.file(f"{name}.json").read_text(encoding="utf-8"))
+
+
+def _bench_where(data: dict) -> str:
+    machine = data.get("machine") or {}
+    load = (data.get("load_average") or {}).get("start") or ["?"]
+    return (
+        f"`python benchmarks/{data['benchmark']}.py`, {machine.get('cpu', 'unknown CPU')}, "
+        f"{machine.get('cores', '?')} cores, {str(data.get('date_utc', '?'))[:10]}, load "
+        f"average {load[0]} at the start"
+    )
+
+
+def _rows(data: dict, section: str) -> dict[str, dict]:
+    return {row["label"]: row for row in data["rows"] if row["section"] == section}
+
+
+def _us(value: float | None) -> str:
+    """Microseconds with 3 significant figures (thousands grouped)."""
+    if value is None:
+        return ""
+    if abs(value) >= 1000:
+        return f"{value:,.0f}"
+    return f"{value:.3g}" if abs(value) >= 100 else f"{value:.1f}"
+
+
+def bench_methods(source: Source) -> str:
+    """The README's table of step medians per method, from both benchmarks' ``--json``."""
+    baselines, peers = _bench(source, "bench_baselines"), _bench(source, "bench_peers")
+    line = _rows(baselines, "ssrms_free_line")
+    solve = _rows(baselines, "ssrms_solve")
+    tracking, peer_solve = _rows(peers, "tracking"), _rows(peers, "solve")
+    lines = [
+        "| method | step [us] | call [us] | call - step [us] | solve [us] |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for label, row in line.items():
+        if label.startswith("qp-osqp ("):
+            continue  # the reference paths of bench_baselines, not a method's row
+        lines.append(
+            f"| `{label}` | {_us(row['solve_time_us'])} | {_us(row['call_us'])} | "
+            f"{_us(row['overhead_us'])} | {_us(solve.get(label, {}).get('solve_time_us'))} |"
+        )
+    for label, row in tracking.items():
+        if label in line:
+            continue
+        lines.append(
+            f"| `{label}` | {_us(row['solve_time_us'])} | {_us(row['call_us'])} | "
+            f"{_us(row['overhead_us'])} | {_us(peer_solve.get(label, {}).get('solve_time_us'))} |"
+        )
+    floor = _rows(baselines, "ssrms_floor").get("bare pinocchio + numpy pinv step")
+    note = (
+        f"Medians per tracking step (the method's `solve_time_s`) on the paper's free-motion line "
+        f"(350 waypoints; the baselines with the two obstacles), the public call's wall time and "
+        f"what it adds (the guard's checks); solve: a median `solve` (bench_baselines: 100 "
+        f"targets from nearby seeds; the peers: random poses from theta_ini). "
+        f"{_bench_where(baselines)}; the peers {_bench_where(peers)}."
+    )
+    if floor is not None:
+        note += f" The floor (a bare Pinocchio + numpy pinv step) was {_us(floor['solve_time_us'])} us."
+    return "\n".join(lines) + "\n\n" + _wrap(note)
+
+
+def bench_baselines(source: Source) -> str:
+    """docs/baselines.md's timing figures: every bench_baselines row, the QP's split."""
+    data = _bench(source, "bench_baselines")
+    out = [_wrap(f"{_bench_where(data)}; medians over all steps of all repeats [us]:"), ""]
+    titles = {
+        "ssrms_free_line": "SSRMS, free-motion line, obstacles x_b1, x_b2",
+        "ssrms_sphere_on_path": "SSRMS, 5 cm sphere on the tool path (damper rows active)",
+        "panda_line": "Panda, 12 cm line, no obstacle",
+    }
+    for section, title in titles.items():
+        rows = _rows(data, section)
+        if not rows:
+            continue
+        out += [
+            f"{title}:",
+            "",
+            "| row | step | p95 | call | call - step | QP build = queries + own | update | solve "
+            "| step / (solve + queries) |",
+            "|---|---:|---:|---:|---:|---|---:|---:|---:|",
+        ]
+        for label, row in rows.items():
+            qp = update = solve = ratio = ""
+            if "qp_build_us" in row:
+                qp = (
+                    f"{_us(row['qp_build_us'])} = {_us(row['qp_query_us'])} + "
+                    f"{_us(row['qp_overhead_us'])}"
+                )
+                update, solve = _us(row["qp_update_us"]), _us(row["qp_solve_us"])
+                ratio = f"{row['qp_step_over_solve_and_queries']:.2f}"
+            out.append(
+                f"| {label} | {_us(row['solve_time_us'])} | {_us(row['solve_time_p95_us'])} | "
+                f"{_us(row.get('call_us'))} | {_us(row.get('overhead_us'))} | {qp} | {update} | "
+                f"{solve} | {ratio} |"
+            )
+        out.append("")
+    floor = _rows(data, "ssrms_floor")
+    solve_rows = _rows(data, "ssrms_solve")
+    parts = [f"{label} {_us(row['solve_time_us'])} us" for label, row in floor.items()]
+    if solve_rows:
+        steps = next(iter(solve_rows.values()))["steps"]
+        solved = ", ".join(
+            f"{label} {_us(row['solve_time_us'])} us ({row['found']}/{steps}, call "
+            f"+{_us(row['overhead_us'])})"
+            for label, row in solve_rows.items()
+        )
+        parts.append(f"solve mode, {steps} targets from nearby seeds, median per solve: {solved}")
+    out.append(_wrap("; ".join(parts) + "."))
+    return "\n".join(out)
+
+
 #: Block name -> the function that writes its text from a source.
 BLOCKS: dict[str, Callable[[Source], str]] = {
     "reproduce_full": reproduce_full,
     "reproduce_quick": reproduce_quick,
     "table2_ik_han": table2_ik_han,
+    # the benchmarks' --json files (paper_figs/bench_*.json)
+    "bench_methods": bench_methods,
+    "bench_baselines": bench_baselines,
 }
 
 

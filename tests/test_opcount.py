@@ -63,3 +63,52 @@ def test_counts_are_linear_in_n_where_eqs_60_61_are_not():
         ratio = step_flops(method, large) / step_flops(method, small)
         assert 1.5 < ratio < 2.05
     assert step_flops("qp", large) / step_flops("qp", small) > 7.0
+
+
+def test_counting_floats_count_each_operation_once():
+    """The counting float on a known expression: 2 multiplications, 1 addition, 1 division."""
+    from ssrms_compare.study import opcount
+
+    tally = opcount._Tally()
+    opcount._TALLY = tally
+    try:
+        x, y = opcount._Counted(3.0), opcount._Counted(4.0)
+        value = (x * y + 2.0 * x) / y - abs(-x)
+        root = opcount._CountedMath.sqrt(x * x)
+    finally:
+        opcount._TALLY = None
+    assert value == (3.0 * 4.0 + 6.0) / 4.0 - 3.0 and root == 3.0
+    assert tally.counts == {
+        ("search", "mul"): 3,
+        ("search", "add"): 2,
+        ("search", "div"): 1,
+        ("search", "sqrt"): 1,
+    }
+
+
+def test_han_count_runs_the_kernels_path_and_scales_with_the_swarm():
+    """The counted IK-HAN step gives the compiled step's joints; its evaluations are the swarm's.
+
+    A PSO step evaluates particles x (1 + generations) candidates (the kernel's own counter),
+    plus the result's report evaluations; the cost of one evaluation does not depend on the
+    swarm, so the fitness work grows with the swarm exactly as the evaluations do.
+    """
+    from ssrms_compare.study.opcount import han_step_count
+
+    small = han_step_count(particles=8, iterations=4)
+    large = han_step_count(particles=16, iterations=4)
+    for count, particles in ((small, 8), (large, 16)):
+        assert count["max_joint_difference_rad"] < 1e-12
+        assert count["evaluations"] == particles * (1 + 4)
+        extra = count["evaluations_counted"] - count["evaluations"]
+        assert 1 <= extra <= 3  # the report evaluations of the result
+        parts = count["closed_form_per_evaluation"] + count["fitness_per_evaluation"]
+        assert parts == pytest.approx(count["ops_per_evaluation"])
+        assert 100 < count["ops_per_evaluation"] < 1000
+    # The result's report evaluations (every task, every angle) cost more than a search's:
+    # a tenth of the mean at this swarm size.
+    assert large["ops_per_evaluation"] == pytest.approx(small["ops_per_evaluation"], rel=0.1)
+    evaluated = [c["step_ops"] - c["search_ops"] for c in (small, large)]
+    assert evaluated[1] / evaluated[0] == pytest.approx(
+        large["evaluations_counted"] / small["evaluations_counted"], rel=0.1
+    )

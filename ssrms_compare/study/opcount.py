@@ -201,41 +201,45 @@ def _count(kind: str) -> None:
 
 
 class _Counted(float):
-    """A float whose arithmetic counts itself (the result is counted too)."""
+    """A float whose arithmetic counts itself (the result is counted too).
+
+    Each operation works on plain floats (``float(other)``), so an operation between two
+    counted floats is counted once, not again by the other's reflected method.
+    """
 
     __slots__ = ()
 
     def __add__(self, other):
         _count("add")
-        return _Counted(float(self) + other)
+        return _Counted(float(self) + float(other))
 
     def __radd__(self, other):
         _count("add")
-        return _Counted(other + float(self))
+        return _Counted(float(other) + float(self))
 
     def __sub__(self, other):
         _count("add")
-        return _Counted(float(self) - other)
+        return _Counted(float(self) - float(other))
 
     def __rsub__(self, other):
         _count("add")
-        return _Counted(other - float(self))
+        return _Counted(float(other) - float(self))
 
     def __mul__(self, other):
         _count("mul")
-        return _Counted(float(self) * other)
+        return _Counted(float(self) * float(other))
 
     def __rmul__(self, other):
         _count("mul")
-        return _Counted(other * float(self))
+        return _Counted(float(other) * float(self))
 
     def __truediv__(self, other):
         _count("div")
-        return _Counted(float(self) / other)
+        return _Counted(float(self) / float(other))
 
     def __rtruediv__(self, other):
         _count("div")
-        return _Counted(other / float(self))
+        return _Counted(float(other) / float(self))
 
     def __pow__(self, other):
         if other != 2:
