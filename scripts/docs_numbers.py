@@ -202,7 +202,8 @@ def bench_methods(source: Source) -> str:
         f"{_bench_where(baselines)}; the peers {_bench_where(peers)}."
     )
     if floor is not None:
-        note += f" The floor (a bare Pinocchio + numpy pinv step) was {_us(floor['solve_time_us'])} us."
+        floor_us = _us(floor["solve_time_us"])
+        note += f" The floor (a bare Pinocchio + numpy pinv step) was {floor_us} us."
     return "\n".join(lines) + "\n\n" + _wrap(note)
 
 
