@@ -428,7 +428,7 @@ def counted_han_step(arguments: tuple, rand: np.ndarray) -> HanCount:
         )  # fmt: skip
     finally:
         _TALLY = None
-        for module, name, value in reversed(saved):
+        for owner, name, value in reversed(saved):
             setattr(module, name, value)
     return HanCount(
         q=np.array(out_q, dtype=float),
