@@ -429,7 +429,7 @@ def counted_han_step(arguments: tuple, rand: np.ndarray) -> HanCount:
     finally:
         _TALLY = None
         for owner, name, value in reversed(saved):
-            setattr(module, name, value)
+            setattr(owner, name, value)
     return HanCount(
         q=np.array(out_q, dtype=float),
         info=np.array(info, dtype=float),
