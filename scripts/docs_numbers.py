@@ -187,18 +187,20 @@ def bench_methods(source: Source) -> str:
             f"{_us(row['overhead_us'])} | {_us(solve.get(label, {}).get('solve_time_us'))} |"
         )
     for label, row in tracking.items():
-        if label in line:
-            continue
+        # ik-han and jpi in bench_peers: the free-motion tasks, no obstacle, solve from theta_ini
+        name = f"`{label}` (bench_peers)" if label in line else f"`{label}`"
         lines.append(
-            f"| `{label}` | {_us(row['solve_time_us'])} | {_us(row['call_us'])} | "
+            f"| {name} | {_us(row['solve_time_us'])} | {_us(row['call_us'])} | "
             f"{_us(row['overhead_us'])} | {_us(peer_solve.get(label, {}).get('solve_time_us'))} |"
         )
     floor = _rows(baselines, "ssrms_floor").get("bare pinocchio + numpy pinv step")
     note = (
         f"Medians per tracking step (the method's `solve_time_s`) on the paper's free-motion line "
         f"(350 waypoints; the baselines with the two obstacles), the public call's wall time and "
-        f"what it adds (the guard's checks); solve: a median `solve` (bench_baselines: 100 "
-        f"targets from nearby seeds; the peers: random poses from theta_ini). "
+        f"what it adds (the guard's checks; for the peers also their FK judgement between "
+        f"restarts, outside their clock by design); solve: a median `solve` (bench_baselines: "
+        f"targets from nearby seeds; bench_peers: random poses from theta_ini, ik-han on tasks "
+        f"X1, X3, X4 without obstacles). Under load: compare within a run. "
         f"{_bench_where(baselines)}; the peers {_bench_where(peers)}."
     )
     if floor is not None:

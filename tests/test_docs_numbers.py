@@ -75,3 +75,20 @@ def test_blocks_are_written_from_a_reproduce_directory_with_machine_and_date(tmp
 def test_an_unknown_block_name_is_an_error(tmp_path):
     with pytest.raises(KeyError, match="unknown numbers block 'nope'"):
         docs_numbers.process("<!-- numbers:nope -->\nx\n<!-- /numbers -->\n", tmp_path, PAPER_FIGS)
+
+
+def test_benchmark_blocks_come_from_the_benchmarks_json(tmp_path):
+    """The README's and baselines.md's timing blocks: from paper_figs/bench_*.json, else left."""
+    for name, doc in (("bench_methods", "README.md"), ("bench_baselines", "docs/baselines.md")):
+        path = REPO / doc
+        _, outcomes = docs_numbers.process(path.read_text(encoding="utf-8"), path, PAPER_FIGS)
+        assert [o.status for o in outcomes if o.name == name] == ["ok"]
+        _, outcomes = docs_numbers.process(
+            path.read_text(encoding="utf-8"), path, docs_numbers.Source(tmp_path)
+        )
+        assert [o.status for o in outcomes if o.name == name] == ["missing"]
+    data = json.loads((REPO / "paper_figs" / "bench_baselines.json").read_text())
+    jpi = next(r for r in data["rows"] if r["section"] == "ssrms_free_line" and r["label"] == "jpi")
+    text = docs_numbers.bench_methods(PAPER_FIGS)
+    assert f"| `jpi` | {docs_numbers._us(jpi['solve_time_us'])} |" in text
+    assert data["machine"]["cpu"] in text and data["date_utc"][:10] in text

@@ -93,10 +93,13 @@ def test_han_count_runs_the_kernels_path_and_scales_with_the_swarm():
     plus the result's report evaluations; the cost of one evaluation does not depend on the
     swarm, so the fitness work grows with the swarm exactly as the evaluations do.
     """
+    from ssrms_compare.ik_han import closed_form, fitness
     from ssrms_compare.study.opcount import han_step_count
 
     small = han_step_count(particles=8, iterations=4)
     large = han_step_count(particles=16, iterations=4)
+    # The compiled functions and the modules' math are back after the counted call.
+    assert hasattr(fitness.candidate, "py_func") and closed_form.math is math
     for count, particles in ((small, 8), (large, 16)):
         assert count["max_joint_difference_rad"] < 1e-12
         assert count["evaluations"] == particles * (1 + 4)
