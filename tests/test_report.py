@@ -342,3 +342,23 @@ def test_a_report_drawn_on_a_pool_is_the_same_file_for_file(runs, report, tmp_pa
         if name.endswith((".gif", ".html")) or name == "index.json":
             continue  # GIF and viewer frames: tests/test_animation.py, test_viewer.py
         assert (again.parent / name).read_bytes() == (report.parent / name).read_bytes(), name
+
+
+def test_ik_han_counts_stand_beside_eq_59(report):
+    """The counted IK-HAN operations per step: the swarm's evaluations times the counted cost."""
+    import csv
+
+    from ssrms_compare.study.opcount import han_reference_count
+
+    with (report.parent / "complexity_han_counts.csv").open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert {(int(r["particles"]), int(r["iterations"])) for r in rows} == {
+        (5, 5), (5, 10), (10, 5), (10, 10)
+    }  # fmt: skip
+    reference = han_reference_count()
+    for r in rows:
+        evaluations = int(r["particles"]) * (1 + int(r["iterations"]))
+        assert int(r["evaluations"]) == evaluations
+        per_evaluation = float(r["counted per evaluation [op]"])
+        assert per_evaluation == pytest.approx(reference["ops_per_evaluation"], abs=0.05)
+        assert float(r["counted per step [op]"]) > evaluations * per_evaluation

@@ -18,7 +18,7 @@ from ssrms_compare.report.tables import (
     number_cell,
 )
 from ssrms_compare.study.formulas import fit_loglog, flops_eq60, flops_eq61
-from ssrms_compare.study.opcount import step_flops
+from ssrms_compare.study.opcount import han_reference_count, han_swarm_ops, step_flops
 from ssrms_compare.study.results import ComplexityResults, agreement_sentences
 from ssrms_compare.study.split import SPLIT_CATEGORIES
 
@@ -97,6 +97,7 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
                 "IK-HAN median step time against particles x iterations (log-log, fitted "
                 f"slope {fit.slope:.2f}; eq. (59) dashed, scaled) and over the grid.",
             )
+        _han_counts_table(w, results)
     else:
         w.skip_case(
             "complexity", "IK-HAN swarm-size study", "IK-HAN did not run (see the notes above)"
@@ -174,6 +175,55 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
             "points.",
             "",
         )
+
+
+def _han_counts_table(w: Document, results: ComplexityResults) -> None:
+    """IK-HAN's operations per step counted on its code path, beside eq. (59) and the times."""
+    reference = han_reference_count()
+    rows = []
+    for r in results.swarm:
+        ops = han_swarm_ops(int(r["particles"]), int(r["iterations"]))
+        rows.append(
+            (
+                number_cell(r["particles"], "int"),
+                number_cell(r["iterations"], "int"),
+                number_cell(ops["evaluations"], "int"),
+                number_cell(r["flops_eq59"], "sig4"),
+                number_cell(ops["ops_per_evaluation"], "f1"),
+                number_cell(ops["ops"], "sig4"),
+                number_cell(1e6 * r["step_time_median_s"], "f1"),
+            )
+        )
+    w.table(
+        Table(
+            "complexity_han_counts",
+            "IK-HAN's floating-point operations per step, counted on the code path that runs, "
+            "beside eq. (59) and the measured times",
+            (
+                "particles",
+                "iterations",
+                "evaluations",
+                "eq. (59) [flop]",
+                "counted per evaluation [op]",
+                "counted per step [op]",
+                "median [us]",
+            ),
+            tuple(rows),
+            notes=(
+                "Counted by study/opcount.py: the kernel's own Python sources run on counting "
+                "floats (+ - * / sqrt sin cos atan2, one each) for one step of the free-motion "
+                "line at 15 x 15, with the compiled step's joints "
+                f"(difference {reference['max_joint_difference_rad']:.1g} rad); per evaluation "
+                f"{reference['closed_form_per_evaluation']:.1f} in the closed form and "
+                f"{reference['fitness_per_evaluation']:.1f} in the fitness (tasks X1, X3, X4); "
+                "a step evaluates particles x (1 + iterations) candidates (the initial swarm "
+                "counts as a generation), plus the PSO update.",
+                "Eq. (59)'s N_Hd N_Hg n_AA term counts one flop per fitness evaluation "
+                "(n_AA = 1): the counted work is linear in the swarm work as eq. (59) says, at "
+                f"about {reference['ops_per_evaluation']:.0f} operations per evaluation.",
+            ),
+        )
+    )
 
 
 def _counts_table(w: Document, results: ComplexityResults, methods, dofs, by) -> None:

@@ -17,12 +17,20 @@ are not counted: the paper's formulas count the IK's own algebra too.
 * ``dls``: per iteration ``Jlog J``, ``J J' + lambda I``, a 6 x 6 solve and ``J' x``;
 * ``qp``: the values of the QP (the ``n x n`` Hessian) and OSQP's factorisation of its KKT
   matrix (``n^3 / 3`` with a dense Hessian); the ADMM iterations come on top.
+
+IK-HAN is counted operation by operation instead (:func:`counted_han_step`): its compiled
+kernel's own Python sources run on floats that count each ``+ - * /``, square root and
+``sin``/``cos``/``atan2``, so the count is that of the code path the compiled step takes (the
+counted step returns the compiled step's joints); :func:`han_step_count` gives the fitness
+evaluations of a step, the closed form's and the fitness's operations per evaluation, and the
+step's total.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -35,7 +43,9 @@ __all__ = [
     "counted_dls_velocity",
     "counted_han_step",
     "counted_jpi_velocity",
+    "han_reference_count",
     "han_step_count",
+    "han_swarm_ops",
     "step_flops",
 ]
 
@@ -511,4 +521,29 @@ def han_step_count(
         "step_ops": float(counted.total),
         "search_ops": float(sum(n for k, n in counted.step.items() if k.startswith("search:"))),
         "max_joint_difference_rad": float(np.max(np.abs(counted.q - out_q))),
+    }
+
+
+@cache
+def han_reference_count() -> dict[str, float]:
+    """:func:`han_step_count` at Section V's swarm (15 particles x 15 generations), once."""
+    return han_step_count(15, 15)
+
+
+def han_swarm_ops(particles: int, iterations: int) -> dict[str, float]:
+    """IK-HAN's operations of one step for a swarm size, from the counted reference step.
+
+    ``evaluations`` is the PSO's ``particles x (1 + iterations)`` (the kernel's own count);
+    ``ops_per_evaluation`` the counted mean of :func:`han_reference_count`; ``ops`` their
+    product plus the counted step's work outside the evaluations (the circle, the PSO update,
+    per generation and particle as counted).
+    """
+    reference = han_reference_count()
+    evaluations = float(particles * (1 + iterations))
+    per_evaluation = reference["ops_per_evaluation"]
+    outside_per_evaluation = reference["search_ops"] / reference["evaluations"]
+    return {
+        "evaluations": evaluations,
+        "ops_per_evaluation": per_evaluation,
+        "ops": evaluations * (per_evaluation + outside_per_evaluation),
     }
