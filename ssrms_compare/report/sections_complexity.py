@@ -18,7 +18,7 @@ from ssrms_compare.report.tables import (
     number_cell,
 )
 from ssrms_compare.study.formulas import fit_loglog, flops_eq60, flops_eq61
-from ssrms_compare.study.opcount import han_reference_count, han_swarm_ops, step_flops
+from ssrms_compare.study.opcount import han_swarm_ops, step_flops
 from ssrms_compare.study.results import ComplexityResults, agreement_sentences
 from ssrms_compare.study.split import SPLIT_CATEGORIES
 
@@ -179,21 +179,27 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
 
 def _han_counts_table(w: Document, results: ComplexityResults) -> None:
     """IK-HAN's operations per step counted on its code path, beside eq. (59) and the times."""
-    reference = han_reference_count()
     rows = []
+    counts = []
     for r in results.swarm:
-        ops = han_swarm_ops(int(r["particles"]), int(r["iterations"]))
+        count = han_swarm_ops(int(r["particles"]), int(r["iterations"]))
+        counts.append(count)
         rows.append(
             (
                 number_cell(r["particles"], "int"),
                 number_cell(r["iterations"], "int"),
-                number_cell(ops["evaluations"], "int"),
+                number_cell(count["evaluations"], "int"),
                 number_cell(r["flops_eq59"], "sig4"),
-                number_cell(ops["ops_per_evaluation"], "f1"),
-                number_cell(ops["ops"], "sig4"),
+                number_cell(count["closed_form_per_evaluation"], "f1"),
+                number_cell(count["fitness_per_evaluation"], "f1"),
+                number_cell(count["step_ops"], "sig4"),
                 number_cell(1e6 * r["step_time_median_s"], "f1"),
             )
         )
+    if not counts:
+        return
+    worst = max(c["max_joint_difference_rad"] for c in counts)
+    per_evaluation = [c["ops_per_evaluation"] for c in counts]
     w.table(
         Table(
             "complexity_han_counts",
@@ -204,7 +210,8 @@ def _han_counts_table(w: Document, results: ComplexityResults) -> None:
                 "iterations",
                 "evaluations",
                 "eq. (59) [flop]",
-                "counted per evaluation [op]",
+                "closed form per evaluation [op]",
+                "fitness per evaluation [op]",
                 "counted per step [op]",
                 "median [us]",
             ),
@@ -212,15 +219,13 @@ def _han_counts_table(w: Document, results: ComplexityResults) -> None:
             notes=(
                 "Counted by study/opcount.py: the kernel's own Python sources run on counting "
                 "floats (+ - * / sqrt sin cos atan2, one each) for one step of the free-motion "
-                "line at 15 x 15, with the compiled step's joints "
-                f"(difference {reference['max_joint_difference_rad']:.1g} rad); per evaluation "
-                f"{reference['closed_form_per_evaluation']:.1f} in the closed form and "
-                f"{reference['fitness_per_evaluation']:.1f} in the fitness (tasks X1, X3, X4); "
-                "a step evaluates particles x (1 + iterations) candidates (the initial swarm "
-                "counts as a generation), plus the PSO update.",
+                "line (tasks X1, X3, X4), which returns the compiled step's joints (largest "
+                f"difference {worst:.1g} rad); evaluations: the kernel's own count, "
+                "particles x (1 + iterations) (the initial swarm counts as a generation); per "
+                "step: the evaluations, the result's report evaluation and the PSO update.",
                 "Eq. (59)'s N_Hd N_Hg n_AA term counts one flop per fitness evaluation "
                 "(n_AA = 1): the counted work is linear in the swarm work as eq. (59) says, at "
-                f"about {reference['ops_per_evaluation']:.0f} operations per evaluation.",
+                f"{min(per_evaluation):.0f}-{max(per_evaluation):.0f} operations per evaluation.",
             ),
         )
     )

@@ -43,7 +43,6 @@ __all__ = [
     "counted_dls_velocity",
     "counted_han_step",
     "counted_jpi_velocity",
-    "han_reference_count",
     "han_step_count",
     "han_swarm_ops",
     "step_flops",
@@ -525,25 +524,6 @@ def han_step_count(
 
 
 @cache
-def han_reference_count() -> dict[str, float]:
-    """:func:`han_step_count` at Section V's swarm (15 particles x 15 generations), once."""
-    return han_step_count(15, 15)
-
-
 def han_swarm_ops(particles: int, iterations: int) -> dict[str, float]:
-    """IK-HAN's operations of one step for a swarm size, from the counted reference step.
-
-    ``evaluations`` is the PSO's ``particles x (1 + iterations)`` (the kernel's own count);
-    ``ops_per_evaluation`` the counted mean of :func:`han_reference_count`; ``ops`` their
-    product plus the counted step's work outside the evaluations (the circle, the PSO update,
-    per generation and particle as counted).
-    """
-    reference = han_reference_count()
-    evaluations = float(particles * (1 + iterations))
-    per_evaluation = reference["ops_per_evaluation"]
-    outside_per_evaluation = reference["search_ops"] / reference["evaluations"]
-    return {
-        "evaluations": evaluations,
-        "ops_per_evaluation": per_evaluation,
-        "ops": evaluations * (per_evaluation + outside_per_evaluation),
-    }
+    """:func:`han_step_count` for one swarm size, counted once per process."""
+    return han_step_count(particles, iterations)
