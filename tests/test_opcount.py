@@ -115,3 +115,28 @@ def test_han_count_runs_the_kernels_path_and_scales_with_the_swarm():
     assert evaluated[1] / evaluated[0] == pytest.approx(
         large["evaluations_counted"] / small["evaluations_counted"], rel=0.1
     )
+
+
+def test_the_documented_ik_han_counts_are_the_counted_ones():
+    """docs/baselines.md's table of IK-HAN's operations is what han_step_count counts."""
+    from conftest import REPO
+
+    from ssrms_compare.study.formulas import flops_eq59
+    from ssrms_compare.study.opcount import han_step_count, han_swarm_ops
+
+    text = (REPO / "docs" / "baselines.md").read_text(encoding="utf-8")
+    for particles, iterations in ((15, 15), (5, 9)):
+        c = han_swarm_ops(particles, iterations)
+        row = (
+            f"| {particles} x {iterations} | {c['evaluations']:.0f} | "
+            f"{c['evaluations_counted']:.0f} | {c['closed_form_per_evaluation']:.1f} | "
+            f"{c['fitness_per_evaluation']:.1f} | {c['step_ops']:,.0f} | "
+            f"{float(flops_eq59(particles, iterations)):.1f} |"
+        )
+        assert row in text
+    with_x2 = han_step_count(15, 15, obstacles=True)
+    assert (
+        f"| 15 x 15, X2 exact (two spheres) | {with_x2['evaluations']:.0f} | "
+        f"{with_x2['evaluations_counted']:.0f} | {with_x2['closed_form_per_evaluation']:.1f} | "
+        f"{with_x2['fitness_per_evaluation']:.1f} | {with_x2['step_ops']:,.0f} |"
+    ) in text
