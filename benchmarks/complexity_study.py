@@ -8,7 +8,8 @@ Usage (from the repository root)::
 chain's ``pinocchio.Data`` needs n^3 x 8 x 4 bytes: 16 GB at n = 800; mind the memory).
 
 Writes the study to DIR (default ``runs/complexity``) and prints the median time per step of
-every measured point, the fitted log-log slopes and one verdict per method.
+every measured point, the fitted log-log slopes and one verdict per method; for IK-HAN also
+the fitness evaluations and floating-point operations of a step counted on its code path.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from ssrms_compare.study import (
     load_complexity,
     run_complexity_study,
 )
+from ssrms_compare.study.opcount import han_swarm_ops
 
 
 def main() -> None:
@@ -42,11 +44,18 @@ def main() -> None:
     for note in results.notes:
         print(f"note: {note}")
     if results.swarm:
-        print("\nIK-HAN, median time per step [us] (particles x iterations):")
+        print(
+            "\nIK-HAN, median time per step [us] (particles x iterations), the evaluations and "
+            "operations counted on its code path (study/opcount.py), eq. (59):"
+        )
         for row in results.swarm:
+            count = han_swarm_ops(int(row["particles"]), int(row["iterations"]))
             print(
                 f"  {int(row['particles']):3d} x {int(row['iterations']):3d}: "
-                f"{1e6 * row['step_time_median_s']:10.1f}  ({int(row['n_steps'])} steps)"
+                f"{1e6 * row['step_time_median_s']:10.1f}  ({int(row['n_steps'])} steps)  "
+                f"{count['evaluations']:6.0f} evaluations x {count['ops_per_evaluation']:5.1f} "
+                f"op (closed form {count['closed_form_per_evaluation']:5.1f}), step "
+                f"{count['step_ops']:9,.0f} op; eq. (59) {row['flops_eq59']:8.1f} flop"
             )
     for method in results.dof_methods():
         print(f"\n{method}, median time per step [us] against DOF:")
