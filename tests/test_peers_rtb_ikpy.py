@@ -233,3 +233,30 @@ def test_rtb_lm_runs_on_the_panda_urdf(panda):
 def test_robots_keep_the_urdf_they_were_built_from(ssrms, panda):
     assert ssrms.urdf_xml == (REPO / "robots" / "ssrms.urdf").read_text(encoding="utf-8")
     assert panda.urdf_xml is not None and "panda_hand_tcp" in panda.urdf_xml
+
+
+def test_judge_measures_as_numpy_and_pinocchio_do():
+    """The peers' judgement: numpy's norm, Pinocchio's FK and the limits, bit for bit."""
+    import pinocchio as pin
+
+    from ssrms_compare.methods._peer_common import judge
+    from ssrms_compare.model.poses import orientation_error
+    from ssrms_compare.model.robot import load_ssrms
+
+    robot = load_ssrms()
+    data = robot.new_data()
+    rng = np.random.default_rng(0)
+    outside = 0
+    for _ in range(200):
+        q = rng.uniform(robot.lower_rad - 0.2, robot.upper_rad + 0.2)
+        target = robot.fk(rng.uniform(robot.lower_rad, robot.upper_rad))
+        verdict = judge(robot, data, target, q, 1e-6, 1e-6)
+        pin.framesForwardKinematics(robot.model, data, q)
+        reached = data.oMf[robot.tool_frame_id]
+        assert verdict.position_error_m == float(
+            np.linalg.norm(target.translation - reached.translation)
+        )
+        assert verdict.orientation_error_rad == orientation_error(target, reached)
+        assert ("outside their limits" in (verdict.reason or "")) == (not robot.within_limits(q))
+        outside += not robot.within_limits(q)
+    assert 0 < outside < 200

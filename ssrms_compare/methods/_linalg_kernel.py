@@ -27,7 +27,14 @@ from typing import Any
 import numba
 import numpy as np
 
-__all__ = ["clo_control", "dls_velocity", "jpi_velocity", "limit_gradient", "qp_assemble"]
+__all__ = [
+    "clo_control",
+    "dls_velocity",
+    "jpi_velocity",
+    "limit_gradient",
+    "qp_assemble",
+    "within_bounds",
+]
 
 _njit: Any = numba.njit  # ``_nrt`` is a private keyword its type stubs do not list
 #: Compiled, cached on disk; the functions write into arrays they are given (no runtime).
@@ -90,6 +97,15 @@ def all_finite(values: np.ndarray) -> bool:
     """Whether every entry of the (any-dimensional) array is finite."""
     for value in values.flat:  # noqa: SIM110 - numba compiles the loop, not all()
         if not np.isfinite(value):
+            return False
+    return True
+
+
+@_compiled
+def within_bounds(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """``all(q >= lower) and all(q <= upper)`` (:meth:`Robot.within_limits` at tolerance 0)."""
+    for i in range(q.shape[0]):  # noqa: SIM110 - numba compiles the loop, not all()
+        if not (q[i] >= lower[i] and q[i] <= upper[i]):
             return False
     return True
 

@@ -27,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import ModelError
+from ssrms_compare.methods._linalg_kernel import all_finite, within_bounds
 from ssrms_compare.model.options import MethodOptions, above, at_least, option
 from ssrms_compare.model.poses import orientation_error
 from ssrms_compare.model.robot import Robot
@@ -167,13 +168,15 @@ def judge(
     The FK is Pinocchio's on the run's model (``data`` is the peer's own scratch).
     """
     q = np.asarray(q, dtype=float).reshape(-1)
-    if q.shape[0] != robot.nq or not np.all(np.isfinite(q)):
+    if q.shape[0] != robot.nq or not all_finite(q):
         return Verdict(False, math.inf, math.inf, "the library returned non-finite joints")
-    pin.framesForwardKinematics(robot.model, data, q)
-    reached = data.oMf[robot.tool_frame_id]
-    position_error = float(np.linalg.norm(target.translation - reached.translation))
+    model = robot.model
+    pin.forwardKinematics(model, data, q)
+    reached = pin.updateFramePlacement(model, data, robot.tool_frame_id)
+    offset = target.translation - reached.translation
+    position_error = math.sqrt(float(offset.dot(offset)))  # numpy's norm of a vector, exactly
     rotation_error = orientation_error(target, reached)
-    if not robot.within_limits(q):
+    if not within_bounds(q, model.lowerPositionLimit, model.upperPositionLimit):
         worst = -robot.limit_margin_rad(q)
         return Verdict(
             False, position_error, rotation_error, f"joints outside their limits by {worst:.3g} rad"
