@@ -8,16 +8,17 @@ Run from the repository root::
 
 The SSRMS scenario is the paper's free-motion line from x_ini to x_t (350 waypoints, dt = 0.1 s,
 4.9 mm per step) with the two obstacles of the static-obstacle case (x_b1, x_b2, radius 0.1 m),
-from a configuration at x_ini (``dls`` from theta_ini, angles wrapped to (-pi, pi]). Along this
-path the two obstacles stay more than 1.2 m from the arm, so no collision row is active; the
-``sphere on path`` rows add a 5 cm sphere on the tool path (40 waypoints) so that the collision
-constraints are active. The time is each step's ``solve_time_s`` (the method's own work, as the
-base class measures it); rbf-nn's training happens in ``prepare``, outside the clock, and is
-reported apart. ``call`` is the median wall time of the public ``step`` and, in brackets, the
-median of what it adds to ``solve_time_s`` (the checks of ``methods/_guard.py``, the copies).
-Medians and 95th percentiles are over all steps of all repeats. ``--json PATH`` writes every
-row's medians (call, ``solve_time_s``, the call's overhead, the QP's split) with the machine,
-the date and the load average (benchmarks/_results.py).
+from a configuration at x_ini (``dls`` from theta_ini, angles wrapped to (-pi, pi]). In the
+paper frame the obstacles are near the arm's links along this path (the QP has up to 6 damper
+rows, ``rows <= 6``) though never on the tool path; the ``sphere on path`` rows add a 5 cm
+sphere on the tool path (40 waypoints), so that a damper row bends the path. The time is each
+step's ``solve_time_s`` (the method's own work, as the base class measures it); rbf-nn's
+training happens in ``prepare``, outside the clock, and is reported apart. ``call`` is the
+median wall time of the public ``step`` and, in brackets, the median of what it adds to
+``solve_time_s`` (the checks of ``methods/_guard.py``, the copies). Medians and 95th percentiles
+are over all steps of all repeats. ``--json PATH`` writes every row's medians (call,
+``solve_time_s``, the call's overhead, the QP's split) with the machine, the date and the load
+average (benchmarks/_results.py).
 """
 
 from __future__ import annotations
@@ -166,7 +167,8 @@ def report(
                 collision_rows_max=int(stats["rows"].max()),
             )
             qp += (
-                f", queries {1e6 * np.nanmedian(stats['query']):6.1f} us, overhead "
+                f", queries {1e6 * np.nanmedian(stats['query']):6.1f} us, update "
+                f"{1e6 * np.nanmedian(stats['update']):6.1f} us, overhead "
                 f"{overhead:5.1f} us, step / (solve + queries) "
                 f"{np.median(stats['time']) / floor:4.2f}"
             )
