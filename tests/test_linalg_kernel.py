@@ -123,3 +123,38 @@ def test_qp_assemble_matches_the_numpy_expressions(ssrms, rng):
     np.testing.assert_allclose(linear, -(weighted @ twist), **ROUNDING)
     np.testing.assert_array_equal(lower, np.maximum(-limits[2], (limits[0] - q) / dt))
     np.testing.assert_array_equal(upper, np.minimum(limits[2], (limits[1] - q) / dt))
+
+
+@pytest.mark.parametrize(
+    ("name", "module", "kernel_name"),
+    [
+        ("jpi", "jpi", "jpi_velocity"),
+        ("dls", "dls", "dls_velocity"),
+        ("ik-clo", "clo", "clo_control"),
+    ],
+)
+def test_the_compiled_kernel_is_the_path_a_step_runs(monkeypatch, name, module, kernel_name):
+    """A tracking step of jpi, dls and ik-clo goes through its compiled kernel, every step."""
+    import importlib
+
+    from ssrms_compare.methods import make_method
+    from ssrms_compare.model.robot import load_ssrms
+
+    owner = importlib.import_module(f"ssrms_compare.methods.{module}")
+    real = getattr(owner, kernel_name)
+    calls = []
+
+    def counted(*args):
+        calls.append(1)
+        return real(*args)
+
+    monkeypatch.setattr(owner, kernel_name, counted)
+    robot = load_ssrms()
+    method = make_method(name, robot)
+    q0 = np.array([0.1, -0.5, 0.3, 1.0, -0.4, 0.6, 0.2])
+    method.reset(q0)
+    start = robot.fk(q0)
+    for k in range(1, 11):
+        offset = np.array([0.002 * k, 0.0, 0.0])
+        method.step(pin.SE3(start.rotation, start.translation + offset), 0.1)
+    assert len(calls) >= 10
