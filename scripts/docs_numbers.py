@@ -146,13 +146,21 @@ def _bench(source: Source, name: str) -> dict:
     return json.loads(source.file(f"{name}.json").read_text(encoding="utf-8"))
 
 
+#: A 1-minute load average from this on, at the start of a run, is "under load" [-].
+_LOADED = 0.5
+
+
 def _bench_where(data: dict) -> str:
     machine = data.get("machine") or {}
-    load = (data.get("load_average") or {}).get("start") or ["?"]
+    load = (data.get("load_average") or {}).get("start") or [None]
+    if load[0] is None:
+        state = "load not recorded"
+    else:
+        state = "under load" if load[0] >= _LOADED else "quiet"
+        state += f": load average {load[0]} at the start"
     return (
         f"`python benchmarks/{data['benchmark']}.py`, {machine.get('cpu', 'unknown CPU')}, "
-        f"{machine.get('cores', '?')} cores, {str(data.get('date_utc', '?'))[:10]}, load "
-        f"average {load[0]} at the start"
+        f"{machine.get('cores', '?')} cores, {str(data.get('date_utc', '?'))[:10]} ({state})"
     )
 
 
@@ -200,7 +208,7 @@ def bench_methods(source: Source) -> str:
         f"what it adds (the guard's checks; for the peers also their FK judgement between "
         f"restarts, outside their clock by design); solve: a median `solve` (bench_baselines: "
         f"targets from nearby seeds; bench_peers: random poses from theta_ini, ik-han on tasks "
-        f"X1, X3, X4 without obstacles). Under load: compare within a run. "
+        f"X1, X3, X4 without obstacles). "
         f"{_bench_where(baselines)}; the peers {_bench_where(peers)}."
     )
     if floor is not None:
