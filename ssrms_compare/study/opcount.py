@@ -474,9 +474,8 @@ def han_step_count(
     """
     from ssrms_compare.ik_han import layout, solver
     from ssrms_compare.methods import make_method
-    from ssrms_compare.study.split import _scenario
 
-    robot, q0, waypoints, spheres = _scenario()
+    robot, q0, waypoints, spheres = _han_line()
     tasks = ("X1", "X2", "X3", "X4") if obstacles else ("X1", "X3", "X4")
     method: Any = make_method(
         "ik-han",
@@ -521,6 +520,14 @@ def han_step_count(
         "search_ops": float(sum(n for k, n in counted.step.items() if k.startswith("search:"))),
         "max_joint_difference_rad": float(np.max(np.abs(counted.q - out_q))),
     }
+
+
+@cache
+def _han_line():
+    """The free-motion line of :mod:`ssrms_compare.study.split`, built once per process."""
+    from ssrms_compare.study.split import _scenario
+
+    return _scenario()
 
 
 @cache
