@@ -392,7 +392,8 @@ def counted_han_step(arguments: tuple, rand: np.ndarray) -> HanCount:
     (``py_func``: the same IEEE operations, no ``fastmath``), on arrays of floats that count
     each addition, multiplication, division, square root and ``sin``/``cos``/``atan2``
     (a negation or ``abs`` is not counted, nor a comparison). The modules' compiled functions
-    are swapped for their sources only during the call.
+    are swapped for their sources only during the call: no other thread may run IK-HAN from
+    Python meanwhile (compiled callers are not affected).
 
     Args:
         arguments: ``solve_pose``'s arguments before ``rand``: ``(H, q_prev, mode,
