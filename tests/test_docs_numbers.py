@@ -114,3 +114,20 @@ def test_the_case_blocks_come_from_cases_csv_and_an_edit_is_stale(tmp_path):
     edited = block.replace("4,220", "4,221")
     _, (outcome,) = docs_numbers.process(edited, tmp_path / "x.md", source)
     assert outcome.status == "stale"
+
+
+def test_benchmark_blocks_come_from_the_benchmarks_json(tmp_path):
+    """The README's and baselines.md's timing blocks: from paper_figs/bench_*.json, else left."""
+    for name, doc in (("bench_methods", "README.md"), ("bench_baselines", "docs/baselines.md")):
+        path = REPO / doc
+        _, outcomes = docs_numbers.process(path.read_text(encoding="utf-8"), path, PAPER_FIGS)
+        assert [o.status for o in outcomes if o.name == name] == ["ok"]
+        _, outcomes = docs_numbers.process(
+            path.read_text(encoding="utf-8"), path, docs_numbers.Source(tmp_path)
+        )
+        assert [o.status for o in outcomes if o.name == name] == ["missing"]
+    data = json.loads((REPO / "paper_figs" / "bench_baselines.json").read_text())
+    jpi = next(r for r in data["rows"] if r["section"] == "ssrms_free_line" and r["label"] == "jpi")
+    text = docs_numbers.bench_methods(PAPER_FIGS)
+    assert f"| `jpi` | {docs_numbers._us(jpi['solve_time_us'])} |" in text
+    assert data["machine"]["cpu"] in text and data["date_utc"][:10] in text
