@@ -310,3 +310,28 @@ def test_x2_keeps_the_capsules_out_of_the_safety_margin(ssrms):
             assert result.extras["X2"] == pytest.approx(expected, rel=1e-6, abs=1e-6)
     assert min(clearances[3]) < 0.1 - 1e-3  # without X2 the arm enters the margin
     assert min(clearances[4]) > 0.1 - 1e-6  # with X2 it stays out (the optimum sits on it)
+
+
+@requires_eaik
+@pytest.mark.parametrize("locked_index", [0, 6])
+def test_batched_targets_and_solutions_are_the_single_calls_bit_for_bit(ssrms, locked_index):
+    """The grid and each PSO generation use one batched EAIK call: the same numbers."""
+    from ssrms_compare.methods.ik_locked import Locked6R
+
+    arm = Locked6R(ssrms, locked_index)
+    q = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
+    H = ssrms.fk(q).homogeneous
+    angles = [q[locked_index] + (-math.pi + j * math.tau / 97) for j in range(97)]
+    targets = arm.targets(H, angles)
+    assert all(np.array_equal(targets[k], arm.target(H, a)) for k, a in enumerate(angles))
+    many = arm.solve_many(H, angles)
+    for (q_many, exact_many), angle in zip(many, angles, strict=True):
+        q_one, exact_one = arm.solve(H, angle)
+        assert np.array_equal(q_many, q_one) and np.array_equal(exact_many, exact_one)
+    # and they are solutions: the exact ones reach H with the locked joint at its angle
+    q_many, exact_many = many[40]
+    assert exact_many.any()
+    for row in q_many[exact_many]:
+        row = row.copy()
+        row[locked_index] = angles[40]
+        assert np.allclose(ssrms.fk(row).homogeneous, H, atol=1e-9)

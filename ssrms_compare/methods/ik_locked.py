@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import importlib
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
@@ -117,9 +117,37 @@ class Locked6R:
             return self._left @ rot @ self._right @ H
         return H @ self._left @ rot @ self._right
 
+    def targets(self, H: np.ndarray, angles_rad: Sequence[float]) -> np.ndarray:
+        """The 6R targets (n, 4, 4) of pose ``H`` for many locked angles [rad].
+
+        :meth:`target`'s operations on a stack (the cosines by ``math``, the products in the
+        same order): bit for bit :meth:`target` of each angle (tested).
+        """
+        n = len(angles_rad)
+        rot = np.zeros((n, 4, 4))
+        rot[:, 2, 2] = rot[:, 3, 3] = 1.0
+        c = np.array([math.cos(a) for a in angles_rad])
+        s = np.array([math.sin(a) for a in angles_rad])
+        rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1] = c, s, -s, c
+        if self.locked_index == 0:
+            return ((self._left @ rot) @ self._right) @ H
+        return ((H @ self._left) @ rot) @ self._right
+
     def solve(self, H: np.ndarray, angle_rad: float) -> tuple[np.ndarray, np.ndarray]:
         """EAIK's solutions (n, 7) (locked joint 0) and which are exact (not ``is_LS``)."""
-        solution = self.eaik.IK(self.target(H, angle_rad))
+        return self._solutions(self.eaik.IK(self.target(H, angle_rad)))
+
+    def solve_many(
+        self, H: np.ndarray, angles_rad: Sequence[float]
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """:meth:`solve` of each angle, through EAIK's batched call.
+
+        One worker thread: the same solutions, bit for bit, without a Python call per angle.
+        """
+        batch = self.eaik.IK_batched(self.targets(H, angles_rad), num_worker_threads=1)
+        return [self._solutions(solution) for solution in batch]
+
+    def _solutions(self, solution: Any) -> tuple[np.ndarray, np.ndarray]:
         q = np.ascontiguousarray(solution.Q, dtype=float).reshape(-1, 7)
         if self._flipped:
             q = np.ascontiguousarray(q * self._signs)
@@ -185,18 +213,32 @@ class _IkLockedBase(IKMethod):
 
     # ------------------------------------------------------------------ one locked angle
     def _evaluate(
-        self, H: np.ndarray, q_prev: np.ndarray, delta: float, continuous: bool, branch: int
+        self,
+        H: np.ndarray,
+        q_prev: np.ndarray,
+        delta: float,
+        continuous: bool,
+        branch: int,
+        solved: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> float:
-        """Fitness of the locked angle ``q_prev[lock] + delta`` (fills ``_out``, ``_out_q``)."""
+        """Fitness of the locked angle ``q_prev[lock] + delta`` (fills ``_out``, ``_out_q``).
+
+        ``solved``: the 6R solutions of that angle when already computed (:meth:`_solve_all`).
+        """
         self._evaluations += 1
         angle = q_prev[self._lock] + delta
-        solutions, exact = self._arm.solve(H, angle)
+        solutions, exact = self._arm.solve(H, angle) if solved is None else solved
         return float(
             kernel.score_solutions(
                 solutions, exact, self._lock, angle, delta, q_prev, continuous, branch,
                 *self._static, self._settings, *self._scratch, self._out_q, self._out,
             )
         )  # fmt: skip
+
+    def _solve_all(self, ctx: tuple, deltas: Sequence[float]) -> list:
+        """The 6R solutions of the locked angles ``q_prev[lock] + delta`` (one batched call)."""
+        base = ctx[1][self._lock]
+        return self._arm.solve_many(ctx[0], [base + delta for delta in deltas])
 
     def _pso(self, ctx: tuple, rand: np.ndarray, history: np.ndarray) -> tuple[float, float]:
         """IK-HAN's PSO (``search.swarm_move``, ``swarm_keep``) on the locked angle's change."""
@@ -205,8 +247,9 @@ class _IkLockedBase(IKMethod):
         best, best_f = 0.0, math.inf
         for g in range(opts.iterations + 1):
             swarm_move(swarm, g, rand, best, opts.inertia, opts.cognitive, opts.social)
+            solved = self._solve_all(ctx, swarm[0])  # a generation's particles at once
             for p, delta in enumerate(swarm[0]):
-                swarm[4, p] = self._evaluate(ctx[0], ctx[1], delta, ctx[2], ctx[3])
+                swarm[4, p] = self._evaluate(ctx[0], ctx[1], delta, ctx[2], ctx[3], solved[p])
             best, best_f = swarm_keep(swarm, g, best, best_f)
             history[g] = best_f
         return best, best_f
@@ -233,9 +276,10 @@ class _IkLockedBase(IKMethod):
         step = math.tau / points
         values = np.empty(points)
         best, best_f = 0.0, math.inf
-        for j in range(points):
-            delta = -math.pi + j * step
-            values[j] = f = self._evaluate(ctx[0], ctx[1], delta, ctx[2], ctx[3])
+        deltas = [-math.pi + j * step for j in range(points)]
+        solved = self._solve_all(ctx, deltas)  # the whole grid at once
+        for j, delta in enumerate(deltas):
+            values[j] = f = self._evaluate(ctx[0], ctx[1], delta, ctx[2], ctx[3], solved[j])
             counts[int(self._out[kernel.O_STATUS])] += 1
             if f < best_f:
                 best, best_f = delta, f
