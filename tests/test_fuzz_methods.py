@@ -189,8 +189,9 @@ def test_far_targets_are_invalid_for_every_method(ssrms):
 def test_the_reach_bound_holds(ssrms, panda, rng):
     """No configuration puts the tool farther from the first joint than the reach bound."""
     from ssrms_compare.ik_han.reach import reach_bound_m
+    from ssrms_compare.study.chains import synthetic_chain
 
-    for robot in (ssrms, panda):
+    for robot in (ssrms, panda, synthetic_chain(40)):
         data = robot.new_data()
         pin.forwardKinematics(robot.model, data, pin.neutral(robot.model))
         base = data.oMi[1].translation.copy()
@@ -203,3 +204,7 @@ def test_the_reach_bound_holds(ssrms, panda, rng):
         )
         assert far <= bound
         assert far > 0.5 * bound  # and it is not a loose bound
+        # the base origin read from the placements is FK's of the neutral configuration
+        from ssrms_compare.ik_han.reach import base_origin_m
+
+        assert base_origin_m(robot) == tuple(float(v) for v in base)

@@ -45,14 +45,19 @@ def _reach(model_id: int, robot: Robot) -> tuple[float, tuple[float, float, floa
     del model_id  # The cache key: one entry per model.
     model = robot.model
     length = 0.0
+    placements = model.jointPlacements  # a copy of the whole list on every access: take one
     for joint in range(2, model.njoints):
-        length += float(np.linalg.norm(model.jointPlacements[joint].translation))
+        length += float(np.linalg.norm(placements[joint].translation))
     frame = model.frames[robot.tool_frame_id]
     # The tool frame's placement is relative to its parent joint.
     length += float(np.linalg.norm(frame.placement.translation))
-    data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
-    base = data.oMi[1].translation
+    # The first joint's origin at q = 0 is its placement in the world: joint 1 hangs from the
+    # universe, and a revolute or prismatic joint at 0 moves nothing (FK of the neutral
+    # configuration gives these numbers bit for bit, tested). No pinocchio.Data: one holds
+    # n x n x n tensors, seconds to build for the complexity study's long chains.
+    if model.parents[1] != 0:
+        raise ValueError(f"the first joint of {robot.name!r} does not hang from the universe")
+    base = placements[1].translation
     return length, (float(base[0]), float(base[1]), float(base[2]))
 
 
