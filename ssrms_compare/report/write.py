@@ -228,6 +228,16 @@ def _write(
 ) -> Path:
     labels = run_labels(runs)
     seeds = seeds_sweep(sweeps)
+    seeds_dir = None if seeds is None else seeds.path
+    futures = []
+    if executor is not None:  # each case on the pool at once, while this process writes the
+        # header, Table 2, the conclusions and the studies; the tracking cases (figures, GIF,
+        # viewer: the longest parts) go first
+        order = sorted(range(len(runs)), key=lambda k: runs[k].mode != "track")
+        submitted = {
+            k: executor.submit(_run_part, out, runs[k].path, labels[k], seeds_dir) for k in order
+        }
+        futures = [submitted[k] for k in range(len(runs))]
     w = Document(out)
     w.label_of = {id(run): label for run, label in zip(runs, labels, strict=True)}
     header_section(w, runs, labels, complexity)
@@ -238,12 +248,7 @@ def _write(
         table2_section(w, runs, labels, complexity, seeds)
     if runs or complexity is not None:
         conclusions_section(w, runs, labels, complexity)
-    seeds_dir = None if seeds is None else seeds.path
-    if executor is not None:  # each case on the pool; the studies meanwhile here
-        futures = [
-            executor.submit(_run_part, out, run.path, label, seeds_dir)
-            for run, label in zip(runs, labels, strict=True)
-        ]
+    if executor is not None:
         tail = _studies_part(out, runs, labels, complexity, sweeps)
         parts = [future.result() for future in futures]
     else:
