@@ -193,6 +193,37 @@ def sweeps_reproduce(source: Source) -> str:
     )
 
 
+def reproduce_breakdown(source: Source) -> str:
+    """``docs/report.md``: where a ``reproduce``'s time went (CPU, cases, the slowest methods)."""
+    data = source.reproduce()
+    times = data["wall_time_s"]
+    cpu = float(data.get("cpu_time_s") or 0.0)
+    cores = int((data.get("machine") or {}).get("cores") or 1)
+    if not cpu or "cases" not in times:
+        raise MissingSourceError(f"{source.root}/reproduce.json: no CPU time or cases stage")
+    what = "`reproduce --quick`" if data.get("quick") else "The full `reproduce`"
+    cases = data.get("case_wall_time_s") or {}
+    each = ", ".join(f"{name} {value:.1f} s" for name, value in cases.items())
+    text = (
+        f"{what} ({source.machine()}) used {cpu:.0f} s of CPU in {_seconds(times['total'])}: "
+        f"on {cores} cores no schedule takes less than {cpu / cores:.0f} s. Its cases ran at "
+        f"once in {times['cases']:.1f} s (each case's own time: {each})."
+    )
+    try:
+        rows = [r for r in _cases(source) if r["method_wall_time_s"]]
+    except MissingSourceError:
+        rows = []
+    if rows:
+        rows.sort(key=lambda r: -float(r["method_wall_time_s"]))
+        total = sum(float(r["method_wall_time_s"]) for r in rows)
+        slowest = ", ".join(
+            f"`{r['method']}` on {r['case']} {float(r['method_wall_time_s']):.1f} s"
+            for r in rows[:5]
+        )
+        text += f" Of the {total:.0f} s of method runs in the cases, the five longest: {slowest}."
+    return _wrap(text)
+
+
 def viewer_gifs(source: Source) -> str:
     """``docs/viewer.md``'s table of the report's GIFs: frames, size and pixels."""
     from PIL import Image
@@ -349,6 +380,7 @@ BLOCKS: dict[str, Callable[[Source], str]] = {
     "ik_locked_cases": ik_locked_cases,
     "sweeps_reproduce": sweeps_reproduce,
     "viewer_gifs": viewer_gifs,
+    "reproduce_breakdown": reproduce_breakdown,
     # the benchmarks' --json files (paper_figs/bench_*.json)
     "bench_methods": bench_methods,
     "bench_baselines": bench_baselines,

@@ -108,6 +108,17 @@ def test_the_case_blocks_come_from_cases_csv_and_an_edit_is_stale(tmp_path):
     text = docs_numbers.sweeps_reproduce(source).replace("\n", " ")
     assert "the sweeps took 14.2 s: `seeds` 4.2 s, `printed` 10.0 s" in text
     assert "Test CPU, 2 cores, 2026-12-17" in text and "took 1 min 39 s" in text
+    with pytest.raises(docs_numbers.MissingSourceError):  # no cases stage, no CPU time
+        docs_numbers.reproduce_breakdown(source)
+    data = json.loads((tmp_path / "reproduce.json").read_text())
+    data["wall_time_s"]["cases"] = 12.25
+    data |= {"cpu_time_s": 180.4, "case_wall_time_s": {"static_obstacles": 11.5}}
+    (tmp_path / "reproduce.json").write_text(json.dumps(data))
+    text = docs_numbers.reproduce_breakdown(source).replace("\n", " ")
+    assert "used 180 s of CPU in 1 min 39 s: on 2 cores no schedule takes less than 90 s" in text
+    assert "ran at once in 12.2 s (each case's own time: static_obstacles 11.5 s)" in text
+    assert "Of the 5 s of method runs in the cases, the five longest: `ik-locked` on " in text
+    assert text.index("`ik-locked` on") < text.index("`ik-han` on") < text.index("`jpi` on")
     block = "<!-- numbers:ik_locked_cases -->\n" + "\n".join(lines) + "\n<!-- /numbers -->\n"
     _, (outcome,) = docs_numbers.process(block, tmp_path / "x.md", source)
     assert outcome.status == "ok"
