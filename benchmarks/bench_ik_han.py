@@ -5,6 +5,7 @@ Run from the repository root::
     python benchmarks/bench_ik_han.py                      # about a minute on 2 cores
     python benchmarks/bench_ik_han.py --figures docs/figures   # also the PNGs of docs/ik_han.md
     python benchmarks/bench_ik_han.py --quick              # fewer repeats and poses
+    python benchmarks/bench_ik_han.py --json paper_figs/bench_ik_han.json  # the step medians
 
 What is measured:
 
@@ -34,6 +35,7 @@ import time
 
 import numpy as np
 import pinocchio as pin
+from _results import Results  # benchmarks/_results.py (the script's own directory)
 
 from ssrms_compare import SphereObstacle, load_ssrms, make_method, pose_from_paper
 from ssrms_compare.experiment.machine import machine_line
@@ -273,9 +275,11 @@ def main() -> None:
     parser.add_argument("--poses", type=int, default=10_000, help="random reachable poses")
     parser.add_argument("--quick", action="store_true", help="1 repeat, 1000 poses")
     parser.add_argument("--figures", default=None, help="directory for the PNG figures")
+    parser.add_argument("--json", metavar="PATH", help="write the step medians, machine and date")
     args = parser.parse_args()
     repeats = 1 if args.quick else args.repeats
     poses = 1000 if args.quick else args.poses
+    results = Results("bench_ik_han", {"repeats": repeats, "poses": poses, "quick": args.quick})
 
     print("machine:", machine())
     robot = load_ssrms()
@@ -288,11 +292,18 @@ def main() -> None:
     timing = time_variants(robot, q0, path, repeats)
     for label, row in timing.items():
         verdict = "ok" if row["median_us"] <= row["target_us"] else "MISSED"
+        results.add(
+            "free_motion_step", label, step_us=row["median_us"], p95_us=row["p95_us"],
+            call_us=row["step_call_median_us"], target_us=row["target_us"],
+            found_rate=row["found_rate"],
+        )  # fmt: skip
         print(
             f"  {label:<40} {row['median_us']:8.1f} {row['p95_us']:8.1f} {row['max_us']:8.1f} "
             f"{row['step_call_median_us']:8.1f}  <= {row['target_us']:.0f} us {verdict}"
         )
     print("  [us]; step() is the whole call (input checks included) by the caller's clock")
+    if args.json:  # the step times; the studies below print only
+        results.write(args.json)
     for label, row in timing.items():
         print(
             f"  {label:<40} found {row['found_rate']:.1%}, X2 active {row['x2_active_rate']:.1%}, "

@@ -4,6 +4,7 @@ Run from the repository root::
 
     python benchmarks/bench_ik_locked.py            # about 3 minutes on 2 cores
     python benchmarks/bench_ik_locked.py --quick    # fewer poses
+    python benchmarks/bench_ik_locked.py --json paper_figs/bench_ik_locked.json  # the medians
 
 What is measured (both parametrisations of the redundancy with the same fitness, PSO and grid):
 
@@ -31,6 +32,7 @@ from importlib import metadata
 
 import numpy as np
 import pinocchio as pin
+from _results import Results  # benchmarks/_results.py (the script's own directory)
 
 from ssrms_compare import load_ssrms, make_method, pose_from_paper
 from ssrms_compare.experiment.machine import machine_line
@@ -63,7 +65,7 @@ def pose_errors(robot, q, target) -> tuple[float, float]:
     return float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
 
 
-def free_motion(robot, methods) -> None:
+def free_motion(robot, methods, results: Results) -> None:
     start = pose_from_paper(X_INI, normalize=True)
     end = pose_from_paper(X_TARGET, normalize=True)
     n = round(35.0 / DT_S)
@@ -95,6 +97,11 @@ def free_motion(robot, methods) -> None:
             steps.append(float(np.max(np.abs(result.q - q_prev))))
             q_prev = result.q
         t_us = np.asarray(times) * 1e6
+        results.add(
+            "free_motion_step", label, step_us=float(np.median(t_us)),
+            p95_us=float(np.percentile(t_us, 95)), call_us=float(np.median(wall) * 1e6),
+            found_rate=found / len(path), max_step_rad=max(steps),
+        )  # fmt: skip
         print(
             f"{label:20s} {found / len(path):6.3f} {np.median(t_us):10.1f} "
             f"{np.percentile(t_us, 95):9.1f} {np.median(wall) * 1e6:10.1f} {worst[0]:9.1e} "
@@ -102,7 +109,7 @@ def free_motion(robot, methods) -> None:
         )
 
 
-def random_poses(robot, methods, n: int, rng) -> None:
+def random_poses(robot, methods, n: int, rng, results: Results) -> None:
     qs = [robot.random_q(rng) for _ in range(n)]
     seeds = [q + rng.normal(0.0, 0.05, 7) for q in qs]
     print(f"\nRandom poses: {n}, solve() from seeds 0.05 rad away")
@@ -117,6 +124,9 @@ def random_poses(robot, methods, n: int, rng) -> None:
                 errors = pose_errors(robot, result.q, target)
                 worst = [max(w, e) for w, e in zip(worst, errors, strict=True)]
                 found += max(errors) < 1e-9
+        results.add(
+            "random_solve", label, solve_us=float(np.median(times) * 1e6), found_rate=found / n
+        )
         print(
             f"{label:20s} {found / n:7.4f} {worst[0]:9.1e} {worst[1]:9.1e} "
             f"{np.median(times) * 1e6:10.1f}"
@@ -220,13 +230,17 @@ def singular_jumps(robot, n: int, rng, samples: int = 1440) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer poses")
+    parser.add_argument("--json", metavar="PATH", help="write the medians, machine and date")
     args = parser.parse_args()
+    results = Results("bench_ik_locked", {"quick": args.quick})
     robot = load_ssrms()
     print(f"{machine_line('numpy', 'numba', 'pinocchio')}, eaik {metadata.version('eaik')}")
     methods = {label: make_method(name, robot, **opts) for label, name, opts in VARIANTS}
     rng = np.random.default_rng(2026)
-    free_motion(robot, methods)
-    random_poses(robot, methods, 60 if args.quick else 300, rng)
+    free_motion(robot, methods, results)
+    random_poses(robot, methods, 60 if args.quick else 300, rng, results)
+    if args.json:  # the timings; the studies below print only
+        results.write(args.json)
     reachable_fractions(robot, 20 if args.quick else 100, rng)
     singular_jumps(robot, 10 if args.quick else 50, rng)
 

@@ -322,6 +322,33 @@ def bench_methods(source: Source) -> str:
     return "\n".join(lines) + "\n\n" + _wrap(note)
 
 
+def bench_han_locked(source: Source) -> str:
+    """The README's table of IK-HAN's and ik-locked's step and solve medians."""
+    han, locked = _bench(source, "bench_ik_han"), _bench(source, "bench_ik_locked")
+    lines = [
+        "| variant | step [us] | p95 [us] | call [us] | found | solve [us] |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for label, row in _rows(han, "free_motion_step").items():
+        lines.append(
+            f"| {label} (target {row['target_us']:.0f}) | {_us(row['step_us'])} | "
+            f"{_us(row['p95_us'])} | {_us(row['call_us'])} | {row['found_rate']:.3f} | |"
+        )
+    solve = _rows(locked, "random_solve")
+    for label, row in _rows(locked, "free_motion_step").items():
+        lines.append(
+            f"| {label} | {_us(row['step_us'])} | {_us(row['p95_us'])} | {_us(row['call_us'])} | "
+            f"{row['found_rate']:.3f} | {_us(solve.get(label, {}).get('solve_us'))} |"
+        )
+    note = (
+        "Medians per step of the free-motion path (350 waypoints, each step's own "
+        "`solve_time_s`; call: the public `step`'s wall time), solve: a median `solve` of random "
+        f"poses from seeds 0.05 rad away (bench_ik_locked). IK-HAN: {_bench_where(han)}; "
+        f"ik-locked: {_bench_where(locked)}."
+    )
+    return "\n".join(lines) + "\n\n" + _wrap(note)
+
+
 def bench_baselines(source: Source) -> str:
     """docs/baselines.md's timing figures: every bench_baselines row, the QP's split."""
     data = _bench(source, "bench_baselines")
@@ -384,6 +411,7 @@ BLOCKS: dict[str, Callable[[Source], str]] = {
     # the benchmarks' --json files (paper_figs/bench_*.json)
     "bench_methods": bench_methods,
     "bench_baselines": bench_baselines,
+    "bench_han_locked": bench_han_locked,
 }
 
 
