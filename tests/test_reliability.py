@@ -471,3 +471,42 @@ def test_a_first_waypoint_out_of_speed_is_a_warning(tmp_path):
         _START + "end_s = 10.0\nto = [0.625, 0.255, -3.422, 0.0, 0.5299, -0.848, 0.0]\n"
     )
     assert plan_experiment(near).warnings == ()
+
+
+def test_a_pool_that_breaks_between_two_submits_fails_no_run_and_is_rebuilt():
+    """The sweep's scheduler when the pool refuses a submit (a worker died after the last
+    wait): no traceback, the refused run is run on the rebuilt pool, nothing is lost."""
+    from concurrent.futures import Future
+    from concurrent.futures.process import BrokenProcessPool
+    from types import SimpleNamespace
+
+    from ssrms_compare.experiment.pool import LocalPool
+    from ssrms_compare.study import sweep
+
+    class Pool(LocalPool):
+        def __init__(self):
+            self.workers, self.rebuilds, self.submits = 1, 0, 0
+
+        def submit_tracked(self, key, fn, *args):
+            self.submits += 1
+            if self.submits == 2 and self.rebuilds == 0:
+                raise BrokenProcessPool("A child process terminated abruptly")
+            future = Future()
+            future.set_result({"run": key})
+            return future
+
+        def culprits(self, keys, timeout_s=3.0):
+            return {}
+
+        def rebuild(self):
+            self.rebuilds += 1
+
+    runs = [SimpleNamespace(run_id=f"r{k}", data={}, where="w", stem="s") for k in range(3)]
+    pool = Pool()
+    outcomes = list(sweep._outcomes(pool, runs))
+    assert [(run.run_id, files, reason) for run, files, reason in outcomes] == [
+        ("r0", {"run": "r0"}, ""),
+        ("r1", {"run": "r1"}, ""),
+        ("r2", {"run": "r2"}, ""),
+    ]
+    assert pool.rebuilds == 1

@@ -380,10 +380,22 @@ def _outcomes(
     running: dict[concurrent.futures.Future, SweepRun] = {}
     strikes: dict[str, int] = {}
     while queue or running:
-        while queue and len(running) < pool.workers:
-            run = queue.pop(0)
-            running[pool.submit_tracked(run.run_id, run_point, run.data, run.where, run.stem)] = run
-        done, _ = concurrent.futures.wait(running, return_when=concurrent.futures.FIRST_COMPLETED)
+        # A worker may die between two waits: the pool then refuses the next submit at once
+        # (BrokenProcessPool from submit itself), handled like a broken future below.
+        refused = False
+        try:
+            while queue and len(running) < pool.workers:
+                run = queue[0]
+                future = pool.submit_tracked(run.run_id, run_point, run.data, run.where, run.stem)
+                running[future] = queue.pop(0)
+        except BrokenProcessPool:
+            refused = True
+        if refused:
+            done, _ = concurrent.futures.wait(running, timeout=5.0)
+        else:
+            done, _ = concurrent.futures.wait(
+                running, return_when=concurrent.futures.FIRST_COMPLETED
+            )
         broken = [f for f in done if isinstance(f.exception(), BrokenProcessPool)]
         for future in done:
             if future in broken:
@@ -391,7 +403,7 @@ def _outcomes(
             run = running.pop(future)
             exc = future.exception()
             yield (run, None, _reason(exc)) if exc is not None else (run, future.result(), "")
-        if not broken:
+        if not broken and not refused:
             continue
         # a worker died: every run still in flight is lost with the pool
         concurrent.futures.wait(running, timeout=5.0)
