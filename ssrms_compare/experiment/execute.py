@@ -261,7 +261,13 @@ def execute_plan(
                     (executor.submit(run_method, task, callback), task) for task in plan.tasks
                 )
             else:
-                futures = {executor.submit(run_method, task): task for task in plan.tasks}
+                try:
+                    futures = {executor.submit(run_method, task): task for task in plan.tasks}
+                except concurrent.futures.process.BrokenProcessPool:  # broken before we came
+                    raise WorkerDiedError(
+                        "a worker process of the pool died before this run's methods were "
+                        "queued (killed, or out of memory); nothing was written"
+                    ) from None
                 completed = ((f, futures[f]) for f in concurrent.futures.as_completed(futures))
             outcomes: dict[str, MethodOutcome] = {}
             for future, task in completed:
