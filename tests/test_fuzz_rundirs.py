@@ -179,8 +179,12 @@ def test_view_on_mutated_run_directories(real_run, mutation):
     _check("view", real_run, mutation)
 
 
+#: A report is the slowest reader (about 4 s an example): fewer examples, the same mutations.
+REPORT_EXAMPLES = max(EXAMPLES // 5, 4)
+
+
 @pytest.mark.slow
-@_examples(max(EXAMPLES // 3, 4))
+@_examples(REPORT_EXAMPLES)
 @given(mutation=mutations())
 def test_report_on_mutated_run_directories(real_run, mutation):
     _count("report")

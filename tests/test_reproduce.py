@@ -1,6 +1,6 @@
 """``reproduce``: every experiment, the complexity study and the report, end to end.
 
-The end-to-end test runs ``reproduce --quick`` for real (about a minute: marked slow); the
+The end-to-end test runs ``reproduce --quick`` for real (about two minutes: marked slow); the
 wiring and ``export_paper_figures`` are tested on reports of tiny runs.
 """
 
@@ -28,7 +28,10 @@ from ssrms_compare.study.sweep import SweepResult
 
 
 @pytest.mark.slow
-def test_reproduce_quick_end_to_end(tmp_path):
+def test_reproduce_quick_end_to_end(tmp_path, monkeypatch):
+    # every sweep but ik-han-printed's (15 s of plain numpy: CI's time budget; its method is
+    # tested in test_ik_han_printed, its sweep runs in the README's reproduce)
+    monkeypatch.setattr(module, "SWEEPS", tuple(s for s in module.SWEEPS if s != "printed"))
     report = reproduce(tmp_path / "out", quick=True)
     assert report == tmp_path / "out" / "report" / "report.md"
     text = report.read_text(encoding="utf-8")

@@ -322,8 +322,8 @@ def eaik_set_equality(robot, rng, poses: int, tol: float = 1e-6) -> dict[str, fl
 
 @pytest.mark.slow
 @pytest.mark.skipif(not HAS_EAIK, reason="EAIK is not installed: pip install 'ssrms_compare[eaik]'")
-def test_closed_form_sets_equal_eaiks_on_20_random_arms(tmp_path):
-    arms, poses = 20, 200
+def test_closed_form_sets_equal_eaiks_on_10_random_arms(tmp_path):
+    arms, poses = 10, 150  # the first 10 of the study's 20 arms (docs/own_arm.md); CI's budget
     total = {"eaik": 0, "toolkit": 0, "equal_sets": 0}
     worst = worst_fk = 0.0
     for k, (_, robot, rng) in enumerate(_random_robots(tmp_path, arms, 1000)):
