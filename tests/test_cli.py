@@ -442,3 +442,17 @@ def test_run_off_a_terminal_prints_one_progress_line_per_method(capsys, tmp_path
         capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(out), "--no-progress"
     )
     assert "smoke:" not in err
+
+
+def test_compile_fills_the_cache_and_says_how_long_it_took():
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "ssrms_compare.cli", "compile"],
+        capture_output=True, text=True, timeout=300, check=True,
+    )  # fmt: skip
+    line = out.stdout.strip()
+    assert line.startswith("compiled kernels ready in ") and "s of CPU; cached from now on" in line
+    seconds = float(line.split("ready in ")[1].split(" s")[0])
+    assert 0.0 < seconds < 300.0

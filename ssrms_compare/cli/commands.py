@@ -48,6 +48,27 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compile(args: argparse.Namespace) -> int:
+    from ssrms_compare.errors import SsrmsCompareError
+    from ssrms_compare.experiment.plan import load_robot
+    from ssrms_compare.methods import make_method
+    from ssrms_compare.study.sweep_executors import warm_worker
+
+    del args  # Unused: no options.
+    cpu, clock = time.process_time(), time.perf_counter()
+    warm_worker()  # IK-HAN and ik-han-grid (their constructors run the kernels once)
+    robot = load_robot("ssrms")
+    q = np.array(THETA_INI)
+    for name in ("ik-locked", "jpi", "dls", "ik-clo"):  # the other compiled code paths
+        try:
+            make_method(name, robot).solve(robot.fk(q), q)
+        except SsrmsCompareError:  # an optional back end missing: nothing to compile
+            continue
+    seconds, cpu = time.perf_counter() - clock, time.process_time() - cpu
+    print(f"compiled kernels ready in {seconds:.1f} s ({cpu:.1f} s of CPU; cached from now on)")
+    return 0
+
+
 def _robot(name: str, args: argparse.Namespace | None = None):
     urdf = getattr(args, "urdf", None)
     if urdf is not None:

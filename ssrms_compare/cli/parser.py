@@ -140,6 +140,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_list.set_defaults(func=commands._cmd_list)
 
+    p_compile = sub.add_parser(
+        "compile",
+        help="compile IK-HAN's kernels now (else the first run does)",
+        description="Compile the numba kernels of IK-HAN, ik-han-grid and the compiled checks "
+        "into numba's cache (in __pycache__ beside the sources) and print how long it took. "
+        "Run once after installing; every later process loads the cache in about a second.",
+    )
+    p_compile.set_defaults(func=commands._cmd_compile)
+
     robots = tuple(ROBOTS)
 
     def _urdf_arguments(p: argparse.ArgumentParser) -> None:
