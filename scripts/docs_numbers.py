@@ -251,8 +251,10 @@ def _bench(source: Source, name: str) -> dict:
     return json.loads(source.file(f"{name}.json").read_text(encoding="utf-8"))
 
 
-#: A 1-minute load average from this on, at the start of a run, is "under load" [-].
-_LOADED = 0.5
+#: A 1-minute load average from this on, at the start of a run, is "under load" [-]: on the
+#: 2-core machine, another process busy beside the benchmark (a benchmark started right after
+#: another one starts near 1: the previous one still counts in the average).
+_LOADED = 1.5
 
 
 def _bench_where(data: dict) -> str:
