@@ -73,12 +73,17 @@ def test_guard_check_target_refuses_non_rotations_and_far_targets(robot):
 def test_guard_non_finite_or_misshapen_joints_return_the_previous_configuration(robot):
     target = robot.fk(Q)
     before = Q - 0.2
-    for q in (np.full(7, np.nan), np.r_[Q[:6], np.inf], Q[:6]):
+    non_finite = "the method returned non-finite joints"
+    for q, reason in (
+        (np.full(7, np.nan), non_finite),
+        (np.r_[Q[:6], np.inf], non_finite),
+        (Q[:6], "the method returned 6 joints for an arm of 7"),
+    ):
         result = checked_result(robot, target, StepResult(q=q, found=True, extras={"a": 1}), before)
         assert not result.found
         np.testing.assert_array_equal(result.q, before)
         assert result.q is not before
-        assert result.extras == {"a": 1, "reason": "the method returned non-finite joints"}
+        assert result.extras == {"a": 1, "reason": reason}
 
 
 def test_guard_not_found_reason_says_how_far_and_keeps_a_given_reason(robot):

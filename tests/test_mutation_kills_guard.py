@@ -127,3 +127,27 @@ def test_guard_result_accepts_joints_within_the_limit_tolerance_itself(ssrms, mo
     assert count.calls == 1
     assert not outside.found
     assert outside.extras["reason"] == "joints outside their limits by 2e-09 rad"
+
+
+def test_guard_result_through_pinocchio_when_the_arm_is_not_a_revolute_chain(ssrms, monkeypatch):
+    """An arm whose joints are not all single-axis revolute ones (``_chain`` is None) has its
+    found results judged on Pinocchio's FK: at the target, unchanged and without the Python
+    check; 0.6 m off, handed over and refused; a joint vector of the wrong size handed over."""
+    count = _Count(_guard.checked_result)
+    monkeypatch.setattr(_guard, "checked_result", count)
+    guard = Guard(ssrms)
+    guard._chain = None  # what _revolute_chain gives for such an arm
+    target = ssrms.fk(Q)
+    homogeneous = target.homogeneous
+    found = StepResult(Q.copy(), True, iterations=3)
+    assert guard.result(target, homogeneous, found, Q) is found
+    assert count.calls == 0
+    elsewhere = ssrms.fk(Q + np.array([0.0, 0.0, 0.0, 0.6, 0.0, 0.0, 0.0]))
+    assert np.linalg.norm(elsewhere.translation - target.translation) > 0.5
+    wrong = guard.result(elsewhere, elsewhere.homogeneous, StepResult(Q.copy(), True), Q)
+    assert count.calls == 1 and not wrong.found
+    assert wrong.extras["reason"].startswith("misses the target by 1.02 m")
+    short = guard.result(target, homogeneous, StepResult(Q[:6].copy(), True, iterations=3), Q)
+    assert count.calls == 2  # refused by checked_result, which keeps the joints before
+    assert not short.found and np.array_equal(short.q, Q)
+    assert short.extras["reason"] == "the method returned 6 joints for an arm of 7"

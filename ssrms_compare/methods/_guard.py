@@ -127,7 +127,10 @@ def _miss(robot: Robot, target: pin.SE3, q: np.ndarray) -> tuple[float, float]:
 def checked_result(robot: Robot, target: pin.SE3, result, q_before: np.ndarray):
     """``result`` held to the contract (see the module docstring)."""
     q = np.asarray(result.q, dtype=float).reshape(-1)
-    if q.shape[0] != robot.nq or not np.all(np.isfinite(q)):
+    if q.shape[0] != robot.nq:
+        reason = f"the method returned {q.shape[0]} joints for an arm of {robot.nq}"
+        return _not_found(result, q_before.copy(), reason)
+    if not np.all(np.isfinite(q)):
         return _not_found(result, q_before.copy(), "the method returned non-finite joints")
     if q is not result.q:
         result = dataclasses.replace(result, q=q)
