@@ -197,6 +197,7 @@ def test_every_subcommand_has_help(capsys):
         "run",
         "table",
         "list",
+        "compile",
         "fk",
         "ik",
         "report",
