@@ -163,7 +163,8 @@ def dof_scaling_figure(
             handles.append(line)
         twin.set_yscale("log")
         twin.set_ylabel("flop count of the paper's formula [flop]")
-    legend_below(figure_of(ax), handles, ncol=3)  # below the axes: the data fill them
+    # below the axes: the data fill them; two columns, the fits' labels are long
+    legend_below(figure_of(ax), handles, ncol=2)
     return figure_of(ax)
 
 
