@@ -342,8 +342,8 @@ def reproduce(
         if stage_progress is not None:
             stage_progress.line(text)
 
-    def stage_done(name: str, seconds: float) -> None:
-        stages[name] = seconds
+    def stage_done(name: str, seconds: float, into: dict[str, float] | None = None) -> None:
+        (stages if into is None else into)[name] = seconds
         if stage_progress is not None:
             stage_progress.finish(name, STAGE_WEIGHTS.get(name, 1.0), note=f" in {seconds:.1f} s")
 
@@ -358,15 +358,9 @@ def reproduce(
         stages["pool_start"] = time.perf_counter() - start
         start = time.perf_counter()
 
-        def case_done(name: str, seconds: float) -> None:
-            run_wall[name] = seconds
-            if stage_progress is not None:
-                weight = STAGE_WEIGHTS.get(name, 1.0)
-                stage_progress.finish(name, weight, note=f" in {seconds:.1f} s")
-
         run_dirs = _run_cases(
-            configs, out / "runs", quick, pool if case_workers > 1 else None, say, case_done,
-            progress,
+            configs, out / "runs", quick, pool if case_workers > 1 else None, say,
+            lambda name, seconds: stage_done(name, seconds, into=run_wall), progress,
         )  # fmt: skip
         stages["cases"] = time.perf_counter() - start
         start = time.perf_counter()
