@@ -95,9 +95,23 @@ def _cut(path: Path, fraction: float) -> None:
     path.write_bytes(data[: int(len(data) * fraction)])
 
 
+def _cut_in_cell(path: Path, column: str) -> None:
+    """Cut the file in the middle of ``column``'s cell of the first data row.
+
+    A cut at a byte fraction lands in a column that depends on the widths of the timing cells
+    (which vary from run to run), so the expected message is pinned to a cell instead.
+    """
+    header, first = path.read_text().splitlines()[:2]
+    index = header.split(",").index(column)
+    cells = first.split(",")
+    assert len(cells[index]) >= 2, cells[index]  # a cell that can be cut in its middle
+    start = len(header) + 1 + sum(len(cell) + 1 for cell in cells[:index])
+    path.write_bytes(path.read_bytes()[: start + len(cells[index]) // 2])
+
+
 def test_cut_summary_is_refused_by_table_report_and_view(capsys, real_run, tmp_path):
     run = _copy(real_run, tmp_path)
-    _cut(run / "summary.csv", 0.6)
+    _cut_in_cell(run / "summary.csv", "max_joint_jump_rad")
     for argv in (
         ["table", str(run)],
         ["report", str(run), "--out", str(tmp_path / "rep")],
