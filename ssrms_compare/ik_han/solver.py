@@ -124,6 +124,18 @@ __all__ = [
 _TWO_PI = 2.0 * math.pi
 
 
+@jit(inline=True)
+def _copy_into(destination, start, source):
+    """``destination[start : start + len(source)] = source``, element by element.
+
+    A slice assignment of an array compiles numba's shape-mismatch error (string formatting of
+    the shapes, about 3 s of compilation in every process that compiles it); a loop has no
+    shape to check and copies the same values.
+    """
+    for k in range(source.shape[0]):
+        destination[start + k] = source[k]
+
+
 @jit(allocates=True)
 def _frames_azimuth(frames, origins, constants):
     """The paper-reference azimuth of a configuration's e_o on its own circle, in [0, 2 pi)."""
@@ -215,7 +227,7 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
     capsules, obstacles = problem[5], problem[6]
     info[:] = math.nan
     history[:] = math.nan
-    out_q[:] = q_prev
+    _copy_into(out_q, 0, q_prev)
     work = workspace(obstacles.shape[0], capsules.shape[0], int(constants[K_GRID]))
     counts = np.zeros(8)
     hold = (
@@ -292,7 +304,7 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
     info[I_GRID_FALLBACK] = grid_fallback
     info[I_RECONFIGURED] = reconfigured
     info[I_EVALUATIONS] = evaluations
-    info[I_COUNTS : I_COUNTS + 8] = counts
+    _copy_into(info, I_COUNTS, counts)
     if best_f == math.inf:
         info[I_RESULT] = RESULT_NO_FEASIBLE
         return
@@ -317,11 +329,11 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
         fitness += constants[K_WEIGHT] * (scan_delta * scan_delta - tasks_out[0])
         tasks_out[0] = scan_delta * scan_delta
         best = scan_delta
-    out_q[:] = work[5]
+    _copy_into(out_q, 0, work[5])
     info[I_RESULT] = RESULT_FOUND
     info[I_DELTA] = wrap_to_window(best, -math.pi, _TWO_PI)
     info[I_BRANCH] = branch
-    info[I_X : I_X + 4] = tasks_out
+    _copy_into(info, I_X, tasks_out)
     info[I_FITNESS] = fitness
     min_distance = math.inf
     for k in range(distances.shape[0]):
@@ -417,13 +429,13 @@ def nearest_solution(H, q_ref, constants, fixed, offsets, lower, upper, out_q, c
         if cost < best_cost:
             evaluate(KIND_NEAREST, delta, branch, True, target, problem, work)
             best_cost = cost
-            out_q[:] = work[5]
+            _copy_into(out_q, 0, work[5])
     if best_cost == math.inf:  # the feasible arcs are narrower than the grid step
         scan = _scan_target(target, problem, work)
         found, branch, delta = _scan(KIND_NEAREST, scan, problem, work, np.zeros(8))
         if found:
             best_cost, _ = evaluate(KIND_NEAREST, delta, branch, True, scan, problem, work)
-            out_q[:] = work[5]
+            _copy_into(out_q, 0, work[5])
     return best_cost
 
 
