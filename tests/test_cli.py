@@ -454,6 +454,7 @@ def test_compile_fills_the_cache_and_says_how_long_it_took():
         capture_output=True, text=True, timeout=300, check=True,
     )  # fmt: skip
     line = out.stdout.strip()
-    assert line.startswith("compiled kernels ready in ") and "s of CPU; cached from now on" in line
+    assert line.startswith("compiled kernels ready in ") and "s of CPU; " in line
+    assert "specialisations compiled" in line and line.endswith("cached from now on)")
     seconds = float(line.split("ready in ")[1].split(" s")[0])
     assert 0.0 < seconds < 300.0

@@ -49,23 +49,33 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_compile(args: argparse.Namespace) -> int:
-    from ssrms_compare.errors import SsrmsCompareError
-    from ssrms_compare.experiment.plan import load_robot
-    from ssrms_compare.methods import make_method
-    from ssrms_compare.study.sweep_executors import warm_worker
+    from datetime import UTC, datetime
 
-    del args  # Unused: no options.
-    cpu, clock = time.process_time(), time.perf_counter()
-    warm_worker()  # IK-HAN and ik-han-grid (their constructors run the kernels once)
-    robot = load_robot("ssrms")
-    q = np.array(THETA_INI)
-    for name in ("ik-locked", "jpi", "dls", "ik-clo"):  # the other compiled code paths
-        try:
-            make_method(name, robot).solve(robot.fk(q), q)
-        except SsrmsCompareError:  # an optional back end missing: nothing to compile
-            continue
-    seconds, cpu = time.perf_counter() - clock, time.process_time() - cpu
-    print(f"compiled kernels ready in {seconds:.1f} s ({cpu:.1f} s of CPU; cached from now on)")
+    from ssrms_compare.experiment.machine import machine_info
+    from ssrms_compare.experiment.warmup import compile_kernels
+    from ssrms_compare.rundir.atomic import write_json
+
+    result = compile_kernels(args.jobs)
+    plan = result["plan"]
+    where = "" if plan is None else f" on {args.jobs} processes"
+    print(
+        f"compiled kernels ready in {result['wall_s']:.1f} s ({result['cpu_s']:.1f} s of CPU; "
+        f"{result['compilations']} specialisations compiled{where}, cached from now on)"
+    )
+    if args.json is not None:
+        write_json(
+            args.json,
+            {
+                "wall_s": round(result["wall_s"], 3),
+                "cpu_s": round(result["cpu_s"], 3),
+                "jobs": args.jobs,
+                "cold": result["compilations"] > 0,
+                "compilations": result["compilations"],
+                "plan": plan,
+                "machine": machine_info(),
+                "date_utc": datetime.now(UTC).isoformat(timespec="seconds"),
+            },
+        )
     return 0
 
 

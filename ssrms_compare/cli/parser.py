@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, NoReturn
 
 from ssrms_compare.cli import commands
@@ -143,9 +144,21 @@ def build_parser() -> argparse.ArgumentParser:
     p_compile = sub.add_parser(
         "compile",
         help="compile IK-HAN's kernels now (else the first run does)",
-        description="Compile the numba kernels of IK-HAN, ik-han-grid and the compiled checks "
-        "into numba's cache (in __pycache__ beside the sources) and print how long it took. "
-        "Run once after installing; every later process loads the cache in about a second.",
+        description="Compile the numba kernels of IK-HAN, ik-han-grid, ik-locked, the "
+        "differential methods and the compiled checks into numba's cache (in __pycache__ "
+        "beside the sources) and print how long it took. With more than one job the kernels "
+        "compile on that many processes, callees first (the package's compile plan). Run once "
+        "after installing; every later process loads the cache in about a second.",
+    )
+    p_compile.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=2,
+        metavar="N",
+        help="processes that compile at once (default: 2, the cores of the reference machine)",
+    )
+    p_compile.add_argument(
+        "--json", type=Path, metavar="FILE", help="also write the times, machine and date here"
     )
     p_compile.set_defaults(func=commands._cmd_compile)
 

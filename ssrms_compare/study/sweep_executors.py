@@ -69,9 +69,16 @@ def warm_worker(hold_s: float = 0.0) -> float:
 
 
 def _warm(pool: LocalPool, workers: int) -> None:
-    """Warm every worker; a worker that dies meanwhile: rebuild once, then give up."""
+    """Warm every worker; a worker that dies meanwhile: rebuild once, then give up.
+
+    On an empty numba cache the compile plan is first compiled on all the workers at once
+    (:func:`~ssrms_compare.experiment.warmup.precompile`); each worker's warm-up then loads it.
+    """
+    from ssrms_compare.experiment.warmup import precompile
+
     for attempt in range(2):
         try:
+            precompile(pool.submit, workers, when_cold=True)
             for future in [pool.submit(warm_worker, 0.3) for _ in range(workers)]:
                 future.result()
             return
