@@ -5,7 +5,7 @@ Run from the repository root::
     python benchmarks/bench_ik_han.py                      # about a minute on 2 cores
     python benchmarks/bench_ik_han.py --figures docs/figures   # also the PNGs of docs/ik_han.md
     python benchmarks/bench_ik_han.py --quick              # fewer repeats and poses
-    python benchmarks/bench_ik_han.py --json paper_figs/bench_ik_han.json  # the step medians
+    python benchmarks/bench_ik_han.py --json paper_figs/bench_ik_han.json  # and every figure
 
 What is measured:
 
@@ -179,6 +179,30 @@ def miss_summary(relative_miss: np.ndarray) -> str:
     )
 
 
+def add_row(results: Results, section: str, label: str, **values) -> None:
+    """A ``--json`` row: times [us] as :meth:`Results.add` rounds them (to 1e-3 us), every other
+    float to 4 significant figures (errors of 1e-15 m, fractions, relative misses)."""
+    results.add(section, label, **{k: v for k, v in values.items() if k.endswith("_us")})
+    for key, value in values.items():
+        if not key.endswith("_us"):
+            results.rows[-1][key] = float(f"{value:.4g}") if isinstance(value, float) else value
+
+
+def miss_fields(relative_miss: np.ndarray) -> dict[str, float | int | bool]:
+    """:func:`miss_summary` as ``--json`` fields (fractions [-], relative misses [-])."""
+    m = relative_miss
+    return {
+        "solves": int(m.size),
+        "miss_above_1e-6": float(np.mean(m > 1e-6)),
+        "miss_above_1e-3": float(np.mean(m > 1e-3)),
+        "miss_above_1e-2": float(np.mean(m > 1e-2)),
+        "miss_median": float(np.median(m)),
+        "miss_p95": float(np.percentile(m, 95)),
+        "miss_max": float(np.max(m)),
+        "grid_never_worse": bool(np.all(m >= -1e-12)),
+    }
+
+
 def convergence_index(histories: np.ndarray, optima: np.ndarray) -> np.ndarray:
     """Eq. (52), c_g = (F_g - F_opt) / (F_0 - F_opt), with the grid optimum as F_opt."""
     span = histories[:, :1] - optima[:, None]
@@ -275,7 +299,7 @@ def main() -> None:
     parser.add_argument("--poses", type=int, default=10_000, help="random reachable poses")
     parser.add_argument("--quick", action="store_true", help="1 repeat, 1000 poses")
     parser.add_argument("--figures", default=None, help="directory for the PNG figures")
-    parser.add_argument("--json", metavar="PATH", help="write the step medians, machine and date")
+    parser.add_argument("--json", metavar="PATH", help="write the figures, machine and date")
     args = parser.parse_args()
     repeats = 1 if args.quick else args.repeats
     poses = 1000 if args.quick else args.poses
@@ -292,17 +316,19 @@ def main() -> None:
     timing = time_variants(robot, q0, path, repeats)
     for label, row in timing.items():
         verdict = "ok" if row["median_us"] <= row["target_us"] else "MISSED"
-        results.add(
-            "free_motion_step", label, step_us=row["median_us"], p95_us=row["p95_us"],
+        add_row(
+            results, "free_motion_step", label, step_us=row["median_us"], p95_us=row["p95_us"],
             call_us=row["step_call_median_us"], target_us=row["target_us"],
-            found_rate=row["found_rate"],
+            found_rate=row["found_rate"], max_us=row["max_us"], steps=row["steps"],
+            x2_active_rate=row["x2_active_rate"], pos_err_max_m=row["pos_err_max_m"],
+            rot_err_max_rad=row["rot_err_max_rad"],
         )  # fmt: skip
         print(
             f"  {label:<40} {row['median_us']:8.1f} {row['p95_us']:8.1f} {row['max_us']:8.1f} "
             f"{row['step_call_median_us']:8.1f}  <= {row['target_us']:.0f} us {verdict}"
         )
     print("  [us]; step() is the whole call (input checks included) by the caller's clock")
-    if args.json:  # the step times; the studies below print only
+    if args.json:  # the step times first; rewritten with the studies' rows at the end
         results.write(args.json)
     for label, row in timing.items():
         print(
@@ -326,15 +352,26 @@ def main() -> None:
     )
     on_random = pso_against_grid_on_random_poses(robot, 2000, seed=2)
     print("  random poses:", miss_summary(on_random["relative_miss"]))
+    add_row(results, "pso_vs_grid", "free-motion path", **miss_fields(on_path["relative_miss"]),
+        joint_gap_median_rad=float(np.median(gaps)),
+        joint_gap_p95_rad=float(np.percentile(gaps, 95)), joint_gap_max_rad=float(np.max(gaps)),
+        convergence_g12_median=float(np.median(c[:, 12])),
+        convergence_g12_within_0p2pct=float(np.mean(c[:, 12] <= 0.002)),
+        convergence_g15_median=float(np.median(c[:, 15])), convergence_steps=int(c.shape[0]),
+    )  # fmt: skip
+    add_row(results, "pso_vs_grid", "random poses", **miss_fields(on_random["relative_miss"]))
 
     print(f"\n{poses} random reachable poses, independent random seeds (solve_batch)")
     for method, row in random_poses(robot, poses, seed=1).items():
+        add_row(results, "random_poses", method, poses=poses, **row)
         print(
             f"  {method:<12} solved to 1e-9: {row['success_rate']:.2%}, max errors "
             f"{row['pos_err_max_m']:.1e} m {row['rot_err_max_rad']:.1e} rad, branch switches "
             f"{row['branch_switch_rate']:.2%}, {row['time_per_pose_us']:.1f} us per pose"
         )
 
+    if args.json:  # the step times and the studies' rows
+        results.write(args.json)
     if args.figures:
         print("\nfigures")
         write_figures(args.figures, timing, on_path, on_random)

@@ -401,6 +401,294 @@ def bench_baselines(source: Source) -> str:
     return "\n".join(out)
 
 
+def _han_rows(source: Source, section: str, *keys: str) -> dict[str, dict]:
+    """``bench_ik_han.json``'s rows of ``section``, each with ``keys`` (an older file: missing)."""
+    rows = _rows(_bench(source, "bench_ik_han"), section)
+    if not rows or any(key not in row for row in rows.values() for key in keys):
+        raise MissingSourceError(
+            f"{source.root}/bench_ik_han.json: no {section} rows with {', '.join(keys)} (an older "
+            "file: python benchmarks/bench_ik_han.py --json paper_figs/bench_ik_han.json)"
+        )
+    return rows
+
+
+def _percent(fraction: float) -> str:
+    return f"{100 * fraction:.1f} %"
+
+
+def ik_han_steps(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: IK-HAN's time per step on the free-motion path, its targets."""
+    data = _bench(source, "bench_ik_han")
+    rows = _han_rows(source, "free_motion_step", "max_us", "x2_active_rate", "steps")
+    versions = data.get("versions") or {}
+    pinned = ", ".join(
+        f"{name} {versions[name]}" for name in ("numpy", "numba", "pinocchio") if name in versions
+    )
+    steps = next(iter(rows.values()))["steps"]
+    head = (
+        f"{_bench_where(data)}; Python {(data.get('machine') or {}).get('python', '?')}, "
+        f"{pinned}. {data['settings']['repeats']} timed passes of the path ({steps:,} steps) "
+        "after a warm-up pass:"
+    )
+    lines = [
+        "| variant | median [us] | p95 [us] | max [us] | `step()` median [us] | target |",
+        "|---|---:|---:|---:|---:|---|",
+    ]
+    missed = []
+    for label, row in rows.items():
+        ok = row["step_us"] <= row["target_us"]
+        verdict = "ok" if ok else f"**missed** by {row['step_us'] - row['target_us']:.0f} us"
+        if not ok:
+            missed.append(label)
+        name = label.replace(" exact", " `exact`").replace(" paper", " `paper`")
+        name = f"`{name.split(' ', 1)[0]}` {name.split(' ', 1)[1]}"
+        lines.append(
+            f"| {name} | **{_us(row['step_us'])}** | {_us(row['p95_us'])} | {_us(row['max_us'])} "
+            f"| {_us(row['call_us'])} | <= {row['target_us']:.0f}: {verdict} |"
+        )
+
+    def short(label: str) -> str:
+        method, rest = label.split(" ", 1)
+        model = " `exact`" if "exact" in rest else " `paper`" if "paper" in rest else ""
+        return f"`{method}`{model}"
+
+    with_x2 = [
+        f"{_percent(r['x2_active_rate'])} ({short(k)})" for k, r in rows.items() if "X1..X4" in k
+    ]
+    without = sorted({_percent(r["x2_active_rate"]) for k, r in rows.items() if "X1..X4" not in k})
+    tail = f"X2 is active in {', '.join(with_x2)} of the steps"
+    if without:
+        tail += f"; {' / '.join(without)} without X2"
+    tail += ". " + (
+        f"{len(missed)} of the {len(rows)} variants missed their target in this run."
+        if missed
+        else "Every variant met its target in this run."
+    )
+    found = min(row["found_rate"] for row in rows.values())
+    position = max(row["pos_err_max_m"] for row in rows.values())
+    rotation = max(row["rot_err_max_rad"] for row in rows.values())
+    if found == 1.0:
+        tail += " Accuracy: every step of every variant found"
+    else:
+        tail += f" Accuracy: at least {_percent(found)} of the steps of every variant found"
+    tail += (
+        f", FK error <= {position:.1e} m and {rotation:.1e} rad (the paper: 0.257 mm in free "
+        "motion, 0.731 mm in the dynamic case)."
+    )
+    return _wrap(head) + "\n\n" + "\n".join(lines) + "\n\n" + _wrap(tail)
+
+
+def ik_han_pso_grid(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: how far the PSO misses the grid optimum; eq. (52)."""
+    keys = ("miss_above_1e-6", "miss_median", "miss_max", "solves", "grid_never_worse")
+    rows = _han_rows(source, "pso_vs_grid", *keys)
+    data = _bench(source, "bench_ik_han")
+    lines = [
+        _wrap(f"{_bench_where(data)}:"),
+        "",
+        "| where | relative miss > 1e-6 | > 1e-3 | > 1e-2 | median | p95 | max |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    names = {
+        "free-motion path": "free-motion path, {n:,} steps",
+        "random poses": "{n:,} random poses, seeds 0.05 rad away",
+    }
+    for label, row in rows.items():
+        where = names.get(label, label + " ({n:,})").format(n=row["solves"])
+        lines.append(
+            f"| {where} | {_percent(row['miss_above_1e-6'])} | {_percent(row['miss_above_1e-3'])} "
+            f"| {_percent(row['miss_above_1e-2'])} | {row['miss_median']:.2e} | "
+            f"{row['miss_p95']:.2e} | {row['miss_max']:.2e} |"
+        )
+    never = all(row["grid_never_worse"] for row in rows.values())
+    text = "The grid is never worse." if never else "The grid is worse in some solves."
+    path = rows.get("free-motion path")
+    if path is not None and "joint_gap_median_rad" in path:
+        text += (
+            f" On the path the PSO's configuration differs from the grid's by "
+            f"{path['joint_gap_median_rad']:.2e} rad (median, largest joint), "
+            f"{path['joint_gap_p95_rad']:.2e} rad (p95), {path['joint_gap_max_rad']:.2e} rad at "
+            f"most. Convergence index (52) with the grid optimum as Gamma^opt: median "
+            f"{path['convergence_g12_median']:.2e} after generation 12, within 0.2 % in "
+            f"{_percent(path['convergence_g12_within_0p2pct'])} of the "
+            f"{path['convergence_steps']:,} steps, median {path['convergence_g15_median']:.2e} at "
+            "g = 15 (the paper: within 0.2 % after the 12th generation)."
+        )
+    return "\n".join(lines) + "\n\n" + _wrap(text)
+
+
+def ik_han_random_poses(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: ``solve_batch`` on random reachable poses."""
+    keys = ("success_rate", "pos_err_max_m", "rot_err_max_rad", "time_per_pose_us", "poses")
+    rows = _han_rows(source, "random_poses", *keys)
+    data = _bench(source, "bench_ik_han")
+    parts = [
+        f"`{label}` solves {100 * row['success_rate']:.2f} % to 1e-9 m / 1e-9 rad (max errors "
+        f"{row['pos_err_max_m']:.1e} m, {row['rot_err_max_rad']:.1e} rad) in "
+        f"{_us(row['time_per_pose_us'])} us per pose"
+        for label, row in rows.items()
+    ]
+    switch = sorted(
+        {row["branch_switch_rate"] for row in rows.values() if "branch_switch_rate" in row}
+    )
+    poses = next(iter(rows.values()))["poses"]
+    text = (
+        f"**{poses:,} random reachable poses** (FK of uniform q within the limits, independent "
+        f"random seeds, `solve_batch`; {_bench_where(data)}): " + "; ".join(parts) + "."
+    )
+    if switch:
+        shares = " / ".join(f"{100 * rate:.2f} %" for rate in switch)
+        text += f" {shares} of the poses need a branch switch (the seed's branch has no feasible "
+        text += "azimuth)."
+    return _wrap(text)
+
+
+def ik_han_cases(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: IK-HAN in the three paper cases of a ``reproduce``."""
+    order = ("free_motion", "static_obstacles", "dynamic_obstacles")
+    rows = {r["case"]: r for r in _cases(source) if r["method"] == "ik-han" and r["case"] in order}
+    if set(rows) != set(order):
+        raise MissingSourceError(f"{source.root}/cases.csv: not every paper case has ik-han")
+    cases = [rows[case] for case in order]
+    steps = " / ".join(f"{int(float(r['n_steps'])):,}" for r in cases)
+    position = max(float(r["pos_err_max_mm"]) for r in cases)
+    rotation = max(float(r["rot_err_max_deg"]) for r in cases)
+    collisions = sum(int(float(r["collisions"])) for r in cases)
+    jumps = ", ".join(f"{r['case']} {float(r['max_joint_jump_rad']):.3f}" for r in cases)
+    found = min(float(r["found_rate"]) for r in cases)
+    found_text = "every step found" if found == 1.0 else f"at least {_percent(found)} found"
+    collided = "no collision" if collisions == 0 else f"{collisions} steps in collision"
+    return _wrap(
+        f"In the three paper cases of the full `reproduce` of {source.machine()} (`cases.csv`; "
+        f"{steps} steps): {found_text}, position error <= {position:.1e} mm, rotation error <= "
+        f"{rotation:.1e} deg, {collided}; "
+        f"the largest joint jump (`max_joint_jump_rad`: the Euclidean norm of a step's change "
+        f"of the 7 joints) {jumps} rad."
+    )
+
+
+def reproduce_pool(source: Source) -> str:
+    """``docs/sweeps.md``: how long the shared pool of a ``reproduce`` took to start."""
+    data = source.reproduce()
+    times = data["wall_time_s"]
+    if "pool_start" not in times:
+        raise MissingSourceError(f"{source.root}/reproduce.json: no pool_start stage")
+    what = "`reproduce --quick`" if data.get("quick") else "the full `reproduce`"
+    return _wrap(
+        f"In {what} ({source.machine()}) its pool of 2 spawned workers was ready, IK-HAN's "
+        f"kernels loaded from the cache, after {times['pool_start']:.1f} s (`pool_start` in "
+        "`reproduce.json`)."
+    )
+
+
+# ------------------------------------------------- compile and CI times (paper_figs/*.json)
+def _where(machine: object, date: object) -> str:
+    """``CPU, N cores, date`` of a machine given as a dict (``cpu``, ``cores``) or a string."""
+    if isinstance(machine, dict):
+        name = f"{machine.get('cpu', 'unknown CPU')}, {machine.get('cores', '?')} cores"
+    else:
+        name = str(machine or "unknown machine")
+    return f"{name}, {str(date or 'date not recorded')[:10]}"
+
+
+#: Issue 22's budget for the first run's compilation [s].
+COMPILE_BUDGET_S = 20.0
+
+
+def compile_time(source: Source) -> str:
+    """The README's compile time: ``paper_figs/compile.json`` (``ssrms-compare compile --json``)."""
+    data = _bench(source, "compile")
+    where = _where(data.get("machine"), data.get("date_utc"))
+    wall, cpu = float(data["wall_s"]), float(data["cpu_s"])
+    if data.get("cold"):
+        verdict = "within" if wall <= COMPILE_BUDGET_S else "over"
+        text = (
+            f"With an empty cache `ssrms-compare compile` took {_seconds(wall)} ({cpu:.1f} s of "
+            f"CPU; {where}): {verdict} issue 22's budget of {COMPILE_BUDGET_S:.0f} s for the "
+            "first run's compilation."
+        )
+    else:
+        text = (
+            f"From a filled cache `ssrms-compare compile` took {_seconds(wall)} ({cpu:.1f} s of "
+            f"CPU; {where}); the time with an empty cache is not in `paper_figs/compile.json`."
+        )
+    return _wrap(text)
+
+
+def _ci_runs(source: Source) -> list[dict]:
+    runs = _bench(source, "ci_times").get("runs") or []
+    if not runs:
+        raise MissingSourceError(f"{source.root}/ci_times.json: no runs")
+    return runs
+
+
+def _span(values: list[float]) -> str:
+    """One value, or the range ``a-b`` of several [s]."""
+    low, high = min(values), max(values)
+    if len(values) == 1 or _seconds(low) == _seconds(high):
+        return _seconds(low)
+    return f"{_seconds(low)} to {_seconds(high)}"
+
+
+def _machines(runs: list[dict]) -> str:
+    return "; ".join(_where(r.get("machine"), r.get("date_utc")) for r in runs)
+
+
+def ci_install(source: Source) -> str:
+    """The README's install time: CI's fresh venv and ``pip install -q -e '.[test]'``."""
+    runs = [r for r in _ci_runs(source) if "venv_install" in (r.get("parts_s") or {})]
+    if not runs:
+        raise MissingSourceError(f"{source.root}/ci_times.json: no run with its install timed")
+    runs_text = f"{len(runs)} runs" if len(runs) > 1 else "one run"
+    return _wrap(
+        f"Creating a fresh venv and `pip install -e '.[test]'` took "
+        f"{_span([r['parts_s']['venv_install'] for r in runs])} in CI (`scripts/ci_times.py`, "
+        f"{runs_text}: {_machines(runs)}); `[all]` adds Pink, the QP solvers, EAIK, dask and "
+        "meshcat."
+    )
+
+
+def ci_times(source: Source) -> str:
+    """The README's CI and suite times: ``paper_figs/ci_times.json`` of ``scripts/ci_times.py``."""
+    runs = _ci_runs(source)
+    names = {
+        "venv_install": "the venv and `pip install -e '.[test]'`",
+        "ruff": "ruff",
+        "mypy": "mypy",
+        "mutation": "the mutation sample",
+        "reinstall": "the README's `pip install -e '.[test]'` again",
+        "compile": "`ssrms-compare compile` (an empty numba cache)",
+    }
+    many = len(runs) > 1
+    text = f"CI's `bash .ci/run` ({'ranges over ' if many else ''}{_machines(runs)}) took "
+    totals = [r["total_s"] for r in runs if "total_s" in r]
+    text += f"{_span(totals)} in all, of which " if totals else "(total not recorded) "
+    parts = []
+    for part, name in names.items():
+        values = [r["parts_s"][part] for r in runs if part in (r.get("parts_s") or {})]
+        if values:
+            parts.append(f"{name} {_span(values)}")
+    suites = [r["pytest"] for r in runs]
+    counts = []
+    for word in ("passed", "failed", "skipped", "error", "errors"):
+        values = sorted({s[word] for s in suites if word in s})
+        if values:
+            counts.append(f"{' / '.join(f'{v:,}' for v in values)} {word}")
+    parts.append(
+        f"the suite (`python -m pytest -q`, slow tests included) "
+        f"{_span([s['seconds'] for s in suites])} by pytest's clock ({', '.join(counts)})"
+    )
+    text += ", ".join(parts) + "."
+    slowest = next((r["durations"] for r in reversed(runs) if r.get("durations")), None)
+    if slowest:
+        text += (
+            " The slowest tests of the last run with `--durations`: "
+            + ", ".join(f"`{d['test']}` {_seconds(d['seconds'])}" for d in slowest[:5])
+            + "."
+        )
+    return _wrap(text)
+
+
 #: Block name -> the function that writes its text from a source.
 BLOCKS: dict[str, Callable[[Source], str]] = {
     "reproduce_full": reproduce_full,
@@ -414,6 +702,16 @@ BLOCKS: dict[str, Callable[[Source], str]] = {
     "bench_methods": bench_methods,
     "bench_baselines": bench_baselines,
     "bench_han_locked": bench_han_locked,
+    "ik_han_steps": ik_han_steps,
+    "ik_han_pso_grid": ik_han_pso_grid,
+    "ik_han_random_poses": ik_han_random_poses,
+    # cases.csv and reproduce.json of a reproduce
+    "ik_han_cases": ik_han_cases,
+    "reproduce_pool": reproduce_pool,
+    # ssrms-compare compile --json and scripts/ci_times.py (paper_figs/compile.json, ci_times.json)
+    "compile_time": compile_time,
+    "ci_install": ci_install,
+    "ci_times": ci_times,
 }
 
 
