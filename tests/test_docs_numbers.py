@@ -142,3 +142,176 @@ def test_benchmark_blocks_come_from_the_benchmarks_json(tmp_path):
     text = docs_numbers.bench_methods(PAPER_FIGS)
     assert f"| `jpi` | {docs_numbers._us(jpi['solve_time_us'])} |" in text
     assert data["machine"]["cpu"] in text and data["date_utc"][:10] in text
+
+
+#: Blocks whose source the committed paper_figs/ may lack: a quick run's stage times (paper_figs
+#: holds the full run's reproduce.json), the compile time and the CI times until their JSON is
+#: committed (ssrms-compare compile --json, scripts/ci_times.py).
+MAY_MISS = {"reproduce_quick", "compile_time", "ci_install", "ci_times"}
+
+
+def test_every_block_is_checked_against_paper_figs_or_its_source_is_known_to_be_absent():
+    status: dict[str, set[str]] = {}
+    for path in docs_numbers.doc_files(REPO):
+        _, outcomes = docs_numbers.process(path.read_text(encoding="utf-8"), path, PAPER_FIGS)
+        for outcome in outcomes:
+            status.setdefault(outcome.name, set()).add(outcome.status)
+    assert set(status) == set(docs_numbers.BLOCKS)  # every block is used somewhere
+    missing = {name for name, seen in status.items() if "missing" in seen}
+    assert missing <= MAY_MISS, f"blocks without a source in paper_figs/: {missing - MAY_MISS}"
+    for name in ("ik_han_steps", "ik_han_pso_grid", "ik_han_random_poses", "ik_han_cases"):
+        assert status[name] == {"ok"}
+    for name in MAY_MISS - missing:  # once its JSON is committed, it is checked like the rest
+        assert status[name] == {"ok"}
+
+
+def test_an_edited_ik_han_block_is_stale_and_an_older_bench_json_leaves_it(tmp_path, capsys):
+    repo = tmp_path / "repo"
+    (repo / "docs").mkdir(parents=True)
+    text = (REPO / "docs" / "ik_han.md").read_text(encoding="utf-8")
+    data = json.loads((REPO / "paper_figs" / "bench_ik_han.json").read_text())
+    row = next(r for r in data["rows"] if r["label"] == "ik-han-grid X1+X3+X4")
+    cell = f"| `ik-han-grid` X1+X3+X4 | **{docs_numbers._us(row['step_us'])}** |"
+    assert cell in text
+    (repo / "docs" / "ik_han.md").write_text(
+        text.replace(cell, "| `ik-han-grid` X1+X3+X4 | **1** |")
+    )
+    code = docs_numbers.main(["--from", str(REPO / "paper_figs"), "--check", "--repo", str(repo)])
+    assert code == 1
+    assert "block 'ik_han_steps' disagrees with" in capsys.readouterr().out
+    # an older bench_ik_han.json (step medians only) leaves the study blocks as they are
+    old = {**data, "rows": [r for r in data["rows"] if r["section"] == "free_motion_step"]}
+    for r in old["rows"]:
+        del r["x2_active_rate"]
+    (tmp_path / "bench_ik_han.json").write_text(json.dumps(old))
+    for block in ("ik_han_steps", "ik_han_pso_grid", "ik_han_random_poses"):
+        with pytest.raises(docs_numbers.MissingSourceError, match="an older file"):
+            docs_numbers.BLOCKS[block](docs_numbers.Source(tmp_path))
+
+
+def test_the_ik_han_step_block_reads_the_targets_and_x2_shares(tmp_path):
+    def row(label, step, target, x2):
+        return {
+            "section": "free_motion_step", "label": label, "step_us": step, "p95_us": 2 * step,
+            "call_us": step + 10, "target_us": target, "max_us": 3 * step, "found_rate": 1.0,
+            "steps": 1050, "x2_active_rate": x2, "pos_err_max_m": 2e-15, "rot_err_max_rad": 1e-15,
+        }  # fmt: skip
+
+    data = {
+        "benchmark": "bench_ik_han", "date_utc": "2026-12-18T01:00:00+00:00",
+        "machine": {"cpu": "Test CPU", "cores": 2, "python": "3.11.7"},
+        "versions": {"numba": "0.68.1"}, "load_average": {"start": [0.1, 0.1, 0.1]},
+        "settings": {"repeats": 3},
+        "rows": [row("ik-han X1+X3+X4", 43.0, 50.0, 0.0),
+                 row("ik-han X1..X4 exact, 2 obstacles", 106.9, 100.0, 0.177)],
+    }  # fmt: skip
+    (tmp_path / "bench_ik_han.json").write_text(json.dumps(data))
+    text = docs_numbers.ik_han_steps(docs_numbers.Source(tmp_path))
+    assert "| `ik-han` X1+X3+X4 | **43.0** | 86.0 | 129 | 53.0 | <= 50: ok |" in text
+    assert "| **107** | 214 | 321 | 117 | <= 100: **missed** by 7 us |" in text
+    flat = text.replace("\n", " ")
+    assert "X2 is active in 17.7 % (`ik-han` `exact`) of the steps; 0.0 % without X2" in flat
+    assert "1 of the 5" not in flat and "1 of the 2 variants missed their target" in flat
+    assert "Test CPU, 2 cores, 2026-12-18 (quiet: load average 0.1 at the start)" in flat
+    assert "(1,050 steps)" in flat and "FK error <= 2.0e-15 m and 1.0e-15 rad" in flat
+
+
+def test_the_compile_block_comes_from_compile_json(tmp_path):
+    source = docs_numbers.Source(tmp_path)
+    with pytest.raises(docs_numbers.MissingSourceError):
+        docs_numbers.compile_time(source)
+    base = {"cpu_s": 14.0, "machine": {"cpu": "Test CPU", "cores": 2}, "date_utc": "2026-12-18"}
+    (tmp_path / "compile.json").write_text(json.dumps({**base, "wall_s": 12.25, "cold": True}))
+    text = docs_numbers.compile_time(source).replace("\n", " ")
+    assert text.startswith("With an empty cache `ssrms-compare compile` took 12.2 s (14.0 s of CPU")
+    assert "Test CPU, 2 cores, 2026-12-18): within issue 22's budget of 20 s" in text
+    (tmp_path / "compile.json").write_text(json.dumps({**base, "wall_s": 75.0, "cold": True}))
+    assert "took 1 min 15 s (14.0 s of CPU" in docs_numbers.compile_time(source).replace("\n", " ")
+    assert "over issue 22's budget" in docs_numbers.compile_time(source).replace("\n", " ")
+    machine = {**base, "machine": "AMD EPYC, 2 cores"}  # a machine given as one string
+    (tmp_path / "compile.json").write_text(json.dumps({**machine, "wall_s": 1.4, "cold": False}))
+    text = docs_numbers.compile_time(source).replace("\n", " ")
+    assert "From a filled cache" in text and "AMD EPYC, 2 cores, 2026-12-18" in text
+
+
+spec_ci = importlib.util.spec_from_file_location("ci_times", REPO / "scripts" / "ci_times.py")
+ci_times = importlib.util.module_from_spec(spec_ci)
+spec_ci.loader.exec_module(ci_times)
+
+
+def _ci_log(start: float, cpu: str, date: str, passed: int, seconds: float) -> str:
+    """A log as ``scripts/ci_times.py --run`` writes it (traces of sourced .ci/run: ``++``)."""
+    return "\n".join(
+        [
+            f"# ci_times: cpu {cpu}; cores 2; date {date}",
+            f"+ {start:.6f} . .ci/run",
+            f"++ {start + 0.01:.6f} set -euo pipefail",
+            f"++ {start + 0.1:.6f} rm -rf .venv",
+            f"++ {start + 0.2:.6f} python3 -m venv .venv",
+            f"+++ {start + 3.0:.6f} deactivate nondestructive",
+            f"++ {start + 4.0:.6f} pip install -q -e '.[test]'",
+            f"++ {start + 60.1:.6f} ruff check ssrms_compare tests benchmarks scripts",
+            "All checks passed!",
+            f"++ {start + 62.1:.6f} ruff format --check ssrms_compare tests benchmarks scripts",
+            f"++ {start + 63.1:.6f} mypy",
+            "Success: no issues found in 119 source files",
+            f"++ {start + 120.1:.6f} python scripts/mutation.py --ci",
+            "5 passed in 1.00s",  # a pytest of the mutation sample: not the suite
+            f"++ {start + 170.1:.6f} pip install -e '.[test]'",
+            f"++ {start + 180.1:.6f} ssrms-compare compile",
+            "compiled kernels ready in 40.2 s (39.9 s of CPU; cached from now on)",
+            f"++ {start + 220.6:.6f} python -m pytest -q",
+            f"{passed} passed, 1 skipped in {seconds:.2f}s (0:08:12)",
+            f"# ci_times: end {start + 220.6 + seconds + 0.5:.6f} exit 0",
+        ]
+    )
+
+
+def test_ci_times_parses_a_traced_log_and_the_blocks_give_ranges(tmp_path):
+    run = ci_times.parse(_ci_log(1000.0, "Test CPU", "2026-12-18T01:00:00+00:00", 1196, 492.31))
+    assert run["machine"] == {"cpu": "Test CPU", "cores": 2}
+    assert run["pytest"] == {"passed": 1196, "skipped": 1, "seconds": 492.31}
+    assert run["compile"] == {"wall_s": 40.2, "cpu_s": 39.9}
+    assert run["parts_s"] == {
+        "venv_install": 60.0, "ruff": 3.0, "mypy": 57.0, "mutation": 50.0, "reinstall": 10.0,
+        "compile": 40.5, "pytest": 492.8,
+    }  # fmt: skip
+    assert run["total_s"] == 713.3 and run["exit_code"] == 0
+    path = tmp_path / "ci_times.json"
+    path.write_text(json.dumps(ci_times.add_run(path, run)))
+    source = docs_numbers.Source(tmp_path)
+    text = docs_numbers.ci_times(source).replace("\n", " ")
+    assert text.startswith("CI's `bash .ci/run` (Test CPU, 2 cores, 2026-12-18) took 11 min 53 s")
+    assert "the suite (`python -m pytest -q`, slow tests included) 8 min 12 s by pytest's" in text
+    assert "(1,196 passed, 1 skipped)" in text and "the mutation sample 50.0 s" in text
+    install = docs_numbers.ci_install(source).replace("\n", " ")
+    assert "`pip install -e '.[test]'` took 1 min 00 s in CI" in install and "one run" in install
+    # a second machine: ranges, both CPUs named; the same log again replaces its run
+    other = ci_times.parse(_ci_log(5000.0, "Other CPU", "2026-12-18T02:00:00+00:00", 1195, 600))
+    path.write_text(json.dumps(ci_times.add_run(path, other)))
+    path.write_text(json.dumps(ci_times.add_run(path, other)))
+    assert len(json.loads(path.read_text())["runs"]) == 2
+    text = docs_numbers.ci_times(source).replace("\n", " ")
+    assert "(ranges over Test CPU, 2 cores, 2026-12-18; Other CPU, 2 cores, 2026-12-18)" in text
+    assert "took 11 min 53 s to 13 min 41 s in all" in text
+    assert "8 min 12 s to 10 min 00 s by pytest's clock (1,195 / 1,196 passed, 1 skipped)" in text
+
+
+def test_ci_times_refuses_a_log_without_a_summary_and_reads_an_untraced_one(tmp_path, capsys):
+    with pytest.raises(ci_times.LogError, match="no pytest summary line"):
+        ci_times.parse("ruff check\nAll checks passed!\n")
+    log = tmp_path / "ci.log"
+    log.write_text(
+        "compiled kernels ready in 40.2 s (39.9 s of CPU; cached)\n1 failed, 9 passed in 3.5s\n"
+    )
+    assert ci_times.main([str(log), "--json", str(tmp_path / "ci_times.json")]) == 0
+    (run,) = json.loads((tmp_path / "ci_times.json").read_text())["runs"]
+    assert run["pytest"] == {"failed": 1, "passed": 9, "seconds": 3.5}
+    assert "parts_s" not in run and "total_s" not in run  # no traces: no parts
+    assert run["machine"]["cpu"]  # this machine, the log's date: its file time
+    text = docs_numbers.ci_times(docs_numbers.Source(tmp_path)).replace("\n", " ")
+    assert text.startswith("CI's `bash .ci/run`") and "(total not recorded)" in text
+    with pytest.raises(docs_numbers.MissingSourceError):
+        docs_numbers.ci_install(docs_numbers.Source(tmp_path))  # no timed install
+    assert ci_times.main([str(tmp_path / "nope.log")]) == 2
+    assert "no such file" in capsys.readouterr().err
