@@ -12,9 +12,10 @@ end time) and exits with CI's exit code. Parsing takes from the log: the start o
 venv with the install of ``.[test]``, the linters, mypy, the mutation sample, the second
 install, ``ssrms-compare compile``, the test suite), the line ``compile`` prints, pytest's
 summary line (``1196 passed, 1 skipped in 492.31s``) and, when the suite ran with
-``--durations``, its slowest tests. A log without traces (plain ``bash .ci/run > ci.log``) gives
-only the printed lines. The run is added to the JSON's ``runs`` (a run of the same date and
-machine is replaced), so that ``scripts/docs_numbers.py`` can give ranges over machines.
+``--durations``, its slowest tests. A log without traces (``time bash .ci/run > ci.log 2>&1``)
+gives the printed lines only: the total by ``time``'s ``real``, the mutation modules' own times.
+The run is added to the JSON's ``runs`` (a run of the same date and machine is replaced), so
+that ``scripts/docs_numbers.py`` can give ranges over machines.
 """
 
 from __future__ import annotations
@@ -46,6 +47,11 @@ SUMMARY = re.compile(
     r"^=*\s*(?P<counts>(?:\d+ \w+(?:, )?)+) in (?P<s>[\d.]+)s(?: \([\d:]+\))?\s*=*$"
 )
 COMPILE = re.compile(r"compiled kernels ready in (?P<wall>[\d.]+) s \((?P<cpu>[\d.]+) s of CPU")
+#: ``time``'s line (``time bash .ci/run``): the total of an untraced log.
+REAL = re.compile(r"^real\s+(?P<m>\d+)m(?P<s>[\d.]+)s$")
+#: A module's line of ``scripts/mutation.py``
+#: (``poses  ssrms_compare/model/poses.py  37/40  killed  92.5 %  (17 s)``).
+MUTANTS = re.compile(r"^\w+\s+\S+\.py\s+\d+/\d+\s+killed\b.*\((?P<s>[\d.]+) s\)$")
 DURATION = re.compile(r"^(?P<s>[\d.]+)s (?P<phase>call|setup|teardown)\s+(?P<test>\S+)$")
 
 
@@ -83,6 +89,8 @@ def parse(text: str, fallback_machine: dict | None = None, fallback_date: str = 
     end = None
     durations = []
     summary = None
+    real = None
+    mutants = 0.0
     for line in lines:
         if match := HEADER.match(line):
             run["machine"] = {"cpu": match["cpu"], "cores": int(match["cores"])}
@@ -98,6 +106,10 @@ def parse(text: str, fallback_machine: dict | None = None, fallback_date: str = 
             summary = match
         elif match := COMPILE.search(line):
             run["compile"] = {"wall_s": float(match["wall"]), "cpu_s": float(match["cpu"])}
+        elif match := REAL.match(line.strip()):
+            real = 60 * int(match["m"]) + float(match["s"])
+        elif match := MUTANTS.match(line.strip()):
+            mutants += float(match["s"])
         elif match := DURATION.match(line.strip()):
             durations.append({"seconds": float(match["s"]), "test": match["test"]})
     if summary is None:
@@ -116,6 +128,10 @@ def parse(text: str, fallback_machine: dict | None = None, fallback_date: str = 
         run["total_s"] = round(end - starts[order[0]], 1)
     if parts:
         run["parts_s"] = parts
+    if "total_s" not in run and real is not None:
+        run["total_s"] = round(real, 1)
+    if "mutation" not in parts and mutants:
+        run["mutation_modules_s"] = round(mutants, 1)  # the modules' own times, untraced logs
     if durations:
         run["durations"] = sorted(durations, key=lambda d: -d["seconds"])[:10]
     return run
@@ -182,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     except LogError as exc:
         print(f"{log}: {exc}", file=sys.stderr)
         return 2
+    run["log"] = log.name
     print(json.dumps(run, indent=1))
     if args.json:
         path = Path(args.json)

@@ -630,8 +630,18 @@ def _span(values: list[float]) -> str:
     return f"{_seconds(low)} to {_seconds(high)}"
 
 
-def _machines(runs: list[dict]) -> str:
-    return "; ".join(_where(r.get("machine"), r.get("date_utc")) for r in runs)
+def _over(runs: list[dict]) -> str:
+    """``one run on CPU, N cores, date``, ``2 runs on ...`` or ``3 runs: 2 on ...; ...``."""
+    counts: dict[str, int] = {}
+    for run in runs:
+        where = _where(run.get("machine"), run.get("date_utc"))
+        counts[where] = counts.get(where, 0) + 1
+    if len(runs) == 1:
+        return f"one run on {next(iter(counts))}"
+    if len(counts) == 1:
+        return f"{len(runs)} runs on {next(iter(counts))}"
+    each = "; ".join(f"{n} on {where}" if n > 1 else where for where, n in counts.items())
+    return f"{len(runs)} runs: {each}"
 
 
 def ci_install(source: Source) -> str:
@@ -639,11 +649,10 @@ def ci_install(source: Source) -> str:
     runs = [r for r in _ci_runs(source) if "venv_install" in (r.get("parts_s") or {})]
     if not runs:
         raise MissingSourceError(f"{source.root}/ci_times.json: no run with its install timed")
-    runs_text = f"{len(runs)} runs" if len(runs) > 1 else "one run"
     return _wrap(
         f"Creating a fresh venv and `pip install -e '.[test]'` took "
         f"{_span([r['parts_s']['venv_install'] for r in runs])} in CI (`scripts/ci_times.py`, "
-        f"{runs_text}: {_machines(runs)}); `[all]` adds Pink, the QP solvers, EAIK, dask and "
+        f"{_over(runs)}); `[all]` adds Pink, the QP solvers, EAIK, dask and "
         "meshcat."
     )
 
@@ -660,12 +669,22 @@ def ci_times(source: Source) -> str:
         "compile": "`ssrms-compare compile` (an empty numba cache)",
     }
     many = len(runs) > 1
-    text = f"CI's `bash .ci/run` ({'ranges over ' if many else ''}{_machines(runs)}) took "
+    text = f"CI's `bash .ci/run` ({'ranges over ' if many else ''}{_over(runs)}) took "
     totals = [r["total_s"] for r in runs if "total_s" in r]
     text += f"{_span(totals)} in all, of which " if totals else "(total not recorded) "
+
+    def part_time(run: dict, part: str) -> float | None:
+        """A part's time: traced, else what an untraced log printed (compile, mutation)."""
+        traced = (run.get("parts_s") or {}).get(part)
+        if traced is not None:
+            return traced
+        if part == "compile":
+            return (run.get("compile") or {}).get("wall_s")
+        return run.get("mutation_modules_s") if part == "mutation" else None
+
     parts = []
     for part, name in names.items():
-        values = [r["parts_s"][part] for r in runs if part in (r.get("parts_s") or {})]
+        values = [v for r in runs if (v := part_time(r, part)) is not None]
         if values:
             parts.append(f"{name} {_span(values)}")
     suites = [r["pytest"] for r in runs]

@@ -281,18 +281,23 @@ def test_ci_times_parses_a_traced_log_and_the_blocks_give_ranges(tmp_path):
     path.write_text(json.dumps(ci_times.add_run(path, run)))
     source = docs_numbers.Source(tmp_path)
     text = docs_numbers.ci_times(source).replace("\n", " ")
-    assert text.startswith("CI's `bash .ci/run` (Test CPU, 2 cores, 2026-12-18) took 11 min 53 s")
+    assert text.startswith("CI's `bash .ci/run` (one run on Test CPU, 2 cores, 2026-12-18) took 11")
+    assert "took 11 min 53 s in all, of which the venv and" in text
     assert "the suite (`python -m pytest -q`, slow tests included) 8 min 12 s by pytest's" in text
     assert "(1,196 passed, 1 skipped)" in text and "the mutation sample 50.0 s" in text
     install = docs_numbers.ci_install(source).replace("\n", " ")
-    assert "`pip install -e '.[test]'` took 1 min 00 s in CI" in install and "one run" in install
+    assert "`pip install -e '.[test]'` took 1 min 00 s in CI" in install
+    assert "(`scripts/ci_times.py`, one run on Test CPU, 2 cores, 2026-12-18)" in install
     # a second machine: ranges, both CPUs named; the same log again replaces its run
     other = ci_times.parse(_ci_log(5000.0, "Other CPU", "2026-12-18T02:00:00+00:00", 1195, 600))
     path.write_text(json.dumps(ci_times.add_run(path, other)))
     path.write_text(json.dumps(ci_times.add_run(path, other)))
     assert len(json.loads(path.read_text())["runs"]) == 2
     text = docs_numbers.ci_times(source).replace("\n", " ")
-    assert "(ranges over Test CPU, 2 cores, 2026-12-18; Other CPU, 2 cores, 2026-12-18)" in text
+    assert (
+        "(ranges over 2 runs: Test CPU, 2 cores, 2026-12-18; Other CPU, 2 cores, 2026-12-18)"
+        in text
+    )
     assert "took 11 min 53 s to 13 min 41 s in all" in text
     assert "8 min 12 s to 10 min 00 s by pytest's clock (1,195 / 1,196 passed, 1 skipped)" in text
 
@@ -313,5 +318,20 @@ def test_ci_times_refuses_a_log_without_a_summary_and_reads_an_untraced_one(tmp_
     assert text.startswith("CI's `bash .ci/run`") and "(total not recorded)" in text
     with pytest.raises(docs_numbers.MissingSourceError):
         docs_numbers.ci_install(docs_numbers.Source(tmp_path))  # no timed install
+    # time's total and the mutation modules' own times (time bash .ci/run > ci.log 2>&1)
+    log.write_text(
+        "poses          ssrms_compare/model/poses.py        37/40   killed  92.5 %  (17 s)\n"
+        "    survived: ssrms_compare.model.poses.x_check_pose__mutmut_10\n"
+        "guard          ssrms_compare/methods/_guard.py     58/61   killed  95.1 %  (41 s)\n"
+        "compiled kernels ready in 43.0 s (43.0 s of CPU; cached from now on)\n"
+        "1196 passed in 427.27s (0:07:07)\n\nreal\t11m51.522s\nuser\t11m28.816s\n"
+    )
+    (tmp_path / "ci_times.json").unlink()
+    assert ci_times.main([str(log), "--json", str(tmp_path / "ci_times.json")]) == 0
+    (run,) = json.loads((tmp_path / "ci_times.json").read_text())["runs"]
+    assert run["total_s"] == 711.5 and run["mutation_modules_s"] == 58.0 and run["log"] == "ci.log"
+    text = docs_numbers.ci_times(docs_numbers.Source(tmp_path)).replace("\n", " ")
+    assert "took 11 min 52 s in all, of which the mutation sample 58.0 s, `ssrms-compare" in text
+    assert "compile` (an empty numba cache) 43.0 s, the suite" in text
     assert ci_times.main([str(tmp_path / "nope.log")]) == 2
     assert "no such file" in capsys.readouterr().err
