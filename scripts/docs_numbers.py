@@ -581,6 +581,184 @@ def reproduce_pool(source: Source) -> str:
     )
 
 
+# ------------------------------------------- the sweeps' report tables (paper_figs/paper_*.csv)
+def _table(source: Source, name: str) -> list[dict[str, str]]:
+    """A report table's CSV (``paper_figs/paper_hold_swarms.csv`` or ``report/...`` of a run)."""
+    path = source.file(f"{name}.csv", f"report/{name}.csv")
+    with path.open(newline="", encoding="utf-8") as handle:
+        return list(csv.DictReader(handle))
+
+
+def _sig(value: float) -> str:
+    """2 significant figures (3 from 10 on), ``0`` for zero."""
+    if value == 0:
+        return "0"
+    return f"{value:.3g}" if abs(value) >= 10 else f"{value:.2g}"
+
+
+def _spread(values: list[float], fmt: Callable[[float], str] = _sig) -> str:
+    """``a-b`` over seeds, one value when they agree."""
+    low, high = fmt(min(values)), fmt(max(values))
+    return low if low == high else f"{low}-{high}"
+
+
+def hold_swarms(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: the free-motion swarm and the hold rule (sweep hold_swarms)."""
+    rows = _table(source, "paper_hold_swarms")
+    groups: dict[tuple[str, str], list[dict[str, str]]] = {}
+    for row in rows:
+        groups.setdefault((row["swarm"], row["hold_still"]), []).append(row)
+    seeds = sorted({int(r["seed"]) for r in rows})
+
+    def col(group: list[dict[str, str]], name: str) -> list[float]:
+        return [float(r[name]) for r in group]
+
+    def count(group: list[dict[str, str]], name: str) -> str:
+        return _spread(col(group, name), lambda v: f"{v:.0f}")
+
+    def none(text: str) -> str:
+        return "none" if text == "0" else text
+
+    hold_steps = {int(float(r["hold steps moving"]) + float(r["steps held"])) for r in rows}
+    steps = "/".join(str(n) for n in sorted(hold_steps))
+    lines = [
+        _wrap(
+            f"From the `hold_swarms` sweep of the full `reproduce` of {source.machine()} "
+            f"(`paper_figs/paper_hold_swarms.csv`; ik-han on the full free-motion case, seeds "
+            f"{seeds[0]}-{seeds[-1]}; a step's size is its largest single-joint change): ranges "
+            "over the seeds, per phase (approach t <= 35 s, hold t > 35 s):"
+        ),
+        "",
+        "| swarm | hold rule | approach: largest step [rad] / steps > 0.05 rad | hold: largest "
+        f"step [rad] | hold: steps > 0.05 rad | hold: steps moving (of {steps}) | hold: joint "
+        "travel [rad] | hold: e_o travel | hold moves not better than staying |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    order = sorted(groups, key=lambda key: (key[1] == "true", list(groups).index(key)))
+    for swarm, hold in order:
+        group = groups[(swarm, hold)]
+        cells = [
+            f"{_spread(col(group, 'approach max step [rad]'))} / "
+            f"{count(group, 'approach > 0.05 rad')}",
+            _spread(col(group, "hold max step [rad]")),
+            count(group, "hold > 0.05 rad"),
+            count(group, "hold steps moving"),
+            _spread(col(group, "hold travel [rad]")),
+            _spread(col(group, "hold EO travel [-]")),
+            count(group, "hold moves not better than staying"),
+        ]
+        default = swarm == "15 x 15" and hold == "true"  # free_motion.toml's
+        rule = "on" if hold == "true" else "off"
+        if default:
+            swarm, rule = f"**{swarm}**", f"**{rule}**"
+        lines.append(f"| {swarm} | {rule} | " + " | ".join(cells) + " |")
+    off = [r for r in rows if r["hold_still"] == "false"]
+    on = [r for r in rows if r["hold_still"] == "true"]
+    worse = [float(r["hold moves not better than staying"]) for r in off]
+    moving = [float(r["hold steps moving"]) for r in off]
+    share = [w / m for w, m in zip(worse, moving, strict=True)]
+    text = (
+        f"Without the hold rule {count(off, 'hold steps moving')} of the {steps} hold steps move "
+        f"the arm, and {_spread(worse, lambda v: f'{v:.0f}')} of those moves "
+        f"({_spread(share, lambda v: f'{100 * v:.0f}')} %) are not better than staying put; with "
+        f"it {none(count(on, 'hold moves not better than staying'))} is, "
+        f"{none(count(on, 'hold > 0.05 rad'))} of the hold steps exceeds 0.05 rad and the arm "
+        "travels "
+        f"{_spread(col(on, 'hold travel [rad]'))} rad in the whole hold."
+    )
+    return "\n".join(lines) + "\n\n" + _wrap(text)
+
+
+def avoidance_count(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: X2 step counts per reading against the paper's 182."""
+    rows = _table(source, "paper_avoidance_count")
+    readings: dict[tuple[str, str, str], dict[str, dict[str, str]]] = {}
+    for row in rows:
+        key = (row["obstacle model"], row["t_s0 [s]"], row["radius [m]"])
+        readings.setdefault(key, {})[row["count"]] = row
+    lines = [
+        _wrap(
+            f"From the `avoidance` sweep of the full `reproduce` of {source.machine()} "
+            "(`paper_figs/paper_avoidance_count.csv`; ik-han on the dynamic case, seed 0). Count "
+            "/ the time the last counted step ends / minimum clearance:"
+        ),
+        "",
+        "| model | t_s0 [s] | radius [m] | x2_active | x2_binding (last [s]) | eq. (43) "
+        "projection | min clearance [m] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    best = None
+    for (model, t_s0, radius), counts in readings.items():
+        binding = counts["x2_binding"]
+        clearance = float(binding["min clearance [m]"])
+        steps = int(binding["steps"])
+        if clearance >= 0 and (best is None or abs(steps - 182) < abs(best[0] - 182)):
+            best = (steps, model, radius, t_s0, clearance)
+        last = f" ({binding['last [s]']})" if binding["last [s]"] else ""
+        shown = f"{clearance:.3f}" if clearance >= 0 else f"**{clearance:.3f}** (collision)"
+        lines.append(
+            f"| {model} | {float(t_s0):g} | {float(radius):g} | {counts['x2_active']['steps']} | "
+            f"{steps}{last} | {counts['x2_projection_inside']['steps']} | {shown} |"
+        )
+    lines.append(
+        "| **paper (Fig. 18a)** | 0.5 | ? | | **182** (avoidance t_s0-t_s1 = 0.5-10 s) | | no "
+        "collision reported |"
+    )
+    text = ""
+    if best is not None:
+        steps, model, radius, t_s0, clearance = best
+        text = _wrap(
+            f"Closest to the paper's 182 without a collision: x2_binding of the `{model}` model at "
+            f"radius {float(radius):g} m with t_s0 = {float(t_s0):g} s, {steps} steps "
+            f"({steps - 182:+d}), minimum clearance {clearance:.3f} m."
+        )
+    return "\n".join(lines) + ("\n\n" + text if text else "")
+
+
+def fig21_phases(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: Fig. 21's correlations per window over seeds."""
+    path = source.file("paper_fig21_phases.csv", "report/paper_fig21_phases.csv")
+    with path.open(newline="", encoding="utf-8") as handle:
+        header, *cells_of = list(csv.reader(handle))  # min, max twice: by position
+    first = header.index("r(m, X3) mean") if "r(m, X3) mean" in header else 0
+    if header[first : first + 6] != ["r(m, X3) mean", "min", "max", "r(m, X4) mean", "min", "max"]:
+        raise MissingSourceError(f"{path}: not the columns of paper_fig21_phases")
+    rows = [dict(zip(header[:first], r[:first], strict=True)) | {"r": r[first:]} for r in cells_of]
+    seeds = sorted({r["seeds"] for r in rows})
+    lines = [
+        _wrap(
+            f"From the `fig21_seeds` sweep of the full `reproduce` of {source.machine()} "
+            f"(`paper_figs/paper_fig21_phases.csv`; ik-han on the three cases, {'/'.join(seeds)} "
+            "seeds). Pearson r, mean [min, max] over the seeds:"
+        ),
+        "",
+        "| case | window | r(m, X3) | r(m, X4) | verdict (every seed) |",
+        "|---|---|---|---|---|",
+    ]
+    windows = {
+        "approach": "approach (t <= t_s)",
+        "after t_s": "after t_s",
+        "changes": "step-to-step changes",
+    }
+    for row in rows:
+        values = [float(v) for v in row["r"]]
+        x3, x4 = values[:3], values[3:6]
+        if x3[1] > 0 and x4[2] < 0:
+            verdict = "**the paper's**"
+        elif x3[2] < 0 and x4[1] > 0:
+            verdict = "opposite"
+        else:
+            verdict = "mixed"
+        cells = [f"{v[0]:+.2f} [{v[1]:+.2f}, {v[2]:+.2f}]" for v in (x3, x4)]
+        if verdict.startswith("**"):
+            cells = [f"**{c}**" for c in cells]
+        lines.append(
+            f"| {row['case'].replace('_', ' ')} | {windows.get(row['window'], row['window'])} | "
+            f"{cells[0]} | {cells[1]} | {verdict} |"
+        )
+    return "\n".join(lines)
+
+
 # ------------------------------------------------- compile and CI times (paper_figs/*.json)
 def _where(machine: object, date: object) -> str:
     """``CPU, N cores, date`` of a machine given as a dict (``cpu``, ``cores``) or a string."""
@@ -727,6 +905,10 @@ BLOCKS: dict[str, Callable[[Source], str]] = {
     # cases.csv and reproduce.json of a reproduce
     "ik_han_cases": ik_han_cases,
     "reproduce_pool": reproduce_pool,
+    # the sweeps' report tables of a reproduce (paper_figs/paper_*.csv)
+    "hold_swarms": hold_swarms,
+    "avoidance_count": avoidance_count,
+    "fig21_phases": fig21_phases,
     # ssrms-compare compile --json and scripts/ci_times.py (paper_figs/compile.json, ci_times.json)
     "compile_time": compile_time,
     "ci_install": ci_install,

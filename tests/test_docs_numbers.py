@@ -335,3 +335,53 @@ def test_ci_times_refuses_a_log_without_a_summary_and_reads_an_untraced_one(tmp_
     assert "compile` (an empty numba cache) 43.0 s, the suite" in text
     assert ci_times.main([str(tmp_path / "nope.log")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_the_sweep_table_blocks_recompute_the_committed_csvs(tmp_path):
+    """hold_swarms, avoidance_count, fig21_phases: cells recomputed from the CSVs here."""
+    import csv
+
+    def rows(name):
+        with (REPO / "paper_figs" / f"{name}.csv").open(newline="") as handle:
+            return list(csv.reader(handle))
+
+    header, *hold = rows("paper_hold_swarms")
+    worse = header.index("hold moves not better than staying")
+    off = [int(r[worse]) for r in hold if r[0] == "10 x 5" and r[1] == "false"]
+    text = docs_numbers.hold_swarms(PAPER_FIGS)
+    row = next(line for line in text.splitlines() if line.startswith("| 10 x 5 | off |"))
+    assert row.endswith(f"| {min(off)}-{max(off)} |")
+    all_off = [int(r[worse]) for r in hold if r[1] == "false"]
+    assert f"and {min(all_off)}-{max(all_off)} of those moves" in text.replace("\n", " ")
+
+    header, *counts = rows("paper_avoidance_count")
+    binding = next(
+        r for r in counts if r[1:5] == ["exact", "0.15", "0.0", "x2_binding"]
+    )  # reading, model, radius, t_s0, count, steps, last
+    assert f"| exact | 0 | 0.15 | 8 | {binding[5]} ({binding[6]}) | 0 | 0.050 |" in (
+        docs_numbers.avoidance_count(PAPER_FIGS)
+    )
+    assert f"0.15 m with t_s0 = 0 s, {binding[5]} steps ({int(binding[5]) - 182:+d})" in (
+        docs_numbers.avoidance_count(PAPER_FIGS).replace("\n", " ")
+    )
+
+    header, *phases = rows("paper_fig21_phases")  # min, max twice: read by position
+    tracking = next(r for r in phases if r[:2] == ["dynamic_obstacles", "after t_s"])
+    x3, x4 = [float(v) for v in tracking[3:6]], [float(v) for v in tracking[6:9]]
+    expected = (
+        f"| dynamic obstacles | after t_s | **{x3[0]:+.2f} [{x3[1]:+.2f}, {x3[2]:+.2f}]** | "
+        f"**{x4[0]:+.2f} [{x4[1]:+.2f}, {x4[2]:+.2f}]** | **the paper's** |"
+    )
+    assert expected in docs_numbers.fig21_phases(PAPER_FIGS)
+
+    # a changed value in a copy of paper_figs makes the ik_han.md block stale
+    figs = tmp_path / "figs"
+    shutil.copytree(REPO / "paper_figs", figs)
+    text = (figs / "paper_hold_swarms.csv").read_text()
+    (figs / "paper_hold_swarms.csv").write_text(text.replace(",472,", ",471,"))
+    path = REPO / "docs" / "ik_han.md"
+    _, outcomes = docs_numbers.process(path.read_text(), path, docs_numbers.Source(figs))
+    assert {o.name: o.status for o in outcomes}["hold_swarms"] == "stale"
+    (figs / "paper_fig21_phases.csv").write_text("case,window,seeds,r\nx,y,1,2\n")
+    with pytest.raises(docs_numbers.MissingSourceError):
+        docs_numbers.fig21_phases(docs_numbers.Source(figs))

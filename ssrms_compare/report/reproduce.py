@@ -264,6 +264,22 @@ PAPER_FIGS_FILES: dict[str, tuple[str, str, str]] = {
     "table2.md": ("table2.md", "Table 2", "Table 2, printed and measured (also .csv, .tex)"),
     "table2.csv": ("table2.csv", "Table 2", "the same as CSV"),
     "table2.tex": ("table2.tex", "Table 2", "the same as a LaTeX tabular"),
+    # the sweeps' tables docs/ik_han.md quotes (read by scripts/docs_numbers.py)
+    "paper_hold_swarms.csv": (
+        "paper_hold_swarms.csv",
+        "14c-d",
+        "free motion: joint steps per phase by swarm, hold rule and seed (sweep hold_swarms)",
+    ),
+    "paper_avoidance_count.csv": (
+        "paper_avoidance_count.csv",
+        "18a",
+        "dynamic obstacles: X2 step counts per reading against the paper's 182 (sweep avoidance)",
+    ),
+    "paper_fig21_phases.csv": (
+        "paper_fig21_phases.csv",
+        "21",
+        "Pearson r of manipulability with X3, X4 per case and window over seeds (fig21_seeds)",
+    ),
 }
 
 #: The command that regenerates the committed ``paper_figs/`` (from the repository root).
