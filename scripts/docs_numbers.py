@@ -759,6 +759,47 @@ def fig21_phases(source: Source) -> str:
     return "\n".join(lines)
 
 
+def printed_errors(source: Source) -> str:
+    """``docs/ik_han.md`` section 8: ik-han-printed's errors per phase (sweep printed)."""
+    rows = _table(source, "paper_errors_printed")
+    runs: dict[tuple[str, str, str, str], dict[str, dict[str, str]]] = {}
+    for row in rows:
+        key = (row["case"], row["eo reading"], row["swarm"], row["seed"])
+        runs.setdefault(key, {})[row["phase"]] = row
+    lines = [
+        _wrap(
+            f"From the `printed` sweep of the full `reproduce` of {source.machine()} "
+            "(`paper_figs/paper_errors_printed.csv`; phases split at t_s; the paper's rows last):"
+        ),
+        "",
+        "| case | eo | swarm | seed | approach max \\|e_p\\| [mm] (x, y, z) | approach mean [mm] | "
+        "after t_s max [mm] | max rot. [deg] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+
+    def mm(text: str) -> str:
+        return "–" if text in ("", "–") else f"{float(text):.3g}"
+
+    for (case, eo, swarm, seed), phases in runs.items():
+        if eo == "paper":
+            whole = phases["whole"]
+            approach, after = whole, None
+            case_name = f"paper, {case.replace('_', ' ')}"
+            eo = swarm = seed = ""
+        else:
+            approach, after = phases["approach"], phases.get("after t_s")
+            case_name = case.replace("_", " ")
+            whole = phases["whole"]
+        parts = ", ".join(mm(approach[f"max |e_{a}| [mm]"]) for a in "xyz")
+        peak = mm(approach["max |e_p| [mm]"])
+        lines.append(
+            f"| {case_name} | {eo} | {swarm} | {seed} | {peak} ({parts}) | "
+            f"{mm(approach['mean |e_p| [mm]'])} | {mm(after['max |e_p| [mm]']) if after else ''} | "
+            f"{mm(whole['max rot. [deg]'])} |"
+        )
+    return "\n".join(lines)
+
+
 # ------------------------------------------------- compile and CI times (paper_figs/*.json)
 def _where(machine: object, date: object) -> str:
     """``CPU, N cores, date`` of a machine given as a dict (``cpu``, ``cores``) or a string."""
@@ -909,6 +950,7 @@ BLOCKS: dict[str, Callable[[Source], str]] = {
     "hold_swarms": hold_swarms,
     "avoidance_count": avoidance_count,
     "fig21_phases": fig21_phases,
+    "printed_errors": printed_errors,
     # ssrms-compare compile --json and scripts/ci_times.py (paper_figs/compile.json, ci_times.json)
     "compile_time": compile_time,
     "ci_install": ci_install,

@@ -338,7 +338,7 @@ def test_ci_times_refuses_a_log_without_a_summary_and_reads_an_untraced_one(tmp_
 
 
 def test_the_sweep_table_blocks_recompute_the_committed_csvs(tmp_path):
-    """hold_swarms, avoidance_count, fig21_phases: cells recomputed from the CSVs here."""
+    """hold_swarms, avoidance_count, fig21_phases, printed_errors: cells recomputed here."""
     import csv
 
     def rows(name):
@@ -373,6 +373,20 @@ def test_the_sweep_table_blocks_recompute_the_committed_csvs(tmp_path):
         f"**{x4[0]:+.2f} [{x4[1]:+.2f}, {x4[2]:+.2f}]** | **the paper's** |"
     )
     assert expected in docs_numbers.fig21_phases(PAPER_FIGS)
+
+    header, *printed = rows("paper_errors_printed")
+    stale = {
+        r[4]: dict(zip(header, r, strict=True))
+        for r in printed
+        if r[:2] == ["dynamic_obstacles", "stale"]
+    }
+    approach, after = stale["approach"], stale["after t_s"]
+    xyz = ", ".join(f"{float(approach[f'max |e_{a}| [mm]']):.3g}" for a in "xyz")
+    assert (
+        f"| dynamic obstacles | stale | 15 x 15 | 0 | {float(approach['max |e_p| [mm]']):.3g} "
+        f"({xyz}) | {float(approach['mean |e_p| [mm]']):.3g} | "
+        f"{float(after['max |e_p| [mm]']):.3g} | {float(stale['whole']['max rot. [deg]']):.3g} |"
+    ) in docs_numbers.printed_errors(PAPER_FIGS)
 
     # a changed value in a copy of paper_figs makes the ik_han.md block stale
     figs = tmp_path / "figs"

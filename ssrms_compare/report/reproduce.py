@@ -280,6 +280,11 @@ PAPER_FIGS_FILES: dict[str, tuple[str, str, str]] = {
         "21",
         "Pearson r of manipulability with X3, X4 per case and window over seeds (fig21_seeds)",
     ),
+    "paper_errors_printed.csv": (
+        "paper_errors_printed.csv",
+        "16, 19",
+        "ik-han-printed: position and orientation errors per phase (sweep printed)",
+    ),
 }
 
 #: The command that regenerates the committed ``paper_figs/`` (from the repository root).
