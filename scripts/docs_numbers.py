@@ -567,6 +567,21 @@ def ik_han_cases(source: Source) -> str:
     )
 
 
+def dynamic_clearances(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: every method's minimum clearance in the dynamic case."""
+    rows = [r for r in _cases(source) if r["case"] == "dynamic_obstacles" and r["min_clearance_m"]]
+    if not rows:
+        raise MissingSourceError(f"{source.root}/cases.csv: no dynamic_obstacles clearances")
+    rows.sort(key=lambda r: float(r["min_clearance_m"]))
+    each = ", ".join(f"`{r['method']}` {float(r['min_clearance_m']):.4f}" for r in rows)
+    collided = [r["method"] for r in rows if int(float(r["collisions"]))]
+    tail = f"; in collision: {', '.join(collided)}" if collided else "; no method collided"
+    return _wrap(
+        f"Minimum clearance [m] of every method in the dynamic case of the full `reproduce` of "
+        f"{source.machine()} (`cases.csv`): {each}{tail}."
+    )
+
+
 def reproduce_pool(source: Source) -> str:
     """``docs/sweeps.md``: how long the shared pool of a ``reproduce`` took to start."""
     data = source.reproduce()
@@ -945,6 +960,7 @@ BLOCKS: dict[str, Callable[[Source], str]] = {
     "ik_han_random_poses": ik_han_random_poses,
     # cases.csv and reproduce.json of a reproduce
     "ik_han_cases": ik_han_cases,
+    "dynamic_clearances": dynamic_clearances,
     "reproduce_pool": reproduce_pool,
     # the sweeps' report tables of a reproduce (paper_figs/paper_*.csv)
     "hold_swarms": hold_swarms,
