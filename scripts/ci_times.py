@@ -137,19 +137,19 @@ def parse(text: str, fallback_machine: dict | None = None, fallback_date: str = 
     return run
 
 
-def run_ci(log: Path) -> int:
-    """``.ci/run`` with timed traces into ``log``; CI's exit code."""
+def run_ci(log: Path, repo: Path = REPO) -> int:
+    """``repo``'s ``.ci/run`` with timed traces into ``log``; CI's exit code."""
     info = machine()
     now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     # bash ignores a PS4 from the environment when run as root: set it, then source .ci/run
     # with $0 = .ci/run (the script cds to "$(dirname "$0")/..")
-    command = 'PS4="+ ${EPOCHREALTIME} "; set -x; . .ci/run'
+    command = "PS4='+ ${EPOCHREALTIME} '; set -x; . .ci/run"  # expanded per command: quoted
     with log.open("w", encoding="utf-8") as out:
         out.write(f"# ci_times: cpu {info['cpu']}; cores {info['cores']}; date {now}\n")
         out.flush()
         process = subprocess.Popen(
             ["bash", "-c", command, ".ci/run"],
-            cwd=REPO,
+            cwd=repo,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,

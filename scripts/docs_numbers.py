@@ -919,7 +919,11 @@ def ci_times(source: Source) -> str:
     parts = []
     for part, name in names.items():
         values = [v for r in runs if (v := part_time(r, part)) is not None]
+        untraced = part == "mutation" and any(
+            "mutation" not in (r.get("parts_s") or {}) for r in runs
+        )
         if values:
+            name += " (its modules' own times)" if untraced else ""
             parts.append(f"{name} {_span(values)}")
     suites = [r["pytest"] for r in runs]
     counts = []

@@ -331,7 +331,10 @@ def test_ci_times_refuses_a_log_without_a_summary_and_reads_an_untraced_one(tmp_
     (run,) = json.loads((tmp_path / "ci_times.json").read_text())["runs"]
     assert run["total_s"] == 711.5 and run["mutation_modules_s"] == 58.0 and run["log"] == "ci.log"
     text = docs_numbers.ci_times(docs_numbers.Source(tmp_path)).replace("\n", " ")
-    assert "took 11 min 52 s in all, of which the mutation sample 58.0 s, `ssrms-compare" in text
+    assert (
+        "took 11 min 52 s in all, of which the mutation sample (its modules' own times) 58.0 s"
+        in text
+    )
     assert "compile` (an empty numba cache) 43.0 s, the suite" in text
     assert ci_times.main([str(tmp_path / "nope.log")]) == 2
     assert "no such file" in capsys.readouterr().err
@@ -399,3 +402,23 @@ def test_the_sweep_table_blocks_recompute_the_committed_csvs(tmp_path):
     (figs / "paper_fig21_phases.csv").write_text("case,window,seeds,r\nx,y,1,2\n")
     with pytest.raises(docs_numbers.MissingSourceError):
         docs_numbers.fig21_phases(docs_numbers.Source(figs))
+
+
+def test_ci_times_run_traces_every_command_of_a_ci_script(tmp_path, capsys):
+    """--run on a stand-in .ci/run: real bash traces, the parts and the end line are read."""
+    repo = tmp_path / "repo"
+    (repo / ".ci").mkdir(parents=True)
+    (repo / ".ci" / "run").write_text(
+        'set -euo pipefail\ncd "$(dirname "$0")/.."\nrm -rf .venv\nsleep 0.2\n'
+        "echo 'compiled kernels ready in 0.1 s (0.1 s of CPU; cached from now on)'\n"
+        "true ssrms-compare compile\nssrms() { :; }\n"
+        "python -m pytest --version > /dev/null 2>&1 || true\necho '3 passed in 0.05s'\n"
+    )
+    log = tmp_path / "ci.log"
+    assert ci_times.run_ci(log, repo) == 0
+    run = ci_times.parse(log.read_text())
+    assert run["exit_code"] == 0 and run["pytest"] == {"passed": 3, "seconds": 0.05}
+    assert set(run["parts_s"]) == {"venv_install", "pytest"}
+    assert run["parts_s"]["venv_install"] >= 0.2  # rm -rf .venv to the pytest line: the sleep
+    assert run["total_s"] >= run["parts_s"]["venv_install"]
+    assert run["machine"]["cpu"] and run["date_utc"].startswith("20")
