@@ -12,12 +12,13 @@ A block is a marked region of a Markdown file::
     <!-- /numbers -->
 
 and :data:`BLOCKS` holds the function that writes each NAME from a source: a ``reproduce``
-output directory (``reproduce.json``, ``report/table2.csv``) or the committed ``paper_figs/``
-(``table2.csv`` and, when ``reproduce --paper-figs`` copied it, ``reproduce.json``; the
-benchmarks' ``--json`` outputs ``bench_baselines.json`` and ``bench_peers.json``). A block
-whose source file is missing is left as it is and listed. Every generated block names the
-machine and the date it was measured on. ``tests/test_docs_numbers.py`` fails when a block
-disagrees with the committed ``paper_figs/``.
+output directory (``reproduce.json``, ``cases.csv``, ``report/table2.csv``, the sweeps'
+``report/paper_*.csv``) or the committed ``paper_figs/`` (the same files as ``reproduce
+--paper-figs`` copies them; the benchmarks' ``--json`` outputs ``bench_*.json``;
+``compile.json`` of ``ssrms-compare compile --json``; ``ci_times.json`` of
+``scripts/ci_times.py``). A block whose source file is missing is left as it is and listed.
+Every generated block names the machine and the date it was measured on.
+``tests/test_docs_numbers.py`` fails when a block disagrees with the committed ``paper_figs/``.
 """
 
 from __future__ import annotations
