@@ -12,12 +12,13 @@ A block is a marked region of a Markdown file::
     <!-- /numbers -->
 
 and :data:`BLOCKS` holds the function that writes each NAME from a source: a ``reproduce``
-output directory (``reproduce.json``, ``report/table2.csv``) or the committed ``paper_figs/``
-(``table2.csv`` and, when ``reproduce --paper-figs`` copied it, ``reproduce.json``; the
-benchmarks' ``--json`` outputs ``bench_baselines.json`` and ``bench_peers.json``). A block
-whose source file is missing is left as it is and listed. Every generated block names the
-machine and the date it was measured on. ``tests/test_docs_numbers.py`` fails when a block
-disagrees with the committed ``paper_figs/``.
+output directory (``reproduce.json``, ``cases.csv``, ``report/table2.csv``, the sweeps'
+``report/paper_*.csv``) or the committed ``paper_figs/`` (the same files as ``reproduce
+--paper-figs`` copies them; the benchmarks' ``--json`` outputs ``bench_*.json``;
+``compile.json`` of ``ssrms-compare compile --json``; ``ci_times.json`` of
+``scripts/ci_times.py``). A block whose source file is missing is left as it is and listed.
+Every generated block names the machine and the date it was measured on.
+``tests/test_docs_numbers.py`` fails when a block disagrees with the committed ``paper_figs/``.
 """
 
 from __future__ import annotations
@@ -401,6 +402,551 @@ def bench_baselines(source: Source) -> str:
     return "\n".join(out)
 
 
+def _han_rows(source: Source, section: str, *keys: str) -> dict[str, dict]:
+    """``bench_ik_han.json``'s rows of ``section``, each with ``keys`` (an older file: missing)."""
+    rows = _rows(_bench(source, "bench_ik_han"), section)
+    if not rows or any(key not in row for row in rows.values() for key in keys):
+        raise MissingSourceError(
+            f"{source.root}/bench_ik_han.json: no {section} rows with {', '.join(keys)} (an older "
+            "file: python benchmarks/bench_ik_han.py --json paper_figs/bench_ik_han.json)"
+        )
+    return rows
+
+
+def _percent(fraction: float) -> str:
+    return f"{100 * fraction:.1f} %"
+
+
+def ik_han_steps(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: IK-HAN's time per step on the free-motion path, its targets."""
+    data = _bench(source, "bench_ik_han")
+    rows = _han_rows(source, "free_motion_step", "max_us", "x2_active_rate", "steps")
+    versions = data.get("versions") or {}
+    pinned = ", ".join(
+        f"{name} {versions[name]}" for name in ("numpy", "numba", "pinocchio") if name in versions
+    )
+    steps = next(iter(rows.values()))["steps"]
+    head = (
+        f"{_bench_where(data)}; Python {(data.get('machine') or {}).get('python', '?')}, "
+        f"{pinned}. {data['settings']['repeats']} timed passes of the path ({steps:,} steps) "
+        "after a warm-up pass:"
+    )
+    lines = [
+        "| variant | median [us] | p95 [us] | max [us] | `step()` median [us] | target |",
+        "|---|---:|---:|---:|---:|---|",
+    ]
+    missed = []
+    for label, row in rows.items():
+        ok = row["step_us"] <= row["target_us"]
+        verdict = "ok" if ok else f"**missed** by {row['step_us'] - row['target_us']:.0f} us"
+        if not ok:
+            missed.append(label)
+        name = label.replace(" exact", " `exact`").replace(" paper", " `paper`")
+        name = f"`{name.split(' ', 1)[0]}` {name.split(' ', 1)[1]}"
+        lines.append(
+            f"| {name} | **{_us(row['step_us'])}** | {_us(row['p95_us'])} | {_us(row['max_us'])} "
+            f"| {_us(row['call_us'])} | <= {row['target_us']:.0f}: {verdict} |"
+        )
+
+    def short(label: str) -> str:
+        method, rest = label.split(" ", 1)
+        model = " `exact`" if "exact" in rest else " `paper`" if "paper" in rest else ""
+        return f"`{method}`{model}"
+
+    with_x2 = [
+        f"{_percent(r['x2_active_rate'])} ({short(k)})" for k, r in rows.items() if "X1..X4" in k
+    ]
+    without = sorted({_percent(r["x2_active_rate"]) for k, r in rows.items() if "X1..X4" not in k})
+    tail = f"X2 is active in {', '.join(with_x2)} of the steps"
+    if without:
+        tail += f"; {' / '.join(without)} without X2"
+    tail += ". " + (
+        f"{len(missed)} of the {len(rows)} variants missed their target in this run."
+        if missed
+        else "Every variant met its target in this run."
+    )
+    found = min(row["found_rate"] for row in rows.values())
+    position = max(row["pos_err_max_m"] for row in rows.values())
+    rotation = max(row["rot_err_max_rad"] for row in rows.values())
+    if found == 1.0:
+        tail += " Accuracy: every step of every variant found"
+    else:
+        tail += f" Accuracy: at least {_percent(found)} of the steps of every variant found"
+    tail += (
+        f", FK error <= {position:.1e} m and {rotation:.1e} rad (the paper: 0.257 mm in free "
+        "motion, 0.731 mm in the dynamic case)."
+    )
+    return _wrap(head) + "\n\n" + "\n".join(lines) + "\n\n" + _wrap(tail)
+
+
+def ik_han_pso_grid(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: how far the PSO misses the grid optimum; eq. (52)."""
+    keys = ("miss_above_1e-6", "miss_median", "miss_max", "solves", "grid_never_worse")
+    rows = _han_rows(source, "pso_vs_grid", *keys)
+    data = _bench(source, "bench_ik_han")
+    lines = [
+        _wrap(f"{_bench_where(data)}:"),
+        "",
+        "| where | relative miss > 1e-6 | > 1e-3 | > 1e-2 | median | p95 | max |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    names = {
+        "free-motion path": "free-motion path, {n:,} steps",
+        "random poses": "{n:,} random poses, seeds 0.05 rad away",
+    }
+    for label, row in rows.items():
+        where = names.get(label, label + " ({n:,})").format(n=row["solves"])
+        lines.append(
+            f"| {where} | {_percent(row['miss_above_1e-6'])} | {_percent(row['miss_above_1e-3'])} "
+            f"| {_percent(row['miss_above_1e-2'])} | {row['miss_median']:.2e} | "
+            f"{row['miss_p95']:.2e} | {row['miss_max']:.2e} |"
+        )
+    never = all(row["grid_never_worse"] for row in rows.values())
+    text = "The grid is never worse." if never else "The grid is worse in some solves."
+    path = rows.get("free-motion path")
+    if path is not None and "joint_gap_median_rad" in path:
+        text += (
+            f" On the path the PSO's configuration differs from the grid's by "
+            f"{path['joint_gap_median_rad']:.2e} rad (median, largest joint), "
+            f"{path['joint_gap_p95_rad']:.2e} rad (p95), {path['joint_gap_max_rad']:.2e} rad at "
+            f"most. Convergence index (52) with the grid optimum as Gamma^opt: median "
+            f"{path['convergence_g12_median']:.2e} after generation 12, within 0.2 % in "
+            f"{_percent(path['convergence_g12_within_0p2pct'])} of the "
+            f"{path['convergence_steps']:,} steps, median {path['convergence_g15_median']:.2e} at "
+            "g = 15 (the paper: within 0.2 % after the 12th generation)."
+        )
+    return "\n".join(lines) + "\n\n" + _wrap(text)
+
+
+def ik_han_random_poses(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: ``solve_batch`` on random reachable poses."""
+    keys = ("success_rate", "pos_err_max_m", "rot_err_max_rad", "time_per_pose_us", "poses")
+    rows = _han_rows(source, "random_poses", *keys)
+    data = _bench(source, "bench_ik_han")
+    parts = [
+        f"`{label}` solves {100 * row['success_rate']:.2f} % to 1e-9 m / 1e-9 rad (max errors "
+        f"{row['pos_err_max_m']:.1e} m, {row['rot_err_max_rad']:.1e} rad) in "
+        f"{_us(row['time_per_pose_us'])} us per pose"
+        for label, row in rows.items()
+    ]
+    switch = sorted(
+        {row["branch_switch_rate"] for row in rows.values() if "branch_switch_rate" in row}
+    )
+    poses = next(iter(rows.values()))["poses"]
+    text = (
+        f"**{poses:,} random reachable poses** (FK of uniform q within the limits, independent "
+        f"random seeds, `solve_batch`; {_bench_where(data)}): " + "; ".join(parts) + "."
+    )
+    if switch:
+        shares = " / ".join(f"{100 * rate:.2f} %" for rate in switch)
+        text += f" {shares} of the poses need a branch switch (the seed's branch has no feasible "
+        text += "azimuth)."
+    return _wrap(text)
+
+
+def ik_han_cases(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: IK-HAN in the three paper cases of a ``reproduce``."""
+    order = ("free_motion", "static_obstacles", "dynamic_obstacles")
+    rows = {r["case"]: r for r in _cases(source) if r["method"] == "ik-han" and r["case"] in order}
+    if set(rows) != set(order):
+        raise MissingSourceError(f"{source.root}/cases.csv: not every paper case has ik-han")
+    cases = [rows[case] for case in order]
+    steps = " / ".join(f"{int(float(r['n_steps'])):,}" for r in cases)
+    position = max(float(r["pos_err_max_mm"]) for r in cases)
+    rotation = max(float(r["rot_err_max_deg"]) for r in cases)
+    collisions = sum(int(float(r["collisions"])) for r in cases)
+    jumps = ", ".join(f"{r['case']} {float(r['max_joint_jump_rad']):.3f}" for r in cases)
+    found = min(float(r["found_rate"]) for r in cases)
+    found_text = "every step found" if found == 1.0 else f"at least {_percent(found)} found"
+    collided = "no collision" if collisions == 0 else f"{collisions} steps in collision"
+    return _wrap(
+        f"In the three paper cases of the full `reproduce` of {source.machine()} (`cases.csv`; "
+        f"{steps} steps): {found_text}, position error <= {position:.1e} mm, rotation error <= "
+        f"{rotation:.1e} deg, {collided}; "
+        f"the largest joint jump (`max_joint_jump_rad`: the Euclidean norm of a step's change "
+        f"of the 7 joints) {jumps} rad."
+    )
+
+
+def dynamic_clearances(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: every method's minimum clearance in the dynamic case."""
+    rows = [r for r in _cases(source) if r["case"] == "dynamic_obstacles" and r["min_clearance_m"]]
+    if not rows:
+        raise MissingSourceError(f"{source.root}/cases.csv: no dynamic_obstacles clearances")
+    rows.sort(key=lambda r: float(r["min_clearance_m"]))
+    each = ", ".join(f"`{r['method']}` {float(r['min_clearance_m']):.4f}" for r in rows)
+    collided = [r["method"] for r in rows if int(float(r["collisions"]))]
+    tail = f"; in collision: {', '.join(collided)}" if collided else "; no method collided"
+    return _wrap(
+        f"Minimum clearance [m] of every method in the dynamic case of the full `reproduce` of "
+        f"{source.machine()} (`cases.csv`): {each}{tail}."
+    )
+
+
+def reproduce_pool(source: Source) -> str:
+    """``docs/sweeps.md``: how long the shared pool of a ``reproduce`` took to start."""
+    data = source.reproduce()
+    times = data["wall_time_s"]
+    if "pool_start" not in times:
+        raise MissingSourceError(f"{source.root}/reproduce.json: no pool_start stage")
+    what = "`reproduce --quick`" if data.get("quick") else "the full `reproduce`"
+    return _wrap(
+        f"In {what} ({source.machine()}) its pool of 2 spawned workers was ready, IK-HAN's "
+        f"kernels loaded from the cache, after {times['pool_start']:.1f} s (`pool_start` in "
+        "`reproduce.json`)."
+    )
+
+
+# ------------------------------------------- the sweeps' report tables (paper_figs/paper_*.csv)
+def _table(source: Source, name: str) -> list[dict[str, str]]:
+    """A report table's CSV (``paper_figs/paper_hold_swarms.csv`` or ``report/...`` of a run)."""
+    path = source.file(f"{name}.csv", f"report/{name}.csv")
+    with path.open(newline="", encoding="utf-8") as handle:
+        return list(csv.DictReader(handle))
+
+
+def _sig(value: float) -> str:
+    """2 significant figures (3 from 10 on), ``0`` for zero."""
+    if value == 0:
+        return "0"
+    return f"{value:.3g}" if abs(value) >= 10 else f"{value:.2g}"
+
+
+def _spread(values: list[float], fmt: Callable[[float], str] = _sig) -> str:
+    """``a-b`` over seeds, one value when they agree."""
+    low, high = fmt(min(values)), fmt(max(values))
+    return low if low == high else f"{low}-{high}"
+
+
+def hold_swarms(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: the free-motion swarm and the hold rule (sweep hold_swarms)."""
+    rows = _table(source, "paper_hold_swarms")
+    groups: dict[tuple[str, str], list[dict[str, str]]] = {}
+    for row in rows:
+        groups.setdefault((row["swarm"], row["hold_still"]), []).append(row)
+    seeds = sorted({int(r["seed"]) for r in rows})
+
+    def col(group: list[dict[str, str]], name: str) -> list[float]:
+        return [float(r[name]) for r in group]
+
+    def count(group: list[dict[str, str]], name: str) -> str:
+        return _spread(col(group, name), lambda v: f"{v:.0f}")
+
+    def none(text: str) -> str:
+        return "none" if text == "0" else text
+
+    hold_steps = {int(float(r["hold steps moving"]) + float(r["steps held"])) for r in rows}
+    steps = "/".join(str(n) for n in sorted(hold_steps))
+    lines = [
+        _wrap(
+            f"From the `hold_swarms` sweep of the full `reproduce` of {source.machine()} "
+            f"(`paper_figs/paper_hold_swarms.csv`; ik-han on the full free-motion case, seeds "
+            f"{seeds[0]}-{seeds[-1]}; a step's size is its largest single-joint change): ranges "
+            "over the seeds, per phase (approach t <= 35 s, hold t > 35 s):"
+        ),
+        "",
+        "| swarm | hold rule | approach: largest step [rad] / steps > 0.05 rad | hold: largest "
+        f"step [rad] | hold: steps > 0.05 rad | hold: steps moving (of {steps}) | hold: joint "
+        "travel [rad] | hold: e_o travel | hold moves not better than staying |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    order = sorted(groups, key=lambda key: (key[1] == "true", list(groups).index(key)))
+    for swarm, hold in order:
+        group = groups[(swarm, hold)]
+        cells = [
+            f"{_spread(col(group, 'approach max step [rad]'))} / "
+            f"{count(group, 'approach > 0.05 rad')}",
+            _spread(col(group, "hold max step [rad]")),
+            count(group, "hold > 0.05 rad"),
+            count(group, "hold steps moving"),
+            _spread(col(group, "hold travel [rad]")),
+            _spread(col(group, "hold EO travel [-]")),
+            count(group, "hold moves not better than staying"),
+        ]
+        default = swarm == "15 x 15" and hold == "true"  # free_motion.toml's
+        rule = "on" if hold == "true" else "off"
+        if default:
+            swarm, rule = f"**{swarm}**", f"**{rule}**"
+        lines.append(f"| {swarm} | {rule} | " + " | ".join(cells) + " |")
+    off = [r for r in rows if r["hold_still"] == "false"]
+    on = [r for r in rows if r["hold_still"] == "true"]
+    worse = [float(r["hold moves not better than staying"]) for r in off]
+    moving = [float(r["hold steps moving"]) for r in off]
+    share = [w / m for w, m in zip(worse, moving, strict=True)]
+    text = (
+        f"Without the hold rule {count(off, 'hold steps moving')} of the {steps} hold steps move "
+        f"the arm, and {_spread(worse, lambda v: f'{v:.0f}')} of those moves "
+        f"({_spread(share, lambda v: f'{100 * v:.0f}')} %) are not better than staying put; with "
+        f"it {none(count(on, 'hold moves not better than staying'))} is, "
+        f"{none(count(on, 'hold > 0.05 rad'))} of the hold steps exceeds 0.05 rad and the arm "
+        "travels "
+        f"{_spread(col(on, 'hold travel [rad]'))} rad in the whole hold."
+    )
+    return "\n".join(lines) + "\n\n" + _wrap(text)
+
+
+def avoidance_count(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: X2 step counts per reading against the paper's 182."""
+    rows = _table(source, "paper_avoidance_count")
+    readings: dict[tuple[str, str, str], dict[str, dict[str, str]]] = {}
+    for row in rows:
+        key = (row["obstacle model"], row["t_s0 [s]"], row["radius [m]"])
+        readings.setdefault(key, {})[row["count"]] = row
+    lines = [
+        _wrap(
+            f"From the `avoidance` sweep of the full `reproduce` of {source.machine()} "
+            "(`paper_figs/paper_avoidance_count.csv`; ik-han on the dynamic case, seed 0). Count "
+            "/ the time the last counted step ends / minimum clearance:"
+        ),
+        "",
+        "| model | t_s0 [s] | radius [m] | x2_active | x2_binding (last [s]) | eq. (43) "
+        "projection | min clearance [m] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    best = None
+    for (model, t_s0, radius), counts in readings.items():
+        binding = counts["x2_binding"]
+        clearance = float(binding["min clearance [m]"])
+        steps = int(binding["steps"])
+        if clearance >= 0 and (best is None or abs(steps - 182) < abs(best[0] - 182)):
+            best = (steps, model, radius, t_s0, clearance)
+        last = f" ({binding['last [s]']})" if binding["last [s]"] else ""
+        shown = f"{clearance:.3f}" if clearance >= 0 else f"**{clearance:.3f}** (collision)"
+        lines.append(
+            f"| {model} | {float(t_s0):g} | {float(radius):g} | {counts['x2_active']['steps']} | "
+            f"{steps}{last} | {counts['x2_projection_inside']['steps']} | {shown} |"
+        )
+    lines.append(
+        "| **paper (Fig. 18a)** | 0.5 | ? | | **182** (avoidance t_s0-t_s1 = 0.5-10 s) | | no "
+        "collision reported |"
+    )
+    text = ""
+    if best is not None:
+        steps, model, radius, t_s0, clearance = best
+        text = _wrap(
+            f"Closest to the paper's 182 without a collision: x2_binding of the `{model}` model at "
+            f"radius {float(radius):g} m with t_s0 = {float(t_s0):g} s, {steps} steps "
+            f"({steps - 182:+d}), minimum clearance {clearance:.3f} m."
+        )
+    return "\n".join(lines) + ("\n\n" + text if text else "")
+
+
+def fig21_phases(source: Source) -> str:
+    """``docs/ik_han.md`` section 5: Fig. 21's correlations per window over seeds."""
+    path = source.file("paper_fig21_phases.csv", "report/paper_fig21_phases.csv")
+    with path.open(newline="", encoding="utf-8") as handle:
+        header, *cells_of = list(csv.reader(handle))  # min, max twice: by position
+    first = header.index("r(m, X3) mean") if "r(m, X3) mean" in header else 0
+    if header[first : first + 6] != ["r(m, X3) mean", "min", "max", "r(m, X4) mean", "min", "max"]:
+        raise MissingSourceError(f"{path}: not the columns of paper_fig21_phases")
+    rows = [dict(zip(header[:first], r[:first], strict=True)) | {"r": r[first:]} for r in cells_of]
+    seeds = sorted({r["seeds"] for r in rows})
+    lines = [
+        _wrap(
+            f"From the `fig21_seeds` sweep of the full `reproduce` of {source.machine()} "
+            f"(`paper_figs/paper_fig21_phases.csv`; ik-han on the three cases, {'/'.join(seeds)} "
+            "seeds). Pearson r, mean [min, max] over the seeds:"
+        ),
+        "",
+        "| case | window | r(m, X3) | r(m, X4) | verdict (every seed) |",
+        "|---|---|---|---|---|",
+    ]
+    windows = {
+        "approach": "approach (t <= t_s)",
+        "after t_s": "after t_s",
+        "changes": "step-to-step changes",
+    }
+    for row in rows:
+        values = [float(v) for v in row["r"]]
+        x3, x4 = values[:3], values[3:6]
+        if x3[1] > 0 and x4[2] < 0:
+            verdict = "**the paper's**"
+        elif x3[2] < 0 and x4[1] > 0:
+            verdict = "opposite"
+        else:
+            verdict = "mixed"
+        cells = [f"{v[0]:+.2f} [{v[1]:+.2f}, {v[2]:+.2f}]" for v in (x3, x4)]
+        if verdict.startswith("**"):
+            cells = [f"**{c}**" for c in cells]
+        lines.append(
+            f"| {row['case'].replace('_', ' ')} | {windows.get(row['window'], row['window'])} | "
+            f"{cells[0]} | {cells[1]} | {verdict} |"
+        )
+    return "\n".join(lines)
+
+
+def printed_errors(source: Source) -> str:
+    """``docs/ik_han.md`` section 8: ik-han-printed's errors per phase (sweep printed)."""
+    rows = _table(source, "paper_errors_printed")
+    runs: dict[tuple[str, str, str, str], dict[str, dict[str, str]]] = {}
+    for row in rows:
+        key = (row["case"], row["eo reading"], row["swarm"], row["seed"])
+        runs.setdefault(key, {})[row["phase"]] = row
+    lines = [
+        _wrap(
+            f"From the `printed` sweep of the full `reproduce` of {source.machine()} "
+            "(`paper_figs/paper_errors_printed.csv`; phases split at t_s; the paper's rows last):"
+        ),
+        "",
+        "| case | eo | swarm | seed | approach max \\|e_p\\| [mm] (x, y, z) | approach mean [mm] | "
+        "after t_s max [mm] | max rot. [deg] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+
+    def mm(text: str) -> str:
+        return "–" if text in ("", "–") else f"{float(text):.3g}"
+
+    for (case, eo, swarm, seed), phases in runs.items():
+        if eo == "paper":
+            whole = phases["whole"]
+            approach, after = whole, None
+            case_name = f"paper, {case.replace('_', ' ')}"
+            eo = swarm = seed = ""
+        else:
+            approach, after = phases["approach"], phases.get("after t_s")
+            case_name = case.replace("_", " ")
+            whole = phases["whole"]
+        parts = ", ".join(mm(approach[f"max |e_{a}| [mm]"]) for a in "xyz")
+        peak = mm(approach["max |e_p| [mm]"])
+        lines.append(
+            f"| {case_name} | {eo} | {swarm} | {seed} | {peak} ({parts}) | "
+            f"{mm(approach['mean |e_p| [mm]'])} | {mm(after['max |e_p| [mm]']) if after else ''} | "
+            f"{mm(whole['max rot. [deg]'])} |"
+        )
+    return "\n".join(lines)
+
+
+# ------------------------------------------------- compile and CI times (paper_figs/*.json)
+def _where(machine: object, date: object) -> str:
+    """``CPU, N cores, date`` of a machine given as a dict (``cpu``, ``cores``) or a string."""
+    if isinstance(machine, dict):
+        name = f"{machine.get('cpu', 'unknown CPU')}, {machine.get('cores', '?')} cores"
+    else:
+        name = str(machine or "unknown machine")
+    return f"{name}, {str(date or 'date not recorded')[:10]}"
+
+
+#: Issue 22's budget for the first run's compilation [s].
+COMPILE_BUDGET_S = 20.0
+
+
+def compile_time(source: Source) -> str:
+    """The README's compile time: ``paper_figs/compile.json`` (``ssrms-compare compile --json``)."""
+    data = _bench(source, "compile")
+    where = _where(data.get("machine"), data.get("date_utc"))
+    wall, cpu = float(data["wall_s"]), float(data["cpu_s"])
+    if data.get("cold"):
+        verdict = "within" if wall <= COMPILE_BUDGET_S else "over"
+        text = (
+            f"With an empty cache `ssrms-compare compile` took {_seconds(wall)} ({cpu:.1f} s of "
+            f"CPU; {where}): {verdict} issue 22's budget of {COMPILE_BUDGET_S:.0f} s for the "
+            "first run's compilation."
+        )
+    else:
+        text = (
+            f"From a filled cache `ssrms-compare compile` took {_seconds(wall)} ({cpu:.1f} s of "
+            f"CPU; {where}); the time with an empty cache is not in `paper_figs/compile.json`."
+        )
+    return _wrap(text)
+
+
+def _ci_runs(source: Source) -> list[dict]:
+    runs = _bench(source, "ci_times").get("runs") or []
+    if not runs:
+        raise MissingSourceError(f"{source.root}/ci_times.json: no runs")
+    return runs
+
+
+def _span(values: list[float]) -> str:
+    """One value, or the range ``a-b`` of several [s]."""
+    low, high = min(values), max(values)
+    if len(values) == 1 or _seconds(low) == _seconds(high):
+        return _seconds(low)
+    return f"{_seconds(low)} to {_seconds(high)}"
+
+
+def _over(runs: list[dict]) -> str:
+    """``one run on CPU, N cores, date``, ``2 runs on ...`` or ``3 runs: 2 on ...; ...``."""
+    counts: dict[str, int] = {}
+    for run in runs:
+        where = _where(run.get("machine"), run.get("date_utc"))
+        counts[where] = counts.get(where, 0) + 1
+    if len(runs) == 1:
+        return f"one run on {next(iter(counts))}"
+    if len(counts) == 1:
+        return f"{len(runs)} runs on {next(iter(counts))}"
+    each = "; ".join(f"{n} on {where}" if n > 1 else where for where, n in counts.items())
+    return f"{len(runs)} runs: {each}"
+
+
+def ci_install(source: Source) -> str:
+    """The README's install time: CI's fresh venv and ``pip install -q -e '.[test]'``."""
+    runs = [r for r in _ci_runs(source) if "venv_install" in (r.get("parts_s") or {})]
+    if not runs:
+        raise MissingSourceError(f"{source.root}/ci_times.json: no run with its install timed")
+    return _wrap(
+        f"Creating a fresh venv and `pip install -e '.[test]'` took "
+        f"{_span([r['parts_s']['venv_install'] for r in runs])} in CI (`scripts/ci_times.py`, "
+        f"{_over(runs)}); `[all]` adds Pink, the QP solvers, EAIK, dask and "
+        "meshcat."
+    )
+
+
+def ci_times(source: Source) -> str:
+    """The README's CI and suite times: ``paper_figs/ci_times.json`` of ``scripts/ci_times.py``."""
+    runs = _ci_runs(source)
+    names = {
+        "venv_install": "the venv and `pip install -e '.[test]'`",
+        "ruff": "ruff",
+        "mypy": "mypy",
+        "mutation": "the mutation sample",
+        "reinstall": "the README's `pip install -e '.[test]'` again",
+        "compile": "`ssrms-compare compile` (an empty numba cache)",
+    }
+    many = len(runs) > 1
+    text = f"CI's `bash .ci/run` ({'ranges over ' if many else ''}{_over(runs)}) took "
+    totals = [r["total_s"] for r in runs if "total_s" in r]
+    text += f"{_span(totals)} in all, of which " if totals else "(total not recorded) "
+
+    def part_time(run: dict, part: str) -> float | None:
+        """A part's time: traced, else what an untraced log printed (compile, mutation)."""
+        traced = (run.get("parts_s") or {}).get(part)
+        if traced is not None:
+            return traced
+        if part == "compile":
+            return (run.get("compile") or {}).get("wall_s")
+        return run.get("mutation_modules_s") if part == "mutation" else None
+
+    parts = []
+    for part, name in names.items():
+        values = [v for r in runs if (v := part_time(r, part)) is not None]
+        untraced = part == "mutation" and any(
+            "mutation" not in (r.get("parts_s") or {}) for r in runs
+        )
+        if values:
+            name += " (its modules' own times)" if untraced else ""
+            parts.append(f"{name} {_span(values)}")
+    suites = [r["pytest"] for r in runs]
+    counts = []
+    for word in ("passed", "failed", "skipped", "error", "errors"):
+        values = sorted({s[word] for s in suites if word in s})
+        if values:
+            counts.append(f"{' / '.join(f'{v:,}' for v in values)} {word}")
+    parts.append(
+        f"the suite (`python -m pytest -q`, slow tests included) "
+        f"{_span([s['seconds'] for s in suites])} by pytest's clock ({', '.join(counts)})"
+    )
+    text += ", ".join(parts) + "."
+    slowest = next((r["durations"] for r in reversed(runs) if r.get("durations")), None)
+    if slowest:
+        text += (
+            " The slowest tests of the last run with `--durations`: "
+            + ", ".join(f"`{d['test']}` {_seconds(d['seconds'])}" for d in slowest[:5])
+            + "."
+        )
+    return _wrap(text)
+
+
 #: Block name -> the function that writes its text from a source.
 BLOCKS: dict[str, Callable[[Source], str]] = {
     "reproduce_full": reproduce_full,
@@ -414,6 +960,22 @@ BLOCKS: dict[str, Callable[[Source], str]] = {
     "bench_methods": bench_methods,
     "bench_baselines": bench_baselines,
     "bench_han_locked": bench_han_locked,
+    "ik_han_steps": ik_han_steps,
+    "ik_han_pso_grid": ik_han_pso_grid,
+    "ik_han_random_poses": ik_han_random_poses,
+    # cases.csv and reproduce.json of a reproduce
+    "ik_han_cases": ik_han_cases,
+    "dynamic_clearances": dynamic_clearances,
+    "reproduce_pool": reproduce_pool,
+    # the sweeps' report tables of a reproduce (paper_figs/paper_*.csv)
+    "hold_swarms": hold_swarms,
+    "avoidance_count": avoidance_count,
+    "fig21_phases": fig21_phases,
+    "printed_errors": printed_errors,
+    # ssrms-compare compile --json and scripts/ci_times.py (paper_figs/compile.json, ci_times.json)
+    "compile_time": compile_time,
+    "ci_install": ci_install,
+    "ci_times": ci_times,
 }
 
 
