@@ -835,12 +835,16 @@ def compile_time(source: Source) -> str:
     data = _bench(source, "compile")
     where = _where(data.get("machine"), data.get("date_utc"))
     wall, cpu = float(data["wall_s"]), float(data["cpu_s"])
+    jobs = int(data.get("jobs") or 1)
+    on = f" on {jobs} processes" if jobs > 1 else " on one process"
     if data.get("cold"):
         verdict = "within" if wall <= COMPILE_BUDGET_S else "over"
+        count = data.get("compilations")
+        what = f"{count} specialisations, " if count else ""
         text = (
-            f"With an empty cache `ssrms-compare compile` took {_seconds(wall)} ({cpu:.1f} s of "
-            f"CPU; {where}): {verdict} issue 22's budget of {COMPILE_BUDGET_S:.0f} s for the "
-            "first run's compilation."
+            f"With an empty cache `ssrms-compare compile` took {_seconds(wall)}{on} "
+            f"({what}{cpu:.1f} s of CPU; {where}): {verdict} issue 22's budget of "
+            f"{COMPILE_BUDGET_S:.0f} s for the first run's compilation."
         )
     else:
         text = (

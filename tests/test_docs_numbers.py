@@ -223,10 +223,15 @@ def test_the_compile_block_comes_from_compile_json(tmp_path):
     base = {"cpu_s": 14.0, "machine": {"cpu": "Test CPU", "cores": 2}, "date_utc": "2026-12-18"}
     (tmp_path / "compile.json").write_text(json.dumps({**base, "wall_s": 12.25, "cold": True}))
     text = docs_numbers.compile_time(source).replace("\n", " ")
-    assert text.startswith("With an empty cache `ssrms-compare compile` took 12.2 s (14.0 s of CPU")
+    assert text.startswith(
+        "With an empty cache `ssrms-compare compile` took 12.2 s on one process (14.0 s of CPU"
+    )
     assert "Test CPU, 2 cores, 2026-12-18): within issue 22's budget of 20 s" in text
-    (tmp_path / "compile.json").write_text(json.dumps({**base, "wall_s": 75.0, "cold": True}))
-    assert "took 1 min 15 s (14.0 s of CPU" in docs_numbers.compile_time(source).replace("\n", " ")
+    (tmp_path / "compile.json").write_text(
+        json.dumps({**base, "wall_s": 75.0, "cold": True, "jobs": 2, "compilations": 60})
+    )
+    flat = docs_numbers.compile_time(source).replace("\n", " ")
+    assert "took 1 min 15 s on 2 processes (60 specialisations, 14.0 s of CPU" in flat
     assert "over issue 22's budget" in docs_numbers.compile_time(source).replace("\n", " ")
     machine = {**base, "machine": "AMD EPYC, 2 cores"}  # a machine given as one string
     (tmp_path / "compile.json").write_text(json.dumps({**machine, "wall_s": 1.4, "cold": False}))
