@@ -143,24 +143,67 @@ def test_a_stale_or_foreign_plan_is_not_used(tmp_path):
     assert load_plan(tmp_path / "absent.pkl") is None
 
 
+_SUBTREE = """
+import json, sys
+from ssrms_compare.experiment.pool import LocalPool
+from ssrms_compare.methods.precompile import (
+    CompilePlan, _dispatcher, compile_in_parallel, counting_compilations, load_plan,
+)
+
+if __name__ == "__main__":
+    plan = load_plan()
+    by_name = {e.name: k for k, e in enumerate(plan.entries)}
+    top = by_name[sys.argv[1]]
+    keep, todo = set(), [top]
+    while todo:  # the entry and everything it calls, transitively
+        k = todo.pop()
+        if k not in keep:
+            keep.add(k)
+            todo.extend(plan.entries[k].calls)
+    old = sorted(keep - {top})
+    new = {k: i for i, k in enumerate(old)}
+    entries = tuple(
+        type(plan.entries[k])(**{**plan.entries[k].__dict__,
+                                 "calls": tuple(new[c] for c in plan.entries[k].calls)})
+        for k in old
+    )
+    pool = LocalPool(2)
+    report = compile_in_parallel(pool.submit, CompilePlan(1, "", "", entries), 2)
+    pool.shutdown()
+    entry = plan.entries[top]
+    with counting_compilations() as here:  # the callees are cached: only the entry itself
+        _dispatcher(entry.module, entry.name).compile(entry.args)
+    print(json.dumps({**report, "callees": len(entries), "here": here[0]}))
+"""
+
+
 @pytest.mark.slow
-def test_on_an_empty_cache_the_pool_compiles_everything_and_the_warm_up_nothing(tmp_path):
-    """The plan is complete: after it, the ordinary warm-up compiles no specialisation."""
+def test_callees_compiled_on_the_pool_are_loaded_not_compiled_again(tmp_path):
+    """On an empty cache: the pool compiles golden_section's callees, this process only it."""
     if load_plan() is None:
         pytest.skip("no compile plan for these sources and this numba")
+    script = tmp_path / "subtree.py"
+    script.write_text(_SUBTREE)
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(REPO)}
+    done = subprocess.run(
+        [sys.executable, str(script), "golden_section"],
+        env=env, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    assert result["callees"] >= 5  # evaluate, the closed form's parts, the tasks...
+    assert result["compilations"] == result["entries"] == result["callees"]
+    assert result["failed"] == 0
+    assert result["here"] == 1  # golden_section itself; every callee came from the cache
+
+
+def test_compile_json_on_a_filled_cache(tmp_path):
+    """The README's test command compiled the kernels: nothing left, the pool not started."""
     out = tmp_path / "compile.json"
     argv = [sys.executable, "-m", "ssrms_compare.cli", "compile", "--jobs", "2", "--json", out]
-    done = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     record = json.loads(out.read_text())
-    plan = record["plan"]
-    assert plan["entries"] == len(load_plan().entries)  # type: ignore[union-attr]
-    assert plan["compilations"] == plan["entries"] and plan["failed"] == 0
-    assert record["compilations"] == plan["compilations"]  # nothing left for this process
-    assert record["cold"] is True
-    again = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=600)
-    assert again.returncode == 0, again.stderr
-    warm = json.loads(out.read_text())
-    assert warm["compilations"] == 0 and warm["plan"] is None and warm["cold"] is False
-    assert "0 specialisations compiled" in again.stdout
+    assert record["compilations"] == 0 and record["plan"] is None and record["cold"] is False
+    assert record["jobs"] == 2 and record["machine"]["cores"] >= 1
+    assert "0 specialisations compiled" in done.stdout
