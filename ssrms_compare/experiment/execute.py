@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import concurrent.futures
 import concurrent.futures.process
+import contextlib
 import datetime
 import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, Future
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -240,6 +242,11 @@ def execute_plan(
     if executor is None:
         # jobs > 1: a LocalPool, started by spawn (the reason is in experiment/pool.py)
         executor = SerialExecutor() if jobs == 1 else LocalPool(min(jobs, len(plan.tasks)))
+        if isinstance(executor, LocalPool):  # an empty numba cache: compile on every worker
+            from ssrms_compare.experiment.warmup import precompile
+
+            with contextlib.suppress(BrokenProcessPool):  # the run below reports a dead worker
+                precompile(executor.submit, executor.workers, when_cold=True)
     serial = isinstance(executor, SerialExecutor)
     bar = (
         Progress(plan.n_steps * len(plan.tasks), config.name, "steps", progress_stream)
