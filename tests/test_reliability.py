@@ -524,3 +524,41 @@ def test_a_pool_that_breaks_between_two_submits_fails_no_run_and_is_rebuilt():
         ("r2", {"run": "r2"}, ""),
     ]
     assert pool.rebuilds == 1
+
+
+def test_a_shared_pool_that_breaks_is_not_rebuilt_under_the_other_users():
+    """reproduce's sweeps share one pool at once: a dead worker stops the sweep (one line)."""
+    from concurrent.futures import Future
+    from concurrent.futures.process import BrokenProcessPool
+    from types import SimpleNamespace
+
+    from ssrms_compare.errors import WorkerDiedError
+    from ssrms_compare.experiment.pool import LocalPool
+    from ssrms_compare.study import sweep
+
+    class Pool(LocalPool):
+        rebuildable = False
+
+        def __init__(self):
+            self.workers, self.rebuilds, self.submits = 1, 0, 0
+
+        def submit_tracked(self, key, fn, *args):
+            self.submits += 1
+            if self.submits == 2:
+                raise BrokenProcessPool("A child process terminated abruptly")
+            future = Future()
+            future.set_result({"run": key})
+            return future
+
+        def culprits(self, keys, timeout_s=3.0):
+            return {}
+
+        def rebuild(self):
+            raise AssertionError("rebuilt under the other users")
+
+    runs = [SimpleNamespace(run_id=f"r{k}", data={}, where="w", stem="s") for k in range(3)]
+    outcomes = []
+    with pytest.raises(WorkerDiedError, match=r"ran other work too; the sweep stopped with 2 runs"):
+        for outcome in sweep._outcomes(Pool(), runs):
+            outcomes.append(outcome)
+    assert [(run.run_id, reason) for run, _, reason in outcomes] == [("r0", "")]
