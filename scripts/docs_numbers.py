@@ -951,6 +951,178 @@ def ci_times(source: Source) -> str:
     return _wrap(text)
 
 
+# ------------------------------------- docs/baselines.md, peers.md, ik_locked.md, experiments.md
+#: Issue 17's targets: the call's extra time [us], the QP's own overhead [us] and qp-osqp's step
+#: over (solve + queries) [-].
+CALL_TARGET_US, QP_OVERHEAD_TARGET_US, QP_RATIO_TARGET = 15.0, 30.0, 2.0
+
+
+def _need(rows: dict[str, dict], *labels: str, where: str) -> list[dict]:
+    missing = [label for label in labels if label not in rows]
+    if missing:
+        raise MissingSourceError(f"{where}: no row {', '.join(missing)}")
+    return [rows[label] for label in labels]
+
+
+def baselines_notes(source: Source) -> str:
+    """``docs/baselines.md``: the OSQP encoding, the algebra lookup, issue 17's targets, Pink."""
+    data = _bench(source, "bench_baselines")
+    where = f"{source.root}/bench_baselines.json"
+    line = _rows(data, "ssrms_free_line")
+    kept, per_step, lookup = _need(
+        line,
+        "qp-osqp",
+        "qp-osqp (qpsolvers per step)",
+        "qp-osqp (algebra looked up per QP)",
+        where=where,
+    )
+    (floor,) = _need(_rows(data, "ssrms_floor"), "bare pinocchio + numpy pinv step", where=where)
+    jpi = line["jpi"]
+    methods = {k: r for k, r in line.items() if not k.startswith("qp-osqp (")}
+    ours = {k: r for k, r in methods.items() if not k.startswith("pink")}
+    worst_call = max(ours.items(), key=lambda item: item[1]["overhead_us"])
+    pink_call = max(
+        (r["overhead_us"] for k, r in methods.items() if k.startswith("pink")), default=None
+    )
+    qp = {k: r for k, r in methods.items() if "qp_overhead_us" in r}
+    worst_qp = max(qp.items(), key=lambda item: item[1]["qp_overhead_us"])
+
+    def verdict(value: float, target: float) -> str:
+        return "met" if value <= target else "**missed**"
+
+    call_ok = verdict(worst_call[1]["overhead_us"], CALL_TARGET_US)
+    text = [
+        f"In the run of the table above ({_bench_where(data)}), on the free-motion line:",
+        "",
+        f"* **Kept OSQP instance against qpsolvers per step**: qp-osqp's step "
+        f"{_us(kept['solve_time_us'])} us against {_us(per_step['solve_time_us'])} us (build "
+        f"{_us(kept['qp_build_us'])} against {_us(per_step['qp_build_us'])} us, of which the "
+        f"set-up or update {_us(kept['qp_update_us'])} against {_us(per_step['qp_update_us'])} "
+        "us).",
+        f"* **Algebra lookup**: with osqp's lookup restored in every `OSQP()` the qpsolvers path "
+        f"takes {_us(lookup['solve_time_us'])} us a step, "
+        f"{_us(lookup['solve_time_us'] - per_step['solve_time_us'])} us more than without.",
+        f"* **Issue 17's targets**: the call adds at most {_us(worst_call[1]['overhead_us'])} us "
+        f"outside Pink (`{worst_call[0]}`; target <= {CALL_TARGET_US:.0f} us: {call_ok}"
+        + (f"; Pink's rows up to {_us(pink_call)} us" if pink_call is not None else "")
+        + "); the QP's own "
+        f"overhead is {_us(kept['qp_overhead_us'])} us for qp-osqp (target <= "
+        f"{QP_OVERHEAD_TARGET_US:.0f} us: {verdict(kept['qp_overhead_us'], QP_OVERHEAD_TARGET_US)}"
+        f"; the largest, `{worst_qp[0]}`, {_us(worst_qp[1]['qp_overhead_us'])} us); qp-osqp's "
+        f"step is {kept['qp_step_over_solve_and_queries']:.2f} x (solve + queries) (target <= "
+        f"{QP_RATIO_TARGET:.0f}: "
+        f"{verdict(kept['qp_step_over_solve_and_queries'], QP_RATIO_TARGET)}); its queries are "
+        f"{_percent(kept['qp_query_us'] / kept['solve_time_us'])} of its step.",
+        f"* **jpi against its floor**: jpi's step {_us(jpi['solve_time_us'])} us, the bare "
+        f"Pinocchio + numpy pinv step {_us(floor['solve_time_us'])} us.",
+    ]
+    panda = _rows(data, "panda_line")
+    pinks = [f"pink-{s}" for s in ("osqp", "daqp", "proxqp")]
+    if all(p in panda and p in line for p in pinks):
+        ssrms = " / ".join(_us(line[p]["solve_time_us"]) for p in pinks)
+        bare = " / ".join(_us(panda[p]["solve_time_us"]) for p in pinks)
+        text.append(
+            f"* **Pink**: {ssrms} us a step (osqp / daqp / proxqp) on the SSRMS line with its "
+            f"18 link-obstacle pairs, {bare} us on the Panda without obstacles."
+        )
+    bullets = [
+        textwrap.fill(t, 96, subsequent_indent="  ", break_on_hyphens=False) for t in text[2:]
+    ]
+    return _wrap(text[0]) + "\n\n" + "\n".join(bullets)
+
+
+def peers_bench(source: Source) -> str:
+    """``docs/peers.md``: the peers' step and solve medians beside ik-han and jpi."""
+    data = _bench(source, "bench_peers")
+    tracking, solve = _rows(data, "tracking"), _rows(data, "solve")
+    if not tracking:
+        raise MissingSourceError(f"{source.root}/bench_peers.json: no tracking rows")
+    lines = [
+        "| method | step [us] | p95 [us] | call - step [us] | solve [us] | solve p95 [us] | "
+        "solved | restarts |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for label in list(tracking) + [k for k in solve if k not in tracking]:
+        row, sol = tracking.get(label, {}), solve.get(label, {})
+        solved = f"{sol['success']}/{sol['steps']}" if sol else ""
+        lines.append(
+            f"| `{label}` | {_us(row.get('solve_time_us'))} | {_us(row.get('solve_time_p95_us'))} "
+            f"| {_us(row.get('overhead_us'))} | {_us(sol.get('solve_time_us'))} | "
+            f"{_us(sol.get('solve_time_p95_us'))} | {solved} | {sol.get('restarts', '')} |"
+        )
+    steps = next(iter(tracking.values()))["steps"]
+    note = (
+        f"{_bench_where(data)}. Step: medians of {steps:,} tracking steps of the free-motion "
+        "line; solve: random reachable poses from theta_ini, solved to 1e-6 m / 1e-6 rad; "
+        "restarts: the peers' random restarts over all the solves."
+    )
+    return "\n".join(lines) + "\n\n" + _wrap(note)
+
+
+def ikpy_cases(source: Source) -> str:
+    """``docs/peers.md``: ikpy's method wall time in every case of a full ``reproduce``."""
+    rows = [r for r in _cases(source) if r["method"] == "ikpy" and r["method_wall_time_s"]]
+    if not rows:
+        raise MissingSourceError(f"{source.root}/cases.csv: no ikpy rows")
+    each = ", ".join(f"{r['case']} {float(r['method_wall_time_s']):.1f} s" for r in rows)
+    return _wrap(
+        f"ikpy's runs in the full `reproduce` of {source.machine()} (`cases.csv`, "
+        f"`method_wall_time_s`): {each}."
+    )
+
+
+def ik_locked_ratio(source: Source) -> str:
+    """``docs/ik_locked.md``: how much slower a locked-joint step is than IK-HAN's."""
+    locked = _rows(_bench(source, "bench_ik_locked"), "free_motion_step")
+    pairs = [("ik-locked q1", "ik-han"), ("ik-locked-grid q1", "ik-han-grid")]
+    pairs += [("ik-locked q7", "ik-han"), ("ik-locked-grid q7", "ik-han-grid")]
+    if any(a not in locked or b not in locked for a, b in pairs):
+        raise MissingSourceError(f"{source.root}/bench_ik_locked.json: no ik-locked/ik-han rows")
+    ratios = [locked[a]["step_us"] / locked[b]["step_us"] for a, b in pairs]
+    each = ", ".join(f"`{a}` {r:.0f} x `{b}`" for (a, b), r in zip(pairs, ratios, strict=True))
+    return _wrap(
+        f"In the benchmark above a locked-joint step takes {min(ratios):.0f} to "
+        f"{max(ratios):.0f} times IK-HAN's with the same search ({each})."
+    )
+
+
+def random_poses_cost(source: Source) -> str:
+    """``docs/experiments.md``, ``report.md``: what the 500 random poses cost, scaled to 10,000."""
+    rows = [r for r in _cases(source) if r["case"] == "random_poses" and r["method_wall_time_s"]]
+    if not rows:
+        raise MissingSourceError(f"{source.root}/cases.csv: no random_poses rows")
+    poses = int(float(rows[0]["n_steps"]))
+    total = sum(float(r["method_wall_time_s"]) for r in rows)
+    rows.sort(key=lambda r: -float(r["step_time_median_us"]))
+    slowest = ", ".join(
+        f"`{r['method']}` {float(r['step_time_median_us']) / 1000:.1f} ms" for r in rows[:3]
+    )
+    scale = 10_000 / poses
+    return _wrap(
+        f"In the full `reproduce` of {source.machine()} (`cases.csv`) the {poses:,} random poses "
+        f"took {_seconds(total)} of method runs in all; the slowest medians per solve from "
+        f"theta_ini: {slowest}. At that rate the 10,000 poses of `random_poses.toml` take about "
+        f"{_seconds(total * scale)} of method runs."
+    )
+
+
+def ci_mutation(source: Source) -> str:
+    """``docs/testing.md``: the mutation sample's time in CI (``paper_figs/ci_times.json``)."""
+    runs = _ci_runs(source)
+    values = []
+    for run in runs:
+        traced = (run.get("parts_s") or {}).get("mutation")
+        value = traced if traced is not None else run.get("mutation_modules_s")
+        if value is not None:
+            values.append(value)
+    if not values:
+        raise MissingSourceError(f"{source.root}/ci_times.json: no mutation time")
+    return _wrap(
+        f"In CI the sample of both modules took {_span(values)} (`scripts/ci_times.py`, "
+        f"{_over(runs)})."
+    )
+
+
 #: Block name -> the function that writes its text from a source.
 BLOCKS: dict[str, Callable[[Source], str]] = {
     "reproduce_full": reproduce_full,
@@ -980,6 +1152,13 @@ BLOCKS: dict[str, Callable[[Source], str]] = {
     "compile_time": compile_time,
     "ci_install": ci_install,
     "ci_times": ci_times,
+    # docs/baselines.md, peers.md, ik_locked.md, experiments.md, report.md, testing.md
+    "baselines_notes": baselines_notes,
+    "peers_bench": peers_bench,
+    "ikpy_cases": ikpy_cases,
+    "ik_locked_ratio": ik_locked_ratio,
+    "random_poses_cost": random_poses_cost,
+    "ci_mutation": ci_mutation,
 }
 
 

@@ -427,3 +427,87 @@ def test_ci_times_run_traces_every_command_of_a_ci_script(tmp_path, capsys):
     assert run["parts_s"]["venv_install"] >= 0.2  # rm -rf .venv to the pytest line: the sleep
     assert run["total_s"] >= run["parts_s"]["venv_install"]
     assert run["machine"]["cpu"] and run["date_utc"].startswith("20")
+
+
+def test_the_baselines_peers_and_locked_blocks_recompute_the_benchmarks_json(tmp_path):
+    """baselines_notes, peers_bench, ik_locked_ratio: values recomputed here from the JSON."""
+    data = json.loads((REPO / "paper_figs" / "bench_baselines.json").read_text())
+    line = {r["label"]: r for r in data["rows"] if r["section"] == "ssrms_free_line"}
+    per_step = line["qp-osqp (qpsolvers per step)"]["solve_time_us"]
+    lookup = line["qp-osqp (algebra looked up per QP)"]["solve_time_us"]
+    notes = docs_numbers.baselines_notes(PAPER_FIGS).replace("\n  ", " ")
+    assert f"takes {docs_numbers._us(lookup)} us a step, " in notes
+    assert f"{docs_numbers._us(lookup - per_step)} us more than without" in notes
+    kept = line["qp-osqp"]
+    assert f"{kept['qp_step_over_solve_and_queries']:.2f} x (solve + queries)" in notes
+    assert data["machine"]["cpu"] in notes.replace("\n", " ")
+    # a call over issue 17's 15 us outside Pink is a missed target
+    for row in data["rows"]:
+        if row["section"] == "ssrms_free_line" and row["label"] == "dls":
+            row["overhead_us"] = 15.5
+    (tmp_path / "bench_baselines.json").write_text(json.dumps(data))
+    flat = docs_numbers.baselines_notes(docs_numbers.Source(tmp_path)).replace("\n  ", " ")
+    assert "the call adds at most 15.5 us outside Pink (`dls`; target <= 15 us: **missed**" in flat
+    data["rows"] = [r for r in data["rows"] if not r["label"].startswith("qp-osqp (")]
+    (tmp_path / "bench_baselines.json").write_text(json.dumps(data))
+    with pytest.raises(docs_numbers.MissingSourceError, match="qpsolvers per step"):
+        docs_numbers.baselines_notes(docs_numbers.Source(tmp_path))
+
+    peers = json.loads((REPO / "paper_figs" / "bench_peers.json").read_text())
+    ikpy = {r["section"]: r for r in peers["rows"] if r["label"] == "ikpy"}
+    table = docs_numbers.peers_bench(PAPER_FIGS)
+    assert (
+        f"| `ikpy` | {docs_numbers._us(ikpy['tracking']['solve_time_us'])} | "
+        f"{docs_numbers._us(ikpy['tracking']['solve_time_p95_us'])} | "
+        f"{docs_numbers._us(ikpy['tracking']['overhead_us'])} | "
+        f"{docs_numbers._us(ikpy['solve']['solve_time_us'])} | "
+    ) in table
+    assert f"| {ikpy['solve']['success']}/{ikpy['solve']['steps']} |" in table
+
+    locked = json.loads((REPO / "paper_figs" / "bench_ik_locked.json").read_text())
+    step = {r["label"]: r["step_us"] for r in locked["rows"] if r["section"] == "free_motion_step"}
+    ratio = step["ik-locked q1"] / step["ik-han"]
+    assert f"`ik-locked q1` {ratio:.0f} x `ik-han`" in docs_numbers.ik_locked_ratio(
+        PAPER_FIGS
+    ).replace("\n", " ")
+
+
+def test_the_case_and_ci_blocks_of_the_other_docs(tmp_path):
+    """random_poses_cost and ikpy_cases from cases.csv, ci_mutation from ci_times.json."""
+    source = docs_numbers.Source(tmp_path)
+    for block in ("random_poses_cost", "ikpy_cases", "ci_mutation"):
+        with pytest.raises(docs_numbers.MissingSourceError):
+            docs_numbers.BLOCKS[block](source)
+    (tmp_path / "reproduce.json").write_text(
+        json.dumps(
+            {
+                "quick": False, "wall_time_s": {"total": 99.0},
+                "machine": {"cpu": "Test CPU", "cores": 2}, "date_utc": "2026-12-18T10:00:00",
+            }
+        )
+    )  # fmt: skip
+    header = "case,method,n_steps,found_rate,pos_err_max_mm,rot_err_max_deg,step_time_median_us,"
+    header += "max_joint_jump_rad,min_clearance_m,collisions,method_wall_time_s\n"
+    (tmp_path / "cases.csv").write_text(
+        header
+        + "random_poses,pink,500,1.0,1e-9,1e-9,150000,5,,0,80.0\n"
+        + "random_poses,ikpy,500,0.99,1e-9,1e-9,20000,5,,0,10.5\n"
+        + "random_poses,jpi,500,0.98,1e-9,1e-9,900,5,,0,0.5\n"
+        + "random_poses,dls,500,0.7,1e-9,1e-9,700,5,,0,1.0\n"
+        + "free_motion,ikpy,1000,1.0,1e-9,1e-9,3000,0.1,,0,4.25\n"
+    )
+    text = docs_numbers.random_poses_cost(source).replace("\n", " ")
+    assert "Test CPU, 2 cores, 2026-12-18" in text
+    assert "the 500 random poses took 1 min 32 s of method runs in all" in text
+    assert "`pink` 150.0 ms, `ikpy` 20.0 ms, `jpi` 0.9 ms." in text  # the three slowest
+    assert "take about 30 min 40 s of method runs" in text  # 92 s x 20
+    text = docs_numbers.ikpy_cases(source).replace("\n", " ")
+    assert "random_poses 10.5 s, free_motion 4.2 s." in text
+    run = {"machine": {"cpu": "Test CPU", "cores": 2}, "date_utc": "2026-12-18", "pytest": {}}
+    (tmp_path / "ci_times.json").write_text(
+        json.dumps(
+            {"runs": [run | {"mutation_modules_s": 46.0}, run | {"parts_s": {"mutation": 50}}]}
+        )
+    )
+    text = docs_numbers.ci_mutation(source).replace("\n", " ")
+    assert "took 46.0 s to 50.0 s (`scripts/ci_times.py`, 2 runs on Test CPU, 2 cores" in text
