@@ -1098,11 +1098,13 @@ def random_poses_cost(source: Source) -> str:
         f"`{r['method']}` {float(r['step_time_median_us']) / 1000:.1f} ms" for r in rows[:3]
     )
     scale = 10_000 / poses
+    longest = max(rows, key=lambda r: float(r["method_wall_time_s"]))
     return _wrap(
         f"In the full `reproduce` of {source.machine()} (`cases.csv`) the {poses:,} random poses "
         f"took {_seconds(total)} of method runs in all; the slowest medians per solve from "
         f"theta_ini: {slowest}. At that rate the 10,000 poses of `random_poses.toml` take about "
-        f"{_seconds(total * scale)} of method runs."
+        f"{_seconds(total * scale)} of method runs, of which `{longest['method']}` alone "
+        f"{_seconds(float(longest['method_wall_time_s']) * scale)} (one method's run is one job on one worker)."
     )
 
 

@@ -500,7 +500,7 @@ def test_the_case_and_ci_blocks_of_the_other_docs(tmp_path):
     assert "Test CPU, 2 cores, 2026-12-18" in text
     assert "the 500 random poses took 1 min 32 s of method runs in all" in text
     assert "`pink` 150.0 ms, `ikpy` 20.0 ms, `jpi` 0.9 ms." in text  # the three slowest
-    assert "take about 30 min 40 s of method runs" in text  # 92 s x 20
+    assert "take about 30 min 40 s of method runs, of which `pink` alone 26 min 40 s" in text
     text = docs_numbers.ikpy_cases(source).replace("\n", " ")
     assert "random_poses 10.5 s, free_motion 4.2 s." in text
     run = {"machine": {"cpu": "Test CPU", "cores": 2}, "date_utc": "2026-12-18", "pytest": {}}
