@@ -1104,7 +1104,8 @@ def random_poses_cost(source: Source) -> str:
         f"took {_seconds(total)} of method runs in all; the slowest medians per solve from "
         f"theta_ini: {slowest}. At that rate the 10,000 poses of `random_poses.toml` take about "
         f"{_seconds(total * scale)} of method runs, of which `{longest['method']}` alone "
-        f"{_seconds(float(longest['method_wall_time_s']) * scale)} (one method's run is one job on one worker)."
+        f"{_seconds(float(longest['method_wall_time_s']) * scale)} (one method's run is one job "
+        "on one worker)."
     )
 
 
