@@ -182,22 +182,11 @@ def sweeps_reproduce(source: Source) -> str:
     """``docs/sweeps.md``: the wall time of every sweep in a ``reproduce``."""
     data = source.reproduce()
     times = data["wall_time_s"]
-    what = "`reproduce --quick`" if data.get("quick") else "the full `reproduce`"
-    own = data.get("sweep_wall_time_s") or {}
-    if "sweeps" in times and own:  # the sweeps ran at once: their own times overlap
-        parts = ", ".join(
-            f"`{name.removeprefix('sweep_')}` {value:.1f} s" for name, value in own.items()
-        )
-        return _wrap(
-            f"In {what} ({source.machine()}; one pool of 2 workers shared by every sweep, the "
-            f"sweeps at once) the sweeps took {times['sweeps']:.1f} s; each sweep's own time, "
-            f"in the order they finished: {parts}; the whole `reproduce` took "
-            f"{_seconds(times['total'])}."
-        )
     sweeps = {k[len("sweep_") :]: v for k, v in times.items() if k.startswith("sweep_")}
     if not sweeps:
         raise MissingSourceError(f"{source.root}/reproduce.json: no sweep stages")
     parts = ", ".join(f"`{name}` {value:.1f} s" for name, value in sweeps.items())
+    what = "`reproduce --quick`" if data.get("quick") else "the full `reproduce`"
     return _wrap(
         f"In {what} ({source.machine()}; one pool of 2 workers shared by every sweep) the "
         f"sweeps took {sum(sweeps.values()):.1f} s: {parts}; the whole `reproduce` took "

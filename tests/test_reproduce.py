@@ -159,41 +159,27 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
 
 def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
     """The quick specs in quick mode, the full ones otherwise, all on one open executor."""
-    import threading
-    import time
-
-    calls, lock, running, overlapping = [], threading.Lock(), set(), []
+    calls = []
 
     def run_sweep(spec, out_dir, executor="local", workers=1, yes=False, progress=False):
-        with lock:
-            calls.append((spec, out_dir, executor, workers, yes))
-            running.add(out_dir.name)
-            overlapping.append(len(running))
-        time.sleep(0.05)
-        with lock:
-            running.discard(out_dir.name)
+        calls.append((spec, out_dir, executor, workers, yes))
         return SweepResult(out_dir)
 
     monkeypatch.setattr(module, "run_sweep", run_sweep)
     for quick, folder in ((True, "quick"), (False, "")):
         calls.clear()
-        overlapping.clear()
         stages: dict[str, float] = {}
-        own: dict[str, float] = {}
-        dirs = module._run_sweeps(tmp_path / "sweeps", quick, stages, print, False, own.__setitem__)
-        assert dirs == [tmp_path / "sweeps" / name for name in module.SWEEPS]  # in SWEEPS order
-        assert sorted(c[0] for c in calls) == sorted(
+        dirs = module._run_sweeps(tmp_path / "sweeps", quick, stages, print, False)
+        assert dirs == [tmp_path / "sweeps" / name for name in module.SWEEPS]
+        assert [c[0] for c in calls] == [
             module.SHIPPED_EXPERIMENTS / "sweeps" / folder / f"{name}.toml"
             for name in module.SWEEPS
-        )
-        assert max(overlapping) > 1  # at once
+        ]
         assert all(c[0].is_file() for c in calls)
         executors = {id(c[2]) for c in calls}
         assert len(executors) == 1 and not isinstance(calls[0][2], str)
         assert all(c[3] == module.SWEEP_WORKERS and c[4] for c in calls)
-        assert set(stages) == {"sweeps_pool_start", "sweeps"}
-        assert set(own) == {f"sweep_{n}" for n in module.SWEEPS}
-        assert max(own.values()) <= stages["sweeps"]
+        assert set(stages) == {"sweeps_pool_start", *(f"sweep_{n}" for n in module.SWEEPS)}
 
 
 def test_cases_run_at_once_on_the_pool_and_the_first_failure_stops_them(tmp_path, monkeypatch):

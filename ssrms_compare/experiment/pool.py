@@ -89,10 +89,6 @@ class LocalPool(concurrent.futures.Executor):
         initializer: Also run in every worker after the pool's own set-up (none by default).
     """
 
-    #: Whether a user of the pool may rebuild it after a worker died (``False`` while several
-    #: users share it: one rebuild would break the others' runs).
-    rebuildable: bool = True
-
     def __init__(self, workers: int, initializer: Callable[[], Any] | None = None) -> None:
         self.workers = int(workers)
         self._context = multiprocessing.get_context(POOL_START_METHOD)

@@ -370,7 +370,6 @@ def reproduce(
 
     stages: dict[str, float] = {}
     run_wall: dict[str, float] = {}  # each case's own wall time (concurrent: they overlap)
-    sweep_wall: dict[str, float] = {}  # each sweep's own wall time (they overlap too)
     start = time.perf_counter()
     # One pool of SWEEP_WORKERS processes (one per core) for everything but the complexity
     # study: the methods of every case (all cases at once, see _run_cases), the sweeps' runs,
@@ -390,9 +389,8 @@ def reproduce(
         complexity_dir = run_complexity_study(out / "complexity", quick=quick)
         stage_done("complexity", time.perf_counter() - start)
         sweep_dirs = _run_sweeps(
-            out / "sweeps", quick, stages, say, progress,
-            lambda name, seconds: stage_done(name, seconds, into=sweep_wall), pool=pool,
-        )  # fmt: skip
+            out / "sweeps", quick, stages, say, progress, stage_done, pool=pool
+        )
         start = time.perf_counter()
         say("reproduce: report")
         report = write_report(
@@ -408,7 +406,6 @@ def reproduce(
                 "sweeps": {name: str(_sweep_spec(name, quick)) for name in SWEEPS},
                 "wall_time_s": {k: round(v, 3) for k, v in stages.items()},
                 "case_wall_time_s": {k: round(v, 3) for k, v in run_wall.items()},
-                "sweep_wall_time_s": {k: round(v, 3) for k, v in sweep_wall.items()},
                 "cpu_time_s": round(_cpu_seconds() - cpu_start, 3),
                 "machine": machine_info(),
                 "date_utc": started_utc,
@@ -511,61 +508,35 @@ def _run_sweeps(
     stages: dict[str, float],
     say: Callable[[str], None],
     progress: bool,
-    done: Callable[[str, float], None] | None = None,
+    stage_done: Callable[[str, float], None] | None = None,
     pool: Executor | None = None,
 ) -> list[Path]:
-    """Run every sweep of :data:`SWEEPS` at once on one pool; returns their directories.
-
-    Each sweep runs in a thread of this process that queues its runs on the one pool (two at a
-    time per sweep, as a sweep alone does), started longest first (:data:`STAGE_WEIGHTS`), so
-    that no core waits at the end of a sweep for its last run. Each sweep's own wall time goes
-    to ``done(name, seconds)`` (``sweep_<name>``; they overlap), the whole stage's to
-    ``stages["sweeps"]``. A worker that dies stops every sweep (the pool is not rebuilt under
-    the others' runs, ``LocalPool.rebuildable``): the first failure terminates the pool and is
-    raised once the other threads ended.
+    """Run every sweep of :data:`SWEEPS` on one pool; their wall times go into ``stages``.
 
     ``pool``: the pool to use (else one of :data:`SWEEP_WORKERS` processes is opened here).
     """
+    directories: list[Path] = []
     if not SWEEPS:
-        return []
+        return directories
     if pool is None:
         start = time.perf_counter()
         with open_executor("local", SWEEP_WORKERS) as (own, _):
             stages["sweeps_pool_start"] = time.perf_counter() - start
-            return _run_sweeps(out, quick, stages, say, progress, done, own)
-
-    def one(name: str) -> Path:
+            return _run_sweeps(out, quick, stages, say, progress, stage_done, own)
+    for name in SWEEPS:
         start = time.perf_counter()
         spec = _sweep_spec(name, quick)
         say(f"reproduce: sweep {name} ({spec})")
         result = run_sweep(
             spec, out / name, executor=pool, workers=SWEEP_WORKERS, yes=True, progress=progress
         )
-        if done is not None:
-            done(f"sweep_{name}", time.perf_counter() - start)
-        return Path(result.out_dir)
-
-    start = time.perf_counter()
-    order = sorted(SWEEPS, key=lambda name: -STAGE_WEIGHTS.get(f"sweep_{name}", 1.0))
-    rebuildable = getattr(pool, "rebuildable", None)
-    if rebuildable is not None:
-        pool.rebuildable = False  # type: ignore[attr-defined]  # not under the other sweeps
-    threads = concurrent.futures.ThreadPoolExecutor(len(order), thread_name_prefix="sweep")
-    try:
-        futures = {threads.submit(one, name): name for name in order}
-        finished = {futures[f]: f.result() for f in concurrent.futures.as_completed(futures)}
-    except BaseException:
-        terminate = getattr(pool, "terminate", None)
-        if terminate is not None:
-            terminate()  # the other sweeps' runs end at once
-        threads.shutdown(wait=True, cancel_futures=True)
-        raise
-    finally:
-        if rebuildable is not None:
-            pool.rebuildable = rebuildable  # type: ignore[attr-defined]
-    threads.shutdown(wait=True)
-    stages["sweeps"] = time.perf_counter() - start
-    return [finished[name] for name in SWEEPS]
+        directories.append(result.out_dir)
+        seconds = time.perf_counter() - start
+        if stage_done is not None:
+            stage_done(f"sweep_{name}", seconds)
+        else:
+            stages[f"sweep_{name}"] = seconds
+    return directories
 
 
 def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool = False) -> Path:

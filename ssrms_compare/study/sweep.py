@@ -421,12 +421,6 @@ def _outcomes(
         queue[:0] = again
         if not queue:
             break
-        if not pool.rebuildable:
-            raise WorkerDiedError(
-                f"a worker process died while the pool ran other work too; the sweep stopped "
-                f"with {len(queue)} runs not done (finished runs are kept: run the same "
-                f"command again to resume)"
-            )
         if pool.rebuilds >= MAX_POOL_REBUILDS:
             raise WorkerDiedError(
                 f"worker processes died {pool.rebuilds + 1} times; the sweep stopped with "
