@@ -60,11 +60,23 @@ class LogError(ValueError):
 
 
 def machine() -> dict[str, object]:
-    """This machine's CPU and core count."""
-    from ssrms_compare.experiment.machine import machine_info
+    """This machine's CPU and core count (read as the package does, without importing it).
 
-    info = machine_info()
-    return {"cpu": info["cpu"], "cores": info["cores"]}
+    ``--run`` starts before CI has installed anything, so the package (and Pinocchio) need not
+    be importable here; the CPU name is ``/proc/cpuinfo``'s ``model name`` where it exists.
+    """
+    import os
+    import platform
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count() or 1}
 
 
 def parse(text: str, fallback_machine: dict | None = None, fallback_date: str = "") -> dict:
