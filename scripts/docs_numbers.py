@@ -891,8 +891,8 @@ def ci_install(source: Source) -> str:
     return _wrap(
         f"Creating a fresh venv and `pip install -e '.[test]'` took "
         f"{_span([r['parts_s']['venv_install'] for r in runs])} in CI (`scripts/ci_times.py`, "
-        f"{_over(runs)}); `[all]` adds Pink, the QP solvers, EAIK, dask and "
-        "meshcat."
+        f"{_over(runs)}; the package index is a local one); `[test]` holds every optional "
+        "backend of `[all]` and the test tools, so `[all]` takes no longer."
     )
 
 

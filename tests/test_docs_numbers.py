@@ -292,7 +292,8 @@ def test_ci_times_parses_a_traced_log_and_the_blocks_give_ranges(tmp_path):
     assert "(1,196 passed, 1 skipped)" in text and "the mutation sample 50.0 s" in text
     install = docs_numbers.ci_install(source).replace("\n", " ")
     assert "`pip install -e '.[test]'` took 1 min 00 s in CI" in install
-    assert "(`scripts/ci_times.py`, one run on Test CPU, 2 cores, 2026-12-18)" in install
+    assert "(`scripts/ci_times.py`, one run on Test CPU, 2 cores, 2026-12-18; the" in install
+    assert "`[test]` holds every optional backend of `[all]`" in install
     # a second machine: ranges, both CPUs named; the same log again replaces its run
     other = ci_times.parse(_ci_log(5000.0, "Other CPU", "2026-12-18T02:00:00+00:00", 1195, 600))
     path.write_text(json.dumps(ci_times.add_run(path, other)))
