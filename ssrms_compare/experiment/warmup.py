@@ -8,7 +8,6 @@ this process (it loads what the pool cached and compiles whatever the plan misse
 
 from __future__ import annotations
 
-import resource
 import time
 from collections.abc import Callable
 from concurrent.futures import Future
@@ -102,6 +101,10 @@ def compile_kernels(workers: int) -> dict[str, Any]:
 
 
 def _cpu_s() -> float:
-    """CPU time of this process and of its finished children [s]."""
+    """CPU time of this process and of its finished children [s] (this process only off POSIX)."""
+    try:
+        import resource  # POSIX only
+    except ImportError:
+        return time.process_time()
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
     return time.process_time() + children.ru_utime + children.ru_stime
