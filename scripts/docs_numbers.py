@@ -147,6 +147,21 @@ def _cases(source: Source) -> list[dict[str, str]]:
         return list(csv.DictReader(handle))
 
 
+def _case_rows(source: Source, column: str, what: str, **match: str) -> list[dict[str, str]]:
+    """The rows of ``cases.csv`` whose fields equal ``match`` and whose ``column`` is filled.
+
+    Raises:
+        MissingSourceError: no such row (``what`` names them in the message).
+    """
+    rows = [
+        r for r in _cases(source)
+        if r[column] and all(r[key] == value for key, value in match.items())
+    ]  # fmt: skip
+    if not rows:
+        raise MissingSourceError(f"{source.root}/cases.csv: no {what}")
+    return rows
+
+
 def _cell(text: str, spec: str) -> str:
     """A CSV cell in ``spec`` format; empty or NaN cells stay empty."""
     return "" if text in ("", "nan") else format(float(text), spec)
@@ -570,9 +585,9 @@ def ik_han_cases(source: Source) -> str:
 
 def dynamic_clearances(source: Source) -> str:
     """``docs/ik_han.md`` section 5: every method's minimum clearance in the dynamic case."""
-    rows = [r for r in _cases(source) if r["case"] == "dynamic_obstacles" and r["min_clearance_m"]]
-    if not rows:
-        raise MissingSourceError(f"{source.root}/cases.csv: no dynamic_obstacles clearances")
+    rows = _case_rows(
+        source, "min_clearance_m", "dynamic_obstacles clearances", case="dynamic_obstacles"
+    )
     rows.sort(key=lambda r: float(r["min_clearance_m"]))
     each = ", ".join(f"`{r['method']}` {float(r['min_clearance_m']):.4f}" for r in rows)
     collided = [r["method"] for r in rows if int(float(r["collisions"]))]
@@ -1061,9 +1076,7 @@ def peers_bench(source: Source) -> str:
 
 def ikpy_cases(source: Source) -> str:
     """``docs/peers.md``: ikpy's method wall time in every case of a full ``reproduce``."""
-    rows = [r for r in _cases(source) if r["method"] == "ikpy" and r["method_wall_time_s"]]
-    if not rows:
-        raise MissingSourceError(f"{source.root}/cases.csv: no ikpy rows")
+    rows = _case_rows(source, "method_wall_time_s", "ikpy rows", method="ikpy")
     each = ", ".join(f"{r['case']} {float(r['method_wall_time_s']):.1f} s" for r in rows)
     return _wrap(
         f"ikpy's runs in the full `reproduce` of {source.machine()} (`cases.csv`, "
@@ -1088,9 +1101,7 @@ def ik_locked_ratio(source: Source) -> str:
 
 def random_poses_cost(source: Source) -> str:
     """``docs/experiments.md``, ``report.md``: what the 500 random poses cost, scaled to 10,000."""
-    rows = [r for r in _cases(source) if r["case"] == "random_poses" and r["method_wall_time_s"]]
-    if not rows:
-        raise MissingSourceError(f"{source.root}/cases.csv: no random_poses rows")
+    rows = _case_rows(source, "method_wall_time_s", "random_poses rows", case="random_poses")
     poses = int(float(rows[0]["n_steps"]))
     total = sum(float(r["method_wall_time_s"]) for r in rows)
     rows.sort(key=lambda r: -float(r["step_time_median_us"]))
