@@ -164,7 +164,7 @@ def test_chain_pose_is_pinocchios_fk() -> None:
     for robot in (load_ssrms(), load_panda()):
         chains.append((robot.model, robot.new_data(), robot.tool_frame_id))
     for model_k, data_k, frame in chains:
-        placements, axes = _guard._revolute_chain(model_k, frame)
+        placements, axes = _guard.revolute_chain(model_k, frame)
         pose = np.zeros((4, 4))
         for _ in range(100):
             q = rng.uniform(-7.0, 7.0, model_k.nq)
@@ -180,7 +180,7 @@ def test_chain_needs_single_axis_revolute_joints() -> None:
         first = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "a")
         second = model.addJoint(first, joint, pin.SE3.Identity(), "b")
         model.addFrame(pin.Frame("tool", second, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
-        assert _guard._revolute_chain(model, model.getFrameId("tool")) is None
+        assert _guard.revolute_chain(model, model.getFrameId("tool")) is None
 
 
 def test_step_keeps_its_own_copy_of_the_joints(ssrms) -> None:

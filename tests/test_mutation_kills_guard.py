@@ -136,7 +136,7 @@ def test_guard_result_through_pinocchio_when_the_arm_is_not_a_revolute_chain(ssr
     count = _Count(_guard.checked_result)
     monkeypatch.setattr(_guard, "checked_result", count)
     guard = Guard(ssrms)
-    guard._chain = None  # what _revolute_chain gives for such an arm
+    guard._chain = None  # what revolute_chain gives for such an arm
     target = ssrms.fk(Q)
     homogeneous = target.homogeneous
     found = StepResult(Q.copy(), True, iterations=3)

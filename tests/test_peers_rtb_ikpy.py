@@ -260,3 +260,58 @@ def test_judge_measures_as_numpy_and_pinocchio_do():
         assert ("outside their limits" in (verdict.reason or "")) == (not robot.within_limits(q))
         outside += not robot.within_limits(q)
     assert 0 < outside < 200
+
+
+def test_compiled_judge_agrees_with_the_reference_judge(ssrms, panda):
+    """Judge (one compiled call) against judge (Pinocchio's FK, numpy's norm), both arms.
+
+    Equal to rounding (the chain composes the same placements in another order), the same
+    decision and reason on answers inside and outside the limits, near and far from the
+    target, non-finite, and with tolerances straddling the errors.
+    """
+    from ssrms_compare.methods._peer_common import Judge, judge
+
+    for robot in (ssrms, panda):
+        rng = np.random.default_rng(8)
+        data = robot.new_data()
+        kinds = {"found": 0, "limits": 0, "far": 0}
+        for k in range(400):
+            q = rng.uniform(robot.lower_rad - 0.1, robot.upper_rad + 0.1)
+            if k % 3 == 0:  # the target at q, nudged: small errors on both sides of 1e-6
+                nudge = rng.normal(0.0, 10.0 ** rng.uniform(-9, -5), robot.nq)
+                target = robot.fk(np.clip(q, robot.lower_rad, robot.upper_rad) + nudge)
+                q = np.clip(q, robot.lower_rad, robot.upper_rad)
+            else:
+                target = robot.fk(robot.random_q(rng))
+            compiled = Judge(robot, 1e-6, 1e-6)(target, q)
+            reference = judge(robot, data, target, q, 1e-6, 1e-6)
+            assert compiled.found == reference.found
+            assert compiled.position_error_m == pytest.approx(
+                reference.position_error_m, rel=1e-9, abs=4e-15
+            )
+            assert compiled.orientation_error_rad == pytest.approx(
+                reference.orientation_error_rad, rel=1e-9, abs=4e-15
+            )
+            assert compiled.reason.split(" ")[:2] == reference.reason.split(" ")[:2]
+            kind = "found" if compiled.found else "limits" if "limits" in compiled.reason else "far"
+            kinds[kind] += 1
+        assert min(kinds.values()) > 20, kinds  # every branch was exercised
+        bad = np.full(robot.nq, np.nan)
+        assert Judge(robot, 1e-6, 1e-6)(target, bad) == judge(robot, data, target, bad, 1, 1)
+        short = np.zeros(robot.nq - 1)
+        assert not Judge(robot, 1e-6, 1e-6)(target, short).found
+
+
+@requires_rtb
+def test_a_solve_draws_the_restarts_of_a_generator_seeded_at_its_start(ssrms):
+    """solve makes its generator at the first restart: the same draws as one made up front."""
+    method = make_method("rtb-lm", ssrms, ilimit=8, slimit=50, seed=3)
+    _, poses = hidden_poses(ssrms, 6, seed=21)
+    restarted = 0
+    for target in poses:
+        lazy = method.solve(target, THETA_INI)
+        eager = method._search(target, THETA_INI.copy(), np.random.default_rng(3))
+        assert np.array_equal(lazy.q, eager.q)
+        assert lazy.extras["searches"] == eager.extras["searches"]
+        restarted += lazy.extras["searches"] > 1
+    assert restarted >= 2

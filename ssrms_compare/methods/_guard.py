@@ -46,6 +46,7 @@ __all__ = [
     "Guard",
     "check_target",
     "checked_result",
+    "revolute_chain",
     "run_solver",
     "solver_error",
 ]
@@ -186,7 +187,7 @@ class Guard:
         self._bounds[2, :2] = (FOUND_POSITION_TOLERANCE_M, FOUND_ROTATION_TOLERANCE_RAD)
         self._base = np.array(base_origin_m(robot), dtype=float)
         self._far_m = FAR_POSE_FACTOR * reach_bound_m(robot)
-        self._chain = _revolute_chain(robot.model, self._frame) if self._nq >= 2 else None
+        self._chain = revolute_chain(robot.model, self._frame) if self._nq >= 2 else None
         self._pose = np.zeros((4, 4))  # the tool pose of the compiled chain, written per call
         self._float = np.dtype(np.float64)
 
@@ -245,7 +246,7 @@ class Guard:
 _AXES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
 
 
-def _revolute_chain(model: pin.Model, frame: int) -> tuple[np.ndarray, np.ndarray] | None:
+def revolute_chain(model: pin.Model, frame: int) -> tuple[np.ndarray, np.ndarray] | None:
     """The placements and axes of :func:`~._guard_kernel.chain_pose` for the tool ``frame``.
 
     ``None`` unless the joints up to the frame's are a serial chain of single-axis revolute

@@ -26,13 +26,18 @@ import numba
 import numpy as np
 
 __all__ = [
+    "JUDGE_LIMITS",
+    "JUDGE_NONFINITE",
+    "JUDGE_OK",
     "RESULT_FAR",
     "RESULT_LIMITS",
     "RESULT_NONFINITE",
     "RESULT_OK",
     "all_finite",
+    "chain_judge",
     "chain_pose",
     "chain_result_code",
+    "pose_errors",
     "result_code",
     "target_ok",
 ]
@@ -198,3 +203,111 @@ def chain_result_code(
             return RESULT_NONFINITE
     chain_pose(q, placements, axes, pose)
     return result_code(q, bounds, pose, target)
+
+
+#: :func:`chain_judge`: finite and within the limits (the errors are in ``out``).
+JUDGE_OK = 0
+#: :func:`chain_judge`: a joint is not finite, or ``q`` has another length (no errors).
+JUDGE_NONFINITE = 1
+#: :func:`chain_judge`: finite, a joint outside its limits (the errors are in ``out``).
+JUDGE_LIMITS = 2
+
+
+@_compiled
+def pose_errors(reached: np.ndarray, target: np.ndarray, out: np.ndarray) -> None:
+    """The position error [m] and rotation angle [rad] of ``reached`` from ``target`` (4x4).
+
+    The measures of :func:`ssrms_compare.model.poses.orientation_error` and of numpy's norm,
+    with the same operations in another order (equal to rounding, not bit for bit): the
+    angle is ``2 atan2(|v|, |w|)`` of the quaternion of ``R_target R_reached^T``, that
+    quaternion by Eigen's conversion (Pinocchio's ``Quaternion(R)``), which keeps the small
+    angles a trace formula loses.
+
+    Args:
+        reached: The 4x4 pose reached.
+        target: The 4x4 target pose.
+        out: Out: ``[position error, rotation angle]``.
+    """
+    dx = target[0, 3] - reached[0, 3]
+    dy = target[1, 3] - reached[1, 3]
+    dz = target[2, 3] - reached[2, 3]
+    out[0] = math.sqrt(dx * dx + dy * dy + dz * dz)
+    # m = R_target R_reached^T, entry by entry
+    m00 = target[0, 0] * reached[0, 0] + target[0, 1] * reached[0, 1] + target[0, 2] * reached[0, 2]
+    m01 = target[0, 0] * reached[1, 0] + target[0, 1] * reached[1, 1] + target[0, 2] * reached[1, 2]
+    m02 = target[0, 0] * reached[2, 0] + target[0, 1] * reached[2, 1] + target[0, 2] * reached[2, 2]
+    m10 = target[1, 0] * reached[0, 0] + target[1, 1] * reached[0, 1] + target[1, 2] * reached[0, 2]
+    m11 = target[1, 0] * reached[1, 0] + target[1, 1] * reached[1, 1] + target[1, 2] * reached[1, 2]
+    m12 = target[1, 0] * reached[2, 0] + target[1, 1] * reached[2, 1] + target[1, 2] * reached[2, 2]
+    m20 = target[2, 0] * reached[0, 0] + target[2, 1] * reached[0, 1] + target[2, 2] * reached[0, 2]
+    m21 = target[2, 0] * reached[1, 0] + target[2, 1] * reached[1, 1] + target[2, 2] * reached[1, 2]
+    m22 = target[2, 0] * reached[2, 0] + target[2, 1] * reached[2, 1] + target[2, 2] * reached[2, 2]
+    # Eigen's quaternion of a rotation matrix (the largest of w, x, y, z first)
+    trace = m00 + m11 + m22
+    if trace > 0.0:
+        t = math.sqrt(trace + 1.0)
+        w = 0.5 * t
+        t = 0.5 / t
+        x = (m21 - m12) * t
+        y = (m02 - m20) * t
+        z = (m10 - m01) * t
+    elif m11 > m00 and m22 <= m11:
+        t = math.sqrt(m11 - m22 - m00 + 1.0)
+        y = 0.5 * t
+        t = 0.5 / t
+        w = (m02 - m20) * t
+        z = (m21 + m12) * t
+        x = (m01 + m10) * t
+    elif m22 > max(m00, m11):
+        t = math.sqrt(m22 - m00 - m11 + 1.0)
+        z = 0.5 * t
+        t = 0.5 / t
+        w = (m10 - m01) * t
+        x = (m02 + m20) * t
+        y = (m12 + m21) * t
+    else:
+        t = math.sqrt(m00 - m11 - m22 + 1.0)
+        x = 0.5 * t
+        t = 0.5 / t
+        w = (m21 - m12) * t
+        y = (m10 + m01) * t
+        z = (m20 + m02) * t
+    out[1] = 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
+
+
+@_compiled
+def chain_judge(
+    q: np.ndarray,
+    limits: np.ndarray,
+    placements: np.ndarray,
+    axes: np.ndarray,
+    target: np.ndarray,
+    scratch: np.ndarray,
+) -> int:
+    """A peer's answer measured in one call: :data:`JUDGE_OK`, ``_NONFINITE`` or ``_LIMITS``.
+
+    The tool pose by :func:`chain_pose`, the errors by :func:`pose_errors` and the limits
+    compared as they are (no tolerance). Unlike the guard's predicates this one decides: the
+    caller compares the errors to its tolerances. (Few arguments: each costs the call.)
+
+    Args:
+        q: The joints [rad] (``limits.shape[1]`` of them, else :data:`JUDGE_NONFINITE`).
+        limits: (2, n): the lower and the upper joint limits [rad].
+        placements: As :func:`chain_pose`.
+        axes: As :func:`chain_pose`.
+        target: The 4x4 target pose.
+        scratch: (5, 4), out: the tool pose at ``q`` in rows 0-3, then the position error
+            [m] and the rotation angle [rad] in ``scratch[4, 0]`` and ``scratch[4, 1]``.
+    """
+    if q.shape[0] != limits.shape[1]:
+        return JUDGE_NONFINITE
+    for i in range(q.shape[0]):
+        if not math.isfinite(q[i]):
+            return JUDGE_NONFINITE
+    pose = scratch[:4]
+    chain_pose(q, placements, axes, pose)
+    pose_errors(pose, target, scratch[4])
+    for i in range(q.shape[0]):
+        if not (q[i] >= limits[0, i] and q[i] <= limits[1, i]):
+            return JUDGE_LIMITS
+    return JUDGE_OK

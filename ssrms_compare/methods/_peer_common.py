@@ -8,6 +8,10 @@
   configurations, so that a peer never runs on a model that differs from the run's;
 * :func:`judge`: the toolkit's own found-rule of a peer's answer (finite, within the limits,
   pose error strictly below the tolerances by :meth:`Robot.fk`), whatever the library says;
+* :class:`Judge`: the same rule in one compiled call (:func:`~._guard_kernel.chain_judge`:
+  the tool pose of the guard's chain, the errors, the limits), what the peers call between
+  their searches; it falls back to :func:`judge` for an arm that is not a chain of revolute
+  joints;
 * :class:`PeerStats`: what a peer returns in ``StepResult.extras`` (``lib_success``,
   ``lib_success_rejected``, ``searches``, ``restarts``).
 """
@@ -27,6 +31,8 @@ import numpy as np
 import pinocchio as pin
 
 from ssrms_compare.errors import ModelError
+from ssrms_compare.methods import _guard_kernel as kernel
+from ssrms_compare.methods._guard import revolute_chain
 from ssrms_compare.methods._linalg_kernel import all_finite, within_bounds
 from ssrms_compare.model.options import MethodOptions, above, at_least, option
 from ssrms_compare.model.poses import orientation_error
@@ -34,6 +40,7 @@ from ssrms_compare.model.robot import Robot
 
 __all__ = [
     "FK_AGREEMENT_TOLERANCE",
+    "Judge",
     "PeerOptions",
     "Verdict",
     "check_same_kinematics",
@@ -190,6 +197,87 @@ def judge(
             f"{position_tolerance_m:g} m, {orientation_tolerance_rad:g} rad)",
         )
     return Verdict(True, position_error, rotation_error)
+
+
+class Judge:
+    """:func:`judge` of one robot in one compiled call, for the peers' searches.
+
+    The tool pose is that of the guard's compiled chain and the errors those of
+    :func:`~._guard_kernel.pose_errors`: equal to :func:`judge`'s (Pinocchio's FK, numpy's
+    norm) to rounding, a few 1e-16 [m, rad] (tests/test_peers_rtb_ikpy.py), not bit for bit.
+    The decision and the reasons are :func:`judge`'s. An arm that is not a serial chain of
+    single-axis revolute joints is judged by :func:`judge` itself.
+
+    Args:
+        robot: The robot.
+        position_tolerance_m: Found below this position error [m] ...
+        orientation_tolerance_rad: ... and below this rotation angle [rad].
+    """
+
+    def __init__(
+        self, robot: Robot, position_tolerance_m: float, orientation_tolerance_rad: float
+    ) -> None:
+        self.robot = robot
+        self._position_tolerance_m = float(position_tolerance_m)
+        self._orientation_tolerance_rad = float(orientation_tolerance_rad)
+        self._data = robot.new_data()
+        self._limits = np.array(
+            [robot.model.lowerPositionLimit, robot.model.upperPositionLimit], dtype=float
+        )
+        self._chain = revolute_chain(robot.model, robot.tool_frame_id) if robot.nq >= 2 else None
+        self._scratch = np.zeros((5, 4))  # the pose, then the two errors (chain_judge)
+
+    def __call__(
+        self, target: pin.SE3, q: np.ndarray, homogeneous: np.ndarray | None = None
+    ) -> Verdict:
+        """The verdict on the answer ``q`` [rad] for ``target`` (see :func:`judge`).
+
+        ``homogeneous``: ``target`` as a 4x4 matrix when the caller has it already.
+        """
+        if self._chain is None or not (type(q) is np.ndarray and q.dtype == np.float64):
+            return judge(
+                self.robot,
+                self._data,
+                target,
+                q,
+                self._position_tolerance_m,
+                self._orientation_tolerance_rad,
+            )
+        q = q.reshape(-1)
+        placements, axes = self._chain
+        scratch = self._scratch
+        if homogeneous is None:
+            homogeneous = target.homogeneous
+        code = kernel.chain_judge(q, self._limits, placements, axes, homogeneous, scratch)
+        if code == kernel.JUDGE_NONFINITE:
+            return Verdict(False, math.inf, math.inf, "the library returned non-finite joints")
+        position_error = float(scratch[4, 0])
+        rotation_error = float(scratch[4, 1])
+        if code == kernel.JUDGE_LIMITS:
+            worst = -self.robot.limit_margin_rad(q)
+            return Verdict(
+                False,
+                position_error,
+                rotation_error,
+                f"joints outside their limits by {worst:.3g} rad",
+            )
+        if not (
+            position_error < self._position_tolerance_m
+            and rotation_error < self._orientation_tolerance_rad
+        ):
+            return Verdict(
+                False,
+                position_error,
+                rotation_error,
+                f"{position_error:.3g} m and {rotation_error:.3g} rad from the target "
+                f"(tolerances {self._position_tolerance_m:g} m, "
+                f"{self._orientation_tolerance_rad:g} rad)",
+            )
+        return Verdict(True, position_error, rotation_error)
+
+
+#: The verdict before any search (what a call that made none reports).
+NO_SEARCH = Verdict(False, math.inf, math.inf, "no search")
 
 
 def peer_extras(

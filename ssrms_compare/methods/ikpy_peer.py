@@ -22,7 +22,7 @@ ikpy has no restarts and reports no success flag (it returns joint angles only),
 adds the toolkit's own: seeds uniform within the limits from a generator seeded by ``seed``,
 re-seeded by every ``reset`` and ``solve``.
 
-Found means found, as for every peer: :func:`~._peer_common.judge` (the toolkit's FK, limits
+Found means found, as for every peer: :class:`~._peer_common.Judge` (the toolkit's FK, limits
 and tolerances). Not found: the first answer when finite and within the limits, else the start.
 The peer knows nothing of obstacles (no collision term). ``iterations`` counts the searches
 (ikpy does not return scipy's evaluation count). The time (``solve_time_s``) is that of ikpy's
@@ -46,10 +46,11 @@ import pinocchio as pin
 
 from ssrms_compare.errors import ModelError, SolverNotInstalledError
 from ssrms_compare.methods._peer_common import (
+    NO_SEARCH,
+    Judge,
     PeerOptions,
     Verdict,
     check_same_kinematics,
-    judge,
     kinematic_urdf,
     peer_extras,
     urdf_path_to,
@@ -132,7 +133,9 @@ class IkpyPeer(IKMethod):
         check_same_kinematics(
             self.name, robot, lambda q: self._chain.forward_kinematics(self._full(q))
         )
-        self._data = robot.new_data()
+        self._judge = Judge(
+            robot, self.options.position_tolerance_m, self.options.orientation_tolerance_rad
+        )
         self._lower = robot.lower_rad
         self._upper = robot.upper_rad
         self._rng = np.random.default_rng(self.options.seed)
@@ -152,17 +155,27 @@ class IkpyPeer(IKMethod):
         del q0  # Unused: the restart stream starts again.
         self._rng = np.random.default_rng(self.options.seed)
 
-    def _search(self, target: pin.SE3, start: np.ndarray, rng: np.random.Generator) -> StepResult:
+    def _search(
+        self, target: pin.SE3, start: np.ndarray, rng: np.random.Generator | None
+    ) -> StepResult:
+        """Search from ``start``, then from restarts drawn from ``rng``.
+
+        ``rng``: ``None`` for a generator seeded with ``seed``, made at the first restart.
+        """
         opts = self.options
         first: tuple[np.ndarray, Verdict] | None = None
-        verdict = Verdict(False, math.inf, math.inf, "no search")
+        verdict = NO_SEARCH
         q0 = start
         searches = 0
         clock = 0.0
         for search in range(opts.restarts + 1):
-            started = time.perf_counter()
             if search > 0:
+                if rng is None:
+                    rng = np.random.default_rng(opts.seed)
+                started = time.perf_counter()
                 q0 = rng.uniform(self._lower, self._upper)
+            else:
+                started = time.perf_counter()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # a seed on a bound: ikpy says it moves it
                 answer = self._chain.inverse_kinematics(
@@ -175,14 +188,7 @@ class IkpyPeer(IKMethod):
             clock += time.perf_counter() - started
             searches += 1
             q = np.asarray(answer, dtype=float)[self._active]
-            verdict = judge(
-                self.robot,
-                self._data,
-                target,
-                q,
-                opts.position_tolerance_m,
-                opts.orientation_tolerance_rad,
-            )
+            verdict = self._judge(target, q)
             if verdict.found:
                 extras = peer_extras(verdict, None, 0, searches)
                 return StepResult(
@@ -203,4 +209,6 @@ class IkpyPeer(IKMethod):
         return self._search(target, q_prev, self._rng)
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
-        return self._search(target, q_seed, np.random.default_rng(self.options.seed))
+        # A fresh generator of the seed for every solve, made only when a restart needs it
+        # (making one costs about 20 us; most solves need none).
+        return self._search(target, q_seed, None)

@@ -34,7 +34,7 @@ from the seed (``solve``) or the previous configuration (tracking). The generato
 by every ``reset`` and every ``solve``, so a run is reproducible bit for bit.
 
 Found means found: every answer is judged by the toolkit's FK and found-rule
-(:func:`~._peer_common.judge`: finite, within the limits, errors below the tolerances),
+(:class:`~._peer_common.Judge`: finite, within the limits, errors below the tolerances),
 whatever the library reports; a search the library calls a success and the judge rejects is
 counted (``extras["lib_success_rejected"]``) and the search goes on. When no search is found,
 the step returns the first search's answer when it is finite and within the limits, else the
@@ -64,10 +64,11 @@ import pinocchio as pin
 
 from ssrms_compare.errors import ModelError, SolverNotInstalledError
 from ssrms_compare.methods._peer_common import (
+    NO_SEARCH,
+    Judge,
     PeerOptions,
     Verdict,
     check_same_kinematics,
-    judge,
     kinematic_urdf,
     peer_extras,
 )
@@ -187,7 +188,9 @@ class RtbPeer(IKMethod):
         check_same_kinematics(self.name, robot, lambda q: self._ets.fkine(q).A)
         self._solver = getattr(self._ets, self.solver_name)
         self._kwargs = self._library_kwargs()
-        self._data = robot.new_data()
+        self._judge = Judge(
+            robot, self.options.position_tolerance_m, self.options.orientation_tolerance_rad
+        )
         self._lower = robot.lower_rad
         self._upper = robot.upper_rad
         self._rng = np.random.default_rng(self.options.seed)
@@ -210,21 +213,31 @@ class RtbPeer(IKMethod):
         del q0  # Unused: the restart stream starts again.
         self._rng = np.random.default_rng(self.options.seed)
 
-    def _search(self, target: pin.SE3, start: np.ndarray, rng: np.random.Generator) -> StepResult:
+    def _search(
+        self, target: pin.SE3, start: np.ndarray, rng: np.random.Generator | None
+    ) -> StepResult:
+        """Search from ``start``, then from restarts drawn from ``rng``.
+
+        ``rng``: ``None`` for a generator seeded with ``seed``, made at the first restart.
+        """
         opts = self.options
         goal = target.homogeneous
         rejected = iterations = 0
         first: tuple[np.ndarray, bool, Verdict] | None = None
-        verdict = Verdict(False, math.inf, math.inf, "no search")
+        verdict = NO_SEARCH
         lib_success = False
         residual = math.inf
         q0 = start
         searches = 0
         clock = 0.0
         for search in range(opts.slimit):
-            started = time.perf_counter()
             if search > 0:
+                if rng is None:
+                    rng = np.random.default_rng(opts.seed)
+                started = time.perf_counter()
                 q0 = rng.uniform(self._lower, self._upper)
+            else:
+                started = time.perf_counter()
             solution = self._solver(goal, q0=q0, **self._kwargs)
             clock += time.perf_counter() - started
             searches += 1
@@ -232,14 +245,7 @@ class RtbPeer(IKMethod):
             q = np.array(solution.q, dtype=float)
             lib_success = bool(solution.success)
             residual = float(solution.residual)
-            verdict = judge(
-                self.robot,
-                self._data,
-                target,
-                q,
-                opts.position_tolerance_m,
-                opts.orientation_tolerance_rad,
-            )
+            verdict = self._judge(target, q, goal)
             if lib_success and not verdict.found:
                 rejected += 1
             if verdict.found:
@@ -267,7 +273,9 @@ class RtbPeer(IKMethod):
         return self._search(target, q_prev, self._rng)
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
-        return self._search(target, q_seed, np.random.default_rng(self.options.seed))
+        # A fresh generator of the seed for every solve, made only when a restart needs it
+        # (making one costs about 20 us; most solves need none).
+        return self._search(target, q_seed, None)
 
 
 @register
