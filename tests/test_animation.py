@@ -38,6 +38,31 @@ def test_gif_has_the_frames_asked_for_under_3_mb_and_the_arm_moves(tiny_run, tmp
     assert not list(tmp_path.glob("*.partial*"))
 
 
+def test_gif_frames_are_the_canvas_pictures_to_palette_rounding(tmp_path):
+    """_write_gif's one palette: white stays white, the fills exact, the rest within rounding."""
+    from ssrms_compare.report.animation import _write_gif
+
+    rng = np.random.default_rng(0)
+    frames = []
+    for k in range(12):
+        frame = np.full((60, 90, 3), 255, dtype=np.uint8)
+        frame[10:30, 5 + 5 * k : 20 + 5 * k] = (31, 119, 180)  # a moving blue block
+        frame[40:50, 10:80] = (214, 39, 40)
+        frame[52:56, : 6 * (k + 1)] = (255, 165, 0)  # an orange path that grows
+        noise = rng.integers(0, 255, size=(4, 90, 3), dtype=np.uint8)  # antialiasing stand-in
+        frame[0:4] = noise
+        frames.append(frame)
+    _write_gif(frames, tmp_path / "f.gif", fps=10)
+    with Image.open(tmp_path / "f.gif") as gif:
+        assert gif.n_frames == 12 and gif.info["loop"] == 0 and gif.info["duration"] == 100
+        for k, frame in enumerate(frames):
+            gif.seek(k)
+            decoded = np.asarray(gif.convert("RGB"), dtype=int)
+            body = frame[4:].astype(int)
+            assert np.abs(decoded[4:] - body).max() <= 2, k  # background, fills, path
+            assert np.abs(decoded[:4] - frame[:4].astype(int)).mean() < 16
+
+
 def test_capsules_are_the_collision_model_at_q(ssrms):
     q = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
     segments = arm_segments(ssrms, q)

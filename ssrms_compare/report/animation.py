@@ -14,9 +14,12 @@ matplotlib's ``view_init``, drawn in 2-D: :func:`view_basis`):
 * the desired tool path (grey), the path the tool took so far (orange), the world axes;
 * the time stamp of the frame and, per panel, the method and the step's position error.
 
-Written frame by frame with matplotlib's ``PillowWriter`` (pip extra ``[gif]``). Drawing in 2-D
-instead of matplotlib's 3-D axes (surfaces re-sorted and re-shaded every frame) takes about a
-fifth of the time for the same picture.
+Written frame by frame with Pillow (matplotlib's own dependency): each frame is the Agg
+canvas after one draw, and all frames share one 255-colour palette, made by median cut from the
+first, middle and last frames (the tool's orange path is complete only in the last). Drawing in
+2-D instead of matplotlib's 3-D axes (surfaces re-sorted and re-shaded every frame) takes about
+a fifth of the time for the same picture; the shared palette takes about a quarter of the time
+of a palette per frame (matplotlib's ``PillowWriter``) for a smaller file.
 """
 
 from __future__ import annotations
@@ -38,6 +41,10 @@ __all__ = ["DEFAULT_METHODS", "arm_segments", "write_animation"]
 #: Methods drawn when none are named (those present in the run).
 DEFAULT_METHODS: tuple[str, ...] = ("ik-han", "jpi", "qp")
 _COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
+#: The most frequent colours of a GIF that keep their exact value in its palette.
+_EXACT_COLOURS = 16
+#: Palette entries within this of one of those colours [per channel, of 255] become it.
+_SNAP = 6
 
 
 def _robot_for(run: RunData):
@@ -144,7 +151,7 @@ def write_animation(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.animation import PillowWriter
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     run = load_run(run_dir)
     if run.mode != "track":
@@ -250,16 +257,54 @@ def write_animation(
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = out.with_name(out.name + ".partial.gif")
-    writer = PillowWriter(fps=fps)
     try:
-        # matplotlib's Pillow writer frame by frame: one draw a frame (FuncAnimation.save
-        # draws every frame twice, 2x the time for the same GIF).
-        with writer.saving(fig, str(partial), dpi):
-            for frame in range(len(picks)):
-                draw(frame)
-                writer.grab_frame()
+        # one draw a frame (FuncAnimation.save draws every frame twice, 2x the time)
+        canvas = fig.canvas
+        assert isinstance(canvas, FigureCanvasAgg)  # matplotlib.use("Agg") above
+        pictures = []
+        for frame in range(len(picks)):
+            draw(frame)
+            canvas.draw()
+            pictures.append(np.array(canvas.buffer_rgba())[:, :, :3])
+        _write_gif(pictures, partial, fps)
         partial.replace(out)
     finally:
         plt.close(fig)
         partial.unlink(missing_ok=True)
     return out
+
+
+def _write_gif(frames: Sequence[np.ndarray], path: Path, fps: int) -> None:
+    """The RGB frames (h, w, 3 uint8) as a looping GIF with one palette for all of them."""
+    from PIL import Image
+
+    images = [Image.fromarray(frame, "RGB") for frame in frames]
+    picked = [images[0], images[len(images) // 2], images[-1]]
+    width, height = images[0].size
+    mosaic = Image.new("RGB", (width, height * len(picked)))
+    for k, image in enumerate(picked):
+        mosaic.paste(image, (0, k * height))
+    palette = mosaic.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    # Median cut gives each box its mean colour: the white background would become (252,
+    # 252, 252). The most frequent colours (background, fills) get their exact value, and so
+    # does every entry within _SNAP of one (Pillow maps a colour to a palette through a
+    # coarse cache, not to the exact nearest entry, so a near twin would still be used).
+    entries = palette.getpalette() or []
+    table = np.array(entries, dtype=int).reshape(-1, 3)
+    frequent = sorted(mosaic.getcolors(maxcolors=width * height * len(picked)) or [])[::-1]
+    snapped = np.zeros(table.shape[0], dtype=bool)
+    for _, colour in frequent[:_EXACT_COLOURS]:
+        near = (np.abs(table - np.array(colour)).max(axis=1) <= _SNAP) & ~snapped
+        table[near] = colour
+        snapped |= near
+    entries = [int(v) for v in table.reshape(-1)]
+    palette.putpalette(entries)
+    indexed = [image.quantize(palette=palette, dither=Image.Dither.NONE) for image in images]
+    indexed[0].save(
+        path,
+        format="GIF",
+        save_all=True,
+        append_images=indexed[1:],
+        duration=int(1000 / fps),
+        loop=0,
+    )
