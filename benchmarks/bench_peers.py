@@ -23,7 +23,9 @@ happen at construction, outside every clock, and are printed apart. The row ``rt
 is rtb-lm with the library's own default residual tolerance: its "successes" that miss
 1e-6 m / 1e-6 rad are counted as rejected (and restarted). ``call`` is the median wall time of
 the public ``step`` / ``solve`` and, in brackets, what it adds to ``solve_time_s`` (the checks of
-``methods/_guard.py``). ``--json PATH`` writes the medians with the machine, the date and the
+``methods/_guard.py``; for a peer also its found-rule between searches: the last section
+prints the two apart, and what the code after a library call pays for running cold).
+``--json PATH`` writes the medians with the machine, the date and the
 load average (benchmarks/_results.py).
 """
 
@@ -161,8 +163,69 @@ def main() -> None:
             name, np.array(times), np.array(walls), f"success {success}/{len(poses)}{note}"
         )
         results.add("solve", name, success=int(success), restarts=restarts, **values)
+    call_parts(methods, q0, waypoints, results)
     if args.json:
         results.write(args.json)
+
+
+def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results) -> None:
+    """Print where a peer's tracking call spends its time outside the library's clock.
+
+    One more pass over the line per peer, with timers around the toolkit's found-rule
+    (``_judge``, between the library's calls and the guard) and the guard's result check, and
+    a compiled call of nothing (``all_finite`` of 7 numbers) made twice right after the
+    library's call: its first median against its second shows what the code after a library
+    call pays for running cold (caches and predictors filled by the library's own work).
+    """
+    from ssrms_compare.methods._guard_kernel import all_finite
+
+    peers = {name: method for name, method in methods.items() if hasattr(method, "_judge")}
+    if not peers:
+        return
+    print("tracking, where a peer's call goes outside the library's clock (medians per step):")
+    for name, method in peers.items():
+        parts: dict[str, list[float]] = {"judge": [], "guard": [], "cold": [], "warm": []}
+        judge, guard_result = method._judge, method._guard.result
+
+        def timed_judge(target, q, *rest, judge=judge, parts=parts):
+            started = time.perf_counter()
+            all_finite(q)
+            parts["cold"].append(time.perf_counter() - started)
+            started = time.perf_counter()
+            all_finite(q)
+            parts["warm"].append(time.perf_counter() - started)
+            started = time.perf_counter()
+            verdict = judge(target, q, *rest)
+            parts["judge"].append(time.perf_counter() - started)
+            return verdict
+
+        def timed_guard(*arguments, guard_result=guard_result, parts=parts):
+            started = time.perf_counter()
+            result = guard_result(*arguments)
+            parts["guard"].append(time.perf_counter() - started)
+            return result
+
+        method._judge, method._guard.result = timed_judge, timed_guard
+        try:
+            method.reset(q0)
+            for target in waypoints:
+                method.step(target, DT_S)
+        finally:
+            method._judge, method._guard.result = judge, guard_result
+        us = {key: 1e6 * float(np.median(value)) for key, value in parts.items()}
+        print(
+            f"  {name:<15} judge {us['judge']:6.1f} us  guard {us['guard']:6.1f} us  "
+            f"a compiled no-op right after the library {us['cold']:6.2f} us, "
+            f"then again {us['warm']:6.2f} us"
+        )
+        results.add(
+            "call_parts",
+            name,
+            judge_us=us["judge"],
+            guard_us=us["guard"],
+            cold_noop_us=us["cold"],
+            warm_noop_us=us["warm"],
+        )
 
 
 if __name__ == "__main__":
