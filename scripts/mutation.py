@@ -61,6 +61,8 @@ MODULES: dict[str, Module] = {
             "tests/test_mutation_kills.py",
             "tests/test_independent.py::test_found_means_within_half_a_metre_and_half_a_radian",
             "tests/test_independent.py::test_found_is_refused_outside_the_joint_limits",
+            "tests/test_guard_fast.py",  # the compiled fast path's Guard (issue 17)
+            "tests/test_mutation_kills_guard.py",  # the fast path decides the clear cases
         ),
     ),
     "collision": Module(
@@ -95,6 +97,7 @@ MODULES: dict[str, Module] = {
         "ssrms_compare/report/table2.py",  # test_report.py builds a whole report: minutes
         (
             "tests/test_mutation_kills.py::test_table2_rows_are_the_papers_print_beside_the_measured",
+            "tests/test_mutation_kills_table2.py",  # the equal-effort sentence
         ),
     ),
     "tasks": Module(
@@ -108,18 +111,23 @@ MODULES: dict[str, Module] = {
     ),
     "fitness": Module(
         "ssrms_compare/ik_han/fitness.py",
-        ("tests/test_independent.py::test_fitness_41_with_the_papers_weights_by_hand",),
+        (
+            "tests/test_independent.py::test_fitness_41_with_the_papers_weights_by_hand",
+            "tests/test_mutation_kills_fitness.py",  # X2, the nearest score, joints at risk
+        ),
         jit=True,
     ),
     "closed_form": Module(
         "ssrms_compare/ik_han/closed_form.py",
-        ("tests/test_ik_han_geometry.py",),
+        (  # test_ik_han_geometry.py runs thousands of poses: minutes per mutant in pure Python
+            "tests/test_mutation_kills_closed_form.py",
+        ),
         jit=True,
     ),
 }
 
-#: The bounded subset CI runs (about two minutes on a quiet machine): a fixed sample of the
-#: mutants of the modules whose numbers every table shows.
+#: The bounded subset CI runs (under a minute on a quiet machine): a fixed sample of the
+#: mutants of the modules whose numbers every table shows (the error, the found rule).
 CI_MODULES: tuple[str, ...] = ("poses", "guard")
 CI_SAMPLE: int = 5
 

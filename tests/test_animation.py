@@ -38,6 +38,31 @@ def test_gif_has_the_frames_asked_for_under_3_mb_and_the_arm_moves(tiny_run, tmp
     assert not list(tmp_path.glob("*.partial*"))
 
 
+def test_gif_frames_are_the_canvas_pictures_to_palette_rounding(tmp_path):
+    """_write_gif's one palette: white stays white, the fills exact, the rest within rounding."""
+    from ssrms_compare.report.animation import _write_gif
+
+    rng = np.random.default_rng(0)
+    frames = []
+    for k in range(12):
+        frame = np.full((60, 90, 3), 255, dtype=np.uint8)
+        frame[10:30, 5 + 5 * k : 20 + 5 * k] = (31, 119, 180)  # a moving blue block
+        frame[40:50, 10:80] = (214, 39, 40)
+        frame[52:56, : 6 * (k + 1)] = (255, 165, 0)  # an orange path that grows
+        noise = rng.integers(0, 255, size=(4, 90, 3), dtype=np.uint8)  # antialiasing stand-in
+        frame[0:4] = noise
+        frames.append(frame)
+    _write_gif(frames, tmp_path / "f.gif", fps=10)
+    with Image.open(tmp_path / "f.gif") as gif:
+        assert gif.n_frames == 12 and gif.info["loop"] == 0 and gif.info["duration"] == 100
+        for k, frame in enumerate(frames):
+            gif.seek(k)
+            decoded = np.asarray(gif.convert("RGB"), dtype=int)
+            body = frame[4:].astype(int)
+            assert np.abs(decoded[4:] - body).max() <= 2, k  # background, fills, path
+            assert np.abs(decoded[:4] - frame[:4].astype(int)).mean() < 16
+
+
 def test_capsules_are_the_collision_model_at_q(ssrms):
     q = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
     segments = arm_segments(ssrms, q)
@@ -111,3 +136,29 @@ def test_the_report_media_are_written_and_linked_relative(tiny_run, tmp_path):
     manifest = {**run.manifest, "experiment": "panda_generality"}
     media_section(other, dataclasses.replace(run, manifest=manifest), "p")
     assert other.lines == [] and not (tmp_path / "other").exists()
+
+
+@pytest.mark.parametrize("view", [(25.0, 35.0), (0.0, 0.0), (60.0, -120.0), (-20.0, 200.0)])
+def test_the_gif_view_is_matplotlibs_orthographic_3d_view(view):
+    """view_basis against mplot3d's own projection (ortho, equal box): the same picture up to
+    a scale and a shift; the third row (toward the viewer) is fixed by the first two."""
+    from matplotlib.figure import Figure
+
+    from ssrms_compare.report.animation import view_basis
+
+    basis = view_basis(*view)
+    np.testing.assert_allclose(basis @ basis.T, np.eye(3), atol=1e-15)
+    np.testing.assert_allclose(np.cross(basis[0], basis[1]), basis[2], atol=1e-15)
+    ax = Figure().add_subplot(projection="3d", proj_type="ortho")
+    ax.set_xlim(-1, 1), ax.set_ylim(-1, 1), ax.set_zlim(-1, 1)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=view[0], azim=view[1])
+    from mpl_toolkits.mplot3d import proj3d
+
+    points = np.random.default_rng(2).uniform(-1, 1, size=(50, 3))
+    x, y, _ = proj3d.proj_transform(*points.T, ax.get_proj())
+    ours = points @ basis[:2].T
+    for k, theirs in enumerate((x, y)):  # theirs = scale * ours + shift, scale > 0
+        design = np.column_stack([ours[:, k], np.ones(len(points))])
+        (scale, _), residual, *_ = np.linalg.lstsq(design, theirs, rcond=None)
+        assert scale > 0 and residual[0] < 1e-20

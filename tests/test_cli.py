@@ -50,7 +50,8 @@ def test_run_then_table(capsys, tmp_path):
     assert code == 0, err
     assert f"run directory: {out_dir}" in out
     printed_by_run = out.split("run directory:")[0].strip()
-    assert printed_by_run.splitlines()[0].startswith("| method | found | pos. max [mm]")
+    assert printed_by_run.splitlines()[0] == "**smoke: one row per method (summary.csv)**"
+    assert printed_by_run.splitlines()[2].startswith("| method | found | pos. max [mm]")
     assert json.loads((out_dir / "manifest.json").read_text())["seed"] == 3
 
     code, out, _ = run_cli(capsys, "table", str(out_dir))
@@ -58,8 +59,8 @@ def test_run_then_table(capsys, tmp_path):
     with open(out_dir / "summary.csv", newline="") as stream:
         (summary,) = list(csv.DictReader(stream))
     lines = out.strip().splitlines()
-    assert lines[2].startswith("| dls | 100.0% |")
-    assert f"| {int(summary['collisions'])} |" in lines[2]
+    assert lines[4].startswith("| dls | 100.0% |")
+    assert f"| {int(summary['collisions'])} |" in lines[4]
 
 
 def test_run_accepts_an_experiment_name(capsys, tmp_path, monkeypatch):
@@ -196,6 +197,7 @@ def test_every_subcommand_has_help(capsys):
         "run",
         "table",
         "list",
+        "compile",
         "fk",
         "ik",
         "report",
@@ -441,3 +443,18 @@ def test_run_off_a_terminal_prints_one_progress_line_per_method(capsys, tmp_path
         capsys, "run", str(SMOKE), "--methods", "dls", "--out", str(out), "--no-progress"
     )
     assert "smoke:" not in err
+
+
+def test_compile_fills_the_cache_and_says_how_long_it_took():
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "ssrms_compare.cli", "compile"],
+        capture_output=True, text=True, timeout=300, check=True,
+    )  # fmt: skip
+    line = out.stdout.strip()
+    assert line.startswith("compiled kernels ready in ") and "s of CPU; " in line
+    assert "specialisations compiled" in line and line.endswith("cached from now on)")
+    seconds = float(line.split("ready in ")[1].split(" s")[0])
+    assert 0.0 < seconds < 300.0

@@ -95,9 +95,23 @@ def _cut(path: Path, fraction: float) -> None:
     path.write_bytes(data[: int(len(data) * fraction)])
 
 
+def _cut_in_cell(path: Path, column: str) -> None:
+    """Cut the file in the middle of ``column``'s cell of the first data row.
+
+    A cut at a byte fraction lands in a column that depends on the widths of the timing cells
+    (which vary from run to run), so the expected message is pinned to a cell instead.
+    """
+    header, first = path.read_text().splitlines()[:2]
+    index = header.split(",").index(column)
+    cells = first.split(",")
+    assert len(cells[index]) >= 2, cells[index]  # a cell that can be cut in its middle
+    start = len(header) + 1 + sum(len(cell) + 1 for cell in cells[:index])
+    path.write_bytes(path.read_bytes()[: start + len(cells[index]) // 2])
+
+
 def test_cut_summary_is_refused_by_table_report_and_view(capsys, real_run, tmp_path):
     run = _copy(real_run, tmp_path)
-    _cut(run / "summary.csv", 0.6)
+    _cut_in_cell(run / "summary.csv", "max_joint_jump_rad")
     for argv in (
         ["table", str(run)],
         ["report", str(run), "--out", str(tmp_path / "rep")],
@@ -263,22 +277,32 @@ def test_pool_workers_exit_when_their_parent_is_killed():
 
 
 def test_a_dead_worker_is_the_culprit_of_its_task_only():
+    """A SIGKILLed worker breaks the pool at once, and only its task is blamed.
+
+    Until 2026-12-17 this failed about 1 run in 5: CPython's ``submit`` wakes the executor's
+    manager thread before it spawns the new task's worker, so the manager could wait without
+    that worker's sentinel and notice the kill only when the other 30 s task ended (the test
+    then saw a normal result). ``LocalPool._wake`` fixes it; each kill below must be noticed
+    within 10 s, long before either sleeping task would end, for either worker.
+    """
     from ssrms_compare.experiment.pool import LocalPool
 
     pool = LocalPool(2)
     try:
-        futures = {pool.submit_tracked(key, time.sleep, 30): key for key in ("a", "b")}
-        deadline = time.monotonic() + 20
-        while len(pool._where) < 2 and time.monotonic() < deadline:  # both started
-            pool._drain()
-            time.sleep(0.05)
-        victim = pool._where["a"]
-        os.kill(victim, signal.SIGKILL)
-        for future in futures:
-            with pytest.raises(concurrent.futures.process.BrokenProcessPool):
-                future.result(timeout=20)
-        assert pool.culprits(["a", "b"]) == {"a": "killed by SIGKILL"}
-        pool.rebuild()
+        for victim_key in ("b", "a"):  # the worker spawned last, then the first
+            futures = {pool.submit_tracked(key, time.sleep, 30): key for key in ("a", "b")}
+            deadline = time.monotonic() + 60
+            while len(pool._where) < 2 and time.monotonic() < deadline:  # both started
+                pool._drain()
+                time.sleep(0.05)
+            os.kill(pool._where[victim_key], signal.SIGKILL)
+            killed = time.monotonic()
+            for future in futures:
+                with pytest.raises(concurrent.futures.process.BrokenProcessPool):
+                    future.result(timeout=10)
+            assert time.monotonic() - killed < 10
+            assert pool.culprits(["a", "b"]) == {victim_key: "killed by SIGKILL"}
+            pool.rebuild()
         assert pool.submit(sum, [1, 2]).result(timeout=60) == 3
     finally:
         pool.terminate()
@@ -300,8 +324,12 @@ def test_a_killed_sweep_worker_fails_only_its_run_and_sigterm_ends_the_workers(t
     while not (out / "manifest.json").is_file():
         assert time.monotonic() < deadline and proc.poll() is None
         time.sleep(0.1)
-    time.sleep(3.0)  # the runs are on the workers
     workers = _children(proc.pid)
+    while not workers:  # the pool's workers (spawned: they take a few seconds to start)
+        assert time.monotonic() < deadline and proc.poll() is None, "the sweep ended first"
+        time.sleep(0.05)
+        workers = _children(proc.pid)
+    time.sleep(0.5)  # the runs are on the workers
     os.kill(workers[-1], signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=300)
     assert "Traceback" not in stderr
@@ -457,3 +485,42 @@ def test_a_first_waypoint_out_of_speed_is_a_warning(tmp_path):
         _START + "end_s = 10.0\nto = [0.625, 0.255, -3.422, 0.0, 0.5299, -0.848, 0.0]\n"
     )
     assert plan_experiment(near).warnings == ()
+
+
+def test_a_pool_that_breaks_between_two_submits_fails_no_run_and_is_rebuilt():
+    """The sweep's scheduler when the pool refuses a submit (a worker died after the last
+    wait): no traceback, the refused run is run on the rebuilt pool, nothing is lost."""
+    from concurrent.futures import Future
+    from concurrent.futures.process import BrokenProcessPool
+    from types import SimpleNamespace
+
+    from ssrms_compare.experiment.pool import LocalPool
+    from ssrms_compare.study import sweep
+
+    class Pool(LocalPool):
+        def __init__(self):
+            self.workers, self.rebuilds, self.submits = 1, 0, 0
+
+        def submit_tracked(self, key, fn, *args):
+            self.submits += 1
+            if self.submits == 2 and self.rebuilds == 0:
+                raise BrokenProcessPool("A child process terminated abruptly")
+            future = Future()
+            future.set_result({"run": key})
+            return future
+
+        def culprits(self, keys, timeout_s=3.0):
+            return {}
+
+        def rebuild(self):
+            self.rebuilds += 1
+
+    runs = [SimpleNamespace(run_id=f"r{k}", data={}, where="w", stem="s") for k in range(3)]
+    pool = Pool()
+    outcomes = list(sweep._outcomes(pool, runs))
+    assert [(run.run_id, files, reason) for run, files, reason in outcomes] == [
+        ("r0", {"run": "r0"}, ""),
+        ("r1", {"run": "r1"}, ""),
+        ("r2", {"run": "r2"}, ""),
+    ]
+    assert pool.rebuilds == 1

@@ -1,6 +1,6 @@
 """``reproduce``: every experiment, the complexity study and the report, end to end.
 
-The end-to-end test runs ``reproduce --quick`` for real (about a minute: marked slow); the
+The end-to-end test runs ``reproduce --quick`` for real (about two minutes: marked slow); the
 wiring and ``export_paper_figures`` are tested on reports of tiny runs.
 """
 
@@ -28,7 +28,10 @@ from ssrms_compare.study.sweep import SweepResult
 
 
 @pytest.mark.slow
-def test_reproduce_quick_end_to_end(tmp_path):
+def test_reproduce_quick_end_to_end(tmp_path, monkeypatch):
+    # every sweep but ik-han-printed's (15 s of plain numpy: CI's time budget; its method is
+    # tested in test_ik_han_printed, its sweep runs in the README's reproduce)
+    monkeypatch.setattr(module, "SWEEPS", tuple(s for s in module.SWEEPS if s != "printed"))
     report = reproduce(tmp_path / "out", quick=True)
     assert report == tmp_path / "out" / "report" / "report.md"
     text = report.read_text(encoding="utf-8")
@@ -96,15 +99,13 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     """With a stand-in runner (tiny runs from the fixture): configs, layout, report, timing."""
     calls = []
 
-    def run_experiment(
-        config, out_dir, methods=None, seed=None, jobs=1, progress=False, exclude=(),
-        executor=None,
-    ):  # fmt: skip
+    def execute_plan(plan, out_dir, progress=False, executor=None):
         assert executor is not None  # the methods of a case run on the shared pool
-        calls.append(config)
-        return write_tiny_run(out_dir / "run-0", experiment=config.stem, n_steps=10)
+        calls.append(plan)
+        return write_tiny_run(out_dir / "run-0", experiment=plan.stem, n_steps=10)
 
-    monkeypatch.setattr(module, "run_experiment", run_experiment)
+    monkeypatch.setattr(module, "plan_experiment", lambda config, exclude=(): config)
+    monkeypatch.setattr(module, "execute_plan", execute_plan)
     cases = (module.ReproduceCase("free_motion", ""), module.ReproduceCase("dynamic_obstacles", ""))
     monkeypatch.setattr(module, "CASES", cases)
     monkeypatch.setattr(module, "SWEEPS", ())
@@ -131,25 +132,22 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
         experiments_dir=experiments,
         paper_figs_dir=tmp_path / "paper_figs",
     )
-    assert calls == [
-        experiments / "quick" / "free_motion.toml",
-        experiments / "dynamic_obstacles.toml",
-    ]
+    assert sorted(calls) == sorted(  # the cases run at once, the longest started first
+        [experiments / "quick" / "free_motion.toml", experiments / "dynamic_obstacles.toml"]
+    )
     text = report.read_text()
     assert "## Case `free_motion`" in text and "## Case `dynamic_obstacles`" in text
     assert "## Complexity study" in text
     timing = json.loads((tmp_path / "out" / "reproduce.json").read_text())
-    assert set(timing["wall_time_s"]) == {
-        "pool_start",
-        "free_motion",
-        "dynamic_obstacles",
-        "complexity",
-        "report",
-        "total",
-    }
+    assert set(timing["wall_time_s"]) == {"pool_start", "cases", "complexity", "report", "total"}
+    assert set(timing["case_wall_time_s"]) == {"free_motion", "dynamic_obstacles"}
+    assert max(timing["case_wall_time_s"].values()) <= timing["wall_time_s"]["cases"]
     assert timing["cpu_time_s"] > 0 and timing["machine"]["cores"] and timing["date_utc"]
     assert (tmp_path / "paper_figs" / "fig14ab_free_motion_configurations.png").is_file()
     assert (tmp_path / "paper_figs" / "reproduce.json").is_file()  # docs_numbers reads it
+    with (tmp_path / "paper_figs" / "cases.csv").open(newline="") as handle:  # and this
+        cases = [(row["case"], row["method"]) for row in csv.DictReader(handle)]
+    assert {case for case, _ in cases} == {"free_motion", "dynamic_obstacles"} and cases
     assert (
         "These files come from `--quick` runs"
         in (tmp_path / "paper_figs" / "README.md").read_text()
@@ -182,3 +180,52 @@ def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
         assert len(executors) == 1 and not isinstance(calls[0][2], str)
         assert all(c[3] == module.SWEEP_WORKERS and c[4] for c in calls)
         assert set(stages) == {"sweeps_pool_start", *(f"sweep_{n}" for n in module.SWEEPS)}
+
+
+def test_cases_run_at_once_on_the_pool_and_the_first_failure_stops_them(tmp_path, monkeypatch):
+    """_run_cases: every case in a thread (planned and started longest first), results in case
+    order; a failing case terminates the pool and its error is raised once the others ended."""
+    import threading
+    import time
+
+    class Pool:
+        terminated = False
+
+        def terminate(self):
+            Pool.terminated = True
+
+    started, overlapping, lock = [], [], threading.Lock()
+    running = set()
+
+    def execute_plan(plan, out_dir, progress=False, executor=None):
+        with lock:
+            started.append(out_dir.name)
+            running.add(out_dir.name)
+            overlapping.append(len(running))
+        time.sleep(1.0 if executor is not None else 0.0)  # all five run at once
+        with lock:
+            running.discard(out_dir.name)
+        if out_dir.name == "static_obstacles" and fail:
+            raise ConfigError("static_obstacles broke")
+        return out_dir
+
+    monkeypatch.setattr(module, "plan_experiment", lambda config, exclude=(): config)
+    monkeypatch.setattr(module, "execute_plan", execute_plan)
+    configs = [(case, tmp_path / f"{case.name}.toml") for case in CASES]
+    seen: dict[str, float] = {}
+    fail = False
+    dirs = module._run_cases(
+        configs, tmp_path, False, Pool(), lambda t: None, seen.__setitem__, False
+    )
+    assert dirs == [tmp_path / case.name for case in CASES]
+    by_weight = sorted(CASES, key=lambda c: -module.STAGE_WEIGHTS.get(c.name, 1.0))
+    assert started == [case.name for case in by_weight] and max(overlapping) == len(CASES)
+    assert set(seen) == {case.name for case in CASES} and not Pool.terminated
+    fail = True
+    with pytest.raises(ConfigError, match="static_obstacles broke"):
+        module._run_cases(configs, tmp_path, False, Pool(), lambda t: None, seen.__setitem__, False)
+    assert Pool.terminated
+    started.clear()  # without a pool: one after the other, in case order
+    fail = False
+    module._run_cases(configs, tmp_path, False, None, lambda t: None, seen.__setitem__, False)
+    assert started == [case.name for case in CASES]

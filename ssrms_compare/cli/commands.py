@@ -48,6 +48,37 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compile(args: argparse.Namespace) -> int:
+    from datetime import UTC, datetime
+
+    from ssrms_compare.experiment.machine import machine_info
+    from ssrms_compare.experiment.warmup import compile_kernels
+    from ssrms_compare.rundir.atomic import write_json
+
+    result = compile_kernels(args.jobs)
+    plan = result["plan"]
+    where = "" if plan is None else f" on {args.jobs} processes"
+    print(
+        f"compiled kernels ready in {result['wall_s']:.1f} s ({result['cpu_s']:.1f} s of CPU; "
+        f"{result['compilations']} specialisations compiled{where}, cached from now on)"
+    )
+    if args.json is not None:
+        write_json(
+            args.json,
+            {
+                "wall_s": round(result["wall_s"], 3),
+                "cpu_s": round(result["cpu_s"], 3),
+                "jobs": args.jobs,
+                "cold": result["compilations"] > 0,
+                "compilations": result["compilations"],
+                "plan": plan,
+                "machine": machine_info(),
+                "date_utc": datetime.now(UTC).isoformat(timespec="seconds"),
+            },
+        )
+    return 0
+
+
 def _robot(name: str, args: argparse.Namespace | None = None):
     urdf = getattr(args, "urdf", None)
     if urdf is not None:
@@ -200,7 +231,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else default_run_dir(path, plan.config.name)
     progress = args.progress is not False
     run_dir = execute_plan(plan, out, jobs=args.jobs, progress=progress, overwrite=args.overwrite)
-    print(run_table(load_run(run_dir, steps=False)).to_markdown(), end="")
+    print(run_table(load_run(run_dir, steps=False)).render("md"), end="")
     print(f"run directory: {run_dir}")
     return 0
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, NoReturn
 
 from ssrms_compare.cli import commands
@@ -139,6 +140,27 @@ def build_parser() -> argparse.ArgumentParser:
         "configs found in ./experiments and shipped with the package.",
     )
     p_list.set_defaults(func=commands._cmd_list)
+
+    p_compile = sub.add_parser(
+        "compile",
+        help="compile IK-HAN's kernels now (else the first run does)",
+        description="Compile the numba kernels of IK-HAN, ik-han-grid, ik-locked, the "
+        "differential methods and the compiled checks into numba's cache (in __pycache__ "
+        "beside the sources) and print how long it took. With more than one job the kernels "
+        "compile on that many processes, callees first (the package's compile plan). Run once "
+        "after installing; every later process loads the cache in about a second.",
+    )
+    p_compile.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=2,
+        metavar="N",
+        help="processes that compile at once (default: 2, the cores of the reference machine)",
+    )
+    p_compile.add_argument(
+        "--json", type=Path, metavar="FILE", help="also write the times, machine and date here"
+    )
+    p_compile.set_defaults(func=commands._cmd_compile)
 
     robots = tuple(ROBOTS)
 

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import concurrent.futures
 import concurrent.futures.process
+import contextlib
 import datetime
 import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, Future
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -240,6 +242,11 @@ def execute_plan(
     if executor is None:
         # jobs > 1: a LocalPool, started by spawn (the reason is in experiment/pool.py)
         executor = SerialExecutor() if jobs == 1 else LocalPool(min(jobs, len(plan.tasks)))
+        if isinstance(executor, LocalPool):  # an empty numba cache: compile on every worker
+            from ssrms_compare.experiment.warmup import precompile
+
+            with contextlib.suppress(BrokenProcessPool):  # the run below reports a dead worker
+                precompile(executor.submit, executor.workers, when_cold=True)
     serial = isinstance(executor, SerialExecutor)
     bar = (
         Progress(plan.n_steps * len(plan.tasks), config.name, "steps", progress_stream)
@@ -261,7 +268,13 @@ def execute_plan(
                     (executor.submit(run_method, task, callback), task) for task in plan.tasks
                 )
             else:
-                futures = {executor.submit(run_method, task): task for task in plan.tasks}
+                try:
+                    futures = {executor.submit(run_method, task): task for task in plan.tasks}
+                except concurrent.futures.process.BrokenProcessPool:  # broken before we came
+                    raise WorkerDiedError(
+                        "a worker process of the pool died before this run's methods were "
+                        "queued (killed, or out of memory); nothing was written"
+                    ) from None
                 completed = ((f, futures[f]) for f in concurrent.futures.as_completed(futures))
             outcomes: dict[str, MethodOutcome] = {}
             for future, task in completed:

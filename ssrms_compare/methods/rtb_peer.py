@@ -34,7 +34,7 @@ from the seed (``solve``) or the previous configuration (tracking). The generato
 by every ``reset`` and every ``solve``, so a run is reproducible bit for bit.
 
 Found means found: every answer is judged by the toolkit's FK and found-rule
-(:func:`~._peer_common.judge`: finite, within the limits, errors below the tolerances),
+(:class:`~._peer_common.Judge`: finite, within the limits, errors below the tolerances),
 whatever the library reports; a search the library calls a success and the judge rejects is
 counted (``extras["lib_success_rejected"]``) and the search goes on. When no search is found,
 the step returns the first search's answer when it is finite and within the limits, else the
@@ -64,14 +64,16 @@ import pinocchio as pin
 
 from ssrms_compare.errors import ModelError, SolverNotInstalledError
 from ssrms_compare.methods._peer_common import (
+    NO_SEARCH,
+    Judge,
+    PeerOptions,
     Verdict,
     check_same_kinematics,
-    judge,
     kinematic_urdf,
     peer_extras,
 )
 from ssrms_compare.methods.base import IKMethod, StepResult, register
-from ssrms_compare.model.options import MethodOptions, above, at_least, option
+from ssrms_compare.model.options import above, at_least, option
 
 __all__ = [
     "RtbGnOptions",
@@ -100,28 +102,23 @@ def import_rtb(method: str = "rtb") -> Any:
 
 
 @dataclass(frozen=True)
-class RtbOptions(MethodOptions):
+class RtbOptions(PeerOptions):
     """Options shared by ``rtb-lm``, ``rtb-gn`` and ``rtb-nr``.
 
     Attributes:
-        position_tolerance_m: Found when the position error is below this [m] ...
-        orientation_tolerance_rad: ... and the rotation angle below this [rad].
+        tolerances and seed: those of ``PeerOptions``.
         tol: The library's residual tolerance on ``E = 1/2 |e|^2`` [m^2, rad^2]; ``None``:
             ``1/2 min(position_tolerance_m, orientation_tolerance_rad)^2``.
         ilimit: Iterations per search (the library's default 30).
         slimit: Searches per call, the first from the seed, the others random restarts (the
             library's default 100).
         joint_limits: The library rejects answers outside the joint limits (its default).
-        seed: Seed of the random restarts (the runner fills it from ``[experiment] seed``).
     """
 
-    position_tolerance_m: float = option(1e-6, above(0), unit="m")
-    orientation_tolerance_rad: float = option(1e-6, above(0), unit="rad")
     tol: float | None = option(None, above(0))
     ilimit: int = option(30, at_least(1))
     slimit: int = option(100, at_least(1))
     joint_limits: bool = True
-    seed: int = option(0, at_least(0))
 
     @property
     def residual_tolerance(self) -> float:
@@ -191,7 +188,9 @@ class RtbPeer(IKMethod):
         check_same_kinematics(self.name, robot, lambda q: self._ets.fkine(q).A)
         self._solver = getattr(self._ets, self.solver_name)
         self._kwargs = self._library_kwargs()
-        self._data = robot.new_data()
+        self._judge = Judge(
+            robot, self.options.position_tolerance_m, self.options.orientation_tolerance_rad
+        )
         self._lower = robot.lower_rad
         self._upper = robot.upper_rad
         self._rng = np.random.default_rng(self.options.seed)
@@ -214,21 +213,31 @@ class RtbPeer(IKMethod):
         del q0  # Unused: the restart stream starts again.
         self._rng = np.random.default_rng(self.options.seed)
 
-    def _search(self, target: pin.SE3, start: np.ndarray, rng: np.random.Generator) -> StepResult:
+    def _search(
+        self, target: pin.SE3, start: np.ndarray, rng: np.random.Generator | None
+    ) -> StepResult:
+        """Search from ``start``, then from restarts drawn from ``rng``.
+
+        ``rng``: ``None`` for a generator seeded with ``seed``, made at the first restart.
+        """
         opts = self.options
         goal = target.homogeneous
         rejected = iterations = 0
         first: tuple[np.ndarray, bool, Verdict] | None = None
-        verdict = Verdict(False, math.inf, math.inf, "no search")
+        verdict = NO_SEARCH
         lib_success = False
         residual = math.inf
         q0 = start
         searches = 0
         clock = 0.0
         for search in range(opts.slimit):
-            started = time.perf_counter()
             if search > 0:
+                if rng is None:
+                    rng = np.random.default_rng(opts.seed)
+                started = time.perf_counter()
                 q0 = rng.uniform(self._lower, self._upper)
+            else:
+                started = time.perf_counter()
             solution = self._solver(goal, q0=q0, **self._kwargs)
             clock += time.perf_counter() - started
             searches += 1
@@ -236,14 +245,7 @@ class RtbPeer(IKMethod):
             q = np.array(solution.q, dtype=float)
             lib_success = bool(solution.success)
             residual = float(solution.residual)
-            verdict = judge(
-                self.robot,
-                self._data,
-                target,
-                q,
-                opts.position_tolerance_m,
-                opts.orientation_tolerance_rad,
-            )
+            verdict = self._judge(target, q, goal)
             if lib_success and not verdict.found:
                 rejected += 1
             if verdict.found:
@@ -271,7 +273,9 @@ class RtbPeer(IKMethod):
         return self._search(target, q_prev, self._rng)
 
     def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
-        return self._search(target, q_seed, np.random.default_rng(self.options.seed))
+        # A fresh generator of the seed for every solve, made only when a restart needs it
+        # (making one costs about 20 us; most solves need none).
+        return self._search(target, q_seed, None)
 
 
 @register

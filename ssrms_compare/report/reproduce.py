@@ -4,12 +4,14 @@
 obstacles), the random-pose benchmark, the Panda case and the complexity study, then writes
 the report. Layout of ``out_dir``::
 
-    runs/<case>/...        one run directory per case (run_experiment)
+    runs/<case>/...        one run directory per case (plan_experiment, execute_plan)
     complexity/            the complexity study (ssrms_compare.study.complexity)
     sweeps/<name>/         the sweeps of SWEEPS (ssrms_compare.study.sweep): the spread over
                            seeds of Table 2 and the case tables, the sensitivity section
     report/report.md       the report, its figures and tables
     reproduce.json         wall time of every stage [s] (kept out of the report, so reports diff)
+    cases.csv              every case's summary rows with the methods' wall times
+                           (ssrms_compare.report.case_table; the docs' per-case tables)
 
 ``--quick`` (<= 60 s on a 2-core machine) uses ``experiments/quick/<case>.toml`` when it
 exists (shorter trajectories, fewer random poses), the full config otherwise, and the small
@@ -25,6 +27,7 @@ with an index; ``ssrms-compare reproduce --out runs/reproduce --paper-figs paper
 
 from __future__ import annotations
 
+import concurrent.futures
 import datetime
 import json
 import shutil
@@ -35,10 +38,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ssrms_compare.errors import ConfigError
-from ssrms_compare.experiment import run_experiment
 from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
+from ssrms_compare.experiment.execute import execute_plan
 from ssrms_compare.experiment.machine import machine_info
+from ssrms_compare.experiment.plan import ExperimentPlan, plan_experiment
 from ssrms_compare.experiment.progress import Progress
+from ssrms_compare.report.case_table import write_case_table
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
 from ssrms_compare.study.sweep import run_sweep
@@ -137,17 +142,21 @@ SWEEP_WORKERS = 2
 #: The share of the work of each stage (the wall times of a full reproduce on the 2-core
 #: reference machine [s]), from which the progress lines estimate the time left.
 STAGE_WEIGHTS: dict[str, float] = {
-    "free_motion": 16.2,
-    "static_obstacles": 21.2,
-    "dynamic_obstacles": 17.1,
-    "random_poses": 39.2,
-    "panda_generality": 0.9,
-    "complexity": 3.6,
-    "sweep_seeds": 22.3,
-    "sweep_pso_size": 18.0,
-    "sweep_weights": 8.8,
-    "sweep_start_branches": 10.6,
-    "report": 32.7,
+    "free_motion": 39.2,
+    "static_obstacles": 40.6,
+    "dynamic_obstacles": 33.4,
+    "random_poses": 83.3,
+    "panda_generality": 4.0,
+    "complexity": 18.9,
+    "sweep_seeds": 54.5,
+    "sweep_pso_size": 37.8,
+    "sweep_weights": 17.8,
+    "sweep_start_branches": 17.8,
+    "sweep_printed": 50.0,
+    "sweep_hold_swarms": 6.0,
+    "sweep_fig21_seeds": 7.6,
+    "sweep_avoidance": 16.3,
+    "report": 49.8,
 }
 
 #: ``paper_figs/`` file -> (report file, paper figure, what it shows).
@@ -255,6 +264,27 @@ PAPER_FIGS_FILES: dict[str, tuple[str, str, str]] = {
     "table2.md": ("table2.md", "Table 2", "Table 2, printed and measured (also .csv, .tex)"),
     "table2.csv": ("table2.csv", "Table 2", "the same as CSV"),
     "table2.tex": ("table2.tex", "Table 2", "the same as a LaTeX tabular"),
+    # the sweeps' tables docs/ik_han.md quotes (read by scripts/docs_numbers.py)
+    "paper_hold_swarms.csv": (
+        "paper_hold_swarms.csv",
+        "14c-d",
+        "free motion: joint steps per phase by swarm, hold rule and seed (sweep hold_swarms)",
+    ),
+    "paper_avoidance_count.csv": (
+        "paper_avoidance_count.csv",
+        "18a",
+        "dynamic obstacles: X2 step counts per reading against the paper's 182 (sweep avoidance)",
+    ),
+    "paper_fig21_phases.csv": (
+        "paper_fig21_phases.csv",
+        "21",
+        "Pearson r of manipulability with X3, X4 per case and window over seeds (fig21_seeds)",
+    ),
+    "paper_errors_printed.csv": (
+        "paper_errors_printed.csv",
+        "16, 19",
+        "ik-han-printed: position and orientation errors per phase (sweep printed)",
+    ),
 }
 
 #: The command that regenerates the committed ``paper_figs/`` (from the repository root).
@@ -333,31 +363,27 @@ def reproduce(
         if stage_progress is not None:
             stage_progress.line(text)
 
-    def stage_done(name: str, seconds: float) -> None:
-        stages[name] = seconds
+    def stage_done(name: str, seconds: float, into: dict[str, float] | None = None) -> None:
+        (stages if into is None else into)[name] = seconds
         if stage_progress is not None:
             stage_progress.finish(name, STAGE_WEIGHTS.get(name, 1.0), note=f" in {seconds:.1f} s")
 
     stages: dict[str, float] = {}
-    run_dirs: list[Path] = []
+    run_wall: dict[str, float] = {}  # each case's own wall time (concurrent: they overlap)
     start = time.perf_counter()
     # One pool of SWEEP_WORKERS processes (one per core) for everything but the complexity
-    # study: the methods of each case (two at a time), the sweeps' runs, and the report's case
-    # sections (figures, GIFs, viewers) while this process draws the studies' sections.
+    # study: the methods of every case (all cases at once, see _run_cases), the sweeps' runs,
+    # and the report's case sections (figures, GIFs, viewers) while this process draws the
+    # studies' sections.
     with open_executor("local", SWEEP_WORKERS) as (pool, _):
         stages["pool_start"] = time.perf_counter() - start
-        for case, config in configs:
-            start = time.perf_counter()
-            say(f"reproduce: {case.name} ({config})")
-            run_dir = run_experiment(
-                config,
-                out / "runs" / case.name,
-                progress=progress,
-                exclude=case.skip_methods + (case.quick_skip_methods if quick else ()),
-                executor=pool if case_workers > 1 else None,
-            )
-            run_dirs.append(Path(run_dir))
-            stage_done(case.name, time.perf_counter() - start)
+        start = time.perf_counter()
+
+        run_dirs = _run_cases(
+            configs, out / "runs", quick, pool if case_workers > 1 else None, say,
+            lambda name, seconds: stage_done(name, seconds, into=run_wall), progress,
+        )  # fmt: skip
+        stages["cases"] = time.perf_counter() - start
         start = time.perf_counter()
         say("reproduce: complexity study")  # alone: it measures step times
         complexity_dir = run_complexity_study(out / "complexity", quick=quick)
@@ -379,6 +405,7 @@ def reproduce(
                 "configs": {c.name: str(p) for c, p in configs},
                 "sweeps": {name: str(_sweep_spec(name, quick)) for name in SWEEPS},
                 "wall_time_s": {k: round(v, 3) for k, v in stages.items()},
+                "case_wall_time_s": {k: round(v, 3) for k, v in run_wall.items()},
                 "cpu_time_s": round(_cpu_seconds() - cpu_start, 3),
                 "machine": machine_info(),
                 "date_utc": started_utc,
@@ -388,10 +415,76 @@ def reproduce(
         + "\n",
         encoding="utf-8",
     )
+    write_case_table(
+        [(c.name, d) for (c, _), d in zip(configs, run_dirs, strict=True)], out / "cases.csv"
+    )
     if paper_figs_dir is not None:
         export_paper_figures(report.parent, paper_figs_dir, quick=quick)
     say(f"reproduce: done in {stages['total']:.1f} s; report at {report}")
     return report
+
+
+def _run_cases(
+    configs: list[tuple[ReproduceCase, Path]],
+    out: Path,
+    quick: bool,
+    pool: Executor | None,
+    say: Callable[[str], None],
+    done: Callable[[str, float], None],
+    progress: bool,
+) -> list[Path]:
+    """Run every case; returns the run directories in the order of ``configs``.
+
+    On a pool every case runs at once: each is planned here, one after the other (planning
+    imports the optional back ends: imports in several threads at once can break a package
+    like sympy), then run by a thread of this process that queues its methods on the one pool
+    (two at a time there) and writes the run directory: no core waits at the end of a case for
+    its longest method. The cases are planned and started longest first
+    (:data:`STAGE_WEIGHTS`), so their methods queue in that order. The numbers are those of one
+    case after the other: each method's run is the same work in a worker process, measured
+    beside another method as before. The first failure (or an interrupt) terminates the pool,
+    waits for the other threads, and is raised. Without a pool: one case after the other, their
+    methods in this process.
+    """
+
+    def exclude(case: ReproduceCase) -> tuple[str, ...]:
+        return case.skip_methods + (case.quick_skip_methods if quick else ())
+
+    def execute(case: ReproduceCase, plan: ExperimentPlan, concurrent: bool, clock: float) -> Path:
+        run_dir = execute_plan(
+            plan,
+            out / case.name,
+            progress=progress and not concurrent,  # one bar at a time on a terminal
+            executor=pool,
+        )
+        done(case.name, time.perf_counter() - clock)
+        return Path(run_dir)
+
+    if pool is None:
+        dirs = []
+        for case, config in configs:
+            clock = time.perf_counter()
+            say(f"reproduce: {case.name} ({config})")
+            dirs.append(execute(case, plan_experiment(config, exclude=exclude(case)), False, clock))
+        return dirs
+    order = sorted(configs, key=lambda item: -STAGE_WEIGHTS.get(item[0].name, 1.0))
+    threads = concurrent.futures.ThreadPoolExecutor(len(order), thread_name_prefix="case")
+    futures: dict[concurrent.futures.Future, str] = {}
+    try:
+        for case, config in order:
+            clock = time.perf_counter()
+            say(f"reproduce: {case.name} ({config})")
+            plan = plan_experiment(config, exclude=exclude(case))
+            futures[threads.submit(execute, case, plan, True, clock)] = case.name
+        finished = {futures[f]: f.result() for f in concurrent.futures.as_completed(futures)}
+    except BaseException:
+        terminate = getattr(pool, "terminate", None)
+        if terminate is not None:
+            terminate()  # the other cases' runs end at once (BrokenProcessPool in their threads)
+        threads.shutdown(wait=True, cancel_futures=True)
+        raise
+    threads.shutdown(wait=True)
+    return [finished[case.name] for case, _ in configs]
 
 
 def _cpu_seconds() -> float:
@@ -502,6 +595,13 @@ def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool =
         lines.append(
             "| `reproduce.json` | - | the wall time of every stage, the machine and the date "
             "(read by `scripts/docs_numbers.py`) |"
+        )
+    cases = report_dir.parent / "cases.csv"
+    if cases.is_file():  # the per-case numbers the docs quote (ssrms_compare.report.case_table)
+        shutil.copyfile(cases, dest / "cases.csv")
+        lines.append(
+            "| `cases.csv` | - | every case's summary rows and method wall times (read by "
+            "`scripts/docs_numbers.py`) |"
         )
     if missing:
         lines += ["", "Not produced:", "", *missing]
