@@ -9,7 +9,8 @@ chain's ``pinocchio.Data`` needs n^3 x 8 x 4 bytes: 16 GB at n = 800; mind the m
 
 Writes the study to DIR (default ``runs/complexity``) and prints the median time per step of
 every measured point, the fitted log-log slopes and one verdict per method; for IK-HAN also
-the fitness evaluations and floating-point operations of a step counted on its code path.
+the fitness evaluations and floating-point operations of a step counted on its code path
+(the study's ``han_counts.csv``).
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ from ssrms_compare.study import (
     load_complexity,
     run_complexity_study,
 )
-from ssrms_compare.study.opcount import han_swarm_ops
 
 
 def main() -> None:
@@ -49,7 +49,9 @@ def main() -> None:
             "operations counted on its code path (study/opcount.py), eq. (59):"
         )
         for row in results.swarm:
-            count = han_swarm_ops(int(row["particles"]), int(row["iterations"]))
+            count = results.han_count(row["particles"], row["iterations"])  # han_counts.csv
+            if count is None:
+                continue
             print(
                 f"  {int(row['particles']):3d} x {int(row['iterations']):3d}: "
                 f"{1e6 * row['step_time_median_s']:10.1f}  ({int(row['n_steps'])} steps)  "

@@ -22,6 +22,7 @@ from ssrms_compare.study import (
     run_complexity_study,
     synthetic_chain,
 )
+from ssrms_compare.study.complexity import HAN_COUNT_COLUMNS
 from ssrms_compare.study.formulas import fit_overhead
 from ssrms_compare.study.split import SPLIT_CATEGORIES
 
@@ -140,9 +141,24 @@ def test_the_study_measures_what_is_registered_and_notes_the_rest(tmp_path):
             (10, 5),
             (10, 10),
         }
+        # IK-HAN's operations, counted by the study for every swarm point (han_counts.csv)
+        counts = list(csv.DictReader((out / "han_counts.csv").open()))
+        assert list(counts[0]) == list(HAN_COUNT_COLUMNS)
+        assert [(int(r["particles"]), int(r["iterations"])) for r in counts] == [
+            (int(r["particles"]), int(r["iterations"])) for r in results.swarm
+        ]
+        for row in counts:
+            particles, iterations = int(row["particles"]), int(row["iterations"])
+            assert int(row["evaluations"]) == particles * (1 + iterations)  # the kernel's count
+            assert 1 <= int(row["evaluations_counted"]) - int(row["evaluations"]) <= 3
+            parts = float(row["closed_form_per_evaluation"]) + float(row["fitness_per_evaluation"])
+            assert parts == pytest.approx(float(row["ops_per_evaluation"]))
+            assert float(row["max_joint_difference_rad"]) < 1e-12  # the compiled step's joints
+            assert results.han_count(particles, iterations)["step_ops"] == int(row["step_ops"])
     else:
         assert results.swarm == ()
         assert "ik-han: not registered in this installation, skipped" in results.notes
+        assert results.han_counts == ()
     sentence = agreement_sentences(results)["dls"]
     assert sentence.startswith("dls: the paper makes no O() claim for it")
 

@@ -344,6 +344,41 @@ def test_a_report_drawn_on_a_pool_is_the_same_file_for_file(runs, report, tmp_pa
         assert (again.parent / name).read_bytes() == (report.parent / name).read_bytes(), name
 
 
+def test_the_report_reads_the_studys_counts_and_does_not_count(runs, tmp_path, monkeypatch):
+    """The IK-HAN counts come from the study's han_counts.csv; without it the report says so."""
+    from ssrms_compare.study import opcount
+
+    def no_counting(*args, **kwargs):
+        raise AssertionError("the report counted IK-HAN's operations itself")
+
+    monkeypatch.setattr(opcount, "han_step_count", no_counting)
+    monkeypatch.setattr(opcount, "han_swarm_ops", no_counting)
+    study = runs["complexity"]
+    counts = {
+        (int(r["particles"]), int(r["iterations"])): r
+        for r in csv.DictReader((study / "han_counts.csv").open(newline=""))
+    }
+    report = write_report([study], tmp_path / "with")
+    with (report.parent / "complexity_han_counts.csv").open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == len(counts) == 4
+    for row in rows:
+        count = counts[(int(row["particles"]), int(row["iterations"]))]
+        assert row["evaluations"] == count["evaluations"]
+        assert row["counted per step [op]"] == number_cell(float(count["step_ops"]), "sig4").text
+    old = tmp_path / "old_study"  # a study written before han_counts.csv existed
+    shutil.copytree(study, old)
+    (old / "han_counts.csv").unlink()
+    text = write_report([old], tmp_path / "without").read_text()
+    assert not (tmp_path / "without" / "complexity_han_counts.csv").exists()
+    line = (
+        "complexity: IK-HAN's operation counts (table complexity_han_counts): skipped, the "
+        "complexity directory has no han_counts.csv"
+    )
+    assert f"*{line}" in text and f"- {line}" in text  # in the section and the skipped list
+    assert "complexity_swarm.png" in text  # the rest of the section is there
+
+
 def test_ik_han_counts_stand_beside_eq_59(report):
     """The counted IK-HAN operations per step: the swarm's evaluations times the counted cost."""
     import csv

@@ -47,6 +47,12 @@ def test_waypoint_trace_and_step_columns_are_the_documented_ones():
     assert steps_columns(7) == _documented_columns("steps/<method>.csv")
 
 
+def test_the_complexity_studys_count_columns_are_the_documented_ones():
+    from ssrms_compare.study.complexity import HAN_COUNT_COLUMNS
+
+    assert list(HAN_COUNT_COLUMNS) == _documented_columns("complexity/han_counts.csv")
+
+
 def _named_on_the_page() -> set[str]:
     """Every name the page writes in back quotes (lists split at commas and spaces)."""
     names: set[str] = set()

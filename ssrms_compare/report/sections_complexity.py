@@ -18,7 +18,7 @@ from ssrms_compare.report.tables import (
     number_cell,
 )
 from ssrms_compare.study.formulas import fit_loglog, flops_eq60, flops_eq61
-from ssrms_compare.study.opcount import han_swarm_ops, step_flops
+from ssrms_compare.study.opcount import step_flops
 from ssrms_compare.study.results import ComplexityResults, agreement_sentences
 from ssrms_compare.study.split import SPLIT_CATEGORIES
 
@@ -178,11 +178,27 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
 
 
 def _han_counts_table(w: Document, results: ComplexityResults) -> None:
-    """IK-HAN's operations per step counted on its code path, beside eq. (59) and the times."""
+    """IK-HAN's operations per step counted on its code path, beside eq. (59) and the times.
+
+    The counts are the study's (``han_counts.csv``); the report does not count. A directory
+    without the file (a study written before the counts were part of it) gets a skip note.
+    """
+    what = "IK-HAN's operation counts (table complexity_han_counts)"
+    if results.han_counts is None:
+        w.skip_case(
+            "complexity",
+            what,
+            "the complexity directory has no han_counts.csv (a study written before the "
+            "counts were part of it); rerun the study (`reproduce`, or "
+            "`python benchmarks/complexity_study.py`) to get them",
+        )
+        return
     rows = []
     counts = []
     for r in results.swarm:
-        count = han_swarm_ops(int(r["particles"]), int(r["iterations"]))
+        count = results.han_count(r["particles"], r["iterations"])
+        if count is None:
+            continue
         counts.append(count)
         rows.append(
             (
@@ -197,6 +213,12 @@ def _han_counts_table(w: Document, results: ComplexityResults) -> None:
             )
         )
     if not counts:
+        w.skip_case(
+            "complexity",
+            what,
+            "han_counts.csv has no row for the swarm points (it counts ik-han's kernel, and "
+            f"the swarm study ran {results.swarm[0]['method']})",
+        )
         return
     worst = max(c["max_joint_difference_rad"] for c in counts)
     per_evaluation = [c["ops_per_evaluation"] for c in counts]

@@ -84,7 +84,9 @@ RUN_LAYOUT = Layout(
     frozenset({"manifest.json", "summary.csv", "waypoints.csv"}), frozenset({"steps", "traces"})
 )
 #: A complexity study's results directory.
-COMPLEXITY_LAYOUT = Layout(frozenset({"manifest.json", "swarm.csv", "dof.csv", "split.csv"}))
+COMPLEXITY_LAYOUT = Layout(
+    frozenset({"manifest.json", "swarm.csv", "dof.csv", "split.csv", "han_counts.csv"})
+)
 
 
 def _is_temporary(name: str) -> bool:

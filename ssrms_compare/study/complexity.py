@@ -4,8 +4,10 @@ IK-HAN's step time over a grid of swarm sizes (eq. 59); ``jpi``, ``ik-clo``, ``q
 over synthetic chains of 7 to 400 joints (eqs. 60-61), far enough for per-call overhead to end;
 each method's SSRMS step split into kinematics, collision, linear algebra, search and the rest
 (:mod:`~ssrms_compare.study.split`). Times are medians of the method's own time; flop counts are
-:mod:`~ssrms_compare.study.formulas`, fits :mod:`~ssrms_compare.study.results`. Output:
-``swarm.csv``, ``dof.csv``, ``split.csv`` (docs/report.md).
+:mod:`~ssrms_compare.study.formulas`, fits :mod:`~ssrms_compare.study.results`; IK-HAN's
+operations per step are counted on its code path for every swarm size
+(:func:`~ssrms_compare.study.opcount.han_swarm_ops`, after the timings). Output: ``swarm.csv``,
+``dof.csv``, ``split.csv``, ``han_counts.csv`` (docs/report.md, docs/results_format.md).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from ssrms_compare.study.split import SPLIT_COLUMNS, measure_split
 
 __all__ = [
     "DOF_COLUMNS",
+    "HAN_COUNT_COLUMNS",
     "SWARM_COLUMNS",
     "ComplexitySettings",
     "PointTiming",
@@ -236,7 +239,12 @@ def run_complexity_study(
     quick: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> Path:
-    """Measure, then write ``manifest.json``, ``swarm.csv`` and ``dof.csv`` in ``out_dir``.
+    """Measure, then write the study's manifest and CSVs in ``out_dir``.
+
+    The files: ``manifest.json``, ``swarm.csv``, ``dof.csv``, ``split.csv``, ``han_counts.csv``.
+    IK-HAN's operations (``han_counts.csv``) are counted after every timing, one row per point
+    of the swarm grid that ran (none when ``swarm_method`` is not ``ik-han``: the count follows
+    that kernel's code path).
 
     Args:
         out_dir: The results directory (created).
@@ -318,6 +326,7 @@ def run_complexity_study(
     dof_rows.sort(key=lambda row: settings.dof_methods.index(row["method"]))
 
     split_rows = measure_split(steps=settings.split_steps) if settings.split_steps else []
+    count_rows = _han_count_rows(settings, swarm_rows)  # after every timing: not timed
     staging = staged(
         out,
         expected=before,
@@ -326,8 +335,20 @@ def run_complexity_study(
         what="complexity results",
     )
     with staging as tmp:
-        _write_results(tmp, settings, notes, swarm_rows, dof_rows, split_rows)
+        _write_results(tmp, settings, notes, swarm_rows, dof_rows, split_rows, count_rows)
     return out
+
+
+def _han_count_rows(
+    settings: ComplexitySettings, swarm_rows: Sequence[dict[str, Any]]
+) -> list[dict[str, Any]]:
+    """IK-HAN's operations of one step counted for every swarm point that was timed."""
+    from ssrms_compare.study.opcount import han_swarm_ops
+
+    if settings.swarm_method != "ik-han":
+        return []
+    rows = [han_swarm_ops(int(r["particles"]), int(r["iterations"])) for r in swarm_rows]
+    return [{k: int(v) if k in _HAN_COUNT_INTEGERS else v for k, v in r.items()} for r in rows]
 
 
 def check_complexity_dir(out: Path) -> None:
@@ -366,11 +387,13 @@ def _write_results(
     swarm_rows: list[dict[str, Any]],
     dof_rows: list[dict[str, Any]],
     split_rows: list[dict[str, Any]],
+    count_rows: list[dict[str, Any]],
 ) -> None:
-    """``swarm.csv``, ``dof.csv``, ``split.csv`` and ``manifest.json`` of the study into ``out``."""
+    """The study's CSVs and ``manifest.json`` into ``out``."""
     _write_rows(out / "swarm.csv", SWARM_COLUMNS, swarm_rows)
     _write_rows(out / "dof.csv", DOF_COLUMNS, dof_rows)
     _write_rows(out / "split.csv", SPLIT_COLUMNS, split_rows)
+    _write_rows(out / "han_counts.csv", HAN_COUNT_COLUMNS, count_rows)
     manifest = {
         "format": 1,
         "experiment": "complexity",
@@ -398,6 +421,24 @@ _TIMING_COLUMNS = (
 )
 SWARM_COLUMNS = ("method", "particles", "iterations", "flops_eq59", *_TIMING_COLUMNS)
 DOF_COLUMNS = ("method", "dof", "flops_eq60", "flops_eq61", *_TIMING_COLUMNS)
+#: ``han_counts.csv``: :func:`~ssrms_compare.study.opcount.han_step_count`'s keys, in its order.
+HAN_COUNT_COLUMNS = (
+    "particles",
+    "iterations",
+    "evaluations",
+    "evaluations_counted",
+    "ops_per_evaluation",
+    "closed_form_per_evaluation",
+    "fitness_per_evaluation",
+    "trig_per_evaluation",
+    "step_ops",
+    "search_ops",
+    "max_joint_difference_rad",
+)
+#: The columns of ``han_counts.csv`` that are counts (written as integers).
+_HAN_COUNT_INTEGERS = frozenset(
+    {"particles", "iterations", "evaluations", "evaluations_counted", "step_ops", "search_ops"}
+)
 
 
 def _unique(items: Sequence[str]) -> list[str]:

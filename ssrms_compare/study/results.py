@@ -45,6 +45,9 @@ class ComplexityResults:
         swarm: Rows of ``swarm.csv`` (numbers as floats, ``method`` as text).
         dof: Rows of ``dof.csv``.
         split: Rows of ``split.csv`` (the step split; ``variant`` as text).
+        han_counts: Rows of ``han_counts.csv`` (IK-HAN's operations per swarm point), or
+            ``None`` when the directory has no such file (a study written before the counts
+            were part of it: the report says they are missing).
     """
 
     path: Path
@@ -52,6 +55,7 @@ class ComplexityResults:
     swarm: tuple[dict, ...] = field(default=())
     dof: tuple[dict, ...] = field(default=())
     split: tuple[dict, ...] = field(default=())
+    han_counts: tuple[dict, ...] | None = None
 
     @property
     def notes(self) -> list[str]:
@@ -87,6 +91,17 @@ class ComplexityResults:
             return fit_overhead(n, t)
         except InvalidInputError:
             return None
+
+    def han_count(self, particles: float, iterations: float) -> dict | None:
+        """The ``han_counts.csv`` row of one swarm point (``None``: not counted)."""
+        return next(
+            (
+                r
+                for r in self.han_counts or ()
+                if r["particles"] == particles and r["iterations"] == iterations
+            ),
+            None,
+        )
 
     def split_row(self, method: str, variant: str = "compiled") -> dict | None:
         """The step-split row of ``method`` in ``variant`` (``numpy``, ``compiled``)."""
@@ -129,7 +144,10 @@ def load_complexity(path: str | Path) -> ComplexityResults:
             for row in read_csv(file)
         )
 
-    return ComplexityResults(path, manifest, read("swarm.csv"), read("dof.csv"), read("split.csv"))
+    counts = read("han_counts.csv") if (path / "han_counts.csv").is_file() else None
+    return ComplexityResults(
+        path, manifest, read("swarm.csv"), read("dof.csv"), read("split.csv"), counts
+    )
 
 
 # ---------------------------------------------------------------------- the verdicts
