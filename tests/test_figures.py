@@ -144,6 +144,16 @@ def test_labels_have_units_and_nothing_is_clipped(built, name, tmp_path):
                 assert "[" in label and "]" in label, (name, label)
 
 
+@pytest.mark.parametrize("name", ["configurations", "histograms", "x2", "clearance", "dof"])
+def test_save_figure_writes_the_bytes_of_savefig(ssrms, name, tmp_path):
+    """One draw (save_figure) gives the PNG of savefig's two (layout pass, then output)."""
+    build = _builders(ssrms)[name]
+    expected = tmp_path / "savefig.png"
+    build().savefig(expected, dpi="figure", format="png", metadata={"Software": None})
+    path = figures.save_figure(build(), tmp_path / "save_figure.png")
+    assert path.read_bytes() == expected.read_bytes()
+
+
 def test_configurations_draw_one_line_per_arm_and_one_sphere_per_obstacle(ssrms):
     q = np.array([0.23, 1.57, 0.66, -2.41, 0.18, -1.34, 0.45])
     arms = [_arm_points(ssrms, q), _arm_points(ssrms, q + 0.3)]

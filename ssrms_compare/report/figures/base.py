@@ -11,6 +11,7 @@ from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
+from matplotlib.image import imsave
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 #: Colour of obstacles in the 3-D views (the arm uses the viridis map: blue to yellow).
@@ -28,10 +29,29 @@ def new_figure(width_in: float = 7.0, height_in: float = 4.5) -> Figure:
 
 
 def save_figure(fig: Figure, path: str | Path) -> Path:
-    """Save ``fig`` as PNG at a fixed resolution; returns the path."""
+    """Save ``fig`` as PNG at its resolution; returns the path.
+
+    The file of ``fig.savefig(path, dpi="figure", format="png", metadata={"Software": None})``
+    with one draw instead of two: with a layout engine, ``savefig`` first draws the whole
+    figure without output (the constrained layout runs in it), then draws it again into the
+    file with the layout frozen. Here the Agg canvas draws once (the layout, then the
+    artists) and its pixels are written as ``savefig`` writes them (tests compare the bytes).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi="figure", format="png", metadata={"Software": None})
+    canvas = fig.canvas
+    if type(canvas) is not FigureCanvasAgg or fig.canvas.device_pixel_ratio != 1:
+        fig.savefig(path, dpi="figure", format="png", metadata={"Software": None})
+        return path
+    canvas.draw()
+    imsave(
+        path,
+        canvas.buffer_rgba(),
+        format="png",
+        origin="upper",
+        dpi=fig.dpi,
+        metadata={"Software": None},
+    )
     return path
 
 
