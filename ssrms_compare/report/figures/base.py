@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from matplotlib import colormaps
@@ -44,14 +44,8 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
         fig.savefig(path, dpi="figure", format="png", metadata={"Software": None})
         return path
     canvas.draw()
-    imsave(
-        path,
-        canvas.buffer_rgba(),
-        format="png",
-        origin="upper",
-        dpi=fig.dpi,
-        metadata={"Software": None},
-    )
+    metadata: dict[str, Any] = {"Software": None}  # no Software entry, as savefig writes it
+    imsave(path, canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi, metadata=metadata)
     return path
 
 
