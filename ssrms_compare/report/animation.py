@@ -114,7 +114,7 @@ def _choose_methods(run: RunData, methods: Sequence[str] | None) -> list[str]:
 
 
 def write_animation(
-    run_dir: str | Path,
+    run_dir: str | Path | RunData,
     out_path: str | Path,
     methods: Sequence[str] | None = None,
     frames: int = 60,
@@ -125,7 +125,7 @@ def write_animation(
     """Write the GIF of a tracking run (see the module docstring).
 
     Args:
-        run_dir: The run directory.
+        run_dir: The run directory, or the run already read (:func:`load_run`).
         out_path: The GIF to write (written to a temporary name, then moved: nothing
             half-written is left on an error).
         methods: Methods, one panel each; default :data:`DEFAULT_METHODS` present in the run.
@@ -146,7 +146,7 @@ def write_animation(
     import matplotlib.pyplot as plt
     from matplotlib.animation import PillowWriter
 
-    run = load_run(run_dir)
+    run = run_dir if isinstance(run_dir, RunData) else load_run(run_dir)
     if run.mode != "track":
         raise InvalidInputError(f"{run.path}: only tracking runs can be animated, not {run.mode!r}")
     if frames < 2:

@@ -70,7 +70,7 @@ def _render(
     lines: list[str] = []
     items: list[dict[str, object]] = []
     start = time.perf_counter()
-    gif = write_animation(run.path, out / f"{label}_motion.gif", frames=frames)
+    gif = write_animation(run, out / f"{label}_motion.gif", frames=frames)
     gif_s = time.perf_counter() - start
     shown = [m for m in DEFAULT_METHODS if m in run.steps] or list(run.steps)[:3]
     caption = (
@@ -87,7 +87,7 @@ def _render(
     html = out / f"{label}_viewer.html"
     try:
         start = time.perf_counter()
-        info = view(run.path, method=method, html=html)
+        info = view(run, method=method, html=html)
         html_s = time.perf_counter() - start
     except SolverNotInstalledError as exc:
         lines += [f"*3-D viewer of `{label}`: skipped, {exc}.*", ""]

@@ -241,7 +241,7 @@ def _check_html_out(out: Path, overwrite: bool) -> None:
 
 
 def view(
-    run_dir: str | Path,
+    run_dir: str | Path | RunData,
     method: str | None = None,
     html: str | Path | None = None,
     *,
@@ -254,7 +254,7 @@ def view(
     """Show a run in meshcat, live or as one self-contained HTML file.
 
     Args:
-        run_dir: The run directory (a tracking run).
+        run_dir: The run directory (a tracking run), or the run already read (:func:`load_run`).
         method: The method whose joint trajectory is played (default ``ik-han``, else the
             first method of the run).
         html: Write this HTML file instead of starting a live viewer (written to a temporary
@@ -276,7 +276,7 @@ def view(
     """
     if html is not None:
         _check_html_out(Path(html), overwrite)
-    run = load_run(run_dir)
+    run = run_dir if isinstance(run_dir, RunData) else load_run(run_dir)
     if run.mode != "track":
         raise InvalidInputError(f"{run.path}: only tracking runs can be played, not {run.mode!r}")
     if max_frames < 2 or fps < 1:
