@@ -189,10 +189,12 @@ class _Part:
     skipped: list[str]
 
 
-def _run_part(out: Path, run: RunData | Path, label: str, seeds: SweepData | Path | None) -> _Part:
-    """One case's section (:func:`run_section`), here or in a pool worker (paths are read)."""
-    if isinstance(run, Path):
-        run = load_run(run)
+def _run_part(out: Path, run: RunData, label: str, seeds: SweepData | Path | None) -> _Part:
+    """One case's section (:func:`run_section`), here or in a pool worker.
+
+    A worker gets the run as read here (pickled: a few milliseconds, where reading the run
+    directory again takes tens) and the seeds sweep as its path (read there).
+    """
     if isinstance(seeds, Path):
         seeds = load_sweep(seeds)
     w = Document(out)
@@ -235,7 +237,7 @@ def _write(
         # viewer: the longest parts) go first
         order = sorted(range(len(runs)), key=lambda k: runs[k].mode != "track")
         submitted = {
-            k: executor.submit(_run_part, out, runs[k].path, labels[k], seeds_dir) for k in order
+            k: executor.submit(_run_part, out, runs[k], labels[k], seeds_dir) for k in order
         }
         futures = [submitted[k] for k in range(len(runs))]
     w = Document(out)
