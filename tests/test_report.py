@@ -328,6 +328,12 @@ def test_a_report_drawn_on_a_pool_is_the_same_file_for_file(runs, report, tmp_pa
         again = write_report(
             [runs["track"], runs["solve"], runs["complexity"]], tmp_path / "pool", executor=pool
         )
+    _assert_same_report(again, report)
+
+
+def _assert_same_report(again, report):
+    """The same files, byte for byte (index.json without its render times; GIFs and viewers
+    apart: tests/test_animation.py, test_viewer.py)."""
     names = sorted(p.name for p in report.parent.iterdir())
     assert sorted(p.name for p in again.parent.iterdir()) == names
 
@@ -340,8 +346,36 @@ def test_a_report_drawn_on_a_pool_is_the_same_file_for_file(runs, report, tmp_pa
     assert untimed(again.parent / "index.json") == untimed(report.parent / "index.json")
     for name in names:
         if name.endswith((".gif", ".html")) or name == "index.json":
-            continue  # GIF and viewer frames: tests/test_animation.py, test_viewer.py
+            continue
         assert (again.parent / name).read_bytes() == (report.parent / name).read_bytes(), name
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("started", [0, 1, 2])
+def test_the_tasks_a_pool_has_not_started_are_drawn_here(runs, report, tmp_path, started):
+    """With a pool busy elsewhere, the report draws the cases' tasks it has not started itself
+    (a paper case's GIF and viewer are a task of their own): the same files again."""
+    import concurrent.futures
+
+    class BusyPool(concurrent.futures.Executor):
+        """Runs the first ``started`` tasks at once; the others stay pending (cancellable)."""
+
+        def __init__(self) -> None:
+            self.names: list[str] = []
+
+        def submit(self, fn, /, *args, **kwargs):
+            self.names.append(fn.__name__)
+            future = concurrent.futures.Future()
+            if len(self.names) <= started:
+                future.set_result(fn(*args, **kwargs))
+            return future
+
+    pool = BusyPool()
+    again = write_report(
+        [runs["track"], runs["solve"], runs["complexity"]], tmp_path / "busy", executor=pool
+    )
+    assert pool.names == ["_run_part", "_media_part", "_run_part"]  # the solve run last
+    _assert_same_report(again, report)
 
 
 def test_the_report_reads_the_studys_counts_and_does_not_count(runs, tmp_path, monkeypatch):

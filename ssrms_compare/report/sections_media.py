@@ -28,7 +28,14 @@ from ssrms_compare.report.tables import case_label
 from ssrms_compare.report.viewer import view
 from ssrms_compare.rundir.read import RunData
 
-__all__ = ["GIF_FRAMES", "MEDIA_CASES", "VIEWER_METHOD", "media_lines", "media_section"]
+__all__ = [
+    "GIF_FRAMES",
+    "MEDIA_CASES",
+    "VIEWER_METHOD",
+    "has_media",
+    "media_lines",
+    "media_section",
+]
 
 #: The experiments whose motion the report shows (the paper's tracking cases).
 MEDIA_CASES: tuple[str, ...] = ("free_motion", "static_obstacles", "dynamic_obstacles")
@@ -107,9 +114,14 @@ def _render(
     return lines, items
 
 
+def has_media(run: RunData) -> bool:
+    """Whether :func:`media_section` renders anything for ``run`` (a run of :data:`MEDIA_CASES`)."""
+    return run.mode == "track" and run.experiment in MEDIA_CASES and bool(run.steps)
+
+
 def media_section(w: Document, run: RunData, label: str) -> None:
     """:func:`media_lines` into the report, for the runs of :data:`MEDIA_CASES` only."""
-    if run.mode != "track" or run.experiment not in MEDIA_CASES or not run.steps:
+    if not has_media(run):
         return
     lines, items = _render(run, w.out, label, GIF_FRAMES)
     w.add("### Motion", "", *lines)

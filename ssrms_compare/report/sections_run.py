@@ -53,6 +53,9 @@ def _describe_run(w: Document, run: RunData) -> None:
 def run_section(w: Document, run: RunData, label: str, seeds: SweepData | None = None) -> None:
     """The section of one run: what ran, its per-case table (:func:`run_table`), figures.
 
+    :func:`run_head`, the paper cases' GIF and viewer (:func:`media_section`), then
+    :func:`run_figures`.
+
     Args:
         w: The report.
         run: The run.
@@ -60,6 +63,13 @@ def run_section(w: Document, run: RunData, label: str, seeds: SweepData | None =
         seeds: A sweep over seeds; when it has this case as a base, the case's table over
             its seeds (median and [5 %, 95 %]) follows the run's own table.
     """
+    run_head(w, run, label, seeds)
+    media_section(w, run, label)  # the paper cases' GIF and HTML viewer
+    run_figures(w, run, label)
+
+
+def run_head(w: Document, run: RunData, label: str, seeds: SweepData | None = None) -> None:
+    """The start of a run's section: what ran, its tables and its settings."""
     w.add(f"## Case `{label}`", "")
     _describe_run(w, run)
     w.table(run_table(run, label))
@@ -70,7 +80,10 @@ def run_section(w: Document, run: RunData, label: str, seeds: SweepData | None =
         )
         if table is not None:
             w.table(table)
-    media_section(w, run, label)  # the paper cases' GIF and HTML viewer
+
+
+def run_figures(w: Document, run: RunData, label: str) -> None:
+    """The end of a run's section: its figures."""
     w.add("### Figures", "")
     if run.mode == "track":
         configuration_figures(w, run, label)

@@ -26,8 +26,8 @@ Interpretations (also in ``docs/report.md``):
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
-from concurrent.futures import Executor
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor, Future
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,9 +36,10 @@ from ssrms_compare.report.document import Document, run_labels
 from ssrms_compare.report.sections_complexity import complexity_section
 from ssrms_compare.report.sections_conclusions import conclusions_section
 from ssrms_compare.report.sections_header import header_section, table2_section
+from ssrms_compare.report.sections_media import has_media, media_section
 from ssrms_compare.report.sections_paper import paper_section
 from ssrms_compare.report.sections_peers import peers_section
-from ssrms_compare.report.sections_run import run_section
+from ssrms_compare.report.sections_run import run_figures, run_head, run_section
 from ssrms_compare.report.sections_sweep import base_case, sensitivity_section
 from ssrms_compare.report.sweep_tables import SweepData, is_sweep_dir, load_sweep
 from ssrms_compare.rundir.atomic import write_text_atomic
@@ -112,8 +113,9 @@ def write_report(
             files. The report is built in staging beside it and put in place by one rename,
             only if ``out_dir`` still holds what it held at the start; nothing is left if the
             report fails.
-        executor: Render the cases' sections (figures, GIFs, viewers) on this pool while the
-            studies' sections are drawn here; the report is the same file for file.
+        executor: Render the cases' sections (figures; a paper case's GIF and viewer as a task
+            of their own) on this pool while the studies' sections are drawn here, then draw
+            here the tasks the pool has not started; the report is the same file for file.
 
     Returns:
         The path of ``report.md``.
@@ -182,25 +184,102 @@ def seeds_sweep(sweeps: Sequence[SweepData]) -> SweepData | None:
 
 @dataclass(frozen=True)
 class _Part:
-    """What one section gave: its Markdown lines, ``index.json`` items and skipped lines."""
+    """What one section gave: its Markdown lines, ``index.json`` items and skipped lines.
+
+    ``media_at``: where the case's GIF and viewer go (numbers of lines, index items and
+    skipped lines before them) when they were rendered apart (:func:`_media_part`).
+    """
 
     lines: list[str]
     index: list[dict[str, object]]
     skipped: list[str]
+    media_at: tuple[int, int, int] | None = None
+
+    def with_media(self, media: _Part) -> _Part:
+        """This case's part with its media part put where :func:`run_section` puts it."""
+        assert self.media_at is not None
+        i, j, k = self.media_at
+        return _Part(
+            self.lines[:i] + media.lines + self.lines[i:],
+            self.index[:j] + media.index + self.index[j:],
+            self.skipped[:k] + media.skipped + self.skipped[k:],
+        )
 
 
-def _run_part(out: Path, run: RunData, label: str, seeds: SweepData | Path | None) -> _Part:
+def _run_part(
+    out: Path, run: RunData, label: str, seeds: SweepData | Path | None, media: bool = True
+) -> _Part:
     """One case's section (:func:`run_section`), here or in a pool worker.
 
     A worker gets the run as read here (pickled: a few milliseconds, where reading the run
-    directory again takes tens) and the seeds sweep as its path (read there).
+    directory again takes tens) and the seeds sweep as its path (read there). ``media=False``:
+    without the GIF and viewer (:func:`_media_part` renders them), their place recorded.
     """
     if isinstance(seeds, Path):
         seeds = load_sweep(seeds)
     w = Document(out)
     w.label_of = {id(run): label}
-    run_section(w, run, label, seeds)
+    if media:
+        run_section(w, run, label, seeds)
+        return _Part(w.lines, w.index, w.skipped)
+    run_head(w, run, label, seeds)
+    at = (len(w.lines), len(w.index), len(w.skipped))
+    run_figures(w, run, label)
+    return _Part(w.lines, w.index, w.skipped, at)
+
+
+def _media_part(out: Path, run: RunData, label: str) -> _Part:
+    """One case's GIF and viewer (:func:`media_section`), a pool task of its own."""
+    w = Document(out)
+    w.label_of = {id(run): label}
+    media_section(w, run, label)
     return _Part(w.lines, w.index, w.skipped)
+
+
+_Task = tuple[str, int]  # ("case" or "media", index of the run)
+
+
+def _pool_parts(
+    executor: Executor,
+    out: Path,
+    runs: list[RunData],
+    labels: list[str],
+    seeds_dir: Path | None,
+) -> tuple[list[_Task], dict[_Task, Future], Callable[[_Task], _Part]]:
+    """Submit the cases' sections to the pool, the GIF and viewer of a paper case apart.
+
+    The largest tasks first: the paper cases' figures and their media, then the other
+    tracking cases, then the solve runs. Returns the tasks in submission order, their
+    futures, and the function that runs a task here (:func:`_write` runs the tasks the pool
+    has not started yet itself once the studies are drawn).
+    """
+    tasks: list[_Task] = []
+    for k, run in enumerate(runs):
+        tasks.append(("case", k))
+        if has_media(run):
+            tasks.append(("media", k))
+
+    def rank(task: _Task) -> int:
+        run = runs[task[1]]
+        return 0 if has_media(run) else 1 if run.mode == "track" else 2
+
+    tasks.sort(key=rank)  # stable: the cases' order within a rank, figures before media
+
+    def call(task: _Task) -> tuple[Callable[..., _Part], tuple]:
+        kind, k = task
+        if kind == "media":
+            return _media_part, (out, runs[k], labels[k])
+        return _run_part, (out, runs[k], labels[k], seeds_dir, not has_media(runs[k]))
+
+    def here(task: _Task) -> _Part:
+        fn, args = call(task)
+        return fn(*args)
+
+    futures = {}
+    for task in tasks:
+        fn, args = call(task)
+        futures[task] = executor.submit(fn, *args)
+    return tasks, futures, here
 
 
 def _studies_part(
@@ -231,15 +310,10 @@ def _write(
     labels = run_labels(runs)
     seeds = seeds_sweep(sweeps)
     seeds_dir = None if seeds is None else seeds.path
-    futures = []
-    if executor is not None:  # each case on the pool at once, while this process writes the
-        # header, Table 2, the conclusions and the studies; the tracking cases (figures, GIF,
-        # viewer: the longest parts) go first
-        order = sorted(range(len(runs)), key=lambda k: runs[k].mode != "track")
-        submitted = {
-            k: executor.submit(_run_part, out, runs[k], labels[k], seeds_dir) for k in order
-        }
-        futures = [submitted[k] for k in range(len(runs))]
+    if executor is not None:  # each case on the pool at once (a paper case's GIF and viewer
+        # a task of their own), while this process writes the header, Table 2, the
+        # conclusions and the studies
+        tasks, futures, here = _pool_parts(executor, out, runs, labels, seeds_dir)
     w = Document(out)
     w.label_of = {id(run): label for run, label in zip(runs, labels, strict=True)}
     header_section(w, runs, labels, complexity)
@@ -252,7 +326,15 @@ def _write(
         conclusions_section(w, runs, labels, complexity)
     if executor is not None:
         tail = _studies_part(out, runs, labels, complexity, sweeps)
-        parts = [future.result() for future in futures]
+        # then this process takes the tasks the pool has not started, the last (smallest)
+        # first, while the pool's workers take them from the front
+        done = {task: here(task) for task in reversed(tasks) if futures[task].cancel()}
+        results = {t: done[t] if t in done else futures[t].result() for t in tasks}
+        parts = []
+        for k in range(len(runs)):
+            part = results[("case", k)]
+            media = results.get(("media", k))
+            parts.append(part if media is None else part.with_media(media))
     else:
         parts = [_run_part(out, run, label, seeds) for run, label in zip(runs, labels, strict=True)]
         tail = _studies_part(out, runs, labels, complexity, sweeps)
