@@ -9,6 +9,9 @@ Every CSV of the run directories (``runs/*/summary.csv``, ``runs/*/steps/*.csv``
 has ``time``, ``_us`` or ``_s`` at the end); the complexity study holds only timings and flop
 counts, so only its non-timing columns are compared. Prints one line per file and exits with 1
 on the first difference. This is how a refactoring shows that behaviour did not change.
+
+A CSV that only NEW has (a file the code writes now, such as ``complexity/han_counts.csv``) is
+listed as new and is no difference: it changes no number OLD has. A CSV that NEW lacks is one.
 """
 
 from __future__ import annotations
@@ -35,8 +38,11 @@ def compare(old: Path, new: Path) -> list[str]:
     old_files += sorted(p.relative_to(old) for p in old.glob("complexity/*.csv"))
     new_files = {p.relative_to(new) for p in new.glob("runs/**/*.csv")}
     new_files |= {p.relative_to(new) for p in new.glob("complexity/*.csv")}
-    if set(old_files) != new_files:
-        problems.append(f"files differ: {sorted(set(old_files) ^ new_files)}")
+    missing = sorted(set(old_files) - new_files)
+    if missing:
+        problems.append(f"files missing from {new}: {[str(p) for p in missing]}")
+    for relative in sorted(new_files - set(old_files)):
+        print(f"new: {relative} (not in {old}; compared with nothing)")
     for relative in old_files:
         if relative not in new_files:
             continue
