@@ -357,10 +357,11 @@ def test_the_tasks_a_pool_has_not_started_are_drawn_here(runs, report, tmp_path,
     (a paper case's GIF and viewer are a task of their own): the same files again."""
     import concurrent.futures
 
-    class BusyPool(concurrent.futures.Executor):
+    class BusyPool(concurrent.futures.ThreadPoolExecutor):
         """Runs the first ``started`` tasks at once; the others stay pending (cancellable)."""
 
         def __init__(self) -> None:
+            super().__init__(1)
             self.names: list[str] = []
 
         def submit(self, fn, /, *args, **kwargs):
@@ -375,6 +376,58 @@ def test_the_tasks_a_pool_has_not_started_are_drawn_here(runs, report, tmp_path,
         [runs["track"], runs["solve"], runs["complexity"]], tmp_path / "busy", executor=pool
     )
     assert pool.names == ["_run_part", "_media_part", "_run_part"]  # the solve run last
+    _assert_same_report(again, report)
+
+
+@pytest.mark.slow
+def test_a_pool_whose_futures_stay_pending_while_they_run_keeps_its_tasks(
+    runs, report, tmp_path, monkeypatch
+):
+    """A Dask executor's future can be cancelled while its task runs: no task runs twice."""
+    import concurrent.futures
+    import threading
+
+    from ssrms_compare.report import write as report_write
+
+    calls: list[str] = []
+    for name in ("_run_part", "_media_part"):
+        function = getattr(report_write, name)
+
+        def counted(*args, _function=function, _name=name):
+            calls.append(_name)
+            return _function(*args)
+
+        monkeypatch.setattr(report_write, name, counted)
+
+    class PendingWhileRunning(concurrent.futures.Executor):
+        """Runs the tasks one after the other in a thread, after a while; a task's future
+        stays pending until it is done (never "running")."""
+
+        def __init__(self) -> None:
+            self.tasks: list = []
+            self.thread = threading.Thread(target=self._run, daemon=True)
+            self.thread.start()
+
+        def _run(self) -> None:
+            threading.Event().wait(2.0)  # the report's studies are drawn meanwhile
+            for _ in range(2400):  # at most 2 min of waiting for tasks
+                if not self.tasks:
+                    threading.Event().wait(0.05)
+                    continue
+                future, fn, args = self.tasks.pop(0)
+                future.set_result(fn(*args))
+
+        def submit(self, fn, /, *args, **kwargs):
+            future = concurrent.futures.Future()
+            self.tasks.append((future, fn, args))
+            return future
+
+    again = write_report(
+        [runs["track"], runs["solve"], runs["complexity"]],
+        tmp_path / "pending",
+        executor=PendingWhileRunning(),
+    )
+    assert sorted(calls) == ["_media_part", "_run_part", "_run_part"]
     _assert_same_report(again, report)
 
 

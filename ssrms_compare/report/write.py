@@ -27,11 +27,12 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, Future
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 from ssrms_compare.errors import InvalidInputError
+from ssrms_compare.experiment.pool import LocalPool
 from ssrms_compare.report.document import Document, run_labels
 from ssrms_compare.report.sections_complexity import complexity_section
 from ssrms_compare.report.sections_conclusions import conclusions_section
@@ -237,6 +238,10 @@ def _media_part(out: Path, run: RunData, label: str) -> _Part:
 
 
 _Task = tuple[str, int]  # ("case" or "media", index of the run)
+#: Executors whose ``Future.cancel()`` succeeds only for a task no worker has started, so that
+#: this process may draw it instead (a Dask executor's future stays pending while its task
+#: runs: its tasks are left to it).
+_CANCEL_SAFE: tuple[type[Executor], ...] = (ProcessPoolExecutor, ThreadPoolExecutor, LocalPool)
 
 
 def _pool_parts(
@@ -328,7 +333,9 @@ def _write(
         tail = _studies_part(out, runs, labels, complexity, sweeps)
         # then this process takes the tasks the pool has not started, the last (smallest)
         # first, while the pool's workers take them from the front
-        done = {task: here(task) for task in reversed(tasks) if futures[task].cancel()}
+        done = {}
+        if isinstance(executor, _CANCEL_SAFE):
+            done = {task: here(task) for task in reversed(tasks) if futures[task].cancel()}
         results = {t: done[t] if t in done else futures[t].result() for t in tasks}
         parts = []
         for k in range(len(runs)):
