@@ -328,6 +328,12 @@ def test_a_report_drawn_on_a_pool_is_the_same_file_for_file(runs, report, tmp_pa
         again = write_report(
             [runs["track"], runs["solve"], runs["complexity"]], tmp_path / "pool", executor=pool
         )
+    _assert_same_report(again, report)
+
+
+def _assert_same_report(again, report):
+    """The same files, byte for byte (index.json without its render times; GIFs and viewers
+    apart: tests/test_animation.py, test_viewer.py)."""
     names = sorted(p.name for p in report.parent.iterdir())
     assert sorted(p.name for p in again.parent.iterdir()) == names
 
@@ -340,8 +346,124 @@ def test_a_report_drawn_on_a_pool_is_the_same_file_for_file(runs, report, tmp_pa
     assert untimed(again.parent / "index.json") == untimed(report.parent / "index.json")
     for name in names:
         if name.endswith((".gif", ".html")) or name == "index.json":
-            continue  # GIF and viewer frames: tests/test_animation.py, test_viewer.py
+            continue
         assert (again.parent / name).read_bytes() == (report.parent / name).read_bytes(), name
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("started", [0, 1, 2])
+def test_the_tasks_a_pool_has_not_started_are_drawn_here(runs, report, tmp_path, started):
+    """With a pool busy elsewhere, the report draws the cases' tasks it has not started itself
+    (a paper case's GIF and viewer are a task of their own): the same files again."""
+    import concurrent.futures
+
+    class BusyPool(concurrent.futures.ThreadPoolExecutor):
+        """Runs the first ``started`` tasks at once; the others stay pending (cancellable)."""
+
+        def __init__(self) -> None:
+            super().__init__(1)
+            self.names: list[str] = []
+
+        def submit(self, fn, /, *args, **kwargs):
+            self.names.append(fn.__name__)
+            future = concurrent.futures.Future()
+            if len(self.names) <= started:
+                future.set_result(fn(*args, **kwargs))
+            return future
+
+    pool = BusyPool()
+    again = write_report(
+        [runs["track"], runs["solve"], runs["complexity"]], tmp_path / "busy", executor=pool
+    )
+    assert pool.names == ["_run_part", "_media_part", "_run_part"]  # the solve run last
+    _assert_same_report(again, report)
+
+
+@pytest.mark.slow
+def test_a_pool_whose_futures_stay_pending_while_they_run_keeps_its_tasks(
+    runs, report, tmp_path, monkeypatch
+):
+    """A Dask executor's future can be cancelled while its task runs: no task runs twice."""
+    import concurrent.futures
+    import threading
+
+    from ssrms_compare.report import write as report_write
+
+    calls: list[str] = []
+    for name in ("_run_part", "_media_part"):
+        function = getattr(report_write, name)
+
+        def counted(*args, _function=function, _name=name):
+            calls.append(_name)
+            return _function(*args)
+
+        monkeypatch.setattr(report_write, name, counted)
+
+    class PendingWhileRunning(concurrent.futures.Executor):
+        """Runs the tasks one after the other in a thread, after a while; a task's future
+        stays pending until it is done (never "running")."""
+
+        def __init__(self) -> None:
+            self.tasks: list = []
+            self.thread = threading.Thread(target=self._run, daemon=True)
+            self.thread.start()
+
+        def _run(self) -> None:
+            threading.Event().wait(2.0)  # the report's studies are drawn meanwhile
+            for _ in range(2400):  # at most 2 min of waiting for tasks
+                if not self.tasks:
+                    threading.Event().wait(0.05)
+                    continue
+                future, fn, args = self.tasks.pop(0)
+                future.set_result(fn(*args))
+
+        def submit(self, fn, /, *args, **kwargs):
+            future = concurrent.futures.Future()
+            self.tasks.append((future, fn, args))
+            return future
+
+    again = write_report(
+        [runs["track"], runs["solve"], runs["complexity"]],
+        tmp_path / "pending",
+        executor=PendingWhileRunning(),
+    )
+    assert sorted(calls) == ["_media_part", "_run_part", "_run_part"]
+    _assert_same_report(again, report)
+
+
+def test_the_report_reads_the_studys_counts_and_does_not_count(runs, tmp_path, monkeypatch):
+    """The IK-HAN counts come from the study's han_counts.csv; without it the report says so."""
+    from ssrms_compare.study import opcount
+
+    def no_counting(*args, **kwargs):
+        raise AssertionError("the report counted IK-HAN's operations itself")
+
+    monkeypatch.setattr(opcount, "han_step_count", no_counting)
+    monkeypatch.setattr(opcount, "han_swarm_ops", no_counting)
+    study = runs["complexity"]
+    counts = {
+        (int(r["particles"]), int(r["iterations"])): r
+        for r in csv.DictReader((study / "han_counts.csv").open(newline=""))
+    }
+    report = write_report([study], tmp_path / "with")
+    with (report.parent / "complexity_han_counts.csv").open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == len(counts) == 4
+    for row in rows:
+        count = counts[(int(row["particles"]), int(row["iterations"]))]
+        assert row["evaluations"] == count["evaluations"]
+        assert row["counted per step [op]"] == number_cell(float(count["step_ops"]), "sig4").text
+    old = tmp_path / "old_study"  # a study written before han_counts.csv existed
+    shutil.copytree(study, old)
+    (old / "han_counts.csv").unlink()
+    text = write_report([old], tmp_path / "without").read_text()
+    assert not (tmp_path / "without" / "complexity_han_counts.csv").exists()
+    line = (
+        "complexity: IK-HAN's operation counts (table complexity_han_counts): skipped, the "
+        "complexity directory has no han_counts.csv"
+    )
+    assert f"*{line}" in text and f"- {line}" in text  # in the section and the skipped list
+    assert "complexity_swarm.png" in text  # the rest of the section is there
 
 
 def test_ik_han_counts_stand_beside_eq_59(report):
