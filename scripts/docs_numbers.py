@@ -1074,6 +1074,28 @@ def peers_bench(source: Source) -> str:
     return "\n".join(lines) + "\n\n" + _wrap(note)
 
 
+def peers_call(source: Source) -> str:
+    """``docs/peers.md``: where a peer's call goes outside the library's clock."""
+    data = _bench(source, "bench_peers")
+    parts, tracking = _rows(data, "call_parts"), _rows(data, "tracking")
+    if not parts:
+        raise MissingSourceError(f"{source.root}/bench_peers.json: no call_parts rows")
+    lines = [
+        "| peer | call - step [us] | found-rule [us] | guard [us] | no-op after the library "
+        "[us] | no-op again [us] |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for label, row in parts.items():
+        lines.append(
+            f"| `{label}` | {_us(tracking.get(label, {}).get('overhead_us'))} | "
+            f"{_us(row['judge_us'])} | {_us(row['guard_us'])} | {row['cold_noop_us']:.2f} | "
+            f"{row['warm_noop_us']:.2f} |"
+        )
+    return (
+        "\n".join(lines) + "\n\n" + _wrap(f"{_bench_where(data)}, tracking the free-motion line.")
+    )
+
+
 def ikpy_cases(source: Source) -> str:
     """``docs/peers.md``: ikpy's method wall time in every case of a full ``reproduce``."""
     rows = _case_rows(source, "method_wall_time_s", "ikpy rows", method="ikpy")
@@ -1169,6 +1191,7 @@ BLOCKS: dict[str, Callable[[Source], str]] = {
     # docs/baselines.md, peers.md, ik_locked.md, experiments.md, report.md, testing.md
     "baselines_notes": baselines_notes,
     "peers_bench": peers_bench,
+    "peers_call": peers_call,
     "ikpy_cases": ikpy_cases,
     "ik_locked_ratio": ik_locked_ratio,
     "random_poses_cost": random_poses_cost,

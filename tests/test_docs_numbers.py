@@ -464,6 +464,13 @@ def test_the_baselines_peers_and_locked_blocks_recompute_the_benchmarks_json(tmp
         f"{docs_numbers._us(ikpy['solve']['solve_time_us'])} | "
     ) in table
     assert f"| {ikpy['solve']['success']}/{ikpy['solve']['steps']} |" in table
+    parts = {r["label"]: r for r in peers["rows"] if r["section"] == "call_parts"}
+    call = docs_numbers.peers_call(PAPER_FIGS)
+    assert (
+        f"| `ikpy` | {docs_numbers._us(ikpy['tracking']['overhead_us'])} | "
+        f"{docs_numbers._us(parts['ikpy']['judge_us'])} | "
+        f"{docs_numbers._us(parts['ikpy']['guard_us'])} | {parts['ikpy']['cold_noop_us']:.2f} |"
+    ) in call
 
     locked = json.loads((REPO / "paper_figs" / "bench_ik_locked.json").read_text())
     step = {r["label"]: r["step_us"] for r in locked["rows"] if r["section"] == "free_motion_step"}
