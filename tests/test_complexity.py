@@ -194,6 +194,64 @@ def test_verdicts_follow_the_slopes():
     assert "the measurement agrees with the paper's claim" in sentence
 
 
+def test_upper_slope_standard_error_is_scipys_linregress():
+    """slope_upper_se: the ordinary least-squares standard error (scipy's linregress)."""
+    from scipy.stats import linregress
+
+    rng = np.random.default_rng(4)
+    x = np.array([5, 10, 20, 40, 80, 160, 320, 640], dtype=float)
+    y = 2e-6 * x**0.7 * np.exp(rng.normal(0.0, 0.1, x.size))
+    fit = fit_loglog(x, y)
+    upper = x >= np.median(x)
+    reference = linregress(np.log(x[upper]), np.log(y[upper]))
+    assert fit.slope_upper == pytest.approx(reference.slope, rel=1e-12)
+    assert fit.slope_upper_se == pytest.approx(reference.stderr, rel=1e-9)
+    assert fit_loglog(x, 3.0 * x**1.2).slope_upper_se == pytest.approx(0.0, abs=1e-12)
+    assert math.isnan(fit_loglog([1.0, 2.0, 3.0], [1.0, 2.0, 4.0]).slope_upper_se)  # 2 upper
+
+
+def test_a_slope_within_its_noise_of_the_tolerance_is_undecided():
+    """|gap - 0.3| < 2 se: undecided, in the sentence and in the claims table alike."""
+    from ssrms_compare.report.sections_conclusions import UNTESTABLE, ClaimContext, _slope_claim
+    from ssrms_compare.study.formulas import LoglogFit
+    from ssrms_compare.study.results import slope_undecided
+
+    def fit(slope: float, se: float) -> LoglogFit:
+        return LoglogFit(slope, 0.0, slope, 9, se)
+
+    assert slope_undecided(fit(0.69, 0.05), 0.99)  # gap 0.30: on the edge
+    assert slope_undecided(fit(0.62, 0.05), 0.99)  # gap 0.37 < 0.3 + 2 x 0.05
+    assert not slope_undecided(fit(0.58, 0.05), 0.99)  # gap 0.41: decided
+    assert not slope_undecided(fit(0.95, 0.05), 0.99)  # gap 0.04: agrees, decided
+    assert not slope_undecided(fit(0.69, math.nan), 0.99)  # no standard error: the rule alone
+
+    # a swarm whose time grows as work^0.69 with scatter, against eq. (59)'s ~0.99
+    rng = np.random.default_rng(1)
+    rows = []
+    for p in (5, 10, 20, 40, 60):
+        for i in (5, 10, 20, 40, 60):
+            work = p * i
+            noise = math.exp(rng.normal(0.0, 0.08))
+            rows.append(
+                {
+                    "method": "ik-han",
+                    "particles": float(p),
+                    "iterations": float(i),
+                    "flops_eq59": float(flops_eq59(p, i)),
+                    "step_time_median_s": 1e-6 * work**0.69 * noise,
+                }
+            )
+    results = ComplexityResults(None, {}, tuple(rows), ())
+    measured = results.swarm_fit()
+    work = np.array([r["particles"] * r["iterations"] for r in rows])
+    predicted = fit_loglog(work, np.array([r["flops_eq59"] for r in rows])).slope_upper
+    assert slope_undecided(measured, predicted)
+    sentence = agreement_sentences(results)["ik-han"]
+    assert "so the measurement cannot decide (its slope's standard error" in sentence
+    claim = _slope_claim(ClaimContext(runs={}, complexity=results), "ik-han")
+    assert claim.verdict == UNTESTABLE and "timing noise would decide it" in claim.why
+
+
 def test_settings_are_validated():
     with pytest.raises(InvalidInputError, match="particles must be positive integers"):
         ComplexitySettings(particles=(0, 5))

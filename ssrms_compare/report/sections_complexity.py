@@ -172,7 +172,8 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
             "",
             "A measurement agrees when its log-log slope over the upper half of the "
             "measured range is within 0.3 of the slope of the paper's formula over the same "
-            "points.",
+            "points; it is undecided when the distance between the two slopes is within 2 "
+            "standard errors of the measured slope of that 0.3 (timing noise would decide it).",
             "",
         )
 

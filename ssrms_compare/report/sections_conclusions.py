@@ -20,7 +20,12 @@ from ssrms_compare.report.document import Document, fmt, method_title
 from ssrms_compare.report.tables import Cell, Table, parse_float
 from ssrms_compare.rundir.read import RunData
 from ssrms_compare.study.formulas import fit_loglog, flops_eq60, flops_eq61
-from ssrms_compare.study.results import SLOPE_TOLERANCE, ComplexityResults
+from ssrms_compare.study.results import (
+    NOISE_STANDARD_ERRORS,
+    SLOPE_TOLERANCE,
+    ComplexityResults,
+    slope_undecided,
+)
 
 __all__ = [
     "CLAIMS",
@@ -439,14 +444,19 @@ def _slope_claim(ctx: ClaimContext, method: str) -> Claim:
         predicted = fit_loglog(n, (flops_eq61 if method == "jpi" else flops_eq60)(n))
         axis = f"n = {int(n.min())}..{int(n.max())}"
     ok = abs(fit.slope_upper - predicted.slope_upper) <= SLOPE_TOLERANCE
+    undecided = slope_undecided(fit, predicted.slope_upper)
+    rule = (
+        f"holds when the log-log slope over the upper half is within {SLOPE_TOLERANCE:g} of "
+        "the paper's formula's over the same points (eqs. 59-61), undecided when the slope is "
+        f"within {NOISE_STANDARD_ERRORS:g} of its standard errors of that edge"
+    )
     return Claim(
         where,
         words,
-        f"{method}: slope {fit.slope_upper:.2f} against {axis} (upper half), formula "
-        f"{predicted.slope_upper:.2f}",
-        HOLDS if ok else FAILS,
-        f"holds when the log-log slope over the upper half is within {SLOPE_TOLERANCE:g} of "
-        "the paper's formula's over the same points (eqs. 59-61)",
+        f"{method}: slope {fit.slope_upper:.2f} (standard error {fit.slope_upper_se:.2f}) "
+        f"against {axis} (upper half), formula {predicted.slope_upper:.2f}",
+        UNTESTABLE if undecided else HOLDS if ok else FAILS,
+        rule + (": this one is (timing noise would decide it)" if undecided else ""),
     )
 
 

@@ -70,12 +70,15 @@ class LoglogFit:
         intercept: ``log y`` at ``x = 1``.
         slope_upper: The slope over the points with ``x >= median(x)`` (the asymptotic end).
         n_points: Number of points of the fit.
+        slope_upper_se: The least-squares standard error of ``slope_upper`` [-] (the scatter
+            of the upper points about their line; ``nan`` with fewer than 3 of them).
     """
 
     slope: float
     intercept: float
     slope_upper: float
     n_points: int
+    slope_upper_se: float = math.nan
 
 
 def fit_loglog(x: ArrayLike, y: ArrayLike) -> LoglogFit:
@@ -92,12 +95,16 @@ def fit_loglog(x: ArrayLike, y: ArrayLike) -> LoglogFit:
         raise InvalidInputError(f"a log-log fit needs two distinct x > 0, got {xs.tolist()}")
     slope, intercept = np.polyfit(np.log(xs), np.log(ys), 1)
     upper = xs >= np.median(xs)
-    slope_upper = (
-        float(np.polyfit(np.log(xs[upper]), np.log(ys[upper]), 1)[0])
-        if len(np.unique(xs[upper])) >= 2
-        else float(slope)
-    )
-    return LoglogFit(float(slope), float(intercept), slope_upper, len(xs))
+    slope_upper, slope_upper_se = float(slope), math.nan
+    if len(np.unique(xs[upper])) >= 2:
+        lx, ly = np.log(xs[upper]), np.log(ys[upper])
+        k, c = np.polyfit(lx, ly, 1)
+        slope_upper = float(k)
+        if lx.size >= 3:  # OLS: se(k)^2 = (sum of squared residuals / (m - 2)) / Sxx
+            residuals = ly - (k * lx + c)
+            sxx = float(np.sum((lx - lx.mean()) ** 2))
+            slope_upper_se = math.sqrt(float(np.sum(residuals**2)) / (lx.size - 2) / sxx)
+    return LoglogFit(float(slope), float(intercept), slope_upper, len(xs), slope_upper_se)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,9 @@ wrote, with the run-directory file readers (:mod:`ssrms_compare.rundir.read`).
 :func:`agreement_sentences` says, per method, whether the measured log-log slope agrees with
 the paper's O() claim: a measurement agrees when its slope over the upper half of the measured
 range is within :data:`SLOPE_TOLERANCE` of the slope of the paper's formula over the same
-points.
+points. A slope whose distance from the formula's is within :data:`NOISE_STANDARD_ERRORS` of its
+own standard error of that tolerance is undecided (:func:`slope_undecided`): the timing noise
+of one run would decide the verdict.
 """
 
 from __future__ import annotations
@@ -28,11 +30,35 @@ from ssrms_compare.study.formulas import (
     flops_eq61,
 )
 
-__all__ = ["SLOPE_TOLERANCE", "ComplexityResults", "agreement_sentences", "load_complexity"]
+__all__ = [
+    "NOISE_STANDARD_ERRORS",
+    "SLOPE_TOLERANCE",
+    "ComplexityResults",
+    "agreement_sentences",
+    "load_complexity",
+    "slope_undecided",
+]
 
 #: How far a measured slope may be from the formula's slope over the same range and still
 #: "agree" [-].
 SLOPE_TOLERANCE = 0.3
+#: A slope this many of its standard errors (or fewer) from the edge of the tolerance is
+#: undecided [-].
+NOISE_STANDARD_ERRORS = 2.0
+
+
+def slope_undecided(fit: LoglogFit, predicted_slope: float) -> bool:
+    """Whether the verdict on ``fit``'s upper slope against ``predicted_slope`` is within noise.
+
+    True when ``| |k - k_formula| - SLOPE_TOLERANCE | < NOISE_STANDARD_ERRORS * se(k)``: the
+    slope's own scatter could put it on either side of the tolerance. A fit without a
+    standard error (fewer than 3 upper points) is never undecided.
+    """
+    se = fit.slope_upper_se
+    if not math.isfinite(se):
+        return False
+    gap = abs(fit.slope_upper - predicted_slope)
+    return abs(gap - SLOPE_TOLERANCE) < NOISE_STANDARD_ERRORS * se
 
 
 @dataclass(frozen=True)
@@ -151,7 +177,14 @@ def load_complexity(path: str | Path) -> ComplexityResults:
 
 
 # ---------------------------------------------------------------------- the verdicts
-def _verdict(measured: float, predicted: float) -> str:
+def _verdict(fit: LoglogFit, predicted: float) -> str:
+    measured = fit.slope_upper
+    if slope_undecided(fit, predicted):
+        return (
+            f"cannot decide (its slope's standard error, {fit.slope_upper_se:.2f}, puts it "
+            f"within {NOISE_STANDARD_ERRORS:g} standard errors of the {SLOPE_TOLERANCE:g} "
+            "tolerance) on"
+        )
     if abs(measured - predicted) <= SLOPE_TOLERANCE:
         return "agrees with"
     return "grows more slowly than" if measured < predicted else "grows faster than"
@@ -170,7 +203,7 @@ def agreement_sentences(results: ComplexityResults) -> dict[str, str]:
         flops = np.array([r["flops_eq59"] for r in results.swarm])
         predicted = fit_loglog(work, flops)
         name = results.swarm[0]["method"]
-        verdict = _verdict(fit.slope_upper, predicted.slope_upper)
+        verdict = _verdict(fit, predicted.slope_upper)
         sentences[name] = (
             f"{name}: eq. (59) grows as (particles x iterations)^{predicted.slope_upper:.2f} "
             f"over the larger half of the grid; the measured step time grows as "
@@ -214,7 +247,7 @@ def agreement_sentences(results: ComplexityResults) -> dict[str, str]:
         if method in claims:
             label, claim, eq, formula = claims[method]
             predicted = fit_loglog(n, formula(n))
-            verdict = _verdict(fit.slope_upper, predicted.slope_upper)
+            verdict = _verdict(fit, predicted.slope_upper)
             sentences[method] = (
                 f"{method}: the paper claims {claim} for {label} (eq. {eq}, whose slope is "
                 f"{predicted.slope_upper:.2f} over the same points); {measured}, so the "
