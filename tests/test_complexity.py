@@ -225,31 +225,57 @@ def test_a_slope_within_its_noise_of_the_tolerance_is_undecided():
     assert not slope_undecided(fit(0.95, 0.05), 0.99)  # gap 0.04: agrees, decided
     assert not slope_undecided(fit(0.69, math.nan), 0.99)  # no standard error: the rule alone
 
-    # a swarm whose time grows as work^0.69 with scatter, against eq. (59)'s ~0.99
-    rng = np.random.default_rng(1)
-    rows = []
-    for p in (5, 10, 20, 40, 60):
-        for i in (5, 10, 20, 40, 60):
-            work = p * i
-            noise = math.exp(rng.normal(0.0, 0.08))
-            rows.append(
-                {
-                    "method": "ik-han",
-                    "particles": float(p),
-                    "iterations": float(i),
-                    "flops_eq59": float(flops_eq59(p, i)),
-                    "step_time_median_s": 1e-6 * work**0.69 * noise,
-                }
-            )
-    results = ComplexityResults(None, {}, tuple(rows), ())
-    measured = results.swarm_fit()
-    work = np.array([r["particles"] * r["iterations"] for r in rows])
-    predicted = fit_loglog(work, np.array([r["flops_eq59"] for r in rows])).slope_upper
-    assert slope_undecided(measured, predicted)
-    sentence = agreement_sentences(results)["ik-han"]
-    assert "so the measurement cannot decide (its slope's standard error" in sentence
-    claim = _slope_claim(ClaimContext(runs={}, complexity=results), "ik-han")
+    # jpi over n = 7..400 against eq. (61): a measured slope 0.3 below the formula's, with
+    # scatter, is undecided in the sentence and in the claims table alike
+    n = np.array([7, 14, 28, 50, 100, 200, 400], dtype=float)
+    formula = fit_loglog(n, flops_eq61(n)).slope_upper
+    rng = np.random.default_rng(2)
+    times = 1e-9 * n ** (formula - 0.3) * np.exp(rng.normal(0.0, 0.05, n.size))
+    results = _results("jpi", n, times)
+    assert slope_undecided(results.dof_fit("jpi"), formula)
+    assert (
+        "so the measurement cannot decide (its slope's standard error"
+        in (agreement_sentences(results)["jpi"])
+    )
+    claim = _slope_claim(ClaimContext(runs={}, complexity=results), "jpi")
     assert claim.verdict == UNTESTABLE and "timing noise would decide it" in claim.why
+
+
+def _swarm(time_of_work):
+    return tuple(
+        {
+            "method": "ik-han",
+            "particles": float(p),
+            "iterations": float(i),
+            "flops_eq59": float(flops_eq59(p, i)),
+            "step_time_median_s": float(time_of_work(p * i)),
+        }
+        for p in (5, 10, 20, 40, 60)
+        for i in (5, 10, 20, 40, 60)
+    )
+
+
+def test_ik_han_linearity_is_judged_on_the_swarm_part_apart_from_the_overhead():
+    """t = 50 us + b work: its log-log slope is far below 1, its swarm part is linear."""
+    from ssrms_compare.report.sections_conclusions import HOLDS, ClaimContext, _slope_claim
+    from ssrms_compare.study.results import swarm_exponent
+
+    results = ComplexityResults(None, {}, _swarm(lambda work: 50e-6 + 0.08e-6 * work), ())
+    assert results.swarm_fit().slope_upper < 0.75  # the slope alone would say "does not hold"
+    overhead = swarm_exponent(results)
+    assert overhead is not None
+    assert overhead.a == pytest.approx(50e-6, rel=1e-6) and overhead.k == pytest.approx(1.0)
+    sentence = agreement_sentences(results)["ik-han"]
+    assert "k = 1.00, on which the verdict is taken" in sentence
+    assert "the measurement agrees with the paper's claim" in sentence
+    claim = _slope_claim(ClaimContext(runs={}, complexity=results), "ik-han")
+    assert claim.verdict == HOLDS and "a = 50 us, k = 1.00" in claim.measured
+    # quadratic swarm work: k = 2, the claim does not hold
+    quadratic = ComplexityResults(None, {}, _swarm(lambda w: 50e-6 + 1e-10 * w**2), ())
+    assert swarm_exponent(quadratic).k == pytest.approx(2.0)
+    assert "grows faster than the paper's claim" in agreement_sentences(quadratic)["ik-han"]
+    # no overhead to tell apart (a pure power law): the slope rule decides, as for DOF
+    assert swarm_exponent(ComplexityResults(None, {}, _swarm(lambda w: 1e-7 * w), ())) is None
 
 
 def test_settings_are_validated():

@@ -173,7 +173,9 @@ def complexity_section(w: Document, results: ComplexityResults) -> None:
             "A measurement agrees when its log-log slope over the upper half of the "
             "measured range is within 0.3 of the slope of the paper's formula over the same "
             "points; it is undecided when the distance between the two slopes is within 2 "
-            "standard errors of the measured slope of that 0.3 (timing noise would decide it).",
+            "standard errors of the measured slope of that 0.3 (timing noise would decide it). "
+            "IK-HAN's is taken on the exponent k of t = a + b (particles x iterations)^k when "
+            "that fit puts the end of the per-step overhead a inside the grid.",
             "",
         )
 

@@ -25,6 +25,7 @@ from ssrms_compare.study.results import (
     SLOPE_TOLERANCE,
     ComplexityResults,
     slope_undecided,
+    swarm_exponent,
 )
 
 __all__ = [
@@ -443,18 +444,33 @@ def _slope_claim(ctx: ClaimContext, method: str) -> Claim:
         n, _ = results.dof_series(method)
         predicted = fit_loglog(n, (flops_eq61 if method == "jpi" else flops_eq60)(n))
         axis = f"n = {int(n.min())}..{int(n.max())}"
-    ok = abs(fit.slope_upper - predicted.slope_upper) <= SLOPE_TOLERANCE
-    undecided = slope_undecided(fit, predicted.slope_upper)
     rule = (
         f"holds when the log-log slope over the upper half is within {SLOPE_TOLERANCE:g} of "
         "the paper's formula's over the same points (eqs. 59-61), undecided when the slope is "
         f"within {NOISE_STANDARD_ERRORS:g} of its standard errors of that edge"
     )
+    measured = (
+        f"{method}: slope {fit.slope_upper:.2f} (standard error {fit.slope_upper_se:.2f}) "
+        f"against {axis} (upper half), formula {predicted.slope_upper:.2f}"
+    )
+    overhead = swarm_exponent(results) if method == "ik-han" else None
+    if overhead is not None:  # the swarm's part apart from the per-step overhead
+        ok = abs(overhead.k - predicted.slope_upper) <= SLOPE_TOLERANCE
+        return Claim(
+            where,
+            words,
+            f"{measured}; t = a + b x^k: a = {1e6 * overhead.a:.3g} us, k = {overhead.k:.2f}",
+            HOLDS if ok else FAILS,
+            f"holds when the exponent k of the swarm's part (t = a + b x^k, the per-step "
+            f"overhead a apart) is within {SLOPE_TOLERANCE:g} of the formula's upper-half slope "
+            "(eq. 59); without such a fit, the slope rule of the DOF rows",
+        )
+    ok = abs(fit.slope_upper - predicted.slope_upper) <= SLOPE_TOLERANCE
+    undecided = slope_undecided(fit, predicted.slope_upper)
     return Claim(
         where,
         words,
-        f"{method}: slope {fit.slope_upper:.2f} (standard error {fit.slope_upper_se:.2f}) "
-        f"against {axis} (upper half), formula {predicted.slope_upper:.2f}",
+        measured,
         UNTESTABLE if undecided else HOLDS if ok else FAILS,
         rule + (": this one is (timing noise would decide it)" if undecided else ""),
     )

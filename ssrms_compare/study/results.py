@@ -37,6 +37,7 @@ __all__ = [
     "agreement_sentences",
     "load_complexity",
     "slope_undecided",
+    "swarm_exponent",
 ]
 
 #: How far a measured slope may be from the formula's slope over the same range and still
@@ -110,6 +111,16 @@ class ComplexityResults:
         except InvalidInputError:
             return None
 
+    def swarm_overhead_fit(self) -> OverheadFit | None:
+        """Fit ``t = a + b (particles x iterations)^k`` of IK-HAN's median step time."""
+        if len(self.swarm) < 3:
+            return None
+        work = [r["particles"] * r["iterations"] for r in self.swarm]
+        try:
+            return fit_overhead(work, [r["step_time_median_s"] for r in self.swarm])
+        except InvalidInputError:
+            return None
+
     def dof_overhead_fit(self, method: str) -> OverheadFit | None:
         """Fit ``t = a + b n^k`` of one method's median step time (where the overhead ends)."""
         n, t = self.dof_series(method)
@@ -177,6 +188,29 @@ def load_complexity(path: str | Path) -> ComplexityResults:
 
 
 # ---------------------------------------------------------------------- the verdicts
+def swarm_exponent(results: ComplexityResults) -> OverheadFit | None:
+    """The fit IK-HAN's linearity verdict is taken on, when the overhead can be told apart.
+
+    IK-HAN's step is a fixed per-step part (the target's circle, the result's checks) plus
+    the swarm's evaluations; the fixed part flattens the log-log slope, and moves with the
+    machine's speed. When ``t = a + b work^k`` puts the crossover (where the swarm's part
+    overtakes the overhead) inside the measured grid, the verdict is on ``k``; otherwise
+    (``None``: no overhead that dominates any point, or one that dominates all of them) on the
+    upper-half slope, with its noise band (:func:`slope_undecided`).
+    """
+    overhead = results.swarm_overhead_fit()
+    if overhead is None:
+        return None
+    work = [r["particles"] * r["iterations"] for r in results.swarm]
+    return overhead if min(work) <= overhead.crossover <= max(work) else None
+
+
+def _exponent_verdict(measured: float, predicted: float) -> str:
+    if abs(measured - predicted) <= SLOPE_TOLERANCE:
+        return "agrees with"
+    return "grows more slowly than" if measured < predicted else "grows faster than"
+
+
 def _verdict(fit: LoglogFit, predicted: float) -> str:
     measured = fit.slope_upper
     if slope_undecided(fit, predicted):
@@ -185,9 +219,7 @@ def _verdict(fit: LoglogFit, predicted: float) -> str:
             f"within {NOISE_STANDARD_ERRORS:g} standard errors of the {SLOPE_TOLERANCE:g} "
             "tolerance) on"
         )
-    if abs(measured - predicted) <= SLOPE_TOLERANCE:
-        return "agrees with"
-    return "grows more slowly than" if measured < predicted else "grows faster than"
+    return _exponent_verdict(measured, predicted)
 
 
 def agreement_sentences(results: ComplexityResults) -> dict[str, str]:
@@ -203,13 +235,25 @@ def agreement_sentences(results: ComplexityResults) -> dict[str, str]:
         flops = np.array([r["flops_eq59"] for r in results.swarm])
         predicted = fit_loglog(work, flops)
         name = results.swarm[0]["method"]
-        verdict = _verdict(fit, predicted.slope_upper)
+        measured = (
+            f"the measured step time grows as ^{fit.slope_upper:.2f} there (^{fit.slope:.2f} "
+            f"over the whole grid {int(work.min())}..{int(work.max())})"
+        )
+        overhead = swarm_exponent(results)
+        if overhead is not None:
+            verdict = _exponent_verdict(overhead.k, predicted.slope_upper)
+            measured += (
+                f"; a fit t = a + b (particles x iterations)^k gives a = {1e6 * overhead.a:.3g} "
+                f"us of per-step overhead, overtaken by the swarm's part at "
+                f"{overhead.crossover:.0f}, and k = {overhead.k:.2f}, on which the verdict is "
+                "taken"
+            )
+        else:
+            verdict = _verdict(fit, predicted.slope_upper)
         sentences[name] = (
             f"{name}: eq. (59) grows as (particles x iterations)^{predicted.slope_upper:.2f} "
-            f"over the larger half of the grid; the measured step time grows as "
-            f"^{fit.slope_upper:.2f} there (^{fit.slope:.2f} over the whole grid "
-            f"{int(work.min())}..{int(work.max())}), so the measurement {verdict} the paper's "
-            f"claim that the optimisation work is linear in the swarm work "
+            f"over the larger half of the grid; {measured}, so the measurement {verdict} the "
+            f"paper's claim that the optimisation work is linear in the swarm work "
             f"(o(n_H) in Table 2: independent of the arm's DOF, which IK-HAN cannot vary)."
         )
     claims: dict[str, tuple[str, str, str, Callable[..., np.ndarray]]] = {
