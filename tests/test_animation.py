@@ -60,6 +60,7 @@ def test_gif_frames_are_the_canvas_pictures_to_palette_rounding(tmp_path):
             decoded = np.asarray(gif.convert("RGB"), dtype=int)
             body = frame[4:].astype(int)
             assert np.abs(decoded[4:] - body).max() <= 2, k  # background, fills, path
+            assert (decoded[8:] == 255).all(axis=2).sum() == (body[4:] == 255).all(axis=2).sum()
             assert np.abs(decoded[:4] - frame[:4].astype(int)).mean() < 16
 
 

@@ -16,7 +16,8 @@ matplotlib's ``view_init``, drawn in 2-D: :func:`view_basis`):
 
 Written frame by frame with Pillow (matplotlib's own dependency): each frame is the Agg
 canvas after one draw, and all frames share one 255-colour palette, made by median cut from the
-first, middle and last frames (the tool's orange path is complete only in the last). Drawing in
+first, middle and last frames (the tool's orange path is complete only in the last), each
+entry then the mean of the pixels mapped to it. Drawing in
 2-D instead of matplotlib's 3-D axes (surfaces re-sorted and re-shaded every frame) takes about
 a fifth of the time for the same picture; the shared palette takes about a quarter of the time
 of a palette per frame (matplotlib's ``PillowWriter``) for a smaller file.
@@ -41,10 +42,6 @@ __all__ = ["DEFAULT_METHODS", "arm_segments", "write_animation"]
 #: Methods drawn when none are named (those present in the run).
 DEFAULT_METHODS: tuple[str, ...] = ("ik-han", "jpi", "qp")
 _COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
-#: The most frequent colours of a GIF that keep their exact value in its palette.
-_EXACT_COLOURS = 16
-#: Palette entries within this of one of those colours [per channel, of 255] become it.
-_SNAP = 6
 
 
 def _robot_for(run: RunData):
@@ -285,21 +282,27 @@ def _write_gif(frames: Sequence[np.ndarray], path: Path, fps: int) -> None:
     for k, image in enumerate(picked):
         mosaic.paste(image, (0, k * height))
     palette = mosaic.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
-    # Median cut gives each box its mean colour: the white background would become (252,
-    # 252, 252). The most frequent colours (background, fills) get their exact value, and so
-    # does every entry within _SNAP of one (Pillow maps a colour to a palette through a
-    # coarse cache, not to the exact nearest entry, so a near twin would still be used).
-    entries = palette.getpalette() or []
-    table = np.array(entries, dtype=int).reshape(-1, 3)
-    frequent = sorted(mosaic.getcolors(maxcolors=width * height * len(picked)) or [])[::-1]
-    snapped = np.zeros(table.shape[0], dtype=bool)
-    for _, colour in frequent[:_EXACT_COLOURS]:
-        near = (np.abs(table - np.array(colour)).max(axis=1) <= _SNAP) & ~snapped
-        table[near] = colour
-        snapped |= near
-    entries = [int(v) for v in table.reshape(-1)]
-    palette.putpalette(entries)
     indexed = [image.quantize(palette=palette, dither=Image.Dither.NONE) for image in images]
+    # Median cut gives each box its mean colour over the three frames, and Pillow maps a pixel
+    # through a coarse cache, not always to the nearest entry: the white background could be
+    # drawn (251, 251, 251). Each entry becomes the mean of the pixels of every frame that were
+    # mapped to it (one exact least-squares step for that mapping), so an entry holding only
+    # background pixels is exactly white.
+    counts = np.zeros(256)
+    sums = np.zeros((256, 3))
+    for image, frame in zip(indexed, frames, strict=True):
+        codes = np.asarray(image).reshape(-1)
+        counts += np.bincount(codes, minlength=256)[:256]
+        for channel in range(3):
+            weights = frame[:, :, channel].reshape(-1)
+            sums[:, channel] += np.bincount(codes, weights=weights, minlength=256)[:256]
+    table = np.array(palette.getpalette() or [], dtype=float).reshape(-1, 3)
+    table = np.vstack([table, np.zeros((max(256 - table.shape[0], 0), 3))])[:256]
+    used = counts > 0
+    table[used] = sums[used] / counts[used, None]
+    entries = [int(v) for v in np.clip(np.rint(table), 0, 255).reshape(-1)]
+    for image in indexed:
+        image.putpalette(entries)
     indexed[0].save(
         path,
         format="GIF",
