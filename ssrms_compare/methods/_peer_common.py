@@ -183,7 +183,29 @@ def judge(
     offset = target.translation - reached.translation
     position_error = math.sqrt(float(offset.dot(offset)))  # numpy's norm of a vector, exactly
     rotation_error = orientation_error(target, reached)
-    if not within_bounds(q, model.lowerPositionLimit, model.upperPositionLimit):
+    inside = within_bounds(q, model.lowerPositionLimit, model.upperPositionLimit)
+    return _decided(
+        robot,
+        q,
+        inside,
+        position_error,
+        rotation_error,
+        position_tolerance_m,
+        orientation_tolerance_rad,
+    )
+
+
+def _decided(
+    robot: Robot,
+    q: np.ndarray,
+    inside: bool,
+    position_error: float,
+    rotation_error: float,
+    position_tolerance_m: float,
+    orientation_tolerance_rad: float,
+) -> Verdict:
+    """The found-rule's decision and reason on a finite answer's measures (both judges')."""
+    if not inside:
         worst = -robot.limit_margin_rad(q)
         return Verdict(
             False, position_error, rotation_error, f"joints outside their limits by {worst:.3g} rad"
@@ -251,29 +273,15 @@ class Judge:
         code = kernel.chain_judge(q, self._limits, placements, axes, homogeneous, scratch)
         if code == kernel.JUDGE_NONFINITE:
             return Verdict(False, math.inf, math.inf, "the library returned non-finite joints")
-        position_error = float(scratch[4, 0])
-        rotation_error = float(scratch[4, 1])
-        if code == kernel.JUDGE_LIMITS:
-            worst = -self.robot.limit_margin_rad(q)
-            return Verdict(
-                False,
-                position_error,
-                rotation_error,
-                f"joints outside their limits by {worst:.3g} rad",
-            )
-        if not (
-            position_error < self._position_tolerance_m
-            and rotation_error < self._orientation_tolerance_rad
-        ):
-            return Verdict(
-                False,
-                position_error,
-                rotation_error,
-                f"{position_error:.3g} m and {rotation_error:.3g} rad from the target "
-                f"(tolerances {self._position_tolerance_m:g} m, "
-                f"{self._orientation_tolerance_rad:g} rad)",
-            )
-        return Verdict(True, position_error, rotation_error)
+        return _decided(
+            self.robot,
+            q,
+            code != kernel.JUDGE_LIMITS,
+            float(scratch[4, 0]),
+            float(scratch[4, 1]),
+            self._position_tolerance_m,
+            self._orientation_tolerance_rad,
+        )
 
 
 #: The verdict before any search (what a call that made none reports).
