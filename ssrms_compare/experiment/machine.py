@@ -7,6 +7,7 @@ the report can name the machine and the versions behind every number.
 
 from __future__ import annotations
 
+import functools
 import os
 import platform
 import subprocess
@@ -57,8 +58,14 @@ def machine_info() -> dict[str, object]:
 def package_versions() -> dict[str, str]:
     """Versions of ssrms_compare, Pinocchio and the installed packages that shape the numbers.
 
-    Packages that are not installed are left out.
+    Packages that are not installed are left out. Read once a process (a new dict each call):
+    reading the 16 distributions' metadata took 34 ms, a seventh of a short sweep run.
     """
+    return dict(_package_versions())
+
+
+@functools.cache
+def _package_versions() -> dict[str, str]:
     versions = {"ssrms_compare": metadata.version("ssrms_compare"), "pinocchio": pin.__version__}
     for key, distribution in _DISTRIBUTIONS.items():
         try:
