@@ -516,11 +516,12 @@ def test_a_pool_that_breaks_between_two_submits_fails_no_run_and_is_rebuilt():
             self.rebuilds += 1
 
     runs = [SimpleNamespace(run_id=f"r{k}", data={}, where="w", stem="s") for k in range(3)]
+    tasks = [sweep._Task(f"0/{run.run_id}", 0, run) for run in runs]
     pool = Pool()
-    outcomes = list(sweep._outcomes(pool, runs))
-    assert [(run.run_id, files, reason) for run, files, reason in outcomes] == [
-        ("r0", {"run": "r0"}, ""),
-        ("r1", {"run": "r1"}, ""),
-        ("r2", {"run": "r2"}, ""),
+    outcomes = list(sweep._outcomes(pool, tasks))
+    assert [(task.run.run_id, files, reason) for task, files, reason in outcomes] == [
+        ("r0", {"run": "0/r0"}, ""),
+        ("r1", {"run": "0/r1"}, ""),
+        ("r2", {"run": "0/r2"}, ""),
     ]
     assert pool.rebuilds == 1

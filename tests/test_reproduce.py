@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import re
+from pathlib import Path
 
 import pytest
 from rundir_fixture import write_tiny_run
@@ -158,28 +159,31 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
 
 
 def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
-    """The quick specs in quick mode, the full ones otherwise, all on one open executor."""
+    """The quick specs in quick mode, the full ones otherwise, all in one queue on one executor;
+    each sweep's time runs from the end of the one before it, so they add up."""
     calls = []
 
-    def run_sweep(spec, out_dir, executor="local", workers=1, yes=False, progress=False):
-        calls.append((spec, out_dir, executor, workers, yes))
-        return SweepResult(out_dir)
+    def run_sweeps(sweeps, executor="local", workers=1, *, yes=False, progress=False, on_end):
+        calls.append((sweeps, executor, workers, yes))
+        for index in reversed(range(len(sweeps))):  # they may end in any order
+            on_end(index, SweepResult(Path(sweeps[index][1])))
+        return [SweepResult(Path(out)) for _, out in sweeps]
 
-    monkeypatch.setattr(module, "run_sweep", run_sweep)
+    monkeypatch.setattr(module, "run_sweeps", run_sweeps)
     for quick, folder in ((True, "quick"), (False, "")):
         calls.clear()
         stages: dict[str, float] = {}
         dirs = module._run_sweeps(tmp_path / "sweeps", quick, stages, print, False)
         assert dirs == [tmp_path / "sweeps" / name for name in module.SWEEPS]
-        assert [c[0] for c in calls] == [
+        ((sweeps, executor, workers, yes),) = calls  # one call: one queue
+        assert [spec for spec, _ in sweeps] == [
             module.SHIPPED_EXPERIMENTS / "sweeps" / folder / f"{name}.toml"
             for name in module.SWEEPS
         ]
-        assert all(c[0].is_file() for c in calls)
-        executors = {id(c[2]) for c in calls}
-        assert len(executors) == 1 and not isinstance(calls[0][2], str)
-        assert all(c[3] == module.SWEEP_WORKERS and c[4] for c in calls)
+        assert all(spec.is_file() for spec, _ in sweeps)
+        assert not isinstance(executor, str) and workers == module.SWEEP_WORKERS and yes
         assert set(stages) == {"sweeps_pool_start", *(f"sweep_{n}" for n in module.SWEEPS)}
+        assert all(seconds >= 0 for seconds in stages.values())
 
 
 def test_cases_run_at_once_on_the_pool_and_the_first_failure_stops_them(tmp_path, monkeypatch):

@@ -16,7 +16,7 @@ from ssrms_compare.experiment.catalog import SHIPPED_EXPERIMENTS
 from ssrms_compare.experiment.schema import config_to_dict
 from ssrms_compare.rundir.atomic import write_csv
 from ssrms_compare.rundir.read import read_csv, read_manifest
-from ssrms_compare.study.sweep import config_hash, plan_sweep, run_sweep
+from ssrms_compare.study.sweep import config_hash, plan_sweep, run_sweep, run_sweeps
 from ssrms_compare.study.sweep_spec import apply_override, load_spec
 from ssrms_compare.study.sweep_stats import fitness_columns, seed_statistics, spread
 
@@ -212,6 +212,42 @@ def test_a_run_of_a_sweep_equals_the_same_run_made_directly(tmp_path):
     assert manifest["kind"] == "sweep" and manifest["status"] == "complete"
     assert manifest["n_runs"] == 4 and manifest["executor"] == "local"
     assert sorted(manifest["done"]) == sorted(r.run_id for r in plan_sweep(spec).runs)
+
+
+def test_sweeps_on_one_queue_equal_the_same_sweeps_one_after_the_other(tmp_path):
+    """run_sweeps: two sweeps sharing a run of the same config (same id) on one pool of two
+    workers give the sweep.csv and points of run_sweep on each; each ends once, in order."""
+    first = small_spec(tmp_path)
+    second = write_spec(
+        tmp_path / "other.toml",
+        '[sweep]\nbase = "smoke"\nmethods = ["ik-han"]\nseeds = 2\n'
+        '[grid]\n"options.ik-han.particles" = [6]\n',
+    )
+    shared = {r.config_hash for r in plan_sweep(first).runs} & {
+        r.config_hash for r in plan_sweep(second).runs
+    }
+    assert not shared  # methods differ, so do the configs; the same out name below
+    ended = []
+    results = run_sweeps(
+        [(first, tmp_path / "a"), (second, tmp_path / "b"), (first, tmp_path / "c")],
+        workers=2,
+        on_end=lambda index, result: ended.append((index, len(result.done))),
+    )
+    assert sorted(ended) == [(0, 4), (1, 2), (2, 4)] and len(ended) == 3
+    assert [len(r.done) for r in results] == [4, 2, 4] and not any(r.failed for r in results)
+    # "a" and "c" ran the same runs (same ids) in one queue: both complete, equal to run_sweep.
+    alone = run_sweep(first, tmp_path / "alone")
+    for name in ("a", "c"):
+        assert untimed(read_csv(tmp_path / name / "sweep.csv")) == untimed(
+            read_csv(tmp_path / "alone" / "sweep.csv")
+        )
+        manifest = json.loads((tmp_path / name / "manifest.json").read_text())
+        assert manifest["status"] == "complete" and sorted(manifest["done"]) == sorted(alone.done)
+    assert json.loads((tmp_path / "b" / "manifest.json").read_text())["n_runs"] == 2
+    # A repeated directory is refused before anything runs or is written.
+    with pytest.raises(InvalidInputError, match="two sweeps write to"):
+        run_sweeps([(first, tmp_path / "d"), (second, tmp_path / "d")])
+    assert not (tmp_path / "d").exists()
 
 
 def test_a_rerun_does_no_work_and_a_lost_run_is_redone(tmp_path):

@@ -46,7 +46,7 @@ from ssrms_compare.experiment.progress import Progress
 from ssrms_compare.report.case_table import write_case_table
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
-from ssrms_compare.study.sweep import run_sweep
+from ssrms_compare.study.sweep import run_sweeps
 from ssrms_compare.study.sweep_executors import open_executor
 
 __all__ = [
@@ -511,32 +511,43 @@ def _run_sweeps(
     stage_done: Callable[[str, float], None] | None = None,
     pool: Executor | None = None,
 ) -> list[Path]:
-    """Run every sweep of :data:`SWEEPS` on one pool; their wall times go into ``stages``.
+    """Run every sweep of :data:`SWEEPS` on one queue; their times go into ``stages``.
 
+    The sweeps' runs share one queue on ``pool`` (:func:`~ssrms_compare.study.sweep.run_sweeps`:
+    no core waits at the end of a sweep), so a sweep's time is from the end of the one before
+    it (or the start) to its own end: they add up to the wall time of all the sweeps.
     ``pool``: the pool to use (else one of :data:`SWEEP_WORKERS` processes is opened here).
     """
-    directories: list[Path] = []
     if not SWEEPS:
-        return directories
+        return []
     if pool is None:
         start = time.perf_counter()
         with open_executor("local", SWEEP_WORKERS) as (own, _):
             stages["sweeps_pool_start"] = time.perf_counter() - start
             return _run_sweeps(out, quick, stages, say, progress, stage_done, own)
-    for name in SWEEPS:
-        start = time.perf_counter()
-        spec = _sweep_spec(name, quick)
+    specs = [_sweep_spec(name, quick) for name in SWEEPS]
+    for name, spec in zip(SWEEPS, specs, strict=True):
         say(f"reproduce: sweep {name} ({spec})")
-        result = run_sweep(
-            spec, out / name, executor=pool, workers=SWEEP_WORKERS, yes=True, progress=progress
-        )
-        directories.append(result.out_dir)
-        seconds = time.perf_counter() - start
+    last = [time.perf_counter()]
+
+    def ended(index: int, _result: object) -> None:  # in the order the sweeps end
+        now = time.perf_counter()
+        name, seconds = f"sweep_{SWEEPS[index]}", now - last[0]
+        last[0] = now
         if stage_done is not None:
-            stage_done(f"sweep_{name}", seconds)
+            stage_done(name, seconds)
         else:
-            stages[f"sweep_{name}"] = seconds
-    return directories
+            stages[name] = seconds
+
+    results = run_sweeps(
+        [(spec, out / name) for name, spec in zip(SWEEPS, specs, strict=True)],
+        executor=pool,
+        workers=SWEEP_WORKERS,
+        yes=True,
+        progress=progress,
+        on_end=ended,
+    )
+    return [result.out_dir for result in results]
 
 
 def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool = False) -> Path:

@@ -38,7 +38,7 @@ import hashlib
 import json
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -82,6 +82,7 @@ __all__ = [
     "plan_sweep",
     "run_point",
     "run_sweep",
+    "run_sweeps",
 ]
 
 #: A plan of more runs than this needs ``yes=True`` (``--yes``).
@@ -348,36 +349,55 @@ def _reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}".replace("\n", " ")
 
 
+@dataclass(frozen=True)
+class _Task:
+    """A run in the queue of :func:`run_sweeps`.
+
+    ``key`` is unique in the queue (two sweeps can hold a run of the same config, hence of the
+    same id); ``sweep`` is the index of its sweep.
+    """
+
+    key: str
+    sweep: int
+    run: SweepRun
+
+
 def _outcomes(
-    pool: Executor, todo: list[SweepRun]
-) -> Iterator[tuple[SweepRun, dict[str, str] | None, str]]:
-    """Run ``todo`` on ``pool``; yields ``(run, files or None, failure reason)`` as they end.
+    pool: Executor, todo: list[_Task]
+) -> Iterator[tuple[_Task, dict[str, str] | None, str]]:
+    """Run ``todo`` on ``pool``; yields ``(task, files or None, failure reason)`` as they end.
 
     On a :class:`LocalPool` at most one run per worker is in flight. When a worker dies, only
     the run it held fails; the other runs in flight are run again on a rebuilt pool (a run in
     flight at two deaths fails). After :data:`MAX_POOL_REBUILDS` rebuilds, or when another
     executor's process pool breaks, :class:`WorkerDiedError` stops the sweep.
     """
+
+    def submit(task: _Task) -> concurrent.futures.Future:
+        run = task.run
+        return pool.submit(run_point, run.data, run.where, run.stem)
+
     if isinstance(pool, SerialExecutor):
-        for run in todo:
-            future = pool.submit(run_point, run.data, run.where, run.stem)
+        for task in todo:
+            future = submit(task)
             exc = future.exception()
-            yield (run, None, _reason(exc)) if exc is not None else (run, future.result(), "")
+            yield (task, None, _reason(exc)) if exc is not None else (task, future.result(), "")
         return
     if not isinstance(pool, LocalPool):
-        futures = {pool.submit(run_point, r.data, r.where, r.stem): r for r in todo}
+        futures = {submit(task): task for task in todo}
         for future in concurrent.futures.as_completed(futures):
             exc = future.exception()
             if isinstance(exc, BrokenProcessPool):
                 raise WorkerDiedError(
-                    f"a worker process of the executor died while running {futures[future].run_id}"
-                    f"; the sweep stopped (finished runs are kept: run the same command again)"
+                    "a worker process of the executor died while running "
+                    f"{futures[future].run.run_id}; the sweep stopped (finished runs are kept: "
+                    "run the same command again)"
                 )
-            run = futures[future]
-            yield (run, None, _reason(exc)) if exc is not None else (run, future.result(), "")
+            task = futures[future]
+            yield (task, None, _reason(exc)) if exc is not None else (task, future.result(), "")
         return
     queue = list(todo)
-    running: dict[concurrent.futures.Future, SweepRun] = {}
+    running: dict[concurrent.futures.Future, _Task] = {}
     strikes: dict[str, int] = {}
     while queue or running:
         # A worker may die between two waits: the pool then refuses the next submit at once
@@ -385,8 +405,9 @@ def _outcomes(
         refused = False
         try:
             while queue and len(running) < pool.workers:
-                run = queue[0]
-                future = pool.submit_tracked(run.run_id, run_point, run.data, run.where, run.stem)
+                task = queue[0]
+                run = task.run
+                future = pool.submit_tracked(task.key, run_point, run.data, run.where, run.stem)
                 running[future] = queue.pop(0)
         except BrokenProcessPool:
             refused = True
@@ -400,24 +421,24 @@ def _outcomes(
         for future in done:
             if future in broken:
                 continue
-            run = running.pop(future)
+            task = running.pop(future)
             exc = future.exception()
-            yield (run, None, _reason(exc)) if exc is not None else (run, future.result(), "")
+            yield (task, None, _reason(exc)) if exc is not None else (task, future.result(), "")
         if not broken and not refused:
             continue
         # a worker died: every run still in flight is lost with the pool
         concurrent.futures.wait(running, timeout=5.0)
         lost = list(running.values())
         running.clear()
-        culprits = pool.culprits([run.run_id for run in lost])
+        culprits = pool.culprits([task.key for task in lost])
         again = []
-        for run in lost:
-            strikes[run.run_id] = strikes.get(run.run_id, 0) + 1
-            if run.run_id in culprits or strikes[run.run_id] > 1:
-                how = culprits.get(run.run_id, "died")
-                yield run, None, f"WorkerDied: its worker process {how} while running it"
+        for task in lost:
+            strikes[task.key] = strikes.get(task.key, 0) + 1
+            if task.key in culprits or strikes[task.key] > 1:
+                how = culprits.get(task.key, "died")
+                yield task, None, f"WorkerDied: its worker process {how} while running it"
             else:
-                again.append(run)
+                again.append(task)
         queue[:0] = again
         if not queue:
             break
@@ -460,34 +481,48 @@ def run_sweep(
         SsrmsCompareError: a bad spec, too many runs without ``yes``, a bad ``out_dir`` or
             executor; nothing is written then.
     """
-    plan = plan_sweep(spec, None if yes else MAX_RUNS_WITHOUT_YES)
-    out_dir = Path(out_dir)
-    _check_out_dir(out_dir)
-    started_utc = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
-    clock = time.perf_counter()
-    result = SweepResult(out_dir=out_dir)
-    points_dir = out_dir / "points"
-    status: dict[str, str] = {}
-    reasons: dict[str, str] = {}
-    todo = []
-    before: dict[str, Snapshot] = {}
-    for run in plan.runs:
-        if _complete(points_dir / run.run_id, run.config_hash):
-            status[run.run_id] = "done"
-            result.skipped.append(run.run_id)
-        else:
-            todo.append(run)
-            before[run.run_id] = snapshot(points_dir / run.run_id)
-    opened = (
-        contextlib.nullcontext(
-            (executor, {"executor": type(executor).__name__, "workers": workers})
-        )
-        if isinstance(executor, Executor)
-        else open_executor(executor, workers, scheduler)
+    (result,) = run_sweeps(
+        [(spec, out_dir)],
+        executor,
+        workers,
+        scheduler,
+        yes=yes,
+        progress=progress,
+        progress_stream=progress_stream,
     )
-    with opened as (pool, record):
-        points_dir.mkdir(parents=True, exist_ok=True)
-        header = {
+    return result
+
+
+class _Sweep:
+    """One sweep of :func:`run_sweeps`: its plan, what is done, and its manifest writer."""
+
+    def __init__(self, plan: SweepPlan, out_dir: Path) -> None:
+        self.plan = plan
+        self.out_dir = out_dir
+        self.points_dir = out_dir / "points"
+        self.clock = time.perf_counter()
+        self.started_utc = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+        self.result = SweepResult(out_dir=out_dir)
+        self.status: dict[str, str] = {}
+        self.reasons: dict[str, str] = {}
+        self.todo: list[SweepRun] = []
+        self.before: dict[str, Snapshot] = {}
+        self.header: dict[str, Any] = {}
+        self.bar: Progress | None = None
+        self.left = 0
+        for run in plan.runs:
+            if _complete(self.points_dir / run.run_id, run.config_hash):
+                self.status[run.run_id] = "done"
+                self.result.skipped.append(run.run_id)
+            else:
+                self.todo.append(run)
+                self.before[run.run_id] = snapshot(self.points_dir / run.run_id)
+
+    def start(self, record: dict[str, Any], progress: bool, stream: TextIO | None) -> None:
+        """Write the ``running`` manifest (and open the progress bar)."""
+        plan = self.plan
+        self.points_dir.mkdir(parents=True, exist_ok=True)
+        self.header = {
             "format": SWEEP_FORMAT,
             "kind": "sweep",
             "name": plan.spec.name,
@@ -502,66 +537,158 @@ def run_sweep(
             "machine": machine_info(),
             "versions": package_versions(),
             "git_commit": git_commit(),
-            "started_utc": started_utc,
+            "started_utc": self.started_utc,
         }
+        self.left = len(self.todo)
+        self.manifest("running")
+        if progress and self.todo:
+            self.bar = Progress(len(self.todo), f"sweep {plan.spec.name}", "runs", stream)
 
-        def manifest(state: str) -> None:
-            result.wall_time_s = time.perf_counter() - clock
-            write_json(
-                out_dir / "manifest.json",
-                {
-                    **header,
-                    "status": state,
-                    "wall_time_s": result.wall_time_s,
-                    "done": result.done,
-                    "skipped": result.skipped,
-                    "failed": [{"run": r, "reason": why} for r, why in result.failed],
-                    "runs": [
-                        {
-                            "run": run.run_id,
-                            "point": run.point_id,
-                            "base": run.base,
-                            "label": run.label,
-                            "overrides": dict(run.overrides),
-                            "seed": run.seed,
-                            "status": status.get(run.run_id, "missing"),
-                        }
-                        for run in plan.runs
-                    ],
-                },
-            )
+    def manifest(self, state: str) -> None:
+        result = self.result
+        result.wall_time_s = time.perf_counter() - self.clock
+        write_json(
+            self.out_dir / "manifest.json",
+            {
+                **self.header,
+                "status": state,
+                "wall_time_s": result.wall_time_s,
+                "done": result.done,
+                "skipped": result.skipped,
+                "failed": [{"run": r, "reason": why} for r, why in result.failed],
+                "runs": [
+                    {
+                        "run": run.run_id,
+                        "point": run.point_id,
+                        "base": run.base,
+                        "label": run.label,
+                        "overrides": dict(run.overrides),
+                        "seed": run.seed,
+                        "status": self.status.get(run.run_id, "missing"),
+                    }
+                    for run in self.plan.runs
+                ],
+            },
+        )
 
-        manifest("running")
-        bar = None
-        if progress and todo:
-            bar = Progress(len(todo), f"sweep {plan.spec.name}", "runs", progress_stream)
+    def record(self, run: SweepRun, files: dict[str, str] | None, reason: str) -> None:
+        """Publish a finished run (or record its failure) and rewrite the manifest."""
+        result, status, reasons = self.result, self.status, self.reasons
+        if files is None:  # a failed run is recorded; the others go on
+            result.failed.append((run.run_id, reason))
+            status[run.run_id], reasons[run.run_id] = "failed", reason
+        else:
+            try:
+                _publish(self.points_dir, run.run_id, files, self.before[run.run_id])
+            except SsrmsCompareError as exc:  # its place changed: kept, not replaced
+                result.failed.append((run.run_id, str(exc)))
+                status[run.run_id], reasons[run.run_id] = "failed", str(exc)
+            else:
+                result.done.append(run.run_id)
+                status[run.run_id] = "done"
+        self.left -= 1
+        if self.bar is not None:
+            self.bar.finish(run.run_id, 1, failed=status[run.run_id] == "failed")
+        self.manifest("running")
+
+    def end(self, state: str | None = None) -> None:
+        """Close the bar, write ``sweep.csv`` and the final manifest."""
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+        _write_sweep_csv(self.out_dir, self.plan, self.status, self.reasons)
+        self.manifest(state or ("complete" if not self.result.failed else "failed"))
+
+
+def run_sweeps(
+    sweeps: Sequence[tuple[SweepSpec | str | Path, str | Path]],
+    executor: str | Executor = "local",
+    workers: int = 1,
+    scheduler: str | None = None,
+    *,
+    yes: bool = False,
+    progress: bool = False,
+    progress_stream: TextIO | None = None,
+    on_end: Callable[[int, SweepResult], None] | None = None,
+) -> list[SweepResult]:
+    """Run (or resume) several sweeps on one queue; each as :func:`run_sweep` would.
+
+    The runs of every sweep go into one queue, in the order of ``sweeps``: a worker that is
+    done with the last runs of one sweep starts on the next sweep's while the other worker
+    still runs, so no core waits at the end of each sweep. Every sweep is planned and its
+    directory checked before anything runs or is written; each sweep's ``sweep.csv`` and
+    final manifest are written as soon as its last run ends.
+
+    Args:
+        sweeps: ``(spec, out_dir)`` of every sweep (the directories must differ).
+        executor: As for :func:`run_sweep`.
+        workers: As for :func:`run_sweep`.
+        scheduler: As for :func:`run_sweep`.
+        yes: As for :func:`run_sweep` (the limit holds for each sweep).
+        progress: As for :func:`run_sweep` (one bar or line series per sweep).
+        progress_stream: As for :func:`run_sweep`.
+        on_end: Called with ``(index in sweeps, result)`` when a sweep has ended.
+
+    Returns:
+        The result of every sweep, in the order of ``sweeps``.
+
+    Raises:
+        SsrmsCompareError: as :func:`run_sweep`; nothing is written then.
+    """
+    states: list[_Sweep] = []
+    seen: set[Path] = set()
+    for spec, out_dir in sweeps:
+        plan = plan_sweep(spec, None if yes else MAX_RUNS_WITHOUT_YES)
+        out = Path(out_dir)
+        _check_out_dir(out)
+        if out.resolve() in seen:
+            raise InvalidInputError(f"run_sweeps: two sweeps write to {str(out)!r}")
+        seen.add(out.resolve())
+        states.append(_Sweep(plan, out))
+    opened = (
+        contextlib.nullcontext(
+            (executor, {"executor": type(executor).__name__, "workers": workers})
+        )
+        if isinstance(executor, Executor)
+        else open_executor(executor, workers, scheduler)
+    )
+    with opened as (pool, record):
+        ended: set[int] = set()
+
+        def end(index: int) -> None:
+            ended.add(index)
+            states[index].end()
+            if on_end is not None:
+                on_end(index, states[index].result)
+
+        for state in states:
+            state.start(record, progress, progress_stream)
+        queue = [
+            _Task(f"{index}/{run.run_id}", index, run)
+            for index, state in enumerate(states)
+            for run in state.todo
+        ]
         try:
-            for run, files, reason in _outcomes(pool, todo):
-                if files is None:  # a failed run is recorded; the others go on
-                    result.failed.append((run.run_id, reason))
-                    status[run.run_id], reasons[run.run_id] = "failed", reason
-                else:
-                    try:
-                        _publish(points_dir, run.run_id, files, before[run.run_id])
-                    except SsrmsCompareError as exc:  # its place changed: kept, not replaced
-                        result.failed.append((run.run_id, str(exc)))
-                        status[run.run_id], reasons[run.run_id] = "failed", str(exc)
-                    else:
-                        result.done.append(run.run_id)
-                        status[run.run_id] = "done"
-                if bar is not None:
-                    bar.finish(run.run_id, 1, failed=status[run.run_id] == "failed")
-                manifest("running")
+            for index, state in enumerate(states):
+                if not state.todo:
+                    end(index)
+            for task, files, reason in _outcomes(pool, queue):
+                state = states[task.sweep]
+                state.record(task.run, files, reason)
+                if state.left == 0:
+                    end(task.sweep)
         except BaseException:
             if isinstance(pool, LocalPool):
                 pool.terminate()  # stop the workers now, do not wait for their runs
-            if bar is not None:
-                bar.close()
-            _write_sweep_csv(out_dir, plan, status, reasons)
-            manifest("interrupted")
+            for index, state in enumerate(states):
+                if index not in ended:
+                    if state.bar is not None:
+                        state.bar.close()
+                        state.bar = None
+                    _write_sweep_csv(state.out_dir, state.plan, state.status, state.reasons)
+                    state.manifest("interrupted")
             raise
-        if bar is not None:
-            bar.close()
-        _write_sweep_csv(out_dir, plan, status, reasons)
-        manifest("complete" if not result.failed else "failed")
-    return result
+        for index in range(len(states)):
+            if index not in ended:  # runs lost at a worker's death are yielded as failed
+                end(index)
+    return [state.result for state in states]
