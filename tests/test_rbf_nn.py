@@ -143,3 +143,29 @@ def test_bad_prepare_input_is_a_clear_error(ssrms):
         method.prepare([ssrms.fk(q0)], np.full(7, np.nan))
     with pytest.raises(InvalidInputError, match="'samples_per_waypoint' must be an integer >= 16"):
         make_method("rbf-nn", ssrms, samples_per_waypoint=4)
+
+
+@pytest.mark.parametrize(
+    ("n", "dims", "count", "seed"), [(3024, 9, 300, 0), (50, 2, 50, 7), (400, 3, 1, 3)]
+)
+def test_kmeans_pp_seeds_are_scipys_bit_for_bit(n, dims, count, seed):
+    """The O(n k) seeding draws what scipy's kmeans2(minit="++") draws, and kmeans2 from those
+    seeds ends where kmeans2 with its own seeding ends (exactly); the stream is left alike."""
+    import scipy.cluster.vq
+
+    from ssrms_compare.methods.rbf_nn import kmeans_pp_seeds
+
+    data = np.random.default_rng(seed + 100).normal(size=(n, dims))
+    data[: n // 10] = data[0]  # repeated points (zero distances) as the training data has
+    ours_rng, scipy_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+    seeds = kmeans_pp_seeds(data, count, ours_rng)
+    reference = scipy.cluster.vq._kpp(data, count, scipy_rng, np)
+    assert np.array_equal(seeds, reference)
+    assert ours_rng.uniform() == scipy_rng.uniform()
+    expected, _ = scipy.cluster.vq.kmeans2(
+        data, count, minit="++", seed=np.random.default_rng(seed)
+    )
+    got, _ = scipy.cluster.vq.kmeans2(
+        data, kmeans_pp_seeds(data, count, np.random.default_rng(seed)), minit="matrix"
+    )
+    assert np.array_equal(got, expected)

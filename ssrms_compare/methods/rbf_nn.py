@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.cluster.vq
 import scipy.spatial
+import scipy.spatial.distance
 
 from ssrms_compare.errors import InvalidInputError
 from ssrms_compare.methods._differential import pose_error_norms
@@ -24,9 +25,36 @@ from ssrms_compare.methods.base import IKMethod, StepResult, register
 from ssrms_compare.model.options import MethodOptions, above, at_least, option
 from ssrms_compare.model.poses import check_pose
 
-__all__ = ["RbfNetwork", "RbfNeuralNetworkIK", "RbfNnOptions"]
+__all__ = ["RbfNetwork", "RbfNeuralNetworkIK", "RbfNnOptions", "kmeans_pp_seeds"]
 
 _BATCH = 16
+
+
+def kmeans_pp_seeds(data: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """The k-means++ seeds of ``scipy.cluster.vq.kmeans2(data, count, minit="++", seed=rng)``.
+
+    The same draws from ``rng`` and the same seeds, bit for bit (tested): scipy's seeding
+    recomputes the distance of every point to every seed chosen so far at each new seed
+    (O(n k^2), most of a training's time); this keeps each point's smallest squared distance
+    and updates it with the new seed only (O(n k)).
+
+    Args:
+        data: The points, one a row.
+        count: Seeds to draw (>= 1).
+        rng: The random stream (``kmeans2``'s ``seed``).
+
+    Returns:
+        The seeds, ``(count, data.shape[1])``.
+    """
+    seeds = np.empty((count, data.shape[1]))
+    seeds[0] = data[rng.integers(data.shape[0])]
+    nearest = None
+    for i in range(1, count):
+        new = scipy.spatial.distance.cdist(seeds[i - 1 : i], data, metric="sqeuclidean")[0]
+        nearest = new if nearest is None else np.minimum(nearest, new)
+        cumulative = (nearest / nearest.sum()).cumsum()
+        seeds[i] = data[int(np.searchsorted(cumulative, rng.uniform()))]
+    return seeds
 
 
 @dataclass(frozen=True)
@@ -197,7 +225,8 @@ class RbfNeuralNetworkIK(IKMethod):
         opts = self.options
         count = min(opts.centres, inputs.shape[0])
         if opts.centre_placement == "kmeans":
-            centres, _ = scipy.cluster.vq.kmeans2(inputs, count, minit="++", seed=rng)
+            seeds = kmeans_pp_seeds(inputs, count, rng)
+            centres, _ = scipy.cluster.vq.kmeans2(inputs, seeds, minit="matrix")
             centres = np.unique(centres, axis=0)
             nearest, _ = scipy.spatial.cKDTree(centres).query(centres, k=2)
             widths = opts.width_factor * np.maximum(nearest[:, 1], 1e-9)
