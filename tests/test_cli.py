@@ -72,7 +72,7 @@ def test_run_accepts_an_experiment_name(capsys, tmp_path, monkeypatch):
     assert code == 0, err
     assert (
         json.loads((tmp_path / "runs/quick/random_poses/manifest.json").read_text())["n_steps"]
-        == 60
+        == 30
     )
 
 

@@ -94,7 +94,7 @@ def test_solve_and_panda_configs():
         assert config.poses.q_seed == THETA_INI
         assert config.poses.position_tolerance_m == 1e-6
         assert config.poses.rotation_tolerance_rad == 1e-6
-    assert (full.poses.count, quick.poses.count) == (10000, 60)
+    assert (full.poses.count, quick.poses.count) == (10000, 30)
     panda = load_config(EXPERIMENTS / "panda_generality.toml")
     assert panda.robot == "panda" and panda.methods == "all"
     assert panda.trajectory.n_steps == 200
@@ -120,7 +120,7 @@ def test_quick_configs_differ_from_the_full_ones_only_in_dt(name):
 
 
 @pytest.mark.parametrize(
-    ("path", "count"), [("quick/random_poses.toml", 60), ("random_poses_500.toml", 500)]
+    ("path", "count"), [("quick/random_poses.toml", 30), ("random_poses_500.toml", 500)]
 )
 def test_smaller_random_poses_are_the_first_of_the_full_run(ssrms, path, count):
     from ssrms_compare.experiment.trajectories import random_configurations
@@ -389,7 +389,7 @@ def test_the_bound_itself_passes_and_count_is_bounded_too(tmp_path):
     config = load_config(write(tmp_path, MINIMAL.replace("end_s = 1.0", "end_s = 100000.0")))
     assert config.trajectory.n_steps == 1_000_000
     text = (EXPERIMENTS / "quick" / "random_poses.toml").read_text()
-    message = error_of(tmp_path, text.replace("count = 60", "count = 1000000001"))
+    message = error_of(tmp_path, text.replace("count = 30", "count = 1000000001"))
     assert "key 'poses.count' gives 1e+09 poses, more than the 1,000,000 allowed" in message
 
 

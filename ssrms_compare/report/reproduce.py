@@ -84,8 +84,10 @@ class ReproduceCase:
     quick_skip_methods: tuple[str, ...] = ()
 
 
-#: ikpy (pure Python, 10-90 ms a step or pose) runs in --quick on the random poses only.
-_QUICK_SKIP_IKPY = ("ikpy",)
+#: ikpy (pure Python, 10-90 ms a step or pose) runs in --quick on the random poses only;
+#: ik-locked-grid (EAIK called per grid point from Python, 25 ms a step) runs in the full
+#: reproduce only (in --quick it was 11 of its 134 CPU-seconds).
+_QUICK_SKIP = ("ikpy", "ik-locked-grid")
 
 
 #: The experiments, in the order they run and appear in the report.
@@ -96,20 +98,20 @@ CASES: tuple[ReproduceCase, ...] = (
         "free_motion",
         "paper Section V-A, Figs. 14-16",
         skip_methods=("ik-han-printed",),
-        quick_skip_methods=_QUICK_SKIP_IKPY,
+        quick_skip_methods=_QUICK_SKIP,
     ),
     ReproduceCase(
         "static_obstacles",
         "the paper's static-obstacles case (designed: no data)",
         skip_methods=("ik-han-printed",),
-        quick_skip_methods=_QUICK_SKIP_IKPY,
+        quick_skip_methods=_QUICK_SKIP,
     ),
     ReproduceCase(
         "dynamic_obstacles",
         "paper Section V-B, Figs. 17-21 and Table 2 (ik-locked-grid left out: 62 s on the 2,000 "
         "steps; it is compared on the two other paper cases)",
         skip_methods=("ik-locked-grid", "ik-han-printed"),
-        quick_skip_methods=_QUICK_SKIP_IKPY,
+        quick_skip_methods=_QUICK_SKIP,
     ),
     ReproduceCase(
         "random_poses",
@@ -120,7 +122,7 @@ CASES: tuple[ReproduceCase, ...] = (
     ReproduceCase(
         "panda_generality",
         "Franka Panda, numerical methods only",
-        quick_skip_methods=_QUICK_SKIP_IKPY,
+        quick_skip_methods=_QUICK_SKIP,
     ),
 )
 
