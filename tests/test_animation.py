@@ -163,3 +163,23 @@ def test_the_gif_view_is_matplotlibs_orthographic_3d_view(view):
         design = np.column_stack([ours[:, k], np.ones(len(points))])
         (scale, _), residual, *_ = np.linalg.lstsq(design, theirs, rcond=None)
         assert scale > 0 and residual[0] < 1e-20
+
+
+def test_the_report_takes_the_gif_frames_it_is_given(tiny_run, tmp_path):
+    """reproduce --quick asks for fewer frames: the GIF has them and its caption says so; a
+    count below 2 is refused before anything is written."""
+    from ssrms_compare import InvalidInputError
+    from ssrms_compare.report import write_report
+    from ssrms_compare.report.document import Document
+    from ssrms_compare.report.sections_media import media_section
+    from ssrms_compare.rundir.read import load_run
+
+    w = Document(tmp_path)
+    media_section(w, load_run(tiny_run), "dyn", 7)
+    with Image.open(tmp_path / "dyn_motion.gif") as image:
+        assert image.n_frames == 7
+    assert "; 7 frames," in "\n".join(w.lines)
+    for bad in (1, 2.5, True):
+        with pytest.raises(InvalidInputError, match="gif_frames must be an integer >= 2"):
+            write_report([tiny_run], tmp_path / "report", gif_frames=bad)
+    assert not (tmp_path / "report").exists()

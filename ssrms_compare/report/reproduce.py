@@ -13,10 +13,13 @@ the report. Layout of ``out_dir``::
     cases.csv              every case's summary rows with the methods' wall times
                            (ssrms_compare.report.case_table; the docs' per-case tables)
 
-``--quick`` (<= 60 s on a 2-core machine) uses ``experiments/quick/<case>.toml`` when it
-exists (shorter trajectories, fewer random poses), the full config otherwise, and the small
-grid of :meth:`~ssrms_compare.study.complexity.ComplexitySettings.quick`, and the quick sweep
-specs (``experiments/sweeps/quick/``). The sweeps run on one shared pool of
+``--quick`` (about a minute on a 2-core machine: a check that every stage runs, not the
+numbers the docs quote) uses ``experiments/quick/<case>.toml`` when it exists (coarser time
+steps, 30 random poses), the full config otherwise, the small grid of
+:meth:`~ssrms_compare.study.complexity.ComplexitySettings.quick`, the quick sweep specs
+(``experiments/sweeps/quick/``: fewer seeds and points), leaves out the methods of
+:attr:`ReproduceCase.quick_skip_methods` and draws GIFs of :data:`QUICK_GIF_FRAMES` frames.
+The cases' methods, the sweeps' runs and the report's case sections share one pool of
 :data:`SWEEP_WORKERS` processes (one per core of the 2-core reference machine).
 
 :func:`export_paper_figures` copies the figures that reproduce the paper's into ``paper_figs/``
@@ -44,6 +47,7 @@ from ssrms_compare.experiment.machine import machine_info
 from ssrms_compare.experiment.plan import ExperimentPlan, plan_experiment
 from ssrms_compare.experiment.progress import Progress
 from ssrms_compare.report.case_table import write_case_table
+from ssrms_compare.report.sections_media import GIF_FRAMES
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
 from ssrms_compare.study.sweep import run_sweeps
@@ -52,6 +56,7 @@ from ssrms_compare.study.sweep_executors import open_executor
 __all__ = [
     "CASES",
     "PAPER_FIGS_FILES",
+    "QUICK_GIF_FRAMES",
     "REGENERATE_COMMAND",
     "SWEEPS",
     "SWEEP_WORKERS",
@@ -139,6 +144,9 @@ SWEEPS: tuple[str, ...] = (
     "fig21_seeds",
     "avoidance",
 )
+#: Frames of each paper case's GIF in ``--quick`` (the full reproduce: the report's
+#: :data:`~ssrms_compare.report.sections_media.GIF_FRAMES`).
+QUICK_GIF_FRAMES = 20
 #: Processes of the one pool the sweeps share.
 SWEEP_WORKERS = 2
 #: The share of the work of each stage (the wall times of a full reproduce on the 2-core
@@ -396,7 +404,10 @@ def reproduce(
         start = time.perf_counter()
         say("reproduce: report")
         report = write_report(
-            [*run_dirs, complexity_dir, *sweep_dirs], out / "report", executor=pool
+            [*run_dirs, complexity_dir, *sweep_dirs],
+            out / "report",
+            executor=pool,
+            gif_frames=QUICK_GIF_FRAMES if quick else GIF_FRAMES,
         )
         stage_done("report", time.perf_counter() - start)
     stages["total"] = sum(stages.values())

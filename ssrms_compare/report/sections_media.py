@@ -119,10 +119,10 @@ def has_media(run: RunData) -> bool:
     return run.mode == "track" and run.experiment in MEDIA_CASES and bool(run.steps)
 
 
-def media_section(w: Document, run: RunData, label: str) -> None:
+def media_section(w: Document, run: RunData, label: str, frames: int = GIF_FRAMES) -> None:
     """:func:`media_lines` into the report, for the runs of :data:`MEDIA_CASES` only."""
     if not has_media(run):
         return
-    lines, items = _render(run, w.out, label, GIF_FRAMES)
+    lines, items = _render(run, w.out, label, frames)
     w.add("### Motion", "", *lines)
     w.index.extend(items)

@@ -11,7 +11,7 @@ from ssrms_compare.report.sections_figures import (
     ik_han_figures,
     time_series_figures,
 )
-from ssrms_compare.report.sections_media import media_section
+from ssrms_compare.report.sections_media import GIF_FRAMES, media_section
 from ssrms_compare.report.sections_settings import settings_section
 from ssrms_compare.report.sections_sweep import seed_table_of
 from ssrms_compare.report.sweep_tables import SweepData
@@ -50,7 +50,13 @@ def _describe_run(w: Document, run: RunData) -> None:
         w.add(f"Obstacles: {desc}.{extra}", "")
 
 
-def run_section(w: Document, run: RunData, label: str, seeds: SweepData | None = None) -> None:
+def run_section(
+    w: Document,
+    run: RunData,
+    label: str,
+    seeds: SweepData | None = None,
+    gif_frames: int = GIF_FRAMES,
+) -> None:
     """The section of one run: what ran, its per-case table (:func:`run_table`), figures.
 
     :func:`run_head`, the paper cases' GIF and viewer (:func:`media_section`), then
@@ -62,9 +68,10 @@ def run_section(w: Document, run: RunData, label: str, seeds: SweepData | None =
         label: Its label.
         seeds: A sweep over seeds; when it has this case as a base, the case's table over
             its seeds (median and [5 %, 95 %]) follows the run's own table.
+        gif_frames: Frames of a paper case's GIF.
     """
     run_head(w, run, label, seeds)
-    media_section(w, run, label)  # the paper cases' GIF and HTML viewer
+    media_section(w, run, label, gif_frames)  # the paper cases' GIF and HTML viewer
     run_figures(w, run, label)
 
 

@@ -37,7 +37,7 @@ from ssrms_compare.report.document import Document, run_labels
 from ssrms_compare.report.sections_complexity import complexity_section
 from ssrms_compare.report.sections_conclusions import conclusions_section
 from ssrms_compare.report.sections_header import header_section, table2_section
-from ssrms_compare.report.sections_media import has_media, media_section
+from ssrms_compare.report.sections_media import GIF_FRAMES, has_media, media_section
 from ssrms_compare.report.sections_paper import paper_section
 from ssrms_compare.report.sections_peers import peers_section
 from ssrms_compare.report.sections_run import run_figures, run_head, run_section
@@ -101,7 +101,11 @@ def check_report_dir(out: Path) -> None:
 
 
 def write_report(
-    run_dirs: Sequence[str | Path], out_dir: str | Path, *, executor: Executor | None = None
+    run_dirs: Sequence[str | Path],
+    out_dir: str | Path,
+    *,
+    executor: Executor | None = None,
+    gif_frames: int = GIF_FRAMES,
 ) -> Path:
     """Write ``report.md``, its PNG figures and its tables (CSV, LaTeX, Markdown).
 
@@ -117,6 +121,7 @@ def write_report(
         executor: Render the cases' sections (figures; a paper case's GIF and viewer as a task
             of their own) on this pool while the studies' sections are drawn here, then draw
             here the tasks the pool has not started; the report is the same file for file.
+        gif_frames: Frames of each paper case's GIF (``reproduce --quick``: fewer).
 
     Returns:
         The path of ``report.md``.
@@ -133,6 +138,10 @@ def write_report(
         )
     if not run_dirs:
         raise InvalidInputError("write_report needs at least one run directory")
+    if isinstance(gif_frames, bool) or not isinstance(gif_frames, int) or gif_frames < 2:
+        raise InvalidInputError(
+            f"write_report: gif_frames must be an integer >= 2, got {gif_frames!r}"
+        )
     out = Path(out_dir)
     before = snapshot(out)  # replaced only if out still holds this at the end
     check_report_dir(out)
@@ -155,7 +164,7 @@ def write_report(
         else:
             runs.append(load_run(directory))
     with staged(out, expected=before, check=check_report_dir, layout=None, what="report") as tmp:
-        path = _write(tmp, runs, complexity, sweeps, executor)
+        path = _write(tmp, runs, complexity, sweeps, executor, gif_frames)
     return out / path.name
 
 
@@ -208,7 +217,12 @@ class _Part:
 
 
 def _run_part(
-    out: Path, run: RunData, label: str, seeds: SweepData | Path | None, media: bool = True
+    out: Path,
+    run: RunData,
+    label: str,
+    seeds: SweepData | Path | None,
+    media: bool = True,
+    gif_frames: int = GIF_FRAMES,
 ) -> _Part:
     """One case's section (:func:`run_section`), here or in a pool worker.
 
@@ -221,7 +235,7 @@ def _run_part(
     w = Document(out)
     w.label_of = {id(run): label}
     if media:
-        run_section(w, run, label, seeds)
+        run_section(w, run, label, seeds, gif_frames)
         return _Part(w.lines, w.index, w.skipped)
     run_head(w, run, label, seeds)
     at = (len(w.lines), len(w.index), len(w.skipped))
@@ -229,11 +243,11 @@ def _run_part(
     return _Part(w.lines, w.index, w.skipped, at)
 
 
-def _media_part(out: Path, run: RunData, label: str) -> _Part:
+def _media_part(out: Path, run: RunData, label: str, gif_frames: int = GIF_FRAMES) -> _Part:
     """One case's GIF and viewer (:func:`media_section`), a pool task of its own."""
     w = Document(out)
     w.label_of = {id(run): label}
-    media_section(w, run, label)
+    media_section(w, run, label, gif_frames)
     return _Part(w.lines, w.index, w.skipped)
 
 
@@ -250,6 +264,7 @@ def _pool_parts(
     runs: list[RunData],
     labels: list[str],
     seeds_dir: Path | None,
+    gif_frames: int = GIF_FRAMES,
 ) -> tuple[list[_Task], dict[_Task, Future], Callable[[_Task], _Part]]:
     """Submit the cases' sections to the pool, the GIF and viewer of a paper case apart.
 
@@ -273,8 +288,8 @@ def _pool_parts(
     def call(task: _Task) -> tuple[Callable[..., _Part], tuple]:
         kind, k = task
         if kind == "media":
-            return _media_part, (out, runs[k], labels[k])
-        return _run_part, (out, runs[k], labels[k], seeds_dir, not has_media(runs[k]))
+            return _media_part, (out, runs[k], labels[k], gif_frames)
+        return _run_part, (out, runs[k], labels[k], seeds_dir, not has_media(runs[k]), gif_frames)
 
     def here(task: _Task) -> _Part:
         fn, args = call(task)
@@ -311,6 +326,7 @@ def _write(
     complexity: ComplexityResults | None,
     sweeps: Sequence[SweepData] = (),
     executor: Executor | None = None,
+    gif_frames: int = GIF_FRAMES,
 ) -> Path:
     labels = run_labels(runs)
     seeds = seeds_sweep(sweeps)
@@ -318,7 +334,7 @@ def _write(
     if executor is not None:  # each case on the pool at once (a paper case's GIF and viewer
         # a task of their own), while this process writes the header, Table 2, the
         # conclusions and the studies
-        tasks, futures, here = _pool_parts(executor, out, runs, labels, seeds_dir)
+        tasks, futures, here = _pool_parts(executor, out, runs, labels, seeds_dir, gif_frames)
     w = Document(out)
     w.label_of = {id(run): label for run, label in zip(runs, labels, strict=True)}
     header_section(w, runs, labels, complexity)
@@ -343,7 +359,10 @@ def _write(
             media = results.get(("media", k))
             parts.append(part if media is None else part.with_media(media))
     else:
-        parts = [_run_part(out, run, label, seeds) for run, label in zip(runs, labels, strict=True)]
+        parts = [
+            _run_part(out, run, label, seeds, True, gif_frames)
+            for run, label in zip(runs, labels, strict=True)
+        ]
         tail = _studies_part(out, runs, labels, complexity, sweeps)
     for part in (*parts, tail):
         w.lines += part.lines
