@@ -176,9 +176,15 @@ def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
         dirs = module._run_sweeps(tmp_path / "sweeps", quick, stages, print, False)
         assert dirs == [tmp_path / "sweeps" / name for name in module.SWEEPS]
         ((sweeps, executor, workers, yes),) = calls  # one call: one queue
-        assert [spec for spec, _ in sweeps] == [
-            module.SHIPPED_EXPERIMENTS / "sweeps" / folder / f"{name}.toml"
-            for name in module.SWEEPS
+        queued = [n for n in module.SWEEPS if n in module.LONG_RUN_SWEEPS]  # longest runs first
+        queued += [n for n in module.SWEEPS if n not in module.LONG_RUN_SWEEPS]
+        assert queued[0] == "printed"
+        assert sweeps == [
+            (
+                module.SHIPPED_EXPERIMENTS / "sweeps" / folder / f"{name}.toml",
+                tmp_path / "sweeps" / name,
+            )
+            for name in queued
         ]
         assert all(spec.is_file() for spec, _ in sweeps)
         assert not isinstance(executor, str) and workers == module.SWEEP_WORKERS and yes

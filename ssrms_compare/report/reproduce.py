@@ -147,6 +147,9 @@ SWEEPS: tuple[str, ...] = (
 #: Frames of each paper case's GIF in ``--quick`` (the full reproduce: the report's
 #: :data:`~ssrms_compare.report.sections_media.GIF_FRAMES`).
 QUICK_GIF_FRAMES = 20
+#: The sweeps whose runs are the longest (ik-han-printed, plain numpy: 14-32 s a run in the
+#: full reproduce, against 0.5-6 s for the others): queued before the others.
+LONG_RUN_SWEEPS: tuple[str, ...] = ("printed",)
 #: Processes of the one pool the sweeps share.
 SWEEP_WORKERS = 2
 #: The share of the work of each stage (the wall times of a full reproduce on the 2-core
@@ -552,15 +555,17 @@ def _run_sweeps(
         else:
             stages[name] = seconds
 
+    # the sweeps of the longest runs first: the short runs of the others fill both cores at the end
+    order = sorted(range(len(SWEEPS)), key=lambda i: SWEEPS[i] not in LONG_RUN_SWEEPS)
     results = run_sweeps(
-        [(spec, out / name) for name, spec in zip(SWEEPS, specs, strict=True)],
+        [(specs[i], out / SWEEPS[i]) for i in order],
         executor=pool,
         workers=SWEEP_WORKERS,
         yes=True,
         progress=progress,
-        on_end=ended,
+        on_end=lambda position, result: ended(order[position], result),
     )
-    return [result.out_dir for result in results]
+    return [results[order.index(i)].out_dir for i in range(len(SWEEPS))]
 
 
 def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool = False) -> Path:
