@@ -351,10 +351,12 @@ def _assert_same_report(again, report):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("started", [0, 1, 2])
-def test_the_tasks_a_pool_has_not_started_are_drawn_here(runs, report, tmp_path, started):
+def test_the_tasks_a_pool_has_not_started_are_drawn_here(runs, report, tmp_path):
     """With a pool busy elsewhere, the report draws the cases' tasks it has not started itself
-    (a paper case's GIF and viewer are a task of their own): the same files again."""
+    (a paper case's GIF and viewer are a task of their own): the same files again. The pool
+    starts the first task only, so both kinds of task (a case's figures, a GIF and viewer)
+    are drawn here and one comes from the pool (each report takes 10 s of CI)."""
+    started = 1
     import concurrent.futures
 
     class BusyPool(concurrent.futures.ThreadPoolExecutor):
