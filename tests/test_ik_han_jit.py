@@ -78,13 +78,20 @@ def test_kernel_py_func_equals_compiled(ssrms):
     q0 = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
     H = np.ascontiguousarray(ssrms.fk(q0 + 0.05).homogeneous)
     outputs = []
-    for function in (solver.solve_pose, solver.solve_pose.py_func):
+    # solve_pose (Python) around the compiled step, the step's own Python, and solve_pose again
+    kernels = (solver._solve_one, solver._solve_one.py_func)
+    for function in (*kernels, solver.solve_pose):
         out_q, info, history = np.empty(7), np.empty(layout.INFO_COUNT), np.empty(16)
-        function(H, q0, layout.MODE_PSO, True, *method._static, method._solve_rand, out_q, info,
-                 history)  # fmt: skip
+        if function is solver.solve_pose:
+            function(H, q0, layout.MODE_PSO, True, *method._static, method._solve_rand, out_q,
+                     info, history)  # fmt: skip
+        else:
+            function(H, q0, layout.MODE_PSO, True, tuple(method._static), method._solve_rand,
+                     out_q, info, history)  # fmt: skip
         outputs.append((out_q, info, history))
-    for a, b in zip(*outputs, strict=True):
-        assert np.array_equal(a, b, equal_nan=True)
+    for other in outputs[1:]:
+        for a, b in zip(outputs[0], other, strict=True):
+            assert np.array_equal(a, b, equal_nan=True)
 
 
 def test_cache_key_covers_every_compiled_module():
@@ -103,7 +110,7 @@ def test_cache_key_covers_every_compiled_module():
     assert {"closed_form.py", "fitness.py", "layout.py", "search.py", "solver.py"} <= needed
     assert needed <= set(COMPILED_MODULES)
     assert all((package / name).is_file() for name in COMPILED_MODULES)
-    stamp = solver.solve_pose._cache._cache_file._source_stamp
+    stamp = solver._solve_one._cache._cache_file._source_stamp
     assert stamp[1] == source_digest()
 
 

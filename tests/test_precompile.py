@@ -61,7 +61,7 @@ def test_the_plan_is_well_formed():
         assert key not in seen, key
         seen.add(key)
     names = {entry.name for entry in roots(plan)}
-    assert {"solve_pose", "score_solutions", "target_ok"} <= names
+    assert {"_solve_one", "score_solutions", "target_ok"} <= names  # solve_pose: Python
     # the IK step calls the search, which calls the fitness: the chain is recorded
     by_name = {e.name: k for k, e in enumerate(plan.entries)}
     solve_one = plan.entries[by_name["_solve_one"]]

@@ -68,7 +68,11 @@ def precompile(
 
 
 def compile_kernels(workers: int) -> dict[str, Any]:
-    """Compile every kernel, on ``workers`` processes when a plan exists, then warm up here.
+    """Compile every kernel, on ``workers`` processes when a plan exists, else warm up here.
+
+    After the plan, this process runs the warm-up only when an entry failed or is missing
+    from the cache (the warm-up then compiles it, or raises its error): a complete cache is
+    what the first run needs, and the warm-up here would only load it.
 
     Returns:
         ``wall_s`` and ``cpu_s`` [s] (this process and its workers), ``compilations`` (package
@@ -88,8 +92,11 @@ def compile_kernels(workers: int) -> dict[str, Any]:
             report = compile_in_parallel(pool.submit, plan, workers)
         finally:
             pool.shutdown(wait=True)
-    with counting_compilations() as here:
-        warm_kernels()
+    if report is not None and report["failed"] == 0 and plan_is_cached(plan):
+        here = [0]  # every specialisation is on disk: loading them all here proves nothing more
+    else:  # without a plan (or one that failed somewhere): compile here what is missing
+        with counting_compilations() as here:
+            warm_kernels()
     pool_compilations = 0.0 if report is None else report["compilations"]
     return {
         "wall_s": time.perf_counter() - clock,

@@ -343,12 +343,15 @@ def _solve_one(H, q_prev, mode, continuous, problem, rand, out_q, info, history)
     info[I_X2_ACTIVE] = 1.0 if active else 0.0
 
 
-@jit(allocates=True)
 def solve_pose(
     H, q_prev, mode, continuous, constants, fixed, offsets, lower, upper, capsules, obstacles,
     rand, out_q, info, history,
 ):  # fmt: skip
     """One IK-HAN step for target ``H`` (4x4) from ``q_prev`` [rad].
+
+    A Python function around the compiled step (``_solve_one``, which takes the problem's
+    arrays as one tuple): a compiled wrapper compiled for as long as its callee again (LLVM
+    re-optimises what it inlines), on the first run's longest chain of compilations.
 
     Args:
         H: Target pose, 4x4 homogeneous.
