@@ -92,7 +92,7 @@ def compile_kernels(workers: int) -> dict[str, Any]:
             report = compile_in_parallel(pool.submit, plan, workers)
         finally:
             pool.shutdown(wait=True)
-    if report is not None and report["failed"] == 0 and plan_is_cached(plan):
+    if plan is not None and report is not None and report["failed"] == 0 and plan_is_cached(plan):
         here = [0]  # every specialisation is on disk: loading them all here proves nothing more
     else:  # without a plan (or one that failed somewhere): compile here what is missing
         with counting_compilations() as here:

@@ -30,7 +30,12 @@ class X2Counterfactual:
     """
 
     def __init__(
-        self, static: tuple[np.ndarray, ...], safety_distance_m: float, history_length: int
+        self,
+        static: tuple[
+            np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray
+        ],
+        safety_distance_m: float,
+        history_length: int,
     ):
         self._static = static
         self._safety = safety_distance_m

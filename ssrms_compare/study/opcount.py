@@ -503,7 +503,7 @@ def han_step_count(
     out_q = np.empty(7)
     info = np.empty(layout.INFO_COUNT)
     history = np.empty(max(iterations + 1, 2))
-    solver.solve_pose(*arguments, rand, out_q, info, history)
+    solver.solve_pose(*(*arguments, rand, out_q, info, history))  # one star: any length
     counted = counted_han_step(arguments, rand)
     trig = float(
         np.mean([sum(n for k, n in e.items() if k.endswith(":trig")) for e in counted.evaluations])
