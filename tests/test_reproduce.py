@@ -239,3 +239,30 @@ def test_cases_run_at_once_on_the_pool_and_the_first_failure_stops_them(tmp_path
     fail = False
     module._run_cases(configs, tmp_path, False, None, lambda t: None, seen.__setitem__, False)
     assert started == [case.name for case in CASES]
+
+
+def test_what_reproduce_leaves_out_is_recorded_with_its_reason():
+    """plan_experiment(exclude={name: reason}): the left-out methods the config lists are in
+    the plan's skipped (the manifest, the report's "Not run" lines), not in its warnings; a
+    method that does not apply to the robot says that instead; --quick adds its own."""
+    from ssrms_compare.experiment.plan import plan_experiment
+
+    quick = {c.name: c for c in CASES}
+    free = module.SHIPPED_EXPERIMENTS / "quick" / "free_motion.toml"
+    left = {"ikpy": "because", "ik-locked-grid": "also", "no-such-method": "ignored"}
+    plan = plan_experiment(free, exclude=left)
+    assert set(plan.methods) >= {"ik-han", "ik-locked"}
+    assert not {"ikpy", "ik-locked-grid"} & set(plan.methods)
+    assert ("ikpy", "because") in plan.skipped and ("ik-locked-grid", "also") in plan.skipped
+    assert not any("no-such-method" in name for name, _ in plan.skipped)
+    assert not any("because" in line or "also" in line for line in plan.warnings)
+    panda = plan_experiment(module.SHIPPED_EXPERIMENTS / "quick" / "panda_generality.toml",
+                            exclude={"ik-locked-grid": "also"})  # fmt: skip
+    (reason,) = [why for name, why in panda.skipped if name == "ik-locked-grid"]
+    assert reason != "also" and "robot" in reason  # it does not apply to the Panda
+    assert plan_experiment(free, exclude=("ikpy",)).skipped == ()  # names only: not recorded
+    # reproduce's reasons, full and --quick
+    assert set(quick["dynamic_obstacles"].skip_methods) <= set(module.LEFT_OUT)
+    for case in CASES:
+        assert set(case.quick_skip_methods) <= set(module.QUICK_LEFT_OUT) | set(module.LEFT_OUT)
+    assert "--quick" in module.QUICK_LEFT_OUT["ik-locked-grid"]

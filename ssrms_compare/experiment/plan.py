@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import threading
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -117,7 +117,8 @@ class ExperimentPlan:
         config: The config (seed and methods overrides applied).
         tasks: One task per method, in run order.
         method_options: Resolved options of every method (``dataclasses.asdict``).
-        skipped: ``(method, reason)`` of the methods ``"all"`` skipped.
+        skipped: ``(method, reason)`` of the methods ``"all"`` skipped, and of those the
+            caller left out with a reason (``exclude``).
         warnings: Messages for the user and the manifest.
         start: How the start configuration was obtained (for the manifest).
         waypoint_poses: The targets as ``[x, y, z, qw, qx, qy, qz]``, shape (N, 7).
@@ -234,7 +235,7 @@ def _resolve_methods(
         key = "experiment.methods"
     chosen: list[tuple[str, Any]] = []
     skipped: list[tuple[str, str]] = []
-    for name in (n for n in names if n not in exclude):
+    for name in (n for n in names if n not in exclude):  # (the left out: recorded by the caller)
         label = key if key == "--methods" else f"{where}: key '{key}'"
         try:
             cls = get_method_class(name)
@@ -261,7 +262,7 @@ def plan_experiment(
     config: ExperimentConfig | str | Path,
     methods: Sequence[str] | None = None,
     seed: int | None = None,
-    exclude: Sequence[str] = (),
+    exclude: Sequence[str] | Mapping[str, str] = (),
 ) -> ExperimentPlan:
     """Validate an experiment completely and build its tasks; writes nothing.
 
@@ -270,7 +271,9 @@ def plan_experiment(
         methods: Run these methods instead of the config's (each must run).
         seed: Use this seed instead of the config's.
         exclude: Leave these methods out of the config's list (``reproduce`` leaves the
-            slowest reference out of its longest cases); a name the list lacks is ignored.
+            slowest references out of its longest cases); a name the list lacks is ignored.
+            A mapping gives the reason of each, which the plan's ``skipped`` (and so the
+            run's manifest and report) records for the methods the list had.
 
     Raises:
         SsrmsCompareError: any problem, one line naming file, key and value.
@@ -291,6 +294,16 @@ def plan_experiment(
     robot = load_robot(robot_key(config.robot, config.robot_table))
     chosen, skipped = _resolve_methods(config, robot, methods, tuple(exclude))
     warnings = [f"skipped method {name!r}: {reason}" for name, reason in skipped]
+    if isinstance(exclude, Mapping):  # left out on purpose: recorded, not warned about
+        from ssrms_compare.methods import get_method_class, method_names
+
+        listed = methods if methods is not None else config.methods
+        for name in method_names() if listed == "all" else listed:
+            if name not in exclude:
+                continue
+            cls = get_method_class(name)  # a method that does not apply says that instead
+            reason = cls.not_applicable_reason(robot) or str(exclude[name])
+            skipped.append((name, reason))
     if config.mode == "track":
         assert config.trajectory is not None
         n_waypoints, size_key = config.trajectory.n_steps, "trajectory.dt_s"

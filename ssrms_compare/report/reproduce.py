@@ -55,8 +55,10 @@ from ssrms_compare.study.sweep_executors import open_executor
 
 __all__ = [
     "CASES",
+    "LEFT_OUT",
     "PAPER_FIGS_FILES",
     "QUICK_GIF_FRAMES",
+    "QUICK_LEFT_OUT",
     "REGENERATE_COMMAND",
     "SWEEPS",
     "SWEEP_WORKERS",
@@ -94,6 +96,23 @@ class ReproduceCase:
 #: reproduce only (in --quick it was 11 of its 134 CPU-seconds).
 _QUICK_SKIP = ("ikpy", "ik-locked-grid")
 
+
+#: Why :func:`reproduce` leaves a method out of a case (``skip_methods``): the run's manifest
+#: records it and the report says it.
+LEFT_OUT: dict[str, str] = {
+    "ik-han-printed": "left out of reproduce's case runs (plain numpy, 10-50 ms a step); the "
+    "sweep printed runs it on the free-motion and dynamic cases",
+    "ik-locked-grid": "left out of this case by reproduce (EAIK called per grid point from "
+    "Python, about 25 ms a step or pose); reproduce compares it on the free-motion and "
+    "static cases",
+}
+#: Why ``--quick`` also leaves a method out (``quick_skip_methods``).
+QUICK_LEFT_OUT: dict[str, str] = {
+    "ikpy": "left out by reproduce --quick (pure Python, 10-90 ms a step); it runs on the quick "
+    "random poses, and everywhere in the full reproduce",
+    "ik-locked-grid": "left out by reproduce --quick (EAIK called per grid point from Python, "
+    "about 25 ms a step); the full reproduce runs it",
+}
 
 #: The experiments, in the order they run and appear in the report.
 #: ``ik-han-printed`` (plain numpy, 10-50 ms a step) is left out of every case run; the sweep
@@ -463,8 +482,12 @@ def _run_cases(
     methods in this process.
     """
 
-    def exclude(case: ReproduceCase) -> tuple[str, ...]:
-        return case.skip_methods + (case.quick_skip_methods if quick else ())
+    def exclude(case: ReproduceCase) -> dict[str, str]:  # each with the reason the run records
+        left = {name: LEFT_OUT.get(name, "left out by reproduce") for name in case.skip_methods}
+        if quick:
+            for name in case.quick_skip_methods:
+                left.setdefault(name, QUICK_LEFT_OUT.get(name, "left out by reproduce --quick"))
+        return left
 
     def execute(case: ReproduceCase, plan: ExperimentPlan, concurrent: bool, clock: float) -> Path:
         run_dir = execute_plan(
