@@ -304,6 +304,25 @@ def test_methods_the_run_skipped_are_named_with_their_reason(runs, tmp_path):
     assert "*Not run: `pink`: the Pink library is not installed.*" in text
 
 
+def test_the_not_compared_note_leaves_out_what_a_sweep_ran(tmp_path):
+    """reproduce leaves ik-han-printed out of every case and runs it in a sweep: the note under
+    the title names only what neither a run nor a sweep ran."""
+    from types import SimpleNamespace
+
+    from ssrms_compare.report.sweep_tables import SweepData
+    from ssrms_compare.report.write import _never_run_note
+
+    left = [
+        {"method": "ik-han-printed", "reason": "left out of reproduce's case runs"},
+        {"method": "ikpy", "reason": "left out by reproduce --quick"},
+    ]
+    runs = [SimpleNamespace(methods=["dls"], manifest={"skipped_methods": left})]
+    sweep = SweepData(tmp_path, {}, [{"method": "ik-han-printed", "status": "done"}])
+    note = _never_run_note(runs, [sweep])
+    assert "`ikpy`: left out by reproduce --quick" in note and "ik-han-printed" not in note
+    assert "ik-han-printed" in _never_run_note(runs)
+
+
 def test_an_empty_cell_is_a_dash_in_markdown_and_latex_alike():
     """table2.tex had an empty cell where table2.md printed a dash (a Cell("", "") of a row)."""
     from ssrms_compare.report.table2 import table2

@@ -168,13 +168,15 @@ def write_report(
     return out / path.name
 
 
-def _never_run_note(runs: Sequence[RunData]) -> str:
+def _never_run_note(runs: Sequence[RunData], sweeps: Sequence[SweepData] = ()) -> str:
     """One line naming the methods no run could run (not installed...), with the reason.
 
     A method that does not apply to a robot (IK-HAN on the Panda) is not named: that is the
-    design of the case, and its run section says so.
+    design of the case, and its run section says so. Nor is a method a sweep ran (reproduce
+    leaves ik-han-printed out of its cases and runs it in a sweep).
     """
     ran = {method for run in runs for method in run.methods}
+    ran |= {str(row.get("method")) for sweep in sweeps for row in sweep.rows}
     reasons: dict[str, str] = {}
     for run in runs:
         for skipped in run.manifest.get("skipped_methods") or []:
@@ -338,7 +340,7 @@ def _write(
     w = Document(out)
     w.label_of = {id(run): label for run, label in zip(runs, labels, strict=True)}
     header_section(w, runs, labels, complexity)
-    note = _never_run_note(runs)
+    note = _never_run_note(runs, sweeps)
     if note:  # right under the title: a method the report does not compare is said up front
         w.lines[2:2] = [note, ""]
     if runs or not sweeps:
