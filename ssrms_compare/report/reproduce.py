@@ -91,9 +91,11 @@ class ReproduceCase:
     quick_skip_methods: tuple[str, ...] = ()
 
 
-#: ikpy (pure Python, 10-90 ms a step or pose) runs in --quick on the random poses only;
-#: ik-locked-grid (EAIK called per grid point from Python, 25 ms a step) runs in the full
-#: reproduce only (in --quick it was 11 of its 134 CPU-seconds).
+#: In --quick every method runs somewhere, each slow Python-level peer on fewer cases: ikpy
+#: (pure Python, 10-90 ms a step or pose) on the random poses only, ik-locked (EAIK called per
+#: swarm evaluation, about 12 ms a step) on the free motion and the random poses, pink (5 ms
+#: a step) on all but the 400-step dynamic case; ik-locked-grid (EAIK per grid point, 25 ms a
+#: step) in the full reproduce only.
 _QUICK_SKIP = ("ikpy", "ik-locked-grid")
 
 
@@ -112,6 +114,11 @@ QUICK_LEFT_OUT: dict[str, str] = {
     "random poses, and everywhere in the full reproduce",
     "ik-locked-grid": "left out by reproduce --quick (EAIK called per grid point from Python, "
     "about 25 ms a step); the full reproduce runs it",
+    "ik-locked": "left out of this case by reproduce --quick (EAIK called per swarm evaluation "
+    "from Python, about 12 ms a step); it runs on the quick free motion and random poses, and "
+    "everywhere in the full reproduce",
+    "pink": "left out of this case by reproduce --quick (about 5 ms a step on its 400 steps); it "
+    "runs on the other quick cases, and everywhere in the full reproduce",
 }
 
 #: The experiments, in the order they run and appear in the report.
@@ -128,14 +135,14 @@ CASES: tuple[ReproduceCase, ...] = (
         "static_obstacles",
         "the paper's static-obstacles case (designed: no data)",
         skip_methods=("ik-han-printed",),
-        quick_skip_methods=_QUICK_SKIP,
+        quick_skip_methods=(*_QUICK_SKIP, "ik-locked"),
     ),
     ReproduceCase(
         "dynamic_obstacles",
         "paper Section V-B, Figs. 17-21 and Table 2 (ik-locked-grid left out: 62 s on the 2,000 "
         "steps; it is compared on the two other paper cases)",
         skip_methods=("ik-locked-grid", "ik-han-printed"),
-        quick_skip_methods=_QUICK_SKIP,
+        quick_skip_methods=(*_QUICK_SKIP, "ik-locked", "pink"),
     ),
     ReproduceCase(
         "random_poses",
