@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import math
 from pathlib import Path
@@ -244,6 +245,17 @@ def test_sweeps_on_one_queue_equal_the_same_sweeps_one_after_the_other(tmp_path)
         manifest = json.loads((tmp_path / name / "manifest.json").read_text())
         assert manifest["status"] == "complete" and sorted(manifest["done"]) == sorted(alone.done)
     assert json.loads((tmp_path / "b" / "manifest.json").read_text())["n_runs"] == 2
+    # Progress (not a terminal): one line per finished run, each sweep's own count.
+    stream = io.StringIO()
+    run_sweeps(
+        [(first, tmp_path / "p1"), (second, tmp_path / "p2")],
+        progress=True,
+        progress_stream=stream,
+    )
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 6, lines
+    assert [line.split(":")[0] for line in lines] == ["sweep small"] * 4 + ["sweep other"] * 2
+    assert "(4/4 runs)" in lines[3] and "(2/2 runs)" in lines[5]
     # A repeated directory is refused before anything runs or is written.
     with pytest.raises(InvalidInputError, match="two sweeps write to"):
         run_sweeps([(first, tmp_path / "d"), (second, tmp_path / "d")])

@@ -509,6 +509,7 @@ class _Sweep:
         self.before: dict[str, Snapshot] = {}
         self.header: dict[str, Any] = {}
         self.bar: Progress | None = None
+        self._progress: tuple[bool, TextIO | None] = (False, None)
         self.left = 0
         for run in plan.runs:
             if _complete(self.points_dir / run.run_id, run.config_hash):
@@ -541,8 +542,7 @@ class _Sweep:
         }
         self.left = len(self.todo)
         self.manifest("running")
-        if progress and self.todo:
-            self.bar = Progress(len(self.todo), f"sweep {plan.spec.name}", "runs", stream)
+        self._progress = (progress and bool(self.todo), stream)
 
     def manifest(self, state: str) -> None:
         result = self.result
@@ -571,8 +571,13 @@ class _Sweep:
             },
         )
 
-    def record(self, run: SweepRun, files: dict[str, str] | None, reason: str) -> None:
-        """Publish a finished run (or record its failure) and rewrite the manifest."""
+    def record(
+        self, run: SweepRun, files: dict[str, str] | None, reason: str, since: float
+    ) -> None:
+        """Publish a finished run (or record its failure) and rewrite the manifest.
+
+        ``since``: when this sweep's runs began (``time.monotonic``), for its progress.
+        """
         result, status, reasons = self.result, self.status, self.reasons
         if files is None:  # a failed run is recorded; the others go on
             result.failed.append((run.run_id, reason))
@@ -587,6 +592,16 @@ class _Sweep:
                 result.done.append(run.run_id)
                 status[run.run_id] = "done"
         self.left -= 1
+        show, stream = self._progress
+        if show and self.bar is None:  # opened at its first run's end: one bar at a time
+            lag = time.monotonic() - since  # its clock starts at `since`
+            self.bar = Progress(
+                len(self.todo),
+                f"sweep {self.plan.spec.name}",
+                "runs",
+                stream,
+                clock=lambda: time.monotonic() - lag,
+            )
         if self.bar is not None:
             self.bar.finish(run.run_id, 1, failed=status[run.run_id] == "failed")
         self.manifest("running")
@@ -654,9 +669,11 @@ def run_sweeps(
     )
     with opened as (pool, record):
         ended: set[int] = set()
+        since = [time.monotonic()]  # the last sweep's end: when the next one's runs began
 
         def end(index: int) -> None:
             ended.add(index)
+            since[0] = time.monotonic()
             states[index].end()
             if on_end is not None:
                 on_end(index, states[index].result)
@@ -674,7 +691,7 @@ def run_sweeps(
                     end(index)
             for task, files, reason in _outcomes(pool, queue):
                 state = states[task.sweep]
-                state.record(task.run, files, reason)
+                state.record(task.run, files, reason, since[0])
                 if state.left == 0:
                     end(task.sweep)
         except BaseException:
