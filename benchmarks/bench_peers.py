@@ -23,8 +23,9 @@ happen at construction, outside every clock, and are printed apart. The row ``rt
 is rtb-lm with the library's own default residual tolerance: its "successes" that miss
 1e-6 m / 1e-6 rad are counted as rejected (and restarted). ``call`` is the median wall time of
 the public ``step`` / ``solve`` and, in brackets, what it adds to ``solve_time_s`` (the checks of
-``methods/_guard.py``; for a peer also its found-rule between searches: the last section
-prints the two apart, and what the code after a library call pays for running cold).
+``methods/_guard.py``; for a peer also its found-rule after every search and the building of
+its answer: the last section prints the found-rule and the guard apart, and what the code
+after a library call pays for running cold).
 ``--json PATH`` writes the medians with the machine, the date and the
 load average (benchmarks/_results.py).
 """
@@ -172,8 +173,9 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
     """Print where a peer's tracking call spends its time outside the library's clock.
 
     One more pass over the line per peer, with timers around the toolkit's found-rule
-    (``_judge``, between the library's calls and the guard) and the guard's result check, and
-    a compiled call of nothing (``all_finite`` of 7 numbers) made twice right after the
+    (``_judge.measure``, after every library call) and the guard's checks of the call (the
+    target's before the search; the result's, made only when the found-rule did not find it),
+    and a compiled call of nothing (``all_finite`` of 7 numbers) made twice right after the
     library's call: its first median against its second shows what the code after a library
     call pays for running cold (caches and predictors filled by the library's own work).
     """
@@ -184,10 +186,12 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
         return
     print("tracking, where a peer's call goes outside the library's clock (medians per step):")
     for name, method in peers.items():
-        parts: dict[str, list[float]] = {"judge": [], "guard": [], "cold": [], "warm": []}
-        judge, guard_result = method._judge, method._guard.result
+        parts: dict[str, list[float]] = {"judge": [], "cold": [], "warm": []}
+        guard_s = [0.0]
+        judge, guard = method._judge, method._guard
+        measure, guard_target, guard_result = judge.measure, guard.target, guard.result
 
-        def timed_judge(target, q, *rest, judge=judge, parts=parts):
+        def timed_measure(target, q, *rest, measure=measure, parts=parts):
             started = time.perf_counter()
             all_finite(q)
             parts["cold"].append(time.perf_counter() - started)
@@ -195,26 +199,36 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
             all_finite(q)
             parts["warm"].append(time.perf_counter() - started)
             started = time.perf_counter()
-            verdict = judge(target, q, *rest)
+            verdict = measure(target, q, *rest)
             parts["judge"].append(time.perf_counter() - started)
             return verdict
 
-        def timed_guard(*arguments, guard_result=guard_result, parts=parts):
+        def timed_target(*arguments, guard_target=guard_target, guard_s=guard_s):
+            started = time.perf_counter()
+            homogeneous = guard_target(*arguments)
+            guard_s[0] += time.perf_counter() - started
+            return homogeneous
+
+        def timed_result(*arguments, guard_result=guard_result, guard_s=guard_s):
             started = time.perf_counter()
             result = guard_result(*arguments)
-            parts["guard"].append(time.perf_counter() - started)
+            guard_s[0] += time.perf_counter() - started
             return result
 
-        method._judge, method._guard.result = timed_judge, timed_guard
+        judge.measure, guard.target, guard.result = timed_measure, timed_target, timed_result
+        guards = []
         try:
             method.reset(q0)
             for target in waypoints:
+                guard_s[0] = 0.0
                 method.step(target, DT_S)
+                guards.append(guard_s[0])
         finally:
-            method._judge, method._guard.result = judge, guard_result
+            del judge.measure, guard.target, guard.result  # the class's methods again
         us = {key: 1e6 * float(np.median(value)) for key, value in parts.items()}
+        us["guard"] = 1e6 * float(np.median(guards))
         print(
-            f"  {name:<15} judge {us['judge']:6.1f} us  guard {us['guard']:6.1f} us  "
+            f"  {name:<15} found-rule {us['judge']:6.1f} us  guard {us['guard']:6.1f} us  "
             f"a compiled no-op right after the library {us['cold']:6.2f} us, "
             f"then again {us['warm']:6.2f} us"
         )

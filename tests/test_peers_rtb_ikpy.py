@@ -283,8 +283,15 @@ def test_compiled_judge_agrees_with_the_reference_judge(ssrms, panda):
                 q = np.clip(q, robot.lower_rad, robot.upper_rad)
             else:
                 target = robot.fk(robot.random_q(rng))
-            compiled = Judge(robot, 1e-6, 1e-6)(target, q)
+            judge_of_robot = Judge(robot, 1e-6, 1e-6)
+            compiled = judge_of_robot(target, q)
             reference = judge(robot, data, target, q, 1e-6, 1e-6)
+            # measure: the verdict's found and errors (inf when not found), without a Verdict
+            measured = judge_of_robot.measure(target, q, target.homogeneous)
+            errors_found = (compiled.position_error_m, compiled.orientation_error_rad)
+            assert measured == (
+                (True, *errors_found) if compiled.found else (False, np.inf, np.inf)
+            )
             assert compiled.found == reference.found
             assert compiled.position_error_m == pytest.approx(
                 reference.position_error_m, rel=1e-9, abs=4e-15
@@ -300,6 +307,10 @@ def test_compiled_judge_agrees_with_the_reference_judge(ssrms, panda):
         assert Judge(robot, 1e-6, 1e-6)(target, bad) == judge(robot, data, target, bad, 1, 1)
         short = np.zeros(robot.nq - 1)
         assert not Judge(robot, 1e-6, 1e-6)(target, short).found
+        for odd in (bad, short, list(q), q.reshape(1, -1), q.astype(np.float32)):
+            verdict = Judge(robot, 1e-6, 1e-6)(target, odd)
+            measured = Judge(robot, 1e-6, 1e-6).measure(target, odd, target.homogeneous)
+            assert measured[0] == verdict.found
 
 
 @requires_rtb
@@ -310,8 +321,289 @@ def test_a_solve_draws_the_restarts_of_a_generator_seeded_at_its_start(ssrms):
     restarted = 0
     for target in poses:
         lazy = method.solve(target, THETA_INI)
-        eager = method._search(target, THETA_INI.copy(), np.random.default_rng(3))
+        eager = method._search(
+            target, target.homogeneous, THETA_INI.copy(), np.random.default_rng(3)
+        )
         assert np.array_equal(lazy.q, eager.q)
         assert lazy.extras["searches"] == eager.extras["searches"]
         restarted += lazy.extras["searches"] > 1
     assert restarted >= 2
+
+
+# ---------------------------------------------------------------- the thin public call
+# The peers' public step/solve (PeerMethod: the guard's checks once, the found-rule's measures
+# without a Verdict, the found result built directly) against the path they replaced: the
+# base class's IKMethod.step / solve (target check, clock, guard's result check of every
+# result) around the search as it was written before (below, verbatim but for the names),
+# which judges with Judge.__call__ and builds its extras with peer_extras.
+
+
+def _reference_rtb_search(method, target, start, rng):
+    import math
+    import time
+
+    from ssrms_compare.methods._peer_common import NO_SEARCH, peer_extras
+    from ssrms_compare.methods.base import StepResult
+
+    opts = method.options
+    goal = target.homogeneous
+    rejected = iterations = 0
+    first = None
+    verdict = NO_SEARCH
+    lib_success = False
+    residual = math.inf
+    q0 = start
+    searches = 0
+    clock = 0.0
+    for search in range(opts.slimit):
+        if search > 0:
+            if rng is None:
+                rng = np.random.default_rng(opts.seed)
+            started = time.perf_counter()
+            q0 = rng.uniform(method._lower, method._upper)
+        else:
+            started = time.perf_counter()
+        solution = method._solver(goal, q0=q0, **method._kwargs)
+        clock += time.perf_counter() - started
+        searches += 1
+        iterations += int(solution.iterations)
+        q = np.array(solution.q, dtype=float)
+        lib_success = bool(solution.success)
+        residual = float(solution.residual)
+        verdict = method._judge(target, q, goal)
+        if lib_success and not verdict.found:
+            rejected += 1
+        if verdict.found:
+            extras = peer_extras(verdict, lib_success, rejected, searches, {"residual": residual})
+            return StepResult(
+                q=q, found=True, solve_time_s=clock, iterations=iterations, extras=extras
+            )
+        if first is None:
+            first = (q, lib_success, verdict)
+    q, lib_first, verdict_first = first
+    if math.isfinite(verdict_first.position_error_m) and method.robot.within_limits(q):
+        verdict, lib_success = verdict_first, lib_first
+    else:
+        q = start.copy()
+    extras = peer_extras(verdict, lib_success, rejected, searches, {"residual": residual})
+    extras["reason"] = f"no search of {searches} found: {verdict.reason or 'first kept'}"
+    return StepResult(q=q, found=False, solve_time_s=clock, iterations=iterations, extras=extras)
+
+
+def _reference_ikpy_search(method, target, start, rng):
+    import math
+    import time
+    import warnings
+
+    from ssrms_compare.methods._peer_common import NO_SEARCH, peer_extras
+    from ssrms_compare.methods.base import StepResult
+
+    opts = method.options
+    first = None
+    verdict = NO_SEARCH
+    q0 = start
+    searches = 0
+    clock = 0.0
+    for search in range(opts.restarts + 1):
+        if search > 0:
+            if rng is None:
+                rng = np.random.default_rng(opts.seed)
+            started = time.perf_counter()
+            q0 = rng.uniform(method._lower, method._upper)
+        else:
+            started = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            answer = method._chain.inverse_kinematics(
+                target.translation,
+                target.rotation,
+                orientation_mode="all",
+                initial_position=method._full(q0),
+                **method._kwargs,
+            )
+        clock += time.perf_counter() - started
+        searches += 1
+        q = np.asarray(answer, dtype=float)[method._active]
+        verdict = method._judge(target, q)
+        if verdict.found:
+            extras = peer_extras(verdict, None, 0, searches)
+            return StepResult(
+                q=q, found=True, solve_time_s=clock, iterations=searches, extras=extras
+            )
+        if first is None:
+            first = (q, verdict)
+    q, verdict = first
+    if not (math.isfinite(verdict.position_error_m) and method.robot.within_limits(q)):
+        q = start.copy()
+    extras = peer_extras(verdict, None, 0, searches)
+    extras["reason"] = f"no search of {searches} found: {verdict.reason}"
+    return StepResult(q=q, found=False, solve_time_s=clock, iterations=searches, extras=extras)
+
+
+def _reference_peer(name, robot, **options):
+    """The peer whose public call is the base class's, around the search written before."""
+    from ssrms_compare.methods.base import IKMethod
+
+    method = make_method(name, robot, **options)
+    search = _reference_ikpy_search if name == "ikpy" else _reference_rtb_search
+    method._search = lambda target, homogeneous, start, rng: search(method, target, start, rng)
+    method.step = lambda target, dt: IKMethod.step(method, target, dt)
+    method.solve = lambda target, q_seed: IKMethod.solve(method, target, q_seed)
+    return method
+
+
+def _same_results(fast, reference):
+    """Bit for bit: joints (and their dtype), found, iterations and every extra."""
+    assert fast.q.dtype == reference.q.dtype == np.float64 and fast.q.shape == reference.q.shape
+    assert np.array_equal(fast.q, reference.q)
+    assert fast.found == reference.found and fast.iterations == reference.iterations
+    assert fast.extras == reference.extras
+    assert list(fast.extras) == list(reference.extras)  # the same columns, in the same order
+    for key, value in fast.extras.items():
+        assert type(value) is type(reference.extras[key]), key
+    assert fast.solve_time_s > 0
+
+
+def _seed_c_rand(seed: int) -> None:
+    """Seed C's ``rand()``: the Toolbox's answer to a failed search is drawn from it (with
+    ``slimit = 1`` too), so the two paths compared are given the same stream."""
+    import ctypes
+
+    ctypes.CDLL(None).srand(seed)
+
+
+def _bench_workload(robot, line_steps: int, poses: int):
+    """bench_peers.py's workloads: the free-motion line from x_ini, and random reachable poses."""
+    from baselines_helpers import free_motion_poses, straight_segment
+
+    x_ini, x_t = free_motion_poses()
+    rng = np.random.default_rng(0)
+    targets = [robot.fk(robot.random_q(rng)) for _ in range(poses)]
+    return straight_segment(x_ini, x_t, line_steps / 350, line_steps), targets
+
+
+THIN_CALL_CASES = [
+    pytest.param("rtb-lm", {}, 350, 30, marks=requires_rtb),
+    pytest.param("rtb-gn", {}, 350, 30, marks=requires_rtb),
+    pytest.param("rtb-nr", {}, 350, 30, marks=requires_rtb),
+    # few iterations a search: restarts, rejected library successes and searches not found
+    pytest.param("rtb-lm", {"ilimit": 4, "slimit": 6, "tol": 1e-6}, 60, 30, marks=requires_rtb),
+    pytest.param("ikpy", {}, 25, 6, marks=requires_ikpy),
+    pytest.param("ikpy", {"restarts": 2, "optimizer_budget": 3}, 5, 4, marks=requires_ikpy),
+]
+
+
+@pytest.mark.parametrize(("name", "options", "line_steps", "poses"), THIN_CALL_CASES)
+def test_the_thin_call_returns_what_the_reference_path_returns(
+    ssrms, name, options, line_steps, poses
+):
+    """The fused step/solve against the base class's calls around the search as written
+    before, on the benchmark's workloads: the same joints bit for bit, decisions and extras;
+    every found answer found by the reference ``judge`` (Pinocchio's FK) too, and left as it
+    is by the guard's result check the fused call skips for it."""
+    from ssrms_compare.methods._peer_common import judge
+
+    fast, reference = make_method(name, ssrms, **options), _reference_peer(name, ssrms, **options)
+    line, targets = _bench_workload(ssrms, line_steps, poses)
+    q0 = start_configuration(ssrms)
+    data = ssrms.new_data()
+    fast.reset(q0)
+    reference.reset(q0)
+    outcomes = {True: 0, False: 0}
+    calls = [(target, None) for target in line] + [(target, THETA_INI) for target in targets]
+    for k, (target, seed) in enumerate(calls):
+        if seed is None:
+            _seed_c_rand(k)
+            got = fast.step(target, 0.1)
+            _seed_c_rand(k)
+            want = reference.step(target, 0.1)
+            assert np.array_equal(fast.q, reference.q)
+        else:
+            _seed_c_rand(k)
+            got = fast.solve(target, seed)
+            _seed_c_rand(k)
+            want = reference.solve(target, seed)
+        _same_results(got, want)
+        outcomes[got.found] += 1
+        if got.found:
+            verdict = judge(ssrms, data, target, got.q, 1e-6, 1e-6)
+            assert verdict.found
+            assert got.extras["position_error_m"] == pytest.approx(
+                verdict.position_error_m, abs=4e-15
+            )
+            assert fast._guard.result(target, target.homogeneous, got, q0) is got
+    assert outcomes[True] > 0
+    if options:  # the restart and not-found paths were exercised
+        assert outcomes[False] > 0
+        assert any(r > 1 for r in [fast.solve(t, THETA_INI).extras["searches"] for t in targets])
+
+
+@requires_rtb
+@pytest.mark.parametrize("bad", ["nan", "outside"])
+def test_the_thin_call_keeps_a_lying_library_out_as_the_reference_path(ssrms, bad):
+    """Library answers that are non-finite or outside the limits: the same results."""
+    q_true = np.array([0.3, 1.0, -0.5, 1.2, 0.4, -0.8, 0.2])
+    answer = np.full(7, np.nan) if bad == "nan" else q_true + np.array([0, 0, 0, 0, 0, 0, 9.0])
+
+    def lying_solver(goal, q0, **kwargs):
+        return SimpleNamespace(q=answer.copy(), success=True, iterations=1, residual=0.0)
+
+    fast, reference = (
+        make_method("rtb-lm", ssrms, slimit=3),
+        _reference_peer("rtb-lm", ssrms, slimit=3),
+    )
+    fast._solver = reference._solver = lying_solver
+    target, seed = ssrms.fk(q_true), q_true + 0.1
+    _same_results(fast.solve(target, seed), reference.solve(target, seed))
+    fast.reset(seed)
+    reference.reset(seed)
+    _same_results(fast.step(target, 0.1), reference.step(target, 0.1))
+    assert np.array_equal(fast.q, seed) and np.array_equal(reference.q, seed)
+
+
+@requires_rtb
+def test_the_thin_call_refuses_what_the_base_class_refuses(ssrms):
+    """Bad targets, dt, seeds and a step before reset: the base class's errors, word for word;
+    a dt given as an int or numpy float is taken as the base class takes it."""
+    from ssrms_compare.errors import InvalidInputError
+    from ssrms_compare.methods.base import IKMethod
+
+    method = make_method("rtb-lm", ssrms)
+    good = ssrms.fk(THETA_INI)
+    far = pin_se3(np.eye(3), [1e6, 0.0, 0.0])
+    nan = pin_se3(np.eye(3), [np.nan, 0.0, 0.0])
+    skew = pin_se3(np.diag([1.0, 1.0, 1.5]), [1.0, 0.0, 0.0])
+
+    def message(call, *arguments):
+        with pytest.raises(InvalidInputError) as caught:
+            call(*arguments)
+        return str(caught.value)
+
+    assert message(method.step, good, 0.1) == message(IKMethod.step, method, good, 0.1)
+    method.reset(THETA_INI)
+    for target, dt in [(far, 0.1), (nan, 0.1), (skew, 0.1), (good, -0.1), (good, np.nan)]:
+        assert message(method.step, target, dt) == message(IKMethod.step, method, target, dt)
+    for target, seed in [(far, THETA_INI), (good, np.full(7, np.nan)), (good, np.zeros(6))]:
+        assert message(method.solve, target, seed) == message(IKMethod.solve, method, target, seed)
+    reference = _reference_peer("rtb-lm", ssrms)
+    reference.reset(THETA_INI)
+    for dt in (1, np.float64(0.1)):
+        _same_results(method.step(good, dt), reference.step(good, dt))
+
+
+def pin_se3(rotation, translation):
+    import pinocchio as pin
+
+    return pin.SE3(np.asarray(rotation, dtype=float), np.asarray(translation, dtype=float))
+
+
+def test_found_result_is_the_step_result_the_constructor_makes():
+    from ssrms_compare.methods._peer_common import found_result
+    from ssrms_compare.methods.base import StepResult
+
+    q, extras = np.arange(7.0), {"searches": 1}
+    made = found_result(q, 1.5e-5, 3, extras)
+    assert made == StepResult(q=q, found=True, solve_time_s=1.5e-5, iterations=3, extras=extras)
+    assert type(made) is StepResult and vars(made) == vars(StepResult(q, True, 1.5e-5, 3, extras))
+    # what found_result leaves out of the dataclass's __init__ must not exist
+    assert not hasattr(StepResult, "__post_init__") and not hasattr(StepResult, "__slots__")

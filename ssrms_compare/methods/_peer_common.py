@@ -12,6 +12,9 @@
   the tool pose of the guard's chain, the errors, the limits), what the peers call between
   their searches; it falls back to :func:`judge` for an arm that is not a chain of revolute
   joints;
+* :class:`PeerMethod`: the peers' public ``step`` and ``solve``, the guard's checks made once
+  around the search: the target's before it, and the result's only when the found-rule did not
+  find it (a found answer has passed a stricter check than the guard's);
 * :class:`PeerStats`: what a peer returns in ``StepResult.extras`` (``lib_success``,
   ``lib_success_rejected``, ``searches``, ``restarts``).
 """
@@ -21,6 +24,7 @@ from __future__ import annotations
 import math
 import tempfile
 import xml.etree.ElementTree as ET
+from abc import abstractmethod
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -32,8 +36,9 @@ import pinocchio as pin
 
 from ssrms_compare.errors import ModelError
 from ssrms_compare.methods import _guard_kernel as kernel
-from ssrms_compare.methods._guard import revolute_chain
+from ssrms_compare.methods._guard import revolute_chain, solver_error
 from ssrms_compare.methods._linalg_kernel import all_finite, within_bounds
+from ssrms_compare.methods.base import IKMethod, StepResult
 from ssrms_compare.model.options import MethodOptions, above, at_least, option
 from ssrms_compare.model.poses import orientation_error
 from ssrms_compare.model.robot import Robot
@@ -41,6 +46,7 @@ from ssrms_compare.model.robot import Robot
 __all__ = [
     "FK_AGREEMENT_TOLERANCE",
     "Judge",
+    "PeerMethod",
     "PeerOptions",
     "Verdict",
     "check_same_kinematics",
@@ -248,6 +254,32 @@ class Judge:
         )
         self._chain = revolute_chain(robot.model, robot.tool_frame_id) if robot.nq >= 2 else None
         self._scratch = np.zeros((5, 4))  # the pose, then the two errors (chain_judge)
+        self._errors = self._scratch[4, :2]  # a view: the two errors, read without indexing
+
+    def measure(
+        self, target: pin.SE3, q: np.ndarray, homogeneous: np.ndarray
+    ) -> tuple[bool, float, float]:
+        """``(found, position error [m], rotation angle [rad])`` of the verdict on ``q``.
+
+        The verdict's found and errors (those of :meth:`__call__`) without building it, for
+        the search's hot path; the errors are ``inf`` when not found. ``homogeneous`` is
+        ``target`` as a 4x4 matrix.
+        """
+        chain = self._chain
+        if chain is None or not (type(q) is np.ndarray and q.dtype == np.float64 and q.ndim == 1):
+            verdict = self(target, q, homogeneous)
+            if not verdict.found:
+                return False, math.inf, math.inf
+            return True, verdict.position_error_m, verdict.orientation_error_rad
+        code = kernel.chain_judge(q, self._limits, chain[0], chain[1], homogeneous, self._scratch)
+        if code == kernel.JUDGE_OK:
+            position_error, rotation_error = self._errors.tolist()
+            if (
+                position_error < self._position_tolerance_m
+                and rotation_error < self._orientation_tolerance_rad
+            ):
+                return True, position_error, rotation_error
+        return False, math.inf, math.inf
 
     def __call__(
         self, target: pin.SE3, q: np.ndarray, homogeneous: np.ndarray | None = None
@@ -282,6 +314,103 @@ class Judge:
             self._position_tolerance_m,
             self._orientation_tolerance_rad,
         )
+
+
+class PeerMethod(IKMethod):
+    """An outside peer: its public call makes the guard's checks once, around one search.
+
+    A subclass implements :meth:`_search`. ``step`` and ``solve`` check the target with the
+    guard (the same errors as :class:`~.base.IKMethod`, which words every other bad input),
+    run the search with the target's 4x4 matrix, and hold the result to the guard's contract
+    only when it is not found: a found result has passed the found-rule
+    (:class:`Judge`: finite, of the arm's size, within the limits without tolerance, errors
+    below the peer's tolerances), which implies every check of the guard's (within the limits
+    to 1e-9 rad, within 0.5 m and 0.5 rad), so the guard would return it as it is
+    (tests/test_peers_rtb_ikpy.py). ``_step`` and ``_solve``, the base class's path, run the
+    same search.
+    """
+
+    _rng: np.random.Generator
+
+    @abstractmethod
+    def _search(
+        self,
+        target: pin.SE3,
+        homogeneous: np.ndarray,
+        start: np.ndarray,
+        rng: np.random.Generator | None,
+    ) -> StepResult:
+        """Search from ``start``, then from restarts drawn from ``rng``, timed by the peer.
+
+        ``homogeneous``: ``target`` as 4x4. ``rng``: ``None`` for a generator seeded with the
+        peer's ``seed``, made at the first restart.
+        """
+
+    def step(self, target: pin.SE3, dt: float) -> StepResult:
+        """:meth:`IKMethod.step <.base.IKMethod.step>`, its checks made once."""
+        q = self._q
+        if q is None or not (type(dt) is float and 0.0 < dt < math.inf):
+            return super().step(target, dt)  # words the error, or takes a dt given otherwise
+        homogeneous = self._guard.target(self.name, target)
+        q_prev = q.copy()
+        try:
+            result = self._search(target, homogeneous, q_prev, self._rng)
+        except Exception as exc:
+            error = solver_error(self.name, exc)
+            if error is exc:
+                raise
+            raise error from exc
+        if not result.found:
+            result = self._guard.result(target, homogeneous, result, q_prev)
+        self._q = result.q.copy()
+        return result
+
+    def solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        """:meth:`IKMethod.solve <.base.IKMethod.solve>`, its checks made once."""
+        homogeneous = self._guard.target(self.name, target)
+        seed = self._guard.finite_q(q_seed, "q_seed")
+        try:
+            # A fresh generator of the seed for every solve, made only when a restart needs
+            # it (making one costs about 20 us; most solves need none).
+            result = self._search(target, homogeneous, seed.copy(), None)
+        except Exception as exc:
+            error = solver_error(self.name, exc)
+            if error is exc:
+                raise
+            raise error from exc
+        if not result.found:
+            result = self._guard.result(target, homogeneous, result, seed)
+        return result
+
+    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
+        del dt  # Unused: every step is a position-level solve from the previous configuration.
+        return self._search(target, target.homogeneous, q_prev, self._rng)
+
+    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        return self._search(target, target.homogeneous, q_seed, None)
+
+
+_new = object.__new__
+
+
+def found_result(
+    q: np.ndarray, solve_time_s: float, iterations: int, extras: dict[str, Any]
+) -> StepResult:
+    """``StepResult(q, True, solve_time_s, iterations, extras)``, made at a third of the cost.
+
+    The frozen dataclass's ``__init__`` sets each field through ``object.__setattr__`` (2.7
+    us a result on the benchmark's machine); this writes the same fields into the instance's
+    ``__dict__`` (0.9 us): an equal result (tests/test_peers_rtb_ikpy.py checks it, and that
+    ``StepResult`` has no ``__post_init__`` this would skip).
+    """
+    result = _new(StepResult)
+    fields = result.__dict__
+    fields["q"] = q
+    fields["found"] = True
+    fields["solve_time_s"] = solve_time_s
+    fields["iterations"] = iterations
+    fields["extras"] = extras
+    return result
 
 
 #: The verdict before any search (what a call that made none reports).

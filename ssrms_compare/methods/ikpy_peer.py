@@ -26,7 +26,8 @@ Found means found, as for every peer: :class:`~._peer_common.Judge` (the toolkit
 and tolerances). Not found: the first answer when finite and within the limits, else the start.
 The peer knows nothing of obstacles (no collision term). ``iterations`` counts the searches
 (ikpy does not return scipy's evaluation count). The time (``solve_time_s``) is that of ikpy's
-calls and the restart draws; the toolkit's judgement is outside the clock.
+calls and the restart draws; the toolkit's judgement is outside the clock. The public ``step``
+and ``solve`` are :class:`~._peer_common.PeerMethod`'s (the guard's checks made once).
 
 ikpy is optional: without it, building the method raises
 :class:`~ssrms_compare.errors.SolverNotInstalledError` naming the extra ``ssrms_compare[ikpy]``.
@@ -48,14 +49,16 @@ from ssrms_compare.errors import ModelError, SolverNotInstalledError
 from ssrms_compare.methods._peer_common import (
     NO_SEARCH,
     Judge,
+    PeerMethod,
     PeerOptions,
     Verdict,
     check_same_kinematics,
+    found_result,
     kinematic_urdf,
     peer_extras,
     urdf_path_to,
 )
-from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.methods.base import StepResult, register
 from ssrms_compare.model.options import above, at_least, option
 
 __all__ = ["IkpyOptions", "IkpyPeer", "import_ikpy"]
@@ -93,7 +96,7 @@ class IkpyOptions(PeerOptions):
 
 
 @register
-class IkpyPeer(IKMethod):
+class IkpyPeer(PeerMethod):
     """ikpy's ``Chain.inverse_kinematics`` with ``orientation_mode="all"`` as a peer."""
 
     name = "ikpy"
@@ -156,13 +159,14 @@ class IkpyPeer(IKMethod):
         self._rng = np.random.default_rng(self.options.seed)
 
     def _search(
-        self, target: pin.SE3, start: np.ndarray, rng: np.random.Generator | None
+        self,
+        target: pin.SE3,
+        homogeneous: np.ndarray,
+        start: np.ndarray,
+        rng: np.random.Generator | None,
     ) -> StepResult:
-        """Search from ``start``, then from restarts drawn from ``rng``.
-
-        ``rng``: ``None`` for a generator seeded with ``seed``, made at the first restart.
-        """
         opts = self.options
+        judge, clock_now = self._judge, time.perf_counter
         first: tuple[np.ndarray, Verdict] | None = None
         verdict = NO_SEARCH
         q0 = start
@@ -172,10 +176,10 @@ class IkpyPeer(IKMethod):
             if search > 0:
                 if rng is None:
                     rng = np.random.default_rng(opts.seed)
-                started = time.perf_counter()
+                started = clock_now()
                 q0 = rng.uniform(self._lower, self._upper)
             else:
-                started = time.perf_counter()
+                started = clock_now()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # a seed on a bound: ikpy says it moves it
                 answer = self._chain.inverse_kinematics(
@@ -185,15 +189,21 @@ class IkpyPeer(IKMethod):
                     initial_position=self._full(q0),
                     **self._kwargs,
                 )
-            clock += time.perf_counter() - started
+            clock += clock_now() - started
             searches += 1
             q = np.asarray(answer, dtype=float)[self._active]
-            verdict = self._judge(target, q)
-            if verdict.found:
-                extras = peer_extras(verdict, None, 0, searches)
-                return StepResult(
-                    q=q, found=True, solve_time_s=clock, iterations=searches, extras=extras
-                )
+            found, position_error, rotation_error = judge.measure(target, q, homogeneous)
+            if found:
+                # peer_extras of the found verdict, written out (the hot path of a call)
+                extras: dict[str, Any] = {
+                    "position_error_m": position_error,
+                    "orientation_error_rad": rotation_error,
+                    "lib_success_rejected": 0,
+                    "searches": searches,
+                    "restarts": searches - 1,
+                }
+                return found_result(q, clock, searches, extras)
+            verdict = judge(target, q, homogeneous)
             if first is None:
                 first = (q, verdict)
         assert first is not None
@@ -203,12 +213,3 @@ class IkpyPeer(IKMethod):
         extras = peer_extras(verdict, None, 0, searches)
         extras["reason"] = f"no search of {searches} found: {verdict.reason}"
         return StepResult(q=q, found=False, solve_time_s=clock, iterations=searches, extras=extras)
-
-    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
-        del dt  # Unused: every step is a position-level solve from the previous configuration.
-        return self._search(target, q_prev, self._rng)
-
-    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
-        # A fresh generator of the seed for every solve, made only when a restart needs it
-        # (making one costs about 20 us; most solves need none).
-        return self._search(target, q_seed, None)

@@ -43,6 +43,8 @@ configuration it started from.
 The time of a step or solve (``solve_time_s``) is that of the library's calls and the restart
 draws; the toolkit's judgement between the searches is outside the clock, as the guard's check
 of every method's result is.
+The public ``step`` and ``solve`` are :class:`~._peer_common.PeerMethod`'s: the guard's checks made
+once around the search.
 
 The peers know nothing of obstacles (no collision term): the scene's obstacles are ignored.
 
@@ -66,13 +68,15 @@ from ssrms_compare.errors import ModelError, SolverNotInstalledError
 from ssrms_compare.methods._peer_common import (
     NO_SEARCH,
     Judge,
+    PeerMethod,
     PeerOptions,
     Verdict,
     check_same_kinematics,
+    found_result,
     kinematic_urdf,
     peer_extras,
 )
-from ssrms_compare.methods.base import IKMethod, StepResult, register
+from ssrms_compare.methods.base import StepResult, register
 from ssrms_compare.model.options import above, at_least, option
 
 __all__ = [
@@ -159,7 +163,7 @@ class RtbGnOptions(RtbNrOptions):
     """Options of ``rtb-gn`` (those of ``rtb-nr``)."""
 
 
-class RtbPeer(IKMethod):
+class RtbPeer(PeerMethod):
     """One of the Robotics Toolbox's C++ IK solvers as a peer (see the module docstring)."""
 
     #: The ``ETS`` method called.
@@ -214,46 +218,53 @@ class RtbPeer(IKMethod):
         self._rng = np.random.default_rng(self.options.seed)
 
     def _search(
-        self, target: pin.SE3, start: np.ndarray, rng: np.random.Generator | None
+        self,
+        target: pin.SE3,
+        homogeneous: np.ndarray,
+        start: np.ndarray,
+        rng: np.random.Generator | None,
     ) -> StepResult:
-        """Search from ``start``, then from restarts drawn from ``rng``.
-
-        ``rng``: ``None`` for a generator seeded with ``seed``, made at the first restart.
-        """
         opts = self.options
-        goal = target.homogeneous
-        rejected = iterations = 0
+        solver, kwargs, judge = self._solver, self._kwargs, self._judge
+        clock_now = time.perf_counter
+        rejected = iterations = searches = 0
         first: tuple[np.ndarray, bool, Verdict] | None = None
         verdict = NO_SEARCH
         lib_success = False
         residual = math.inf
         q0 = start
-        searches = 0
         clock = 0.0
         for search in range(opts.slimit):
             if search > 0:
                 if rng is None:
                     rng = np.random.default_rng(opts.seed)
-                started = time.perf_counter()
+                started = clock_now()
                 q0 = rng.uniform(self._lower, self._upper)
             else:
-                started = time.perf_counter()
-            solution = self._solver(goal, q0=q0, **self._kwargs)
-            clock += time.perf_counter() - started
+                started = clock_now()
+            solution = solver(homogeneous, q0=q0, **kwargs)
+            clock += clock_now() - started
             searches += 1
             iterations += int(solution.iterations)
             q = np.array(solution.q, dtype=float)
             lib_success = bool(solution.success)
             residual = float(solution.residual)
-            verdict = self._judge(target, q, goal)
-            if lib_success and not verdict.found:
+            found, position_error, rotation_error = judge.measure(target, q, homogeneous)
+            if found:
+                # peer_extras of the found verdict, written out (the hot path of a call)
+                extras: dict[str, Any] = {
+                    "position_error_m": position_error,
+                    "orientation_error_rad": rotation_error,
+                    "lib_success_rejected": rejected,
+                    "searches": searches,
+                    "restarts": searches - 1,
+                    "lib_success": lib_success,
+                    "residual": residual,
+                }
+                return found_result(q, clock, iterations, extras)
+            verdict = judge(target, q, homogeneous)
+            if lib_success:
                 rejected += 1
-            if verdict.found:
-                extra = {"residual": residual}
-                extras = peer_extras(verdict, lib_success, rejected, searches, extra)
-                return StepResult(
-                    q=q, found=True, solve_time_s=clock, iterations=iterations, extras=extras
-                )
             if first is None:
                 first = (q, lib_success, verdict)
         assert first is not None
@@ -267,15 +278,6 @@ class RtbPeer(IKMethod):
         return StepResult(
             q=q, found=False, solve_time_s=clock, iterations=iterations, extras=extras
         )
-
-    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
-        del dt  # Unused: every step is a position-level solve from the previous configuration.
-        return self._search(target, q_prev, self._rng)
-
-    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
-        # A fresh generator of the seed for every solve, made only when a restart needs it
-        # (making one costs about 20 us; most solves need none).
-        return self._search(target, q_seed, None)
 
 
 @register
