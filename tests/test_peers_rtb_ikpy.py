@@ -510,7 +510,8 @@ def test_the_thin_call_returns_what_the_reference_path_returns(
     fast.reset(q0)
     reference.reset(q0)
     outcomes = {True: 0, False: 0}
-    calls = [(target, None) for target in line] + [(target, THETA_INI) for target in targets]
+    seed = THETA_INI.copy()
+    calls = [(target, None) for target in line] + [(target, seed) for target in targets]
     for k, (target, seed) in enumerate(calls):
         if seed is None:
             _seed_c_rand(k)
@@ -521,6 +522,7 @@ def test_the_thin_call_returns_what_the_reference_path_returns(
         else:
             _seed_c_rand(k)
             got = fast.solve(target, seed)
+            assert np.array_equal(seed, THETA_INI)  # the seed is not copied: never written
             _seed_c_rand(k)
             want = reference.solve(target, seed)
         _same_results(got, want)

@@ -57,6 +57,9 @@ __all__ = [
 
 #: The library's FK may differ from the run's by at most this [m, and entries of R].
 FK_AGREEMENT_TOLERANCE = 1e-9
+#: numpy's float64 (the dtype of the arrays numpy makes; :meth:`Judge.measure` sends another
+#: to :meth:`Judge.__call__`).
+_FLOAT = np.dtype(np.float64)
 
 
 def _root(robot: Robot, method: str) -> ET.Element:
@@ -266,7 +269,7 @@ class Judge:
         ``target`` as a 4x4 matrix.
         """
         chain = self._chain
-        if chain is None or not (type(q) is np.ndarray and q.dtype == np.float64 and q.ndim == 1):
+        if chain is None or not (type(q) is np.ndarray and q.dtype is _FLOAT and q.ndim == 1):
             verdict = self(target, q, homogeneous)
             if not verdict.found:
                 return False, math.inf, math.inf
@@ -327,7 +330,8 @@ class PeerMethod(IKMethod):
     below the peer's tolerances), which implies every check of the guard's (within the limits
     to 1e-9 rad, within 0.5 m and 0.5 rad), so the guard would return it as it is
     (tests/test_peers_rtb_ikpy.py). ``_step`` and ``_solve``, the base class's path, run the
-    same search.
+    same search. A search never writes into its ``start`` (the caller's seed, or the state),
+    and returns a copy of it when it keeps it.
     """
 
     _rng: np.random.Generator
@@ -352,7 +356,7 @@ class PeerMethod(IKMethod):
         if q is None or not (type(dt) is float and 0.0 < dt < math.inf):
             return super().step(target, dt)  # words the error, or takes a dt given otherwise
         homogeneous = self._guard.target(self.name, target)
-        q_prev = q.copy()
+        q_prev = q  # not copied: the state is replaced below, never written into
         try:
             result = self._search(target, homogeneous, q_prev, self._rng)
         except Exception as exc:
@@ -372,7 +376,7 @@ class PeerMethod(IKMethod):
         try:
             # A fresh generator of the seed for every solve, made only when a restart needs
             # it (making one costs about 20 us; most solves need none).
-            result = self._search(target, homogeneous, seed.copy(), None)
+            result = self._search(target, homogeneous, seed, None)
         except Exception as exc:
             error = solver_error(self.name, exc)
             if error is exc:

@@ -88,6 +88,8 @@ __all__ = [
     "import_rtb",
 ]
 
+#: numpy's float64.
+_FLOAT = np.dtype(np.float64)
 #: The pip command of the extra.
 RTB_PIP = "pip install 'ssrms_compare[rtb]'"
 
@@ -246,7 +248,10 @@ class RtbPeer(PeerMethod):
             clock += clock_now() - started
             searches += 1
             iterations += int(solution.iterations)
-            q = np.array(solution.q, dtype=float)
+            q = solution.q  # the library's own array, copied (np.array's copy costs 2x)
+            if not (type(q) is np.ndarray and q.dtype is _FLOAT):
+                q = np.asarray(q, dtype=float)
+            q = q.copy()
             lib_success = bool(solution.success)
             residual = float(solution.residual)
             found, position_error, rotation_error = judge.measure(target, q, homogeneous)
