@@ -25,7 +25,7 @@ import math
 import tempfile
 import xml.etree.ElementTree as ET
 from abc import abstractmethod
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -335,6 +335,22 @@ class PeerMethod(IKMethod):
     """
 
     _rng: np.random.Generator
+    #: The generator of the restarts of a ``solve`` and the state it starts in.
+    _solve_rng: np.random.Generator | None = None
+    _seed_state: Mapping[str, Any] | None = None
+
+    def _seeded_rng(self) -> np.random.Generator:
+        """A generator in the state of ``numpy.random.default_rng(seed)``, for a solve.
+
+        The peer's own, put back into that state (3 us; making a new one costs 20 us).
+        """
+        rng, state = self._solve_rng, self._seed_state
+        if rng is None or state is None:
+            rng = self._solve_rng = np.random.default_rng(self.options.seed)
+            self._seed_state = rng.bit_generator.state
+        else:
+            rng.bit_generator.state = state
+        return rng
 
     @abstractmethod
     def _search(
@@ -347,7 +363,7 @@ class PeerMethod(IKMethod):
         """Search from ``start``, then from restarts drawn from ``rng``, timed by the peer.
 
         ``homogeneous``: ``target`` as 4x4. ``rng``: ``None`` for a generator seeded with the
-        peer's ``seed``, made at the first restart.
+        peer's ``seed`` (:meth:`_seeded_rng`), set at the first restart.
         """
 
     def step(self, target: pin.SE3, dt: float) -> StepResult:
@@ -374,8 +390,8 @@ class PeerMethod(IKMethod):
         homogeneous = self._guard.target(self.name, target)
         seed = self._guard.finite_q(q_seed, "q_seed")
         try:
-            # A fresh generator of the seed for every solve, made only when a restart needs
-            # it (making one costs about 20 us; most solves need none).
+            # The restarts of every solve draw from a generator in the seed's state, set only
+            # when a restart needs it (most solves need none).
             result = self._search(target, homogeneous, seed, None)
         except Exception as exc:
             error = solver_error(self.name, exc)

@@ -175,7 +175,7 @@ class IkpyPeer(PeerMethod):
         for search in range(opts.restarts + 1):
             if search > 0:
                 if rng is None:
-                    rng = np.random.default_rng(opts.seed)
+                    rng = self._seeded_rng()
                 started = clock_now()
                 q0 = rng.uniform(self._lower, self._upper)
             else:
@@ -203,9 +203,8 @@ class IkpyPeer(PeerMethod):
                     "restarts": searches - 1,
                 }
                 return found_result(q, clock, searches, extras)
-            verdict = judge(target, q, homogeneous)
-            if first is None:
-                first = (q, verdict)
+            if first is None:  # the verdict's reason is read of the first search only
+                first = (q, judge(target, q, homogeneous))
         assert first is not None
         q, verdict = first
         if not (math.isfinite(verdict.position_error_m) and self.robot.within_limits(q)):

@@ -239,7 +239,7 @@ class RtbPeer(PeerMethod):
         for search in range(opts.slimit):
             if search > 0:
                 if rng is None:
-                    rng = np.random.default_rng(opts.seed)
+                    rng = self._seeded_rng()
                 started = clock_now()
                 q0 = rng.uniform(self._lower, self._upper)
             else:
@@ -267,11 +267,14 @@ class RtbPeer(PeerMethod):
                     "residual": residual,
                 }
                 return found_result(q, clock, iterations, extras)
-            verdict = judge(target, q, homogeneous)
             if lib_success:
                 rejected += 1
+            # The verdict's reason is read of the first search and the last only.
             if first is None:
+                verdict = judge(target, q, homogeneous)
                 first = (q, lib_success, verdict)
+            elif search == opts.slimit - 1:
+                verdict = judge(target, q, homogeneous)
         assert first is not None
         q, lib_first, verdict_first = first
         if math.isfinite(verdict_first.position_error_m) and self.robot.within_limits(q):
