@@ -63,6 +63,8 @@ from ssrms_compare.model.options import above, at_least, option
 
 __all__ = ["IkpyOptions", "IkpyPeer", "import_ikpy"]
 
+#: numpy's float64.
+_FLOAT = np.dtype(np.float64)
 #: The pip command of the extra.
 IKPY_PIP = "pip install 'ssrms_compare[ikpy]'"
 
@@ -128,6 +130,13 @@ class IkpyPeer(PeerMethod):
                     f"{str(exc).splitlines()[0] if str(exc) else ''})"
                 ) from exc
         self._active = np.array(mask, dtype=bool)
+        active = np.flatnonzero(self._active)
+        #: The active joints as a slice of ikpy's vector when they are contiguous (else None).
+        self._take = (
+            slice(int(active[0]), int(active[-1]) + 1)
+            if active.size and active[-1] - active[0] + 1 == active.size
+            else None
+        )
         if int(self._active.sum()) != robot.nq:
             raise ModelError(
                 f"ikpy: ikpy's chain to {robot.tool_frame!r} has {int(self._active.sum())} "
@@ -191,7 +200,11 @@ class IkpyPeer(PeerMethod):
                 )
             clock += clock_now() - started
             searches += 1
-            q = np.asarray(answer, dtype=float)[self._active]
+            take = self._take
+            if take is not None and type(answer) is np.ndarray and answer.dtype is _FLOAT:
+                q = answer[take].copy()  # the active joints, a slice (a mask costs 2x)
+            else:
+                q = np.asarray(answer, dtype=float)[self._active]
             found, position_error, rotation_error = judge.measure(target, q, homogeneous)
             if found:
                 # peer_extras of the found verdict, written out (the hot path of a call)
