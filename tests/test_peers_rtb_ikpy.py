@@ -488,6 +488,14 @@ THIN_CALL_CASES = [
     pytest.param("rtb-nr", {}, 350, 30, marks=requires_rtb),
     # few iterations a search: restarts, rejected library successes and searches not found
     pytest.param("rtb-lm", {"ilimit": 4, "slimit": 6, "tol": 1e-6}, 60, 30, marks=requires_rtb),
+    # tolerances wider than the guard's 0.5 m / 0.5 rad: answers the rule finds, the guard not
+    pytest.param(
+        "rtb-lm",
+        {"ilimit": 1, "slimit": 1, "position_tolerance_m": 3.0, "orientation_tolerance_rad": 3.0},
+        10,
+        30,
+        marks=requires_rtb,
+    ),
     pytest.param("ikpy", {}, 25, 6, marks=requires_ikpy),
     pytest.param("ikpy", {"restarts": 2, "optimizer_budget": 3}, 5, 4, marks=requires_ikpy),
 ]
@@ -510,6 +518,7 @@ def test_the_thin_call_returns_what_the_reference_path_returns(
     fast.reset(q0)
     reference.reset(q0)
     outcomes = {True: 0, False: 0}
+    refused: list = []
     seed = THETA_INI.copy()
     calls = [(target, None) for target in line] + [(target, seed) for target in targets]
     for k, (target, seed) in enumerate(calls):
@@ -527,17 +536,23 @@ def test_the_thin_call_returns_what_the_reference_path_returns(
             want = reference.solve(target, seed)
         _same_results(got, want)
         outcomes[got.found] += 1
+        refused.append(got)
         if got.found:
-            verdict = judge(ssrms, data, target, got.q, 1e-6, 1e-6)
+            tolerances = (fast.options.position_tolerance_m, fast.options.orientation_tolerance_rad)
+            verdict = judge(ssrms, data, target, got.q, *tolerances)
             assert verdict.found
             assert got.extras["position_error_m"] == pytest.approx(
                 verdict.position_error_m, abs=4e-15
             )
             assert fast._guard.result(target, target.homogeneous, got, q0) is got
     assert outcomes[True] > 0
-    if options:  # the restart and not-found paths were exercised
+    if options:  # the not-found paths (and the restarts, if any) were exercised
         assert outcomes[False] > 0
-        assert any(r > 1 for r in [fast.solve(t, THETA_INI).extras["searches"] for t in targets])
+        if options.get("slimit", 1) > 1 or options.get("restarts", 0) > 0:
+            searches = [fast.solve(t, THETA_INI).extras["searches"] for t in targets]
+            assert max(searches) > 1
+    if "position_tolerance_m" in options:  # found by the rule, refused by the guard
+        assert any("found means within" in r.extras.get("reason", "") for r in refused)
 
 
 @requires_rtb

@@ -36,7 +36,12 @@ import pinocchio as pin
 
 from ssrms_compare.errors import ModelError
 from ssrms_compare.methods import _guard_kernel as kernel
-from ssrms_compare.methods._guard import revolute_chain, solver_error
+from ssrms_compare.methods._guard import (
+    FOUND_POSITION_TOLERANCE_M,
+    FOUND_ROTATION_TOLERANCE_RAD,
+    revolute_chain,
+    solver_error,
+)
 from ssrms_compare.methods._linalg_kernel import all_finite, within_bounds
 from ssrms_compare.methods.base import IKMethod, StepResult
 from ssrms_compare.model.options import MethodOptions, above, at_least, option
@@ -328,13 +333,25 @@ class PeerMethod(IKMethod):
     only when it is not found: a found result has passed the found-rule
     (:class:`Judge`: finite, of the arm's size, within the limits without tolerance, errors
     below the peer's tolerances), which implies every check of the guard's (within the limits
-    to 1e-9 rad, within 0.5 m and 0.5 rad), so the guard would return it as it is
-    (tests/test_peers_rtb_ikpy.py). ``_step`` and ``_solve``, the base class's path, run the
-    same search. A search never writes into its ``start`` (the caller's seed, or the state),
-    and returns a copy of it when it keeps it.
+    to 1e-9 rad, within 0.5 m and 0.5 rad) while the tolerances are at most half the guard's,
+    so the guard would return it as it is (tests/test_peers_rtb_ikpy.py); with wider
+    tolerances every result goes to the guard. ``_step`` and ``_solve``, the base class's
+    path, run the same search. A search never writes into its ``start`` (the caller's seed,
+    or the state), and returns a copy of it when it keeps it.
     """
 
     _rng: np.random.Generator
+
+    def __init__(self, robot: Robot, obstacles: Any = (), **options: Any) -> None:
+        super().__init__(robot, obstacles, **options)
+        opts = self.options
+        # Found by the found-rule implies kept by the guard when the tolerances are well
+        # inside the guard's (always, unless an option widens them past a quarter metre).
+        self._found_is_kept = (
+            opts.position_tolerance_m <= FOUND_POSITION_TOLERANCE_M / 2
+            and opts.orientation_tolerance_rad <= FOUND_ROTATION_TOLERANCE_RAD / 2
+        )
+
     #: The generator of the restarts of a ``solve`` and the state it starts in.
     _solve_rng: np.random.Generator | None = None
     _seed_state: Mapping[str, Any] | None = None
@@ -380,7 +397,7 @@ class PeerMethod(IKMethod):
             if error is exc:
                 raise
             raise error from exc
-        if not result.found:
+        if not (result.found and self._found_is_kept):
             result = self._guard.result(target, homogeneous, result, q_prev)
         self._q = result.q.copy()
         return result
@@ -398,7 +415,7 @@ class PeerMethod(IKMethod):
             if error is exc:
                 raise
             raise error from exc
-        if not result.found:
+        if not (result.found and self._found_is_kept):
             result = self._guard.result(target, homogeneous, result, seed)
         return result
 
