@@ -66,11 +66,9 @@ import pinocchio as pin
 
 from ssrms_compare.errors import ModelError, SolverNotInstalledError
 from ssrms_compare.methods._peer_common import (
-    NO_SEARCH,
     Judge,
     PeerMethod,
     PeerOptions,
-    Verdict,
     check_same_kinematics,
     found_result,
     kinematic_urdf,
@@ -90,6 +88,8 @@ __all__ = [
 
 #: numpy's float64.
 _FLOAT = np.dtype(np.float64)
+#: The clock of the library's calls.
+_clock = time.perf_counter
 #: The pip command of the extra.
 RTB_PIP = "pip install 'ssrms_compare[rtb]'"
 
@@ -226,37 +226,60 @@ class RtbPeer(PeerMethod):
         start: np.ndarray,
         rng: np.random.Generator | None,
     ) -> StepResult:
-        opts = self.options
-        solver, kwargs, judge = self._solver, self._kwargs, self._judge
-        clock_now = time.perf_counter
-        rejected = iterations = searches = 0
-        first: tuple[np.ndarray, bool, Verdict] | None = None
-        verdict = NO_SEARCH
-        lib_success = False
-        residual = math.inf
-        q0 = start
-        clock = 0.0
-        for search in range(opts.slimit):
-            if search > 0:
-                if rng is None:
-                    rng = self._seeded_rng()
-                started = clock_now()
-                q0 = rng.uniform(self._lower, self._upper)
-            else:
-                started = clock_now()
-            solution = solver(homogeneous, q0=q0, **kwargs)
-            clock += clock_now() - started
+        # The first search, from ``start``: the whole call when it is found (the hot path).
+        started = _clock()
+        solution = self._solver(homogeneous, q0=start, **self._kwargs)
+        clock = _clock() - started
+        q = _answer(solution.q)
+        found, position_error, rotation_error = self._judge.measure(target, q, homogeneous)
+        if not found:
+            return self._restarts(target, homogeneous, start, rng, solution, q, clock)
+        # peer_extras of the found verdict, written out
+        extras: dict[str, Any] = {
+            "position_error_m": position_error,
+            "orientation_error_rad": rotation_error,
+            "lib_success_rejected": 0,
+            "searches": 1,
+            "restarts": 0,
+            "lib_success": bool(solution.success),
+            "residual": float(solution.residual),
+        }
+        return found_result(q, clock, int(solution.iterations), extras)
+
+    def _restarts(
+        self,
+        target: pin.SE3,
+        homogeneous: np.ndarray,
+        start: np.ndarray,
+        rng: np.random.Generator | None,
+        solution: Any,
+        q: np.ndarray,
+        clock: float,
+    ) -> StepResult:
+        """The searches after a first one not found (its ``solution``, answer ``q``, time)."""
+        opts, judge = self.options, self._judge
+        iterations = int(solution.iterations)
+        lib_success = bool(solution.success)
+        residual = float(solution.residual)
+        rejected = int(lib_success)
+        # The verdict's reason is read of the first search and the last only.
+        verdict = judge(target, q, homogeneous)
+        first = (q, lib_success, verdict)
+        searches = 1
+        for search in range(1, opts.slimit):
+            if rng is None:
+                rng = self._seeded_rng()
+            started = _clock()
+            q0 = rng.uniform(self._lower, self._upper)
+            solution = self._solver(homogeneous, q0=q0, **self._kwargs)
+            clock += _clock() - started
             searches += 1
             iterations += int(solution.iterations)
-            q = solution.q  # the library's own array, copied (np.array's copy costs 2x)
-            if not (type(q) is np.ndarray and q.dtype is _FLOAT):
-                q = np.asarray(q, dtype=float)
-            q = q.copy()
+            q = _answer(solution.q)
             lib_success = bool(solution.success)
             residual = float(solution.residual)
             found, position_error, rotation_error = judge.measure(target, q, homogeneous)
             if found:
-                # peer_extras of the found verdict, written out (the hot path of a call)
                 extras: dict[str, Any] = {
                     "position_error_m": position_error,
                     "orientation_error_rad": rotation_error,
@@ -269,13 +292,8 @@ class RtbPeer(PeerMethod):
                 return found_result(q, clock, iterations, extras)
             if lib_success:
                 rejected += 1
-            # The verdict's reason is read of the first search and the last only.
-            if first is None:
+            if search == opts.slimit - 1:
                 verdict = judge(target, q, homogeneous)
-                first = (q, lib_success, verdict)
-            elif search == opts.slimit - 1:
-                verdict = judge(target, q, homogeneous)
-        assert first is not None
         q, lib_first, verdict_first = first
         if math.isfinite(verdict_first.position_error_m) and self.robot.within_limits(q):
             verdict, lib_success = verdict_first, lib_first
@@ -286,6 +304,13 @@ class RtbPeer(PeerMethod):
         return StepResult(
             q=q, found=False, solve_time_s=clock, iterations=iterations, extras=extras
         )
+
+
+def _answer(q: Any) -> np.ndarray:
+    """The library's answer as a float array of our own (its array, copied)."""
+    if not (type(q) is np.ndarray and q.dtype is _FLOAT):
+        q = np.asarray(q, dtype=float)
+    return q.copy()
 
 
 @register
