@@ -292,6 +292,10 @@ def test_compiled_judge_agrees_with_the_reference_judge(ssrms, panda):
             assert measured == (
                 (True, *errors_found) if compiled.found else (False, np.inf, np.inf)
             )
+            # answer: a copy of the library's array, and measure of it
+            copied, *measured_again = judge_of_robot.answer(target, q, target.homogeneous)
+            assert copied is not q and np.array_equal(copied, q) and copied.dtype == q.dtype
+            assert tuple(measured_again) == measured
             assert compiled.found == reference.found
             assert compiled.position_error_m == pytest.approx(
                 reference.position_error_m, rel=1e-9, abs=4e-15
@@ -311,6 +315,12 @@ def test_compiled_judge_agrees_with_the_reference_judge(ssrms, panda):
             verdict = Judge(robot, 1e-6, 1e-6)(target, odd)
             measured = Judge(robot, 1e-6, 1e-6).measure(target, odd, target.homogeneous)
             assert measured[0] == verdict.found
+            copied, *measured_again = Judge(robot, 1e-6, 1e-6).answer(
+                target, odd, target.homogeneous
+            )
+            assert np.array_equal(copied, np.array(odd, dtype=float), equal_nan=True)
+            assert copied.dtype == np.float64 and copied is not odd
+            assert measured_again[0] == verdict.found
 
 
 @requires_rtb

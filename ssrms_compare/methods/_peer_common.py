@@ -65,6 +65,8 @@ FK_AGREEMENT_TOLERANCE = 1e-9
 #: numpy's float64 (the dtype of the arrays numpy makes; :meth:`Judge.measure` sends another
 #: to :meth:`Judge.__call__`).
 _FLOAT = np.dtype(np.float64)
+_chain_judge = kernel.chain_judge
+_JUDGE_OK = kernel.JUDGE_OK
 
 
 def _root(robot: Robot, method: str) -> ET.Element:
@@ -263,6 +265,38 @@ class Judge:
         self._chain = revolute_chain(robot.model, robot.tool_frame_id) if robot.nq >= 2 else None
         self._scratch = np.zeros((5, 4))  # the pose, then the two errors (chain_judge)
         self._errors = self._scratch[4, :2]  # a view: the two errors, read without indexing
+        if self._chain is not None:
+            self._placements, self._axes = self._chain
+
+    def answer(
+        self, target: pin.SE3, answer: Any, homogeneous: np.ndarray
+    ) -> tuple[np.ndarray, bool, float, float]:
+        """The library's ``answer`` as a float array of the peer's own, and its measures.
+
+        ``(q, found, position error [m], rotation angle [rad])``: ``q`` is
+        ``numpy.array(answer, dtype=float)`` (a copy), the rest :meth:`measure` of it, in one
+        call for the search's hot path.
+        """
+        if (
+            type(answer) is np.ndarray
+            and answer.dtype is _FLOAT
+            and answer.ndim == 1
+            and self._chain is not None
+        ):
+            q = answer.copy()
+            code = _chain_judge(
+                q, self._limits, self._placements, self._axes, homogeneous, self._scratch
+            )
+            if code == _JUDGE_OK:
+                position_error, rotation_error = self._errors.tolist()
+                if (
+                    position_error < self._position_tolerance_m
+                    and rotation_error < self._orientation_tolerance_rad
+                ):
+                    return q, True, position_error, rotation_error
+            return q, False, math.inf, math.inf
+        q = np.array(answer, dtype=float)
+        return (q, *self.measure(target, q, homogeneous))
 
     def measure(
         self, target: pin.SE3, q: np.ndarray, homogeneous: np.ndarray

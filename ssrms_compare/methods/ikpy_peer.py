@@ -63,8 +63,6 @@ from ssrms_compare.model.options import above, at_least, option
 
 __all__ = ["IkpyOptions", "IkpyPeer", "import_ikpy"]
 
-#: numpy's float64.
-_FLOAT = np.dtype(np.float64)
 #: The pip command of the extra.
 IKPY_PIP = "pip install 'ssrms_compare[ikpy]'"
 
@@ -201,11 +199,11 @@ class IkpyPeer(PeerMethod):
             clock += clock_now() - started
             searches += 1
             take = self._take
-            if take is not None and type(answer) is np.ndarray and answer.dtype is _FLOAT:
-                q = answer[take].copy()  # the active joints, a slice (a mask costs 2x)
+            if take is not None and type(answer) is np.ndarray:
+                active = answer[take]  # the active joints, a slice (a mask costs 2x)
             else:
-                q = np.asarray(answer, dtype=float)[self._active]
-            found, position_error, rotation_error = judge.measure(target, q, homogeneous)
+                active = np.asarray(answer, dtype=float)[self._active]
+            q, found, position_error, rotation_error = judge.answer(target, active, homogeneous)
             if found:
                 # peer_extras of the found verdict, written out (the hot path of a call)
                 extras: dict[str, Any] = {

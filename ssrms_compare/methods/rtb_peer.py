@@ -86,8 +86,6 @@ __all__ = [
     "import_rtb",
 ]
 
-#: numpy's float64.
-_FLOAT = np.dtype(np.float64)
 #: The clock of the library's calls.
 _clock = time.perf_counter
 #: The pip command of the extra.
@@ -230,8 +228,9 @@ class RtbPeer(PeerMethod):
         started = _clock()
         solution = self._solver(homogeneous, q0=start, **self._kwargs)
         clock = _clock() - started
-        q = _answer(solution.q)
-        found, position_error, rotation_error = self._judge.measure(target, q, homogeneous)
+        q, found, position_error, rotation_error = self._judge.answer(
+            target, solution.q, homogeneous
+        )
         if not found:
             return self._restarts(target, homogeneous, start, rng, solution, q, clock)
         # peer_extras of the found verdict, written out
@@ -275,10 +274,9 @@ class RtbPeer(PeerMethod):
             clock += _clock() - started
             searches += 1
             iterations += int(solution.iterations)
-            q = _answer(solution.q)
+            q, found, position_error, rotation_error = judge.answer(target, solution.q, homogeneous)
             lib_success = bool(solution.success)
             residual = float(solution.residual)
-            found, position_error, rotation_error = judge.measure(target, q, homogeneous)
             if found:
                 extras: dict[str, Any] = {
                     "position_error_m": position_error,
@@ -304,13 +302,6 @@ class RtbPeer(PeerMethod):
         return StepResult(
             q=q, found=False, solve_time_s=clock, iterations=iterations, extras=extras
         )
-
-
-def _answer(q: Any) -> np.ndarray:
-    """The library's answer as a float array of our own (its array, copied)."""
-    if not (type(q) is np.ndarray and q.dtype is _FLOAT):
-        q = np.asarray(q, dtype=float)
-    return q.copy()
 
 
 @register
