@@ -173,11 +173,12 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
     """Print where a peer's tracking call spends its time outside the library's clock.
 
     One more pass over the line per peer, with timers around the toolkit's found-rule
-    (``_judge.measure``, after every library call) and the guard's checks of the call (the
-    target's before the search; the result's, made only when the found-rule did not find it),
-    and a compiled call of nothing (``all_finite`` of 7 numbers) made twice right after the
-    library's call: its first median against its second shows what the code after a library
-    call pays for running cold (caches and predictors filled by the library's own work).
+    (``_judge.answer``: the answer copied and measured, after every library call) and the
+    guard's checks of the call (the target's before the search; the result's, made only when
+    the found-rule did not find it), and a compiled call of nothing (``all_finite`` of 7
+    numbers) made twice right after the library's call: its first median against its second
+    shows what the code after a library call pays for running cold (caches and predictors
+    filled by the library's own work).
     """
     from ssrms_compare.methods._guard_kernel import all_finite
 
@@ -189,9 +190,9 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
         parts: dict[str, list[float]] = {"judge": [], "cold": [], "warm": []}
         guard_s = [0.0]
         judge, guard = method._judge, method._guard
-        measure, guard_target, guard_result = judge.measure, guard.target, guard.result
+        answer, guard_target, guard_result = judge.answer, guard.target, guard.result
 
-        def timed_measure(target, q, *rest, measure=measure, parts=parts):
+        def timed_answer(target, q, *rest, answer=answer, parts=parts):
             started = time.perf_counter()
             all_finite(q)
             parts["cold"].append(time.perf_counter() - started)
@@ -199,7 +200,7 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
             all_finite(q)
             parts["warm"].append(time.perf_counter() - started)
             started = time.perf_counter()
-            verdict = measure(target, q, *rest)
+            verdict = answer(target, q, *rest)
             parts["judge"].append(time.perf_counter() - started)
             return verdict
 
@@ -215,7 +216,7 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
             guard_s[0] += time.perf_counter() - started
             return result
 
-        judge.measure, guard.target, guard.result = timed_measure, timed_target, timed_result
+        judge.answer, guard.target, guard.result = timed_answer, timed_target, timed_result
         guards = []
         try:
             method.reset(q0)
@@ -224,7 +225,7 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
                 method.step(target, DT_S)
                 guards.append(guard_s[0])
         finally:
-            del judge.measure, guard.target, guard.result  # the class's methods again
+            del judge.answer, guard.target, guard.result  # the class's methods again
         us = {key: 1e6 * float(np.median(value)) for key, value in parts.items()}
         us["guard"] = 1e6 * float(np.median(guards))
         print(
