@@ -616,6 +616,9 @@ def test_the_thin_call_refuses_what_the_base_class_refuses(ssrms):
     reference.reset(THETA_INI)
     for dt in (1, np.float64(0.1)):
         _same_results(method.step(good, dt), reference.step(good, dt))
+    # seeds the fused check does not take (a list, ints, a column): the guard's path, the same
+    for seed in (list(THETA_INI), np.zeros(7, dtype=int), THETA_INI.reshape(-1, 1)):
+        _same_results(method.solve(good, seed), reference.solve(good, seed))
 
 
 def pin_se3(rotation, translation):

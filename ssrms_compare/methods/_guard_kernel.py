@@ -5,6 +5,8 @@ Two predicates, each the arithmetic of the Python checks it stands for (no ``fas
 * :func:`target_ok`: the pose is finite, its rotation orthonormal (the Gram and handedness
   tests of :func:`ssrms_compare.model.poses.check_pose`) and it is not absurdly far from the
   base (:func:`ssrms_compare.ik_han.reach.far_pose_reason`);
+* :func:`target_and_q_ok`: :func:`target_ok` of the pose and :func:`all_finite` of the seed
+  (a solve's two input checks in one call);
 * :func:`result_code`: the joints are finite, within their limits, and the tool pose at them
   is within the found tolerances of the target;
 * :func:`chain_result_code`: the same, with the tool pose computed here from the joints for a
@@ -39,6 +41,7 @@ __all__ = [
     "chain_result_code",
     "pose_errors",
     "result_code",
+    "target_and_q_ok",
     "target_ok",
 ]
 
@@ -103,6 +106,14 @@ def target_ok(homogeneous: np.ndarray, base: np.ndarray, far_limit_m: float) -> 
     cross1 = h[2, 0] * h[0, 1] - h[0, 0] * h[2, 1]
     cross2 = h[0, 0] * h[1, 1] - h[1, 0] * h[0, 1]
     return cross0 * h[0, 2] + cross1 * h[1, 2] + cross2 * h[2, 2] > 0.0
+
+
+@_compiled
+def target_and_q_ok(
+    homogeneous: np.ndarray, base: np.ndarray, far_limit_m: float, q: np.ndarray
+) -> bool:
+    """:func:`target_ok` of the 4x4 pose and :func:`all_finite` of the joints ``q``."""
+    return target_ok(homogeneous, base, far_limit_m) and all_finite(q)
 
 
 @_compiled
