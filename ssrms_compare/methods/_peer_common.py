@@ -362,7 +362,8 @@ class PeerMethod(IKMethod):
     """An outside peer: its public call makes the guard's checks once, around one search.
 
     A subclass implements :meth:`_search`. ``step`` and ``solve`` check the target with the
-    guard (the same errors as :class:`~.base.IKMethod`, which words every other bad input),
+    guard (``solve`` with the seed in the same compiled call; the same errors as
+    :class:`~.base.IKMethod`, which words every other bad input),
     run the search with the target's 4x4 matrix, and hold the result to the guard's contract
     only when it is not found: a found result has passed the found-rule
     (:class:`Judge`: finite, of the arm's size, within the limits without tolerance, errors
