@@ -173,7 +173,7 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
     """Print where a peer's tracking call spends its time outside the library's clock.
 
     One more pass over the line per peer, with timers around the toolkit's found-rule
-    (``_judge.answer``: the answer copied and measured, after every library call) and the
+    (``_judge.answer``: the answer measured, after every library call) and the
     guard's checks of the call (the target's before the search; the result's, made only when
     the found-rule did not find it), and a compiled call of nothing (``all_finite`` of 7
     numbers) made twice right after the library's call: its first median against its second

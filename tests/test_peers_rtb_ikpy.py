@@ -292,9 +292,9 @@ def test_compiled_judge_agrees_with_the_reference_judge(ssrms, panda):
             assert measured == (
                 (True, *errors_found) if compiled.found else (False, np.inf, np.inf)
             )
-            # answer: a copy of the library's array, and measure of it
-            copied, *measured_again = judge_of_robot.answer(target, q, target.homogeneous)
-            assert copied is not q and np.array_equal(copied, q) and copied.dtype == q.dtype
+            # answer: the library's float array itself, and measure of it
+            kept, *measured_again = judge_of_robot.answer(target, q, target.homogeneous)
+            assert kept is q
             assert tuple(measured_again) == measured
             assert compiled.found == reference.found
             assert compiled.position_error_m == pytest.approx(
@@ -319,7 +319,8 @@ def test_compiled_judge_agrees_with_the_reference_judge(ssrms, panda):
                 target, odd, target.homogeneous
             )
             assert np.array_equal(copied, np.array(odd, dtype=float), equal_nan=True)
-            assert copied.dtype == np.float64 and copied is not odd
+            as_is = isinstance(odd, np.ndarray) and odd.dtype == np.float64 and odd.ndim == 1
+            assert copied.dtype == np.float64 and (copied is odd) == as_is
             assert measured_again[0] == verdict.found
 
 
@@ -637,3 +638,23 @@ def test_found_result_is_the_step_result_the_constructor_makes():
     assert type(made) is StepResult and vars(made) == vars(StepResult(q, True, 1.5e-5, 3, extras))
     # what found_result leaves out of the dataclass's __init__ must not exist
     assert not hasattr(StepResult, "__post_init__") and not hasattr(StepResult, "__slots__")
+
+
+@pytest.mark.parametrize("name", PEERS)
+def test_the_answers_a_peer_returns_share_no_memory(ssrms, name):
+    """A found answer is the library's own new array (not copied): no two results, and not
+    the tracking state, share memory, and writing into one changes nothing else."""
+    method = make_method(name, ssrms)
+    q0 = start_configuration(ssrms)
+    method.reset(q0)
+    results = [method.step(target, 0.1) for target in paper_segment(8)]
+    results += [method.solve(target, THETA_INI) for target in hidden_poses(ssrms, 3)[1]]
+    assert all(r.found for r in results)
+    arrays = [r.q for r in results] + [method._q]
+    for i, a in enumerate(arrays):
+        assert a.dtype == np.float64 and a.ndim == 1 and a.flags.writeable
+        for b in arrays[i + 1 :]:
+            assert not np.shares_memory(a, b)
+    state = method.q
+    results[-4].q[:] = np.nan  # the last step's answer, written into by its user
+    assert np.array_equal(method.q, state)

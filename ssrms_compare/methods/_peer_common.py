@@ -271,11 +271,12 @@ class Judge:
     def answer(
         self, target: pin.SE3, answer: Any, homogeneous: np.ndarray
     ) -> tuple[np.ndarray, bool, float, float]:
-        """The library's ``answer`` as a float array of the peer's own, and its measures.
+        """The library's ``answer`` as a float array, and its measures, in one call.
 
-        ``(q, found, position error [m], rotation angle [rad])``: ``q`` is
-        ``numpy.array(answer, dtype=float)`` (a copy), the rest :meth:`measure` of it, in one
-        call for the search's hot path.
+        ``(q, found, position error [m], rotation angle [rad])``: ``q`` is ``answer`` itself
+        when it is a 1-D float64 array (the libraries make a new one per call, which nothing
+        else holds: tests/test_peers_rtb_ikpy.py checks that no two answers share memory),
+        else ``numpy.array(answer, dtype=float)``; the rest is :meth:`measure` of it.
         """
         if (
             type(answer) is np.ndarray
@@ -283,7 +284,7 @@ class Judge:
             and answer.ndim == 1
             and self._chain is not None
         ):
-            q = answer.copy()
+            q = answer
             code = _chain_judge(
                 q, self._limits, self._placements, self._axes, homogeneous, self._scratch
             )
