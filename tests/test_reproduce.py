@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import re
+from pathlib import Path
 
 import pytest
 from rundir_fixture import write_tiny_run
@@ -158,28 +159,37 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
 
 
 def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
-    """The quick specs in quick mode, the full ones otherwise, all on one open executor."""
+    """The quick specs in quick mode, the full ones otherwise, all in one queue on one executor;
+    each sweep's time runs from the end of the one before it, so they add up."""
     calls = []
 
-    def run_sweep(spec, out_dir, executor="local", workers=1, yes=False, progress=False):
-        calls.append((spec, out_dir, executor, workers, yes))
-        return SweepResult(out_dir)
+    def run_sweeps(sweeps, executor="local", workers=1, *, yes=False, progress=False, on_end):
+        calls.append((sweeps, executor, workers, yes))
+        for index in reversed(range(len(sweeps))):  # they may end in any order
+            on_end(index, SweepResult(Path(sweeps[index][1])))
+        return [SweepResult(Path(out)) for _, out in sweeps]
 
-    monkeypatch.setattr(module, "run_sweep", run_sweep)
+    monkeypatch.setattr(module, "run_sweeps", run_sweeps)
     for quick, folder in ((True, "quick"), (False, "")):
         calls.clear()
         stages: dict[str, float] = {}
         dirs = module._run_sweeps(tmp_path / "sweeps", quick, stages, print, False)
         assert dirs == [tmp_path / "sweeps" / name for name in module.SWEEPS]
-        assert [c[0] for c in calls] == [
-            module.SHIPPED_EXPERIMENTS / "sweeps" / folder / f"{name}.toml"
-            for name in module.SWEEPS
+        ((sweeps, executor, workers, yes),) = calls  # one call: one queue
+        queued = [n for n in module.SWEEPS if n in module.LONG_RUN_SWEEPS]  # longest runs first
+        queued += [n for n in module.SWEEPS if n not in module.LONG_RUN_SWEEPS]
+        assert queued[0] == "printed"
+        assert sweeps == [
+            (
+                module.SHIPPED_EXPERIMENTS / "sweeps" / folder / f"{name}.toml",
+                tmp_path / "sweeps" / name,
+            )
+            for name in queued
         ]
-        assert all(c[0].is_file() for c in calls)
-        executors = {id(c[2]) for c in calls}
-        assert len(executors) == 1 and not isinstance(calls[0][2], str)
-        assert all(c[3] == module.SWEEP_WORKERS and c[4] for c in calls)
+        assert all(spec.is_file() for spec, _ in sweeps)
+        assert not isinstance(executor, str) and workers == module.SWEEP_WORKERS and yes
         assert set(stages) == {"sweeps_pool_start", *(f"sweep_{n}" for n in module.SWEEPS)}
+        assert all(seconds >= 0 for seconds in stages.values())
 
 
 def test_cases_run_at_once_on_the_pool_and_the_first_failure_stops_them(tmp_path, monkeypatch):
@@ -229,3 +239,30 @@ def test_cases_run_at_once_on_the_pool_and_the_first_failure_stops_them(tmp_path
     fail = False
     module._run_cases(configs, tmp_path, False, None, lambda t: None, seen.__setitem__, False)
     assert started == [case.name for case in CASES]
+
+
+def test_what_reproduce_leaves_out_is_recorded_with_its_reason():
+    """plan_experiment(exclude={name: reason}): the left-out methods the config lists are in
+    the plan's skipped (the manifest, the report's "Not run" lines), not in its warnings; a
+    method that does not apply to the robot says that instead; --quick adds its own."""
+    from ssrms_compare.experiment.plan import plan_experiment
+
+    quick = {c.name: c for c in CASES}
+    free = module.SHIPPED_EXPERIMENTS / "quick" / "free_motion.toml"
+    left = {"ikpy": "because", "ik-locked-grid": "also", "no-such-method": "ignored"}
+    plan = plan_experiment(free, exclude=left)
+    assert set(plan.methods) >= {"ik-han", "ik-locked"}
+    assert not {"ikpy", "ik-locked-grid"} & set(plan.methods)
+    assert ("ikpy", "because") in plan.skipped and ("ik-locked-grid", "also") in plan.skipped
+    assert not any("no-such-method" in name for name, _ in plan.skipped)
+    assert not any("because" in line or "also" in line for line in plan.warnings)
+    panda = plan_experiment(module.SHIPPED_EXPERIMENTS / "quick" / "panda_generality.toml",
+                            exclude={"ik-locked-grid": "also"})  # fmt: skip
+    (reason,) = [why for name, why in panda.skipped if name == "ik-locked-grid"]
+    assert reason != "also" and "robot" in reason  # it does not apply to the Panda
+    assert plan_experiment(free, exclude=("ikpy",)).skipped == ()  # names only: not recorded
+    # reproduce's reasons, full and --quick
+    assert set(quick["dynamic_obstacles"].skip_methods) <= set(module.LEFT_OUT)
+    for case in CASES:
+        assert set(case.quick_skip_methods) <= set(module.QUICK_LEFT_OUT) | set(module.LEFT_OUT)
+    assert "--quick" in module.QUICK_LEFT_OUT["ik-locked-grid"]

@@ -13,10 +13,13 @@ the report. Layout of ``out_dir``::
     cases.csv              every case's summary rows with the methods' wall times
                            (ssrms_compare.report.case_table; the docs' per-case tables)
 
-``--quick`` (<= 60 s on a 2-core machine) uses ``experiments/quick/<case>.toml`` when it
-exists (shorter trajectories, fewer random poses), the full config otherwise, and the small
-grid of :meth:`~ssrms_compare.study.complexity.ComplexitySettings.quick`, and the quick sweep
-specs (``experiments/sweeps/quick/``). The sweeps run on one shared pool of
+``--quick`` (about a minute on a 2-core machine: a check that every stage runs, not the
+numbers the docs quote) uses ``experiments/quick/<case>.toml`` when it exists (coarser time
+steps, 30 random poses), the full config otherwise, the small grid of
+:meth:`~ssrms_compare.study.complexity.ComplexitySettings.quick`, the quick sweep specs
+(``experiments/sweeps/quick/``: fewer seeds and points), leaves out the methods of
+:attr:`ReproduceCase.quick_skip_methods` and draws GIFs of :data:`QUICK_GIF_FRAMES` frames.
+The cases' methods, the sweeps' runs and the report's case sections share one pool of
 :data:`SWEEP_WORKERS` processes (one per core of the 2-core reference machine).
 
 :func:`export_paper_figures` copies the figures that reproduce the paper's into ``paper_figs/``
@@ -44,14 +47,18 @@ from ssrms_compare.experiment.machine import machine_info
 from ssrms_compare.experiment.plan import ExperimentPlan, plan_experiment
 from ssrms_compare.experiment.progress import Progress
 from ssrms_compare.report.case_table import write_case_table
+from ssrms_compare.report.sections_media import GIF_FRAMES
 from ssrms_compare.report.write import write_report
 from ssrms_compare.study.complexity import run_complexity_study
-from ssrms_compare.study.sweep import run_sweep
+from ssrms_compare.study.sweep import run_sweeps
 from ssrms_compare.study.sweep_executors import open_executor
 
 __all__ = [
     "CASES",
+    "LEFT_OUT",
     "PAPER_FIGS_FILES",
+    "QUICK_GIF_FRAMES",
+    "QUICK_LEFT_OUT",
     "REGENERATE_COMMAND",
     "SWEEPS",
     "SWEEP_WORKERS",
@@ -84,9 +91,28 @@ class ReproduceCase:
     quick_skip_methods: tuple[str, ...] = ()
 
 
-#: ikpy (pure Python, 10-90 ms a step or pose) runs in --quick on the random poses only.
-_QUICK_SKIP_IKPY = ("ikpy",)
+#: ikpy (pure Python, 10-90 ms a step or pose) runs in --quick on the random poses only;
+#: ik-locked-grid (EAIK called per grid point from Python, 25 ms a step) runs in the full
+#: reproduce only (in --quick it was 11 of its 134 CPU-seconds).
+_QUICK_SKIP = ("ikpy", "ik-locked-grid")
 
+
+#: Why :func:`reproduce` leaves a method out of a case (``skip_methods``): the run's manifest
+#: records it and the report says it.
+LEFT_OUT: dict[str, str] = {
+    "ik-han-printed": "left out of reproduce's case runs (plain numpy, 10-50 ms a step); the "
+    "sweep printed runs it on the free-motion and dynamic cases",
+    "ik-locked-grid": "left out of this case by reproduce (EAIK called per grid point from "
+    "Python, about 25 ms a step or pose); reproduce compares it on the free-motion and "
+    "static cases",
+}
+#: Why ``--quick`` also leaves a method out (``quick_skip_methods``).
+QUICK_LEFT_OUT: dict[str, str] = {
+    "ikpy": "left out by reproduce --quick (pure Python, 10-90 ms a step); it runs on the quick "
+    "random poses, and everywhere in the full reproduce",
+    "ik-locked-grid": "left out by reproduce --quick (EAIK called per grid point from Python, "
+    "about 25 ms a step); the full reproduce runs it",
+}
 
 #: The experiments, in the order they run and appear in the report.
 #: ``ik-han-printed`` (plain numpy, 10-50 ms a step) is left out of every case run; the sweep
@@ -96,20 +122,20 @@ CASES: tuple[ReproduceCase, ...] = (
         "free_motion",
         "paper Section V-A, Figs. 14-16",
         skip_methods=("ik-han-printed",),
-        quick_skip_methods=_QUICK_SKIP_IKPY,
+        quick_skip_methods=_QUICK_SKIP,
     ),
     ReproduceCase(
         "static_obstacles",
         "the paper's static-obstacles case (designed: no data)",
         skip_methods=("ik-han-printed",),
-        quick_skip_methods=_QUICK_SKIP_IKPY,
+        quick_skip_methods=_QUICK_SKIP,
     ),
     ReproduceCase(
         "dynamic_obstacles",
         "paper Section V-B, Figs. 17-21 and Table 2 (ik-locked-grid left out: 62 s on the 2,000 "
         "steps; it is compared on the two other paper cases)",
         skip_methods=("ik-locked-grid", "ik-han-printed"),
-        quick_skip_methods=_QUICK_SKIP_IKPY,
+        quick_skip_methods=_QUICK_SKIP,
     ),
     ReproduceCase(
         "random_poses",
@@ -120,7 +146,7 @@ CASES: tuple[ReproduceCase, ...] = (
     ReproduceCase(
         "panda_generality",
         "Franka Panda, numerical methods only",
-        quick_skip_methods=_QUICK_SKIP_IKPY,
+        quick_skip_methods=_QUICK_SKIP,
     ),
 )
 
@@ -137,6 +163,12 @@ SWEEPS: tuple[str, ...] = (
     "fig21_seeds",
     "avoidance",
 )
+#: Frames of each paper case's GIF in ``--quick`` (the full reproduce: the report's
+#: :data:`~ssrms_compare.report.sections_media.GIF_FRAMES`).
+QUICK_GIF_FRAMES = 20
+#: The sweeps whose runs are the longest (ik-han-printed, plain numpy: 14-32 s a run in the
+#: full reproduce, against 0.5-6 s for the others): queued before the others.
+LONG_RUN_SWEEPS: tuple[str, ...] = ("printed",)
 #: Processes of the one pool the sweeps share.
 SWEEP_WORKERS = 2
 #: The share of the work of each stage (the wall times of a full reproduce on the 2-core
@@ -394,7 +426,10 @@ def reproduce(
         start = time.perf_counter()
         say("reproduce: report")
         report = write_report(
-            [*run_dirs, complexity_dir, *sweep_dirs], out / "report", executor=pool
+            [*run_dirs, complexity_dir, *sweep_dirs],
+            out / "report",
+            executor=pool,
+            gif_frames=QUICK_GIF_FRAMES if quick else GIF_FRAMES,
         )
         stage_done("report", time.perf_counter() - start)
     stages["total"] = sum(stages.values())
@@ -447,8 +482,12 @@ def _run_cases(
     methods in this process.
     """
 
-    def exclude(case: ReproduceCase) -> tuple[str, ...]:
-        return case.skip_methods + (case.quick_skip_methods if quick else ())
+    def exclude(case: ReproduceCase) -> dict[str, str]:  # each with the reason the run records
+        left = {name: LEFT_OUT.get(name, "left out by reproduce") for name in case.skip_methods}
+        if quick:
+            for name in case.quick_skip_methods:
+                left.setdefault(name, QUICK_LEFT_OUT.get(name, "left out by reproduce --quick"))
+        return left
 
     def execute(case: ReproduceCase, plan: ExperimentPlan, concurrent: bool, clock: float) -> Path:
         run_dir = execute_plan(
@@ -511,32 +550,45 @@ def _run_sweeps(
     stage_done: Callable[[str, float], None] | None = None,
     pool: Executor | None = None,
 ) -> list[Path]:
-    """Run every sweep of :data:`SWEEPS` on one pool; their wall times go into ``stages``.
+    """Run every sweep of :data:`SWEEPS` on one queue; their times go into ``stages``.
 
+    The sweeps' runs share one queue on ``pool`` (:func:`~ssrms_compare.study.sweep.run_sweeps`:
+    no core waits at the end of a sweep), so a sweep's time is from the end of the one before
+    it (or the start) to its own end: they add up to the wall time of all the sweeps.
     ``pool``: the pool to use (else one of :data:`SWEEP_WORKERS` processes is opened here).
     """
-    directories: list[Path] = []
     if not SWEEPS:
-        return directories
+        return []
     if pool is None:
         start = time.perf_counter()
         with open_executor("local", SWEEP_WORKERS) as (own, _):
             stages["sweeps_pool_start"] = time.perf_counter() - start
             return _run_sweeps(out, quick, stages, say, progress, stage_done, own)
-    for name in SWEEPS:
-        start = time.perf_counter()
-        spec = _sweep_spec(name, quick)
+    specs = [_sweep_spec(name, quick) for name in SWEEPS]
+    for name, spec in zip(SWEEPS, specs, strict=True):
         say(f"reproduce: sweep {name} ({spec})")
-        result = run_sweep(
-            spec, out / name, executor=pool, workers=SWEEP_WORKERS, yes=True, progress=progress
-        )
-        directories.append(result.out_dir)
-        seconds = time.perf_counter() - start
+    last = [time.perf_counter()]
+
+    def ended(index: int, _result: object) -> None:  # in the order the sweeps end
+        now = time.perf_counter()
+        name, seconds = f"sweep_{SWEEPS[index]}", now - last[0]
+        last[0] = now
         if stage_done is not None:
-            stage_done(f"sweep_{name}", seconds)
+            stage_done(name, seconds)
         else:
-            stages[f"sweep_{name}"] = seconds
-    return directories
+            stages[name] = seconds
+
+    # the sweeps of the longest runs first: the short runs of the others fill both cores at the end
+    order = sorted(range(len(SWEEPS)), key=lambda i: SWEEPS[i] not in LONG_RUN_SWEEPS)
+    results = run_sweeps(
+        [(specs[i], out / SWEEPS[i]) for i in order],
+        executor=pool,
+        workers=SWEEP_WORKERS,
+        yes=True,
+        progress=progress,
+        on_end=lambda position, result: ended(order[position], result),
+    )
+    return [results[order.index(i)].out_dir for i in range(len(SWEEPS))]
 
 
 def export_paper_figures(report_dir: str | Path, dest: str | Path, quick: bool = False) -> Path:
