@@ -12,6 +12,9 @@
   the tool pose of the guard's chain, the errors, the limits), what the peers call between
   their searches; it falls back to :func:`judge` for an arm that is not a chain of revolute
   joints;
+* :class:`PeerMethod`: the peers' public ``step`` and ``solve``, the guard's checks made once
+  around the search: the target's before it, and the result's only when the found-rule did not
+  find it (a found answer has passed a stricter check than the guard's);
 * :class:`PeerStats`: what a peer returns in ``StepResult.extras`` (``lib_success``,
   ``lib_success_rejected``, ``searches``, ``restarts``).
 """
@@ -21,7 +24,8 @@ from __future__ import annotations
 import math
 import tempfile
 import xml.etree.ElementTree as ET
-from collections.abc import Callable, Iterator
+from abc import abstractmethod
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,8 +36,14 @@ import pinocchio as pin
 
 from ssrms_compare.errors import ModelError
 from ssrms_compare.methods import _guard_kernel as kernel
-from ssrms_compare.methods._guard import revolute_chain
+from ssrms_compare.methods._guard import (
+    FOUND_POSITION_TOLERANCE_M,
+    FOUND_ROTATION_TOLERANCE_RAD,
+    revolute_chain,
+    solver_error,
+)
 from ssrms_compare.methods._linalg_kernel import all_finite, within_bounds
+from ssrms_compare.methods.base import IKMethod, StepResult
 from ssrms_compare.model.options import MethodOptions, above, at_least, option
 from ssrms_compare.model.poses import orientation_error
 from ssrms_compare.model.robot import Robot
@@ -41,6 +51,7 @@ from ssrms_compare.model.robot import Robot
 __all__ = [
     "FK_AGREEMENT_TOLERANCE",
     "Judge",
+    "PeerMethod",
     "PeerOptions",
     "Verdict",
     "check_same_kinematics",
@@ -51,6 +62,11 @@ __all__ = [
 
 #: The library's FK may differ from the run's by at most this [m, and entries of R].
 FK_AGREEMENT_TOLERANCE = 1e-9
+#: numpy's float64 (the dtype of the arrays numpy makes; :meth:`Judge.measure` sends another
+#: to :meth:`Judge.__call__`).
+_FLOAT = np.dtype(np.float64)
+_chain_judge = kernel.chain_judge
+_JUDGE_OK = kernel.JUDGE_OK
 
 
 def _root(robot: Robot, method: str) -> ET.Element:
@@ -248,6 +264,65 @@ class Judge:
         )
         self._chain = revolute_chain(robot.model, robot.tool_frame_id) if robot.nq >= 2 else None
         self._scratch = np.zeros((5, 4))  # the pose, then the two errors (chain_judge)
+        self._errors = self._scratch[4, :2]  # a view: the two errors, read without indexing
+        if self._chain is not None:
+            self._placements, self._axes = self._chain
+
+    def answer(
+        self, target: pin.SE3, answer: Any, homogeneous: np.ndarray
+    ) -> tuple[np.ndarray, bool, float, float]:
+        """The library's ``answer`` as a float array, and its measures, in one call.
+
+        ``(q, found, position error [m], rotation angle [rad])``: ``q`` is ``answer`` itself
+        when it is a 1-D float64 array (the libraries make a new one per call, which nothing
+        else holds: tests/test_peers_rtb_ikpy.py checks that no two answers share memory),
+        else ``numpy.array(answer, dtype=float)``; the rest is :meth:`measure` of it.
+        """
+        if (
+            type(answer) is np.ndarray
+            and answer.dtype is _FLOAT
+            and answer.ndim == 1
+            and self._chain is not None
+        ):
+            q = answer
+            code = _chain_judge(
+                q, self._limits, self._placements, self._axes, homogeneous, self._scratch
+            )
+            if code == _JUDGE_OK:
+                position_error, rotation_error = self._errors.tolist()
+                if (
+                    position_error < self._position_tolerance_m
+                    and rotation_error < self._orientation_tolerance_rad
+                ):
+                    return q, True, position_error, rotation_error
+            return q, False, math.inf, math.inf
+        q = np.array(answer, dtype=float)
+        return (q, *self.measure(target, q, homogeneous))
+
+    def measure(
+        self, target: pin.SE3, q: np.ndarray, homogeneous: np.ndarray
+    ) -> tuple[bool, float, float]:
+        """``(found, position error [m], rotation angle [rad])`` of the verdict on ``q``.
+
+        The verdict's found and errors (those of :meth:`__call__`) without building it, for
+        the search's hot path; the errors are ``inf`` when not found. ``homogeneous`` is
+        ``target`` as a 4x4 matrix.
+        """
+        chain = self._chain
+        if chain is None or not (type(q) is np.ndarray and q.dtype is _FLOAT and q.ndim == 1):
+            verdict = self(target, q, homogeneous)
+            if not verdict.found:
+                return False, math.inf, math.inf
+            return True, verdict.position_error_m, verdict.orientation_error_rad
+        code = kernel.chain_judge(q, self._limits, chain[0], chain[1], homogeneous, self._scratch)
+        if code == kernel.JUDGE_OK:
+            position_error, rotation_error = self._errors.tolist()
+            if (
+                position_error < self._position_tolerance_m
+                and rotation_error < self._orientation_tolerance_rad
+            ):
+                return True, position_error, rotation_error
+        return False, math.inf, math.inf
 
     def __call__(
         self, target: pin.SE3, q: np.ndarray, homogeneous: np.ndarray | None = None
@@ -282,6 +357,151 @@ class Judge:
             self._position_tolerance_m,
             self._orientation_tolerance_rad,
         )
+
+
+class PeerMethod(IKMethod):
+    """An outside peer: its public call makes the guard's checks once, around one search.
+
+    A subclass implements :meth:`_search`. ``step`` and ``solve`` check the target with the
+    guard (``solve`` with the seed in the same compiled call; the same errors as
+    :class:`~.base.IKMethod`, which words every other bad input),
+    run the search with the target's 4x4 matrix, and hold the result to the guard's contract
+    only when it is not found: a found result has passed the found-rule
+    (:class:`Judge`: finite, of the arm's size, within the limits without tolerance, errors
+    below the peer's tolerances), which implies every check of the guard's (within the limits
+    to 1e-9 rad, within 0.5 m and 0.5 rad) while the tolerances are at most half the guard's,
+    so the guard would return it as it is (tests/test_peers_rtb_ikpy.py); with wider
+    tolerances every result goes to the guard. ``_step`` and ``_solve``, the base class's
+    path, run the same search. A search never writes into its ``start`` (the caller's seed,
+    or the state), and returns a copy of it when it keeps it.
+    """
+
+    _rng: np.random.Generator
+
+    def __init__(self, robot: Robot, obstacles: Any = (), **options: Any) -> None:
+        super().__init__(robot, obstacles, **options)
+        from ssrms_compare.ik_han.reach import FAR_POSE_FACTOR, base_origin_m, reach_bound_m
+
+        # The guard's far-pose bound, for a solve's checks of the target and the seed in one
+        # compiled call (the guard words every case that call does not pass).
+        self._base = np.array(base_origin_m(robot), dtype=float)
+        self._far_m = FAR_POSE_FACTOR * reach_bound_m(robot)
+        opts = self.options
+        # Found by the found-rule implies kept by the guard when the tolerances are well
+        # inside the guard's (always, unless an option widens them past a quarter metre).
+        self._found_is_kept = (
+            opts.position_tolerance_m <= FOUND_POSITION_TOLERANCE_M / 2
+            and opts.orientation_tolerance_rad <= FOUND_ROTATION_TOLERANCE_RAD / 2
+        )
+
+    #: The generator of the restarts of a ``solve`` and the state it starts in.
+    _solve_rng: np.random.Generator | None = None
+    _seed_state: Mapping[str, Any] | None = None
+
+    def _seeded_rng(self) -> np.random.Generator:
+        """A generator in the state of ``numpy.random.default_rng(seed)``, for a solve.
+
+        The peer's own, put back into that state (3 us; making a new one costs 20 us).
+        """
+        rng, state = self._solve_rng, self._seed_state
+        if rng is None or state is None:
+            rng = self._solve_rng = np.random.default_rng(self.options.seed)
+            self._seed_state = rng.bit_generator.state
+        else:
+            rng.bit_generator.state = state
+        return rng
+
+    @abstractmethod
+    def _search(
+        self,
+        target: pin.SE3,
+        homogeneous: np.ndarray,
+        start: np.ndarray,
+        rng: np.random.Generator | None,
+    ) -> StepResult:
+        """Search from ``start``, then from restarts drawn from ``rng``, timed by the peer.
+
+        ``homogeneous``: ``target`` as 4x4. ``rng``: ``None`` for a generator seeded with the
+        peer's ``seed`` (:meth:`_seeded_rng`), set at the first restart.
+        """
+
+    def step(self, target: pin.SE3, dt: float) -> StepResult:
+        """:meth:`IKMethod.step <.base.IKMethod.step>`, its checks made once."""
+        q = self._q
+        if q is None or not (type(dt) is float and 0.0 < dt < math.inf):
+            return super().step(target, dt)  # words the error, or takes a dt given otherwise
+        homogeneous = self._guard.target(self.name, target)
+        q_prev = q  # not copied: the state is replaced below, never written into
+        try:
+            result = self._search(target, homogeneous, q_prev, self._rng)
+        except Exception as exc:
+            error = solver_error(self.name, exc)
+            if error is exc:
+                raise
+            raise error from exc
+        if not (result.found and self._found_is_kept):
+            result = self._guard.result(target, homogeneous, result, q_prev)
+        self._q = result.q.copy()
+        return result
+
+    def solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        """:meth:`IKMethod.solve <.base.IKMethod.solve>`, its checks made once."""
+        if (
+            type(target) is pin.SE3
+            and type(q_seed) is np.ndarray
+            and q_seed.dtype is _FLOAT
+            and q_seed.ndim == 1
+            and q_seed.shape[0] == self.robot.nq
+            and kernel.target_and_q_ok(
+                homogeneous := target.homogeneous, self._base, self._far_m, q_seed
+            )
+        ):
+            seed = q_seed
+        else:  # the guard's checks, which raise its errors
+            homogeneous = self._guard.target(self.name, target)
+            seed = self._guard.finite_q(q_seed, "q_seed")
+        try:
+            # The restarts of every solve draw from a generator in the seed's state, set only
+            # when a restart needs it (most solves need none).
+            result = self._search(target, homogeneous, seed, None)
+        except Exception as exc:
+            error = solver_error(self.name, exc)
+            if error is exc:
+                raise
+            raise error from exc
+        if not (result.found and self._found_is_kept):
+            result = self._guard.result(target, homogeneous, result, seed)
+        return result
+
+    def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
+        del dt  # Unused: every step is a position-level solve from the previous configuration.
+        return self._search(target, target.homogeneous, q_prev, self._rng)
+
+    def _solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
+        return self._search(target, target.homogeneous, q_seed, None)
+
+
+_new = object.__new__
+
+
+def found_result(
+    q: np.ndarray, solve_time_s: float, iterations: int, extras: dict[str, Any]
+) -> StepResult:
+    """``StepResult(q, True, solve_time_s, iterations, extras)``, made at a third of the cost.
+
+    The frozen dataclass's ``__init__`` sets each field through ``object.__setattr__`` (2.7
+    us a result on the benchmark's machine); this writes the same fields into the instance's
+    ``__dict__`` (0.9 us): an equal result (tests/test_peers_rtb_ikpy.py checks it, and that
+    ``StepResult`` has no ``__post_init__`` this would skip).
+    """
+    result = _new(StepResult)
+    fields = result.__dict__
+    fields["q"] = q
+    fields["found"] = True
+    fields["solve_time_s"] = solve_time_s
+    fields["iterations"] = iterations
+    fields["extras"] = extras
+    return result
 
 
 #: The verdict before any search (what a call that made none reports).
