@@ -432,15 +432,7 @@ class PeerMethod(IKMethod):
             return super().step(target, dt)  # words the error, or takes a dt given otherwise
         homogeneous = self._guard.target(self.name, target)
         q_prev = q  # not copied: the state is replaced below, never written into
-        try:
-            result = self._search(target, homogeneous, q_prev, self._rng)
-        except Exception as exc:
-            error = solver_error(self.name, exc)
-            if error is exc:
-                raise
-            raise error from exc
-        if not (result.found and self._found_is_kept):
-            result = self._guard.result(target, homogeneous, result, q_prev)
+        result = self._checked_search(target, homogeneous, q_prev, self._rng)
         self._q = result.q.copy()
         return result
 
@@ -460,17 +452,30 @@ class PeerMethod(IKMethod):
         else:  # the guard's checks, which raise its errors
             homogeneous = self._guard.target(self.name, target)
             seed = self._guard.finite_q(q_seed, "q_seed")
+        # The restarts of every solve draw from a generator in the seed's state, set only when
+        # a restart needs it (most solves need none).
+        return self._checked_search(target, homogeneous, seed, None)
+
+    def _checked_search(
+        self,
+        target: pin.SE3,
+        homogeneous: np.ndarray,
+        start: np.ndarray,
+        rng: np.random.Generator | None,
+    ) -> StepResult:
+        """:meth:`_search` with its errors worded by the guard.
+
+        Its result is held to the guard's contract unless found (see the class docstring).
+        """
         try:
-            # The restarts of every solve draw from a generator in the seed's state, set only
-            # when a restart needs it (most solves need none).
-            result = self._search(target, homogeneous, seed, None)
+            result = self._search(target, homogeneous, start, rng)
         except Exception as exc:
             error = solver_error(self.name, exc)
             if error is exc:
                 raise
             raise error from exc
         if not (result.found and self._found_is_kept):
-            result = self._guard.result(target, homogeneous, result, seed)
+            result = self._guard.result(target, homogeneous, result, start)
         return result
 
     def _step(self, target: pin.SE3, dt: float, q_prev: np.ndarray) -> StepResult:
