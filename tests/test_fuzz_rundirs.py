@@ -244,7 +244,7 @@ def test_resume_on_mutated_points(sweep_dir, mutation):
     assert COUNTS["resume"] <= RESUME_EXAMPLES
 
 
-POOL_EXAMPLES = 3
+POOL_EXAMPLES = 2  # about 6 s each (a CLI sweep, its pool warm, a kill)
 
 
 @pytest.mark.slow

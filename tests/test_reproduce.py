@@ -6,6 +6,7 @@ wiring and ``export_paper_figures`` are tested on reports of tiny runs.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import re
@@ -33,6 +34,19 @@ def test_reproduce_quick_end_to_end(tmp_path, monkeypatch):
     # every sweep but ik-han-printed's (15 s of plain numpy: CI's time budget; its method is
     # tested in test_ik_han_printed, its sweep runs in the README's reproduce)
     monkeypatch.setattr(module, "SWEEPS", tuple(s for s in module.SWEEPS if s != "printed"))
+    # the complexity study on a tiny grid (its quick grid is 8 s alone; tests/test_complexity*)
+    tiny = ComplexitySettings(
+        particles=(5, 10),
+        iterations=(5, 10),
+        dofs=(7, 10),
+        split_steps=5,
+        dof_methods=("dls",),
+        timed_steps=3,
+        warmup_steps=1,
+        min_timed_steps=2,
+    )
+    study = module.run_complexity_study
+    monkeypatch.setattr(module, "run_complexity_study", lambda out, quick=False: study(out, tiny))
     report = reproduce(tmp_path / "out", quick=True)
     assert report == tmp_path / "out" / "report" / "report.md"
     text = report.read_text(encoding="utf-8")
@@ -170,6 +184,14 @@ def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
         return [SweepResult(Path(out)) for _, out in sweeps]
 
     monkeypatch.setattr(module, "run_sweeps", run_sweeps)
+    opened = []
+
+    @contextlib.contextmanager
+    def open_executor(kind, workers):  # no real pool: 11 s of CI for two warm pools
+        opened.append((kind, workers))
+        yield object(), {}
+
+    monkeypatch.setattr(module, "open_executor", open_executor)
     for quick, folder in ((True, "quick"), (False, "")):
         calls.clear()
         stages: dict[str, float] = {}
@@ -190,6 +212,7 @@ def test_reproduce_runs_every_sweep_on_one_shared_pool(tmp_path, monkeypatch):
         assert not isinstance(executor, str) and workers == module.SWEEP_WORKERS and yes
         assert set(stages) == {"sweeps_pool_start", *(f"sweep_{n}" for n in module.SWEEPS)}
         assert all(seconds >= 0 for seconds in stages.values())
+    assert opened == [("local", module.SWEEP_WORKERS)] * 2
 
 
 def test_cases_run_at_once_on_the_pool_and_the_first_failure_stops_them(tmp_path, monkeypatch):
