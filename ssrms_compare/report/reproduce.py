@@ -103,7 +103,7 @@ _QUICK_SKIP = ("ikpy", "ik-locked-grid")
 #: records it and the report says it.
 LEFT_OUT: dict[str, str] = {
     "ik-han-printed": "left out of reproduce's case runs (plain numpy, 10-50 ms a step); the "
-    "sweep printed runs it on the free-motion and dynamic cases",
+    "sweep printed runs it",
     "ik-locked-grid": "left out of this case by reproduce (EAIK called per grid point from "
     "Python, about 25 ms a step or pose); reproduce compares it on the free-motion and "
     "static cases",
