@@ -29,14 +29,10 @@ from ssrms_compare.study import ComplexitySettings
 from ssrms_compare.study.sweep import SweepResult
 
 
-@pytest.mark.slow
-def test_reproduce_quick_end_to_end(tmp_path, monkeypatch):
-    # every sweep but ik-han-printed's (15 s of plain numpy: CI's time budget; its method is
-    # tested in test_ik_han_printed, its sweep runs in the README's reproduce)
-    monkeypatch.setattr(module, "SWEEPS", tuple(s for s in module.SWEEPS if s != "printed"))
-    # the complexity study on a tiny grid (its quick grid is 8 s alone; tests/test_complexity*)
+def _tiny_complexity(monkeypatch, particles: tuple[int, ...]) -> None:
+    """reproduce's complexity study on a tiny grid (the real grids have tests of their own)."""
     tiny = ComplexitySettings(
-        particles=(5, 10),
+        particles=particles,
         iterations=(5, 10),
         dofs=(7, 10),
         split_steps=5,
@@ -47,6 +43,15 @@ def test_reproduce_quick_end_to_end(tmp_path, monkeypatch):
     )
     study = module.run_complexity_study
     monkeypatch.setattr(module, "run_complexity_study", lambda out, quick=False: study(out, tiny))
+
+
+@pytest.mark.slow
+def test_reproduce_quick_end_to_end(tmp_path, monkeypatch):
+    # every sweep but ik-han-printed's (15 s of plain numpy: CI's time budget; its method is
+    # tested in test_ik_han_printed, its sweep runs in the README's reproduce)
+    monkeypatch.setattr(module, "SWEEPS", tuple(s for s in module.SWEEPS if s != "printed"))
+    # the complexity study on a tiny grid (its quick grid is 8 s alone; tests/test_complexity*)
+    _tiny_complexity(monkeypatch, particles=(5, 10))
     report = reproduce(tmp_path / "out", quick=True)
     assert report == tmp_path / "out" / "report" / "report.md"
     text = report.read_text(encoding="utf-8")
@@ -124,18 +129,7 @@ def test_reproduce_wires_runner_complexity_and_report(tmp_path, monkeypatch):
     cases = (module.ReproduceCase("free_motion", ""), module.ReproduceCase("dynamic_obstacles", ""))
     monkeypatch.setattr(module, "CASES", cases)
     monkeypatch.setattr(module, "SWEEPS", ())
-    tiny = ComplexitySettings(
-        particles=(5,),
-        iterations=(5, 10),
-        dofs=(7, 10),
-        split_steps=5,
-        dof_methods=("dls",),
-        timed_steps=3,
-        warmup_steps=1,
-        min_timed_steps=2,
-    )
-    study = module.run_complexity_study
-    monkeypatch.setattr(module, "run_complexity_study", lambda out, quick=False: study(out, tiny))
+    _tiny_complexity(monkeypatch, particles=(5,))
     experiments = tmp_path / "experiments"
     (experiments / "quick").mkdir(parents=True)
     for case in cases:

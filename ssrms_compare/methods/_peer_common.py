@@ -284,18 +284,7 @@ class Judge:
             and answer.ndim == 1
             and self._chain is not None
         ):
-            q = answer
-            code = _chain_judge(
-                q, self._limits, self._placements, self._axes, homogeneous, self._scratch
-            )
-            if code == _JUDGE_OK:
-                position_error, rotation_error = self._errors.tolist()
-                if (
-                    position_error < self._position_tolerance_m
-                    and rotation_error < self._orientation_tolerance_rad
-                ):
-                    return q, True, position_error, rotation_error
-            return q, False, math.inf, math.inf
+            return (answer, *self._chain_measure(answer, homogeneous))
         q = np.array(answer, dtype=float)
         return (q, *self.measure(target, q, homogeneous))
 
@@ -314,8 +303,14 @@ class Judge:
             if not verdict.found:
                 return False, math.inf, math.inf
             return True, verdict.position_error_m, verdict.orientation_error_rad
-        code = kernel.chain_judge(q, self._limits, chain[0], chain[1], homogeneous, self._scratch)
-        if code == kernel.JUDGE_OK:
+        return self._chain_measure(q, homogeneous)
+
+    def _chain_measure(self, q: np.ndarray, homogeneous: np.ndarray) -> tuple[bool, float, float]:
+        """:meth:`measure` of a 1-D float64 ``q`` on the revolute chain (one compiled call)."""
+        code = _chain_judge(
+            q, self._limits, self._placements, self._axes, homogeneous, self._scratch
+        )
+        if code == _JUDGE_OK:
             position_error, rotation_error = self._errors.tolist()
             if (
                 position_error < self._position_tolerance_m
