@@ -26,6 +26,7 @@ from typing import Any
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from processes import pool_workers
 
 from ssrms_compare.cli import main
 
@@ -271,7 +272,7 @@ def test_a_sweep_worker_killed_at_a_random_moment(delay_s):
             assert time.monotonic() < deadline
             time.sleep(0.05)
         time.sleep(delay_s)
-        workers = _workers(proc.pid)
+        workers = pool_workers(proc.pid)
         if workers:
             with contextlib.suppress(ProcessLookupError):
                 os.kill(workers[-1], signal.SIGKILL)
@@ -287,16 +288,3 @@ def test_a_sweep_worker_killed_at_a_random_moment(delay_s):
         assert proc.returncode == failed, stderr
         _count(f"pool_kill_failed_{failed}")
     assert COUNTS["pool_kill"] <= POOL_EXAMPLES
-
-
-def _workers(pid: int) -> list[int]:
-    found = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        with contextlib.suppress(OSError, IndexError, ValueError):
-            parent = int((entry / "stat").read_text().split(") ")[1].split()[1])
-            command = (entry / "cmdline").read_bytes()
-            if parent == pid and b"resource_tracker" not in command:
-                found.append(int(entry.name))
-    return sorted(found)

@@ -16,6 +16,7 @@ import tracemalloc
 from pathlib import Path
 
 import pytest
+from processes import pool_workers
 
 from ssrms_compare.errors import InvalidInputError
 
@@ -324,12 +325,12 @@ def test_a_killed_sweep_worker_fails_only_its_run_and_sigterm_ends_the_workers(t
     while not (out / "manifest.json").is_file():
         assert time.monotonic() < deadline and proc.poll() is None
         time.sleep(0.1)
-    workers = _children(proc.pid)
+    workers = pool_workers(proc.pid)
     while not workers:  # the pool's workers (spawned: they take a few seconds to start)
         assert time.monotonic() < deadline and proc.poll() is None, "the sweep ended first"
         time.sleep(0.05)
-        workers = _children(proc.pid)
-    time.sleep(0.5)  # the runs are on the workers
+        workers = pool_workers(proc.pid)
+    # at once: the 8 runs take about 2 s from here (a 0.5 s wait let the sweep end first)
     os.kill(workers[-1], signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=300)
     assert "Traceback" not in stderr
@@ -348,7 +349,7 @@ def test_a_killed_sweep_worker_fails_only_its_run_and_sigterm_ends_the_workers(t
     while not (out / "manifest.json").is_file():
         assert proc.poll() is None
         time.sleep(0.1)
-    workers = _children(proc.pid)
+    workers = pool_workers(proc.pid)
     proc.send_signal(signal.SIGTERM)
     clock = time.monotonic()
     _, stderr = proc.communicate(timeout=30)
@@ -357,18 +358,6 @@ def test_a_killed_sweep_worker_fails_only_its_run_and_sigterm_ends_the_workers(t
     assert not any(_alive(pid) for pid in workers)
     assert proc.returncode == 143 and "Traceback" not in stderr, stderr
     assert json.loads((out / "manifest.json").read_text())["status"] == "interrupted"
-
-
-def _children(pid: int) -> list[int]:
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            with contextlib.suppress(OSError):
-                stat = (entry / "stat").read_text()
-                if int(stat.split(") ")[1].split()[1]) == pid:
-                    found.append(int(entry.name))
-    cmdlines = {p: (Path(f"/proc/{p}/cmdline").read_bytes() if _alive(p) else b"") for p in found}
-    return sorted(p for p in found if b"resource_tracker" not in cmdlines[p])
 
 
 # ---------------------------------------------------------------------- one line each
