@@ -38,8 +38,12 @@ _DISTRIBUTIONS = {
 
 
 def machine_info() -> dict[str, object]:
-    """CPU model, number of cores, Python version and platform of this machine."""
-    cpu = platform.processor() or platform.machine()
+    """CPU model, number of cores, Python version and platform of this machine.
+
+    The model is read from ``/proc/cpuinfo``; ``platform.processor()`` (which runs ``uname -p``
+    in a child process on Linux) only where that file has none.
+    """
+    cpu = None
     try:
         for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
             if line.startswith("model name"):
@@ -47,6 +51,8 @@ def machine_info() -> dict[str, object]:
                 break
     except OSError:
         pass
+    if not cpu:
+        cpu = platform.processor() or platform.machine()
     return {
         "cpu": cpu,
         "cores": os.cpu_count(),
