@@ -346,10 +346,11 @@ def test_a_killed_sweep_worker_fails_only_its_run_and_sigterm_ends_the_workers(t
     proc = subprocess.Popen(
         argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
-    while not (out / "manifest.json").is_file():
+    workers = []
+    while not workers:  # with its workers up (else the check below would hold vacuously)
         assert proc.poll() is None
-        time.sleep(0.1)
-    workers = pool_workers(proc.pid)
+        time.sleep(0.05)
+        workers = pool_workers(proc.pid) if (out / "manifest.json").is_file() else []
     proc.send_signal(signal.SIGTERM)
     clock = time.monotonic()
     _, stderr = proc.communicate(timeout=30)
