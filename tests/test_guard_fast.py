@@ -66,6 +66,29 @@ def test_target_fast_path_decides_as_check_target(ssrms) -> None:
             np.testing.assert_array_equal(fast[1], target.homogeneous)
 
 
+def test_target_and_seed_decides_as_target_then_finite_q(ssrms) -> None:
+    """One compiled call for a solve's target and seed: the same errors, the target's first."""
+    guard = Guard(ssrms)
+    good = ssrms.random_q(np.random.default_rng(1))
+    seeds = [good, np.r_[good[:-1], np.nan], np.r_[good[:-1], np.inf], good[:-1], list(good)]
+    seeds += [good.astype(np.float32), good.reshape(1, -1)]
+    for target in _targets(ssrms, np.random.default_rng(0)):
+        for seed in seeds:
+            fast = _outcome(
+                lambda target=target, seed=seed: guard.target_and_seed("m", target, seed)
+            )
+            target_alone = _outcome(lambda target=target: check_target("m", ssrms, target))
+            seed_alone = _outcome(lambda seed=seed: ssrms.check_q(seed, "q_seed"))
+            expected = target_alone if target_alone[0] == "error" else seed_alone
+            assert fast[0] == expected[0], (target, seed)
+            if fast[0] == "error":
+                assert fast[1] == expected[1]
+            else:
+                homogeneous, returned = fast[1]
+                np.testing.assert_array_equal(homogeneous, target.homogeneous)
+                np.testing.assert_array_equal(returned, np.asarray(seed, dtype=float).ravel())
+
+
 def _results(robot, rng) -> list[tuple[pin.SE3, StepResult]]:
     cases = []
     for _ in range(40):

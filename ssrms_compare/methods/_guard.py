@@ -204,6 +204,32 @@ class Guard:
         check_target(method, self.robot, target)
         return target.homogeneous
 
+    def target_and_seed(
+        self, method: str, target: pin.SE3, q_seed: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`target` and :meth:`finite_q` of a solve's target and seed, in one compiled call.
+
+        Returns ``(the target as 4x4, the seed)``; the seed is ``q_seed`` itself when it is a
+        1-D float64 array of the robot's size (else :meth:`finite_q`'s). One compiled call
+        instead of two: after a long library call each call into compiled code runs cold (7
+        us on the benchmark's machine, 0.7 us warm; docs/peers.md).
+
+        Raises:
+            InvalidInputError: as :meth:`target` and :meth:`finite_q` (the target first).
+        """
+        if (
+            type(target) is pin.SE3
+            and type(q_seed) is np.ndarray
+            and q_seed.dtype is self._float
+            and q_seed.ndim == 1
+            and q_seed.shape[0] == self._nq
+            and kernel.target_and_q_ok(
+                homogeneous := target.homogeneous, self._base, self._far_m, q_seed
+            )
+        ):
+            return homogeneous, q_seed
+        return self.target(method, target), self.finite_q(q_seed, "q_seed")
+
     def finite_q(self, q: np.ndarray, name: str) -> np.ndarray:
         """:meth:`Robot.check_q <ssrms_compare.model.robot.Robot.check_q>` (the same errors)."""
         if (

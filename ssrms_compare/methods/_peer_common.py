@@ -375,12 +375,6 @@ class PeerMethod(IKMethod):
 
     def __init__(self, robot: Robot, obstacles: Any = (), **options: Any) -> None:
         super().__init__(robot, obstacles, **options)
-        from ssrms_compare.ik_han.reach import FAR_POSE_FACTOR, base_origin_m, reach_bound_m
-
-        # The guard's far-pose bound, for a solve's checks of the target and the seed in one
-        # compiled call (the guard words every case that call does not pass).
-        self._base = np.array(base_origin_m(robot), dtype=float)
-        self._far_m = FAR_POSE_FACTOR * reach_bound_m(robot)
         opts = self.options
         # Found by the found-rule implies kept by the guard when the tolerances are well
         # inside the guard's (always, unless an option widens them past a quarter metre).
@@ -433,20 +427,7 @@ class PeerMethod(IKMethod):
 
     def solve(self, target: pin.SE3, q_seed: np.ndarray) -> StepResult:
         """:meth:`IKMethod.solve <.base.IKMethod.solve>`, its checks made once."""
-        if (
-            type(target) is pin.SE3
-            and type(q_seed) is np.ndarray
-            and q_seed.dtype is _FLOAT
-            and q_seed.ndim == 1
-            and q_seed.shape[0] == self.robot.nq
-            and kernel.target_and_q_ok(
-                homogeneous := target.homogeneous, self._base, self._far_m, q_seed
-            )
-        ):
-            seed = q_seed
-        else:  # the guard's checks, which raise its errors
-            homogeneous = self._guard.target(self.name, target)
-            seed = self._guard.finite_q(q_seed, "q_seed")
+        homogeneous, seed = self._guard.target_and_seed(self.name, target, q_seed)
         # The restarts of every solve draw from a generator in the seed's state, set only when
         # a restart needs it (most solves need none).
         return self._checked_search(target, homogeneous, seed, None)

@@ -261,8 +261,7 @@ class IKMethod(ABC):
 
         Does not change the tracking state.
         """
-        homogeneous = self._guard.target(self.name, target)
-        seed = self._guard.finite_q(q_seed, "q_seed")
+        homogeneous, seed = self._guard.target_and_seed(self.name, target, q_seed)
         start = _clock()
         try:
             result = self._solve(target, seed.copy())
