@@ -178,7 +178,8 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
     the found-rule did not find it), and a compiled call of nothing (``all_finite`` of 7
     numbers) made twice right after the library's call: its first median against its second
     shows what the code after a library call pays for running cold (caches and predictors
-    filled by the library's own work).
+    filled by the library's own work); and, in a pass of its own, the first thing the guard
+    does with a target (Pinocchio's SE3 to a 4x4) right after the library's call and again.
     """
     from ssrms_compare.methods._guard_kernel import all_finite
 
@@ -228,10 +229,12 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
             del judge.answer, guard.target, guard.result  # the class's methods again
         us = {key: 1e6 * float(np.median(value)) for key, value in parts.items()}
         us["guard"] = 1e6 * float(np.median(guards))
+        us["se3_cold"], us["se3_warm"] = _se3_after_library(method, q0, waypoints)
         print(
             f"  {name:<15} found-rule {us['judge']:6.1f} us  guard {us['guard']:6.1f} us  "
             f"a compiled no-op right after the library {us['cold']:6.2f} us, "
-            f"then again {us['warm']:6.2f} us"
+            f"then again {us['warm']:6.2f} us; the target's 4x4 from Pinocchio right after "
+            f"the library {us['se3_cold']:6.2f} us, then again {us['se3_warm']:6.2f} us"
         )
         results.add(
             "call_parts",
@@ -240,7 +243,39 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
             guard_us=us["guard"],
             cold_noop_us=us["cold"],
             warm_noop_us=us["warm"],
+            cold_se3_us=us["se3_cold"],
+            warm_se3_us=us["se3_warm"],
         )
+
+
+def _se3_after_library(method, q0: np.ndarray, waypoints: list) -> tuple[float, float]:
+    """Medians [us] of ``target.homogeneous`` right after the library's call, then at once.
+
+    The first thing the guard does with a target (Pinocchio's SE3 to a numpy 4x4, through
+    eigenpy), timed in a pass of its own so that nothing else runs before it.
+    """
+    judge = method._judge
+    answer = judge.answer
+    cold: list[float] = []
+    warm: list[float] = []
+
+    def timed(target, q, *rest):
+        started = time.perf_counter()
+        _ = target.homogeneous
+        cold.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        _ = target.homogeneous
+        warm.append(time.perf_counter() - started)
+        return answer(target, q, *rest)
+
+    judge.answer = timed
+    try:
+        method.reset(q0)
+        for target in waypoints:
+            method.step(target, DT_S)
+    finally:
+        del judge.answer
+    return 1e6 * float(np.median(cold)), 1e6 * float(np.median(warm))
 
 
 if __name__ == "__main__":

@@ -1082,14 +1082,19 @@ def peers_call(source: Source) -> str:
         raise MissingSourceError(f"{source.root}/bench_peers.json: no call_parts rows")
     lines = [
         "| peer | call - step [us] | found-rule [us] | guard [us] | no-op after the library "
-        "[us] | no-op again [us] |",
-        "|---|---:|---:|---:|---:|---:|",
+        "[us] | no-op again [us] | SE3 to 4x4 after the library [us] | SE3 to 4x4 again [us] |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for label, row in parts.items():
+        if "cold_se3_us" not in row:
+            raise MissingSourceError(
+                f"{source.root}/bench_peers.json: call_parts row {label!r} has no cold_se3_us "
+                "(made by a bench_peers.py older than the SE3 timing; run it again)"
+            )
         lines.append(
             f"| `{label}` | {_us(tracking.get(label, {}).get('overhead_us'))} | "
             f"{_us(row['judge_us'])} | {_us(row['guard_us'])} | {row['cold_noop_us']:.2f} | "
-            f"{row['warm_noop_us']:.2f} |"
+            f"{row['warm_noop_us']:.2f} | {row['cold_se3_us']:.2f} | {row['warm_se3_us']:.2f} |"
         )
     return (
         "\n".join(lines) + "\n\n" + _wrap(f"{_bench_where(data)}, tracking the free-motion line.")

@@ -469,7 +469,9 @@ def test_the_baselines_peers_and_locked_blocks_recompute_the_benchmarks_json(tmp
     assert (
         f"| `ikpy` | {docs_numbers._us(ikpy['tracking']['overhead_us'])} | "
         f"{docs_numbers._us(parts['ikpy']['judge_us'])} | "
-        f"{docs_numbers._us(parts['ikpy']['guard_us'])} | {parts['ikpy']['cold_noop_us']:.2f} |"
+        f"{docs_numbers._us(parts['ikpy']['guard_us'])} | {parts['ikpy']['cold_noop_us']:.2f} | "
+        f"{parts['ikpy']['warm_noop_us']:.2f} | {parts['ikpy']['cold_se3_us']:.2f} | "
+        f"{parts['ikpy']['warm_se3_us']:.2f} |"
     ) in call
 
     locked = json.loads((REPO / "paper_figs" / "bench_ik_locked.json").read_text())
