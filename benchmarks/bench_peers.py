@@ -165,6 +165,7 @@ def main() -> None:
         )
         results.add("solve", name, success=int(success), restarts=restarts, **values)
     call_parts(methods, q0, waypoints, results)
+    solve_parts(methods, poses, results)
     if args.json:
         results.write(args.json)
 
@@ -245,6 +246,63 @@ def call_parts(methods: dict, q0: np.ndarray, waypoints: list, results: Results)
             warm_noop_us=us["warm"],
             cold_se3_us=us["se3_cold"],
             warm_se3_us=us["se3_warm"],
+        )
+
+
+def solve_parts(methods: dict, poses: list, results: Results) -> None:
+    """Print what a peer's ``solve`` spends outside the library's clock on its checks.
+
+    One more pass over the poses per peer, with timers around the found-rule (summed over the
+    solve's searches) and the guard's checks (the target and seed's in one compiled call before
+    the search; the result's, made only when the found-rule did not find it).
+    """
+    peers = {name: method for name, method in methods.items() if hasattr(method, "_judge")}
+    if not peers:
+        return
+    print("solve, what a peer's checks take outside the library's clock (medians per solve):")
+    for name, method in peers.items():
+        spent = {"judge": 0.0, "guard": 0.0}
+        judge, guard = method._judge, method._guard
+        originals = {"answer": judge.answer}
+        originals.update(target_and_seed=guard.target_and_seed, result=guard.result)
+
+        def timer(function, key, spent=spent):
+            def timed(*arguments):
+                started = time.perf_counter()
+                value = function(*arguments)
+                spent[key] += time.perf_counter() - started
+                return value
+
+            return timed
+
+        judge.answer = timer(originals["answer"], "judge")
+        guard.target_and_seed = timer(originals["target_and_seed"], "guard")
+        guard.result = timer(originals["result"], "guard")
+        overheads, judges, guards = [], [], []
+        try:
+            for target in poses:
+                spent["judge"] = spent["guard"] = 0.0
+                started = time.perf_counter()
+                result = method.solve(target, THETA_INI)
+                overheads.append(time.perf_counter() - started - result.solve_time_s)
+                judges.append(spent["judge"])
+                guards.append(spent["guard"])
+        finally:
+            del judge.answer, guard.target_and_seed, guard.result  # the class's methods again
+        us = {
+            key: 1e6 * float(np.median(values))
+            for key, values in (("call", overheads), ("judge", judges), ("guard", guards))
+        }
+        print(
+            f"  {name:<15} call - solve {us['call']:6.1f} us  found-rule {us['judge']:6.1f} us  "
+            f"guard {us['guard']:6.1f} us  (the timers' own cost included)"
+        )
+        results.add(
+            "call_parts_solve",
+            name,
+            overhead_us=us["call"],
+            judge_us=us["judge"],
+            guard_us=us["guard"],
         )
 
 

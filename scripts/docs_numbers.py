@@ -885,7 +885,7 @@ def _span(values: list[float]) -> str:
 
 
 def _over(runs: list[dict]) -> str:
-    """``one run on CPU, N cores, date``, ``2 runs on ...`` or ``3 runs: 2 on ...; ...``."""
+    """``one run on CPU, N cores, date``, ``2 runs on ...`` or ``3 runs: 2 on ...; 1 on ...``."""
     counts: dict[str, int] = {}
     for run in runs:
         where = _where(run.get("machine"), run.get("date_utc"))
@@ -894,7 +894,7 @@ def _over(runs: list[dict]) -> str:
         return f"one run on {next(iter(counts))}"
     if len(counts) == 1:
         return f"{len(runs)} runs on {next(iter(counts))}"
-    each = "; ".join(f"{n} on {where}" if n > 1 else where for where, n in counts.items())
+    each = "; ".join(f"{n} on {where}" for where, n in counts.items())
     return f"{len(runs)} runs: {each}"
 
 
@@ -1101,6 +1101,34 @@ def peers_call(source: Source) -> str:
     )
 
 
+def peers_call_solve(source: Source) -> str:
+    """``docs/peers.md``: what a peer's ``solve`` spends on the guard and the found-rule."""
+    data = _bench(source, "bench_peers")
+    parts = _rows(data, "call_parts_solve")
+    if not parts:
+        raise MissingSourceError(
+            f"{source.root}/bench_peers.json: no call_parts_solve rows (made by a bench_peers.py "
+            "older than its solve section; run it again)"
+        )
+    lines = [
+        "| peer | call - solve [us] | found-rule [us] | guard [us] |",
+        "|---|---:|---:|---:|",
+    ]
+    for label, row in parts.items():
+        lines.append(
+            f"| `{label}` | {_us(row['overhead_us'])} | {_us(row['judge_us'])} | "
+            f"{_us(row['guard_us'])} |"
+        )
+    return (
+        "\n".join(lines)
+        + "\n\n"
+        + _wrap(
+            f"{_bench_where(data)}, solving the random poses from theta_ini (medians per solve; "
+            "the found-rule summed over a solve's searches; the timers' own cost included)."
+        )
+    )
+
+
 def ikpy_cases(source: Source) -> str:
     """``docs/peers.md``: ikpy's method wall time in every case of a full ``reproduce``."""
     rows = _case_rows(source, "method_wall_time_s", "ikpy rows", method="ikpy")
@@ -1197,6 +1225,7 @@ BLOCKS: dict[str, Callable[[Source], str]] = {
     "baselines_notes": baselines_notes,
     "peers_bench": peers_bench,
     "peers_call": peers_call,
+    "peers_call_solve": peers_call_solve,
     "ikpy_cases": ikpy_cases,
     "ik_locked_ratio": ik_locked_ratio,
     "random_poses_cost": random_poses_cost,

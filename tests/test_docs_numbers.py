@@ -301,8 +301,8 @@ def test_ci_times_parses_a_traced_log_and_the_blocks_give_ranges(tmp_path):
     assert len(json.loads(path.read_text())["runs"]) == 2
     text = docs_numbers.ci_times(source).replace("\n", " ")
     assert (
-        "(ranges over 2 runs: Test CPU, 2 cores, 2026-12-18; Other CPU, 2 cores, 2026-12-18)"
-        in text
+        "(ranges over 2 runs: 1 on Test CPU, 2 cores, 2026-12-18; "
+        "1 on Other CPU, 2 cores, 2026-12-18)" in text
     )
     assert "took 11 min 53 s to 13 min 41 s in all" in text
     assert "8 min 12 s to 10 min 00 s by pytest's clock (1,195 / 1,196 passed, 1 skipped)" in text
@@ -473,6 +473,12 @@ def test_the_baselines_peers_and_locked_blocks_recompute_the_benchmarks_json(tmp
         f"{parts['ikpy']['warm_noop_us']:.2f} | {parts['ikpy']['cold_se3_us']:.2f} | "
         f"{parts['ikpy']['warm_se3_us']:.2f} |"
     ) in call
+    solve_parts = {r["label"]: r for r in peers["rows"] if r["section"] == "call_parts_solve"}
+    assert (
+        f"| `ikpy` | {docs_numbers._us(solve_parts['ikpy']['overhead_us'])} | "
+        f"{docs_numbers._us(solve_parts['ikpy']['judge_us'])} | "
+        f"{docs_numbers._us(solve_parts['ikpy']['guard_us'])} |"
+    ) in docs_numbers.peers_call_solve(PAPER_FIGS)
 
     locked = json.loads((REPO / "paper_figs" / "bench_ik_locked.json").read_text())
     step = {r["label"]: r["step_us"] for r in locked["rows"] if r["section"] == "free_motion_step"}
